@@ -1,0 +1,118 @@
+# MITIS MICRO-10 engine parameters for mgt_twin.
+# Every number: {value, unit, source, note}. source is one of
+#   paper      -- Gaitanis et al., J. Eng. Gas Turbines Power (2026), Table 1/2 or text
+#   assumed    -- engineering estimate for a 10 kWe recuperated micro gas turbine (say why)
+#   calibrated -- fitted by `mgt-twin calibrate` so the steady state meets Table 1
+# SI units inside the model (K, Pa, kg/s, W, J/K, rad/s); rpm only for speeds as the paper quotes them.
+schema: mgt_twin/engine-config/1
+
+ambient:
+  t_k:   {value: 288.15, unit: K, source: paper, note: "ISO ambient, 15 degC (also T_ref of Eq. 4)"}
+  p_pa:  {value: 101325.0, unit: Pa, source: paper, note: "ISO ambient (also p_ref of Eq. 9)"}
+
+reference:
+  t_ref_k:  {value: 288.15, unit: K, source: paper, note: "reference temperature of corrected quantities, Eq. 4"}
+  p_ref_pa: {value: 101325.0, unit: Pa, source: paper, note: "reference pressure of corrected quantities, Eq. 9"}
+
+composition:
+  # dry air, mole fractions
+  air_n2:  {value: 0.78084, unit: mol/mol, source: assumed, note: "dry standard air (paper: air is N2, O2, Ar)"}
+  air_o2:  {value: 0.20946, unit: mol/mol, source: assumed, note: "dry standard air"}
+  air_ar:  {value: 0.00934, unit: mol/mol, source: assumed, note: "dry standard air"}
+  air_co2: {value: 0.00036, unit: mol/mol, source: assumed, note: "dry standard air, CO2 kept (inert in Eq. 18)"}
+  fuel_ch4:  {value: 0.900, unit: mol/mol, source: paper, note: "natural gas of the bench, Combustion Chamber section"}
+  fuel_c2h6: {value: 0.093, unit: mol/mol, source: paper, note: "natural gas of the bench"}
+  fuel_co2:  {value: 0.007, unit: mol/mol, source: paper, note: "natural gas of the bench (inert)"}
+
+design:
+  speed_rpm: {value: 100000.0, unit: rpm, source: paper, note: "Table 1 nominal rotational speed"}
+  p_el_w:    {value: 10000.0, unit: W, source: paper, note: "Table 1 nominal electric power (calibration target)"}
+  eta_el:    {value: 0.25, unit: "-", source: paper, note: "Table 1 target electrical efficiency (calibration target)"}
+  exhaust_flow_kg_s: {value: 0.160, unit: kg/s, source: paper, note: "Table 1 exhaust mass flow (calibration target)"}
+  recuperator_effectiveness: {value: 0.90, unit: "-", source: paper, note: "MITIS target heat recovery 90 %"}
+
+compressor:
+  map_file: {value: maps/compressor.yaml, unit: path, source: assumed, note: "public IPC01 radial map scaled to MICRO-10 (see file provenance)"}
+  pr_design:   {value: 3.0, unit: "-", source: assumed, note: "cycle pressure ratio of the brief's pyCycle reference model"}
+  flow_design_kg_s: {value: 0.159179, unit: kg/s, source: calibrated, note: "corrected air flow at the map design point"}
+  eta_design:  {value: 0.78, unit: "-", source: assumed, note: "isentropic efficiency at the map design point, 10 kWe-class centrifugal stage"}
+  casing_heat_capacity_j_k: {value: 2500.0, unit: J/K, source: assumed, note: "m_c c_c of Eq. 8: ~5 kg of aluminium housing"}
+  g_turbine_to_compressor_w_k: {value: 0.8, unit: W/K, source: assumed, note: "conductance of Q_t-c (Eq. 8), Q = G (T_t,out - T_c,out); ~0.35 kW at nominal"}
+
+turbine:
+  map_file: {value: maps/turbine.yaml, unit: path, source: assumed, note: "mean-line radial turbine map (see file provenance)"}
+  pr_design:   {value: 2.75, unit: "-", source: assumed, note: "expansion ratio at the map design point"}
+  flow_design_kg_s: {value: 0.10072, unit: kg/s, source: calibrated, note: "corrected gas flow m sqrt(T/Tref)/(p/pref) at the map design point"}
+  eta_design:  {value: 0.86, unit: "-", source: assumed, note: "isentropic efficiency at the map design point, small uncooled radial turbine"}
+  tit_design_k: {value: 1050.0, unit: K, source: assumed, note: "inlet temperature at which the map's corrected speed is 1.0"}
+  casing_heat_capacity_j_k: {value: 4000.0, unit: J/K, source: assumed, note: "m_t c_t of Eq. 11: ~8 kg of steel volute and shroud"}
+  g_loss_w_k: {value: 0.6, unit: W/K, source: assumed, note: "conductance of the ambient part of Q_t,loss (Eq. 11), Q = G (T_t,out - T_amb)"}
+
+recuperator:
+  model: {value: paper, unit: "paper|bounded", source: paper, note: "paper = Eqs. 12-13 as written; bounded = counterflow cells, second-law safe"}
+  ua_w_k: {value: 2712.94, unit: W/K, source: calibrated, note: "UA of Eqs. 12-13 (each side), effectiveness 0.90 at nominal"}
+  ua_bounded_w_k: {value: 3295.68, unit: W/K, source: calibrated, note: "UA per side of the bounded form, effectiveness 0.90 at nominal"}
+  bounded_cells: {value: 12, unit: "-", source: assumed, note: "number of counterflow cells of the bounded form"}
+  wall_heat_capacity_j_k: {value: 20000.0, unit: J/K, source: assumed, note: "m_rec c_rec of Eq. 16: ~40 kg of stainless microchannel core"}
+  dp_cold_pa_per_kg_s: {value: 55000.0, unit: Pa/(kg/s), source: assumed, note: "Eq. 17 linear cold-side drop, ~2.9 % at nominal (MITIS target < 4 %)"}
+  dp_hot_a_pa_per_kg2_s2: {value: 70000.0, unit: Pa/(kg/s)^2, source: assumed, note: "Eq. 17 quadratic hot-side drop, a m^2 term"}
+  dp_hot_b_pa_per_kg_s: {value: 6000.0, unit: Pa/(kg/s), source: assumed, note: "Eq. 17 quadratic hot-side drop, b m term; ~3.3 % at nominal"}
+
+combustor:
+  heat_capacity_j_k: {value: 3000.0, unit: J/K, source: assumed, note: "m_cc c_cc of Eq. 19: ~6 kg of liner and casing"}
+  eta_cc: {value: 0.995, unit: "-", source: paper, note: "combustion efficiency of the MILD burner"}
+  t_fuel_k: {value: 303.15, unit: K, source: paper, note: "fuel temperature boundary condition, 30 degC"}
+  dp_a: {value: 1.6, unit: "1/(kg/s)^2", source: assumed, note: "Eq. 21 form, relative drop a m_corr^2 (~1.5 % at nominal, MILD combustor)"}
+  dp_b: {value: 0.0, unit: "1/(kg/s)", source: assumed, note: "Eq. 21 form, linear term"}
+
+pipes:
+  # Eq. 21: p_out = p_in - (a m_corr^2 + b m_corr) p_in; paper: 63 to 1180 Pa, turbine->recuperator largest
+  compressor_recuperator_a: {value: 0.040, unit: "1/(kg/s)^2", source: assumed, note: "~280 Pa at nominal"}
+  compressor_recuperator_b: {value: 0.0, unit: "1/(kg/s)", source: assumed, note: "linear term"}
+  recuperator_combustor_a: {value: 0.060, unit: "1/(kg/s)^2", source: assumed, note: "~400 Pa at nominal (hot air)"}
+  recuperator_combustor_b: {value: 0.0, unit: "1/(kg/s)", source: assumed, note: "linear term"}
+  turbine_recuperator_a: {value: 0.160, unit: "1/(kg/s)^2", source: assumed, note: "~1180 Pa at nominal, the largest (paper)"}
+  turbine_recuperator_b: {value: 0.0, unit: "1/(kg/s)", source: assumed, note: "linear term"}
+  exhaust_a: {value: 0.020, unit: "1/(kg/s)^2", source: assumed, note: "stack after the recuperator, ~63 Pa (paper's smallest)"}
+  exhaust_b: {value: 0.0, unit: "1/(kg/s)", source: assumed, note: "linear term"}
+
+shaft:
+  inertia_kg_m2: {value: 2.0e-4, unit: kg m^2, source: assumed, note: "I of Eq. 20: compressor, turbine and PMSG rotor on one shaft"}
+  bearing_loss_nominal_w: {value: 287.26, unit: W, source: calibrated, note: "P_b of Eq. 20 at nominal speed (foil bearings and windage)"}
+  bearing_loss_exponent: {value: 2.0, unit: "-", source: assumed, note: "P_b = P_b,nom (N/N_nom)^n, windage-like"}
+  eta_generator: {value: 0.99, unit: "-", source: paper, note: "PMSG efficiency"}
+  eta_power_electronics: {value: 0.95, unit: "-", source: paper, note: "IRB / inverter conversion efficiency"}
+
+irb:
+  rate_hz: {value: 100.0, unit: Hz, source: paper, note: "low-frequency speed loop of the IRB"}
+  kp_w_per_rad_s: {value: 12.0, unit: W/(rad/s), source: assumed, note: "speed-loop proportional gain, tuned for a well-damped 10 % step"}
+  ki_w_per_rad: {value: 24.0, unit: W/rad, source: assumed, note: "speed-loop integral gain"}
+  ramp_rpm_per_s: {value: 5000.0, unit: rpm/s, source: assumed, note: "speed reference slew limit inside the IRB"}
+  p_generate_max_w: {value: 15000.0, unit: W, source: assumed, note: "generating limit of the rectifier"}
+  p_motor_max_w: {value: 6000.0, unit: W, source: assumed, note: "motoring limit of the inverter (start-up)"}
+
+fuel_controller:
+  rate_hz: {value: 10.0, unit: Hz, source: assumed, note: "runs on the 10 Hz TOT thermocouple samples"}
+  kp_kg_s_per_k: {value: 4.0e-6, unit: kg/s/K, source: assumed, note: "TOT PI proportional gain"}
+  ki_kg_s2_per_k: {value: 4.0e-7, unit: kg/s^2/K, source: assumed, note: "TOT PI integral gain"}
+  mf_min_kg_s: {value: 1.0e-4, unit: kg/s, source: assumed, note: "lean blow-out guard"}
+  mf_max_kg_s: {value: 1.2e-3, unit: kg/s, source: assumed, note: "fuel valve limit (~150 % of nominal)"}
+  tot_ref_design_k: {value: 743.658, unit: K, source: calibrated, note: "TOT reference at the nominal point"}
+  fuel_nominal_kg_s: {value: 0.00082058, unit: kg/s, source: calibrated, note: "fuel flow of the nominal steady state (scenario fuel is in % of this)"}
+
+sensors:
+  # Table 2 accuracies; noise sigma = accuracy * sigma_per_accuracy
+  sigma_per_accuracy: {value: 0.5, unit: "-", source: assumed, note: "accuracy class read as a 2-sigma bound"}
+  sample_rate_hz: {value: 10.0, unit: Hz, source: paper, note: "bench logging rate"}
+  temperature_accuracy: {value: 0.0075, unit: "-", source: paper, note: "Table 2, class 2 type K, inlet/outlet of components"}
+  tot_accuracy: {value: 0.004, unit: "-", source: paper, note: "Table 2, class 1 type K, turbine outlet"}
+  pressure_accuracy: {value: 0.002, unit: "-", source: paper, note: "Table 2, 0.2 % (of full scale)"}
+  speed_accuracy: {value: 0.005, unit: "-", source: paper, note: "Table 2, controller"}
+  fuel_flow_accuracy: {value: 0.015, unit: "-", source: paper, note: "Table 2, 1 % reading + 0.5 % full scale"}
+  air_flow_accuracy: {value: 0.03, unit: "-", source: paper, note: "Table 2, Bosch HFM 5"}
+  thermocouple_tau_s: {value: 1.5, unit: s, source: assumed, note: "first-order lag of a 3 mm sheathed type K in the gas stream"}
+
+simulation:
+  dt_s: {value: 0.01, unit: s, source: paper, note: "plant step = IRB period (100 Hz)"}
+  isentropic_method: {value: paper, unit: "paper|entropy", source: paper, note: "Eqs. 5-6 mean kappa; 'entropy' = exact"}
+  matching_tolerance: {value: 1.0e-9, unit: "-", source: assumed, note: "relative mass-flow residual of the compressor-turbine matching"}

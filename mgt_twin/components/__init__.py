@@ -1,0 +1,1 @@
+"""Physical component models of the MGT twin (plain numpy/numba, no ROS)."""

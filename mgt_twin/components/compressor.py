@@ -1,0 +1,43 @@
+"""Centrifugal compressor (paper Eqs. 4-8).
+
+Quasi-steady aerodynamics (no fluid inertia in the small control volume): the map gives
+pressure ratio, corrected flow and isentropic efficiency from beta and corrected speed
+(Eq. 4); the isentropic outlet follows Eqs. (5)-(6); the steady-state outlet enthalpy
+Eq. (7); and the virtual casing with its heat input from the turbine, Eq. (8), makes the
+outlet temperature a state.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..thermo.isentropic import compression
+from ..thermo.nasa7 import h_scalar
+from .map_lookup import lookup
+
+
+@njit(cache=True)
+def operating_point(tab, ax, omega: float, omega_nom: float, t_in: float, p_in: float, beta: float,
+                    t_ref: float, p_ref: float, flow_scale: float):
+    """Eq. (4): (pr, m_air, eta_is, n_norm, status) at ``beta``.
+
+    ``n_norm`` = (N / sqrt(T_in/T_ref)) / N_nom, the map's normalised corrected speed.
+    """
+    theta = t_in / t_ref
+    n_norm = omega / omega_nom / theta ** 0.5
+    pr, wc, eta, status = lookup(tab, ax, n_norm, beta)
+    m = wc * flow_scale * (p_in / p_ref) / theta ** 0.5
+    return pr, m, eta, n_norm, status
+
+
+@njit(cache=True)
+def outlet(c_air: np.ndarray, r_air: float, t_in: float, pr: float, eta: float, method: int):
+    """Eqs. (5)-(7): (T_ss,out, h_ss,out, specific work h_ss,out - h_in)."""
+    t_ss, h_ss, _ = compression(c_air, r_air, t_in, pr, eta, method)
+    return t_ss, h_ss, h_ss - h_scalar(c_air, t_in)
+
+
+@njit(cache=True)
+def casing_rate(c_air: np.ndarray, m: float, h_ss: float, t_out: float, q_tc: float, capacity: float) -> float:
+    """Eq. (8): dT_out/dt = [m (h_ss,out - h_out) + Q_t-c] / (m_c c_c)."""
+    return (m * (h_ss - h_scalar(c_air, t_out)) + q_tc) / capacity

@@ -1,0 +1,99 @@
+"""Compiled map lookups for the plant kernel (Eqs. 4 and 9).
+
+Maps arrive as regular fine grids built by :func:`mgt_twin.components.maps.build_table`
+(cubic resampling of the published lines), so a bilinear lookup here is smooth enough
+for the matching iteration.  A point outside the map is clamped to its edge *and
+reported* through status bits -- never silently extrapolated.
+
+Table layout: ``tab[k, i_speed, j_beta]`` with k = 0 pressure ratio, 1 corrected flow
+(kg/s), 2 isentropic efficiency; ``ax = [speed0, dspeed, n_speed, beta0, dbeta, n_beta]``.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+OK = 0
+BETA_HIGH = 1     # compressor: surge side; turbine: pressure ratio above the map
+BETA_LOW = 2      # compressor: choke side; turbine: pressure ratio below the map
+SPEED_LOW = 4
+SPEED_HIGH = 8
+
+
+def pack(speed: np.ndarray, beta: np.ndarray, pr: np.ndarray, wc: np.ndarray, eta: np.ndarray):
+    """Pack a regular-grid table into the kernel's (tab, ax) arrays."""
+    ds = np.diff(speed)
+    db = np.diff(beta)
+    if not (np.allclose(ds, ds[0]) and np.allclose(db, db[0])):
+        raise ValueError("kernel maps need regular speed and beta grids")
+    tab = np.ascontiguousarray(np.stack([pr, wc, eta]), dtype=np.float64)
+    ax = np.array([speed[0], ds[0], len(speed), beta[0], db[0], len(beta)], dtype=np.float64)
+    return tab, ax
+
+
+@njit(cache=True)
+def _speed_cell(ax: np.ndarray, speed: float):
+    ns = int(ax[2])
+    status = OK
+    s = (speed - ax[0]) / ax[1]
+    if s < 0.0:
+        s = 0.0
+        status = SPEED_LOW
+    elif s > ns - 1:
+        s = ns - 1.0
+        status = SPEED_HIGH
+    i = min(int(s), ns - 2)
+    return i, s - i, status
+
+
+@njit(cache=True)
+def lookup(tab: np.ndarray, ax: np.ndarray, speed: float, beta: float):
+    """(pr, wc, eta, status) at normalised corrected speed and beta, bilinear."""
+    i, fs, status = _speed_cell(ax, speed)
+    nb = int(ax[5])
+    b = (beta - ax[3]) / ax[4]
+    if b < 0.0:
+        b = 0.0
+        status |= BETA_LOW
+    elif b > nb - 1:
+        b = nb - 1.0
+        status |= BETA_HIGH
+    j = min(int(b), nb - 2)
+    fb = b - j
+    w00 = (1 - fs) * (1 - fb)
+    w01 = (1 - fs) * fb
+    w10 = fs * (1 - fb)
+    w11 = fs * fb
+    pr = w00 * tab[0, i, j] + w01 * tab[0, i, j + 1] + w10 * tab[0, i + 1, j] + w11 * tab[0, i + 1, j + 1]
+    wc = w00 * tab[1, i, j] + w01 * tab[1, i, j + 1] + w10 * tab[1, i + 1, j] + w11 * tab[1, i + 1, j + 1]
+    eta = w00 * tab[2, i, j] + w01 * tab[2, i, j + 1] + w10 * tab[2, i + 1, j] + w11 * tab[2, i + 1, j + 1]
+    return pr, wc, eta, status
+
+
+@njit(cache=True)
+def beta_from_pr(tab: np.ndarray, ax: np.ndarray, speed: float, pr: float):
+    """Invert a speed line of increasing pressure ratio: (beta, status).
+
+    The paper's turbine model finds beta from the pressure ratio, then flow and
+    efficiency from beta and corrected speed (Eq. 9).
+    """
+    i, fs, status = _speed_cell(ax, speed)
+    nb = int(ax[5])
+    lo_pr = (1 - fs) * tab[0, i, 0] + fs * tab[0, i + 1, 0]
+    hi_pr = (1 - fs) * tab[0, i, nb - 1] + fs * tab[0, i + 1, nb - 1]
+    if pr <= lo_pr:
+        return ax[3], status | (BETA_LOW if pr < lo_pr else 0)
+    if pr >= hi_pr:
+        return ax[3] + ax[4] * (nb - 1), status | (BETA_HIGH if pr > hi_pr else 0)
+    lo = 0
+    hi = nb - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        v = (1 - fs) * tab[0, i, mid] + fs * tab[0, i + 1, mid]
+        if v <= pr:
+            lo = mid
+        else:
+            hi = mid
+    v0 = (1 - fs) * tab[0, i, lo] + fs * tab[0, i + 1, lo]
+    v1 = (1 - fs) * tab[0, i, hi] + fs * tab[0, i + 1, hi]
+    return ax[3] + ax[4] * (lo + (pr - v0) / (v1 - v0)), status

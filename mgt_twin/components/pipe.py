@@ -1,0 +1,31 @@
+"""Pipes and lumped pressure losses (paper Eqs. 17 and 21)."""
+from __future__ import annotations
+
+from numba import njit
+
+
+@njit(cache=True)
+def corrected_flow(m: float, t_in: float, p_in: float, t_ref: float, p_ref: float) -> float:
+    """m_corr = m sqrt(T_in/T_ref) / (p_in/p_ref), as defined under Eq. (21)."""
+    return m * (t_in / t_ref) ** 0.5 / (p_in / p_ref)
+
+
+@njit(cache=True)
+def outlet_pressure(p_in: float, t_in: float, m: float, a: float, b: float, t_ref: float, p_ref: float) -> float:
+    """Eq. (21): p_out = p_in - (a m_corr^2 + b m_corr) p_in."""
+    mc = corrected_flow(m, t_in, p_in, t_ref, p_ref)
+    return p_in * (1.0 - (a * mc * mc + b * mc))
+
+
+@njit(cache=True)
+def inlet_pressure(p_out: float, t_in: float, m: float, a: float, b: float, t_ref: float, p_ref: float) -> float:
+    """Inverse of Eq. (21): the inlet pressure that gives ``p_out`` (fixed point, 4 passes).
+
+    Needed downstream of the turbine, where the matching knows the discharge pressure
+    and walks the losses back upstream.
+    """
+    p_in = p_out
+    for _ in range(4):
+        mc = corrected_flow(m, t_in, p_in, t_ref, p_ref)
+        p_in = p_out / (1.0 - (a * mc * mc + b * mc))
+    return p_in

@@ -1,0 +1,123 @@
+"""Recuperator (paper Eqs. 12-17), as written and in a bounded, second-law-safe form.
+
+``PAPER`` form, Eqs. (12)-(13): each stream exchanges with one lumped wall at T_w by
+Q = UA (T_w - (T_in + T_out)/2), the mean heat capacity iterated to convergence.  This
+reaches the MICRO-10's 90 % effectiveness only with UA ~ 18 m c_p per side, and whenever
+UA/2 > m c_p the outlet crosses the wall temperature: the cold stream leaves hotter than
+the wall that heats it, which the second law forbids.  It is implemented exactly as the
+paper writes it, and every step on which it happens is flagged (``S.REC_SECOND_LAW``).
+
+``BOUNDED`` form: the core is split into n counterflow cells, each with its own wall
+temperature (capacity m_rec c_rec / n) and the exact solution of a stream flowing past
+an isothermal wall, T_out = T_w + (T_in - T_w) exp(-UA_cell / (m c_p)).  No outlet can
+pass its wall, and as n grows the steady effectiveness tends to the counterflow value,
+so 0.90 is reached with a UA of the same order.
+
+Both conserve energy exactly: Q_c, Q_h of Eqs. (14)-(15) are computed as m (h_out - h_in)
+with the NASA enthalpies, and the wall integrates their difference, Eq. (16).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..thermo.nasa7 import cp_scalar, h_scalar
+
+PAPER = 0
+BOUNDED = 1
+_CP_ITER = 12          # mean-c_p fixed point of Eqs. (12)-(13)
+_CP_TOL_K = 1e-7       # convergence of that fixed point, K
+_M_MIN = 1e-9          # kg/s, below this a stream is treated as stagnant
+
+
+@njit(cache=True)
+def _mean_cp(c: np.ndarray, t_in: float, t_out: float) -> float:
+    if abs(t_out - t_in) < 1e-6:
+        return cp_scalar(c, t_in)
+    return (h_scalar(c, t_out) - h_scalar(c, t_in)) / (t_out - t_in)
+
+
+@njit(cache=True)
+def paper_stream(c: np.ndarray, m: float, t_in: float, t_w: float, ua: float):
+    """Eq. (12)/(13) for one stream: (T_out, Q gained by the stream, crossed_wall)."""
+    if m < _M_MIN:
+        return t_w, 0.0, False
+    cp = cp_scalar(c, t_in)
+    t_out = t_in
+    for _ in range(_CP_ITER):
+        mcp = m * cp
+        t_new = ((mcp - ua / 2.0) * t_in + ua * t_w) / (ua / 2.0 + mcp)
+        done = abs(t_new - t_out) < _CP_TOL_K
+        t_out = t_new
+        cp = _mean_cp(c, t_in, t_out)
+        if done:
+            break
+    q = m * (h_scalar(c, t_out) - h_scalar(c, t_in))
+    crossed = (t_out - t_w) * (t_in - t_w) < 0.0
+    return t_out, q, crossed
+
+
+@njit(cache=True)
+def wall_stream(c: np.ndarray, m: float, t_in: float, t_w: float, ua: float):
+    """A stream past an isothermal wall, exact exponential solution: (T_out, Q gained)."""
+    if m < _M_MIN:
+        return t_w, 0.0
+    cp = cp_scalar(c, t_in)
+    t_out = t_in
+    for _ in range(4):
+        t_out = t_w + (t_in - t_w) * np.exp(-ua / (m * cp))
+        cp = _mean_cp(c, t_in, t_out)
+    return t_out, m * (h_scalar(c, t_out) - h_scalar(c, t_in))
+
+
+@njit(cache=True)
+def step(model: int, c_cold: np.ndarray, m_c: float, t_c_in: float, c_hot: np.ndarray, m_h: float,
+         t_h_in: float, t_w: np.ndarray, n_cells: int, ua: float, g_loss: float, t_amb: float,
+         capacity: float, dtw: np.ndarray):
+    """Outlets and wall rates: (T_c,out, T_h,out, Q_c, Q_h, Q_loss, crossed_wall).
+
+    ``t_w`` holds the wall temperature(s) from the previous step (the paper's T_w);
+    ``dtw`` receives dT_w/dt of Eq. (16) for each cell, with an optional heat loss of
+    conductance ``g_loss`` to ambient (an effect channel; the paper's recuperator is
+    adiabatic behind its insulation).
+    """
+    if model == PAPER:
+        t_c_out, q_c, x_c = paper_stream(c_cold, m_c, t_c_in, t_w[0], ua)
+        t_h_out, q_h_neg, x_h = paper_stream(c_hot, m_h, t_h_in, t_w[0], ua)
+        q_h = -q_h_neg
+        q_loss = g_loss * (t_w[0] - t_amb)
+        dtw[0] = (q_h - q_c - q_loss) / capacity
+        return t_c_out, t_h_out, q_c, q_h, q_loss, x_c or x_h
+    ua_cell = ua / n_cells
+    cap_cell = capacity / n_cells
+    q_c = 0.0
+    q_h = 0.0
+    q_loss = 0.0
+    for k in range(n_cells):
+        dtw[k] = 0.0
+    t = t_c_in
+    for k in range(n_cells):                   # cold stream: cell 0 -> n-1
+        t, q = wall_stream(c_cold, m_c, t, t_w[k], ua_cell)
+        q_c += q
+        dtw[k] -= q / cap_cell
+    t_c_out = t
+    t = t_h_in
+    for k in range(n_cells - 1, -1, -1):       # hot stream: cell n-1 -> 0 (counterflow)
+        t, q = wall_stream(c_hot, m_h, t, t_w[k], ua_cell)
+        q_h -= q
+        ql = g_loss / n_cells * (t_w[k] - t_amb)
+        q_loss += ql
+        dtw[k] += (-q - ql) / cap_cell
+    return t_c_out, t, q_c, q_h, q_loss, False
+
+
+@njit(cache=True)
+def cold_outlet_pressure(p_in: float, m: float, k_cold: float) -> float:
+    """Eq. (17), cold side: p_out = p_in + f(m) with f linear, f = -k m."""
+    return p_in - k_cold * m
+
+
+@njit(cache=True)
+def hot_inlet_pressure(p_out: float, m: float, a: float, b: float) -> float:
+    """Eq. (17), hot side: p_out = p_in + f(m) with f = -(a m^2 + b m); solved for p_in."""
+    return p_out + a * m * m + b * m

@@ -1,0 +1,45 @@
+"""Radial inflow turbine (paper Eqs. 9-11).
+
+The pressure ratio follows from the compressor and the losses of the cycle; beta is found
+from it on the current corrected-speed line, and corrected flow and efficiency from
+(beta, corrected speed), Eq. (9).  Eq. (10) gives the steady-state outlet enthalpy and
+the virtual casing with its heat loss, Eq. (11), makes the outlet temperature (TOT) a
+state.  Q_t,loss here is everything the turbine casing loses: to ambient and, by
+conduction, to the compressor (the Q_t-c of Eq. 8), so the two equations conserve energy.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..thermo.isentropic import expansion
+from ..thermo.nasa7 import h_scalar
+from .map_lookup import beta_from_pr, lookup
+
+
+@njit(cache=True)
+def operating_point(tab, ax, omega: float, omega_nom: float, tit_design: float, t_in: float, p_in: float,
+                    pr: float, t_ref: float, p_ref: float, flow_scale: float):
+    """Eq. (9): (m_gas, eta_is, beta, n_norm, status) at expansion ratio ``pr``.
+
+    ``n_norm`` is the corrected speed relative to its design value
+    N_nom / sqrt(TIT_design/T_ref), the normalisation of the map file.
+    """
+    n_norm = (omega / omega_nom) / (t_in / tit_design) ** 0.5
+    beta, st_b = beta_from_pr(tab, ax, n_norm, pr)
+    _, wc, eta, st = lookup(tab, ax, n_norm, beta)
+    m = wc * flow_scale * (p_in / p_ref) / (t_in / t_ref) ** 0.5
+    return m, eta, beta, n_norm, st | st_b
+
+
+@njit(cache=True)
+def outlet(c_gas: np.ndarray, r_gas: float, t_in: float, pr: float, eta: float, method: int):
+    """Eqs. (5), (6), (10): (T_ss,out, h_ss,out, specific work h_in - h_ss,out)."""
+    t_ss, h_ss, _ = expansion(c_gas, r_gas, t_in, pr, eta, method)
+    return t_ss, h_ss, h_scalar(c_gas, t_in) - h_ss
+
+
+@njit(cache=True)
+def casing_rate(c_gas: np.ndarray, m: float, h_ss: float, t_out: float, q_loss: float, capacity: float) -> float:
+    """Eq. (11): dT_out/dt = [m (h_ss,out - h_out) - Q_t,loss] / (m_t c_t)."""
+    return (m * (h_ss - h_scalar(c_gas, t_out)) - q_loss) / capacity

@@ -1,0 +1,85 @@
+"""Isentropic end states for the compressor and the turbine (paper Eqs. 5-7 and 10).
+
+Two methods of computing the isentropic outlet temperature T_is for a pressure ratio pi:
+
+* ``PAPER`` (Eqs. 5-6): perfect-gas relation T_is = T_in * pi**((kappa-1)/kappa) with
+  kappa = cp_mean/cv_mean, the mean heat capacities taken between T_in and the actual
+  (steady-state) outlet temperature T_ss,out.  Because T_ss,out itself follows from T_is
+  through the efficiency (Eq. 7 or 10), the relation is iterated to a fixed point.
+* ``ENTROPY``: exact for the ideal gas with T-dependent c_p: s°(T_is) = s°(T_in) + R ln(pi)
+  (compression) or - R ln(pi) (expansion); no iteration on the efficiency needed.
+
+``test/test_thermo.py`` measures how far apart the two are over the operating range.
+Both functions are numba-compiled scalar kernels used by the plant; the numpy wrappers
+below are for tests and tools.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .nasa7 import h_scalar, s0_scalar, t_from_h_scalar, t_from_s0_scalar
+
+PAPER = 0      # isentropic method code: Eqs. (5)-(6), mean kappa
+ENTROPY = 1    # isentropic method code: exact, from s°(T)
+_FIXED_POINT_ITERATIONS = 8   # kappa iteration of Eq. (6); converges to < 1e-6 K in 4-5
+
+
+@njit(cache=True)
+def compression(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, method: int):
+    """Compressor outlet (Eq. 5-7): returns (T_ss_out, h_ss_out, h_is_out).
+
+    ``pr`` = p_out/p_in >= 1, ``eta`` the isentropic efficiency from the map (Eq. 4).
+    """
+    h_in = h_scalar(c, t_in)
+    if method == ENTROPY:
+        t_is = t_from_s0_scalar(c, s0_scalar(c, t_in) + r * np.log(pr), t_in * pr ** 0.2857)
+        h_is = h_scalar(c, t_is)
+        h_ss = h_in + (h_is - h_in) / eta
+        return t_from_h_scalar(c, h_ss, t_is), h_ss, h_is
+    t_ss = t_in * pr ** 0.2857 + 10.0
+    h_is = h_in
+    h_ss = h_in
+    for _ in range(_FIXED_POINT_ITERATIONS):
+        cp_m = (h_scalar(c, t_ss) - h_in) / (t_ss - t_in) if abs(t_ss - t_in) > 1e-6 else 1000.0
+        kappa = cp_m / (cp_m - r)
+        t_is = t_in * pr ** ((kappa - 1.0) / kappa)
+        h_is = h_scalar(c, t_is)
+        h_ss = h_in + (h_is - h_in) / eta
+        t_ss = t_from_h_scalar(c, h_ss, t_ss)
+    return t_ss, h_ss, h_is
+
+
+@njit(cache=True)
+def expansion(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, method: int):
+    """Turbine outlet (Eqs. 5, 6, 10): returns (T_ss_out, h_ss_out, h_is_out).
+
+    ``pr`` = p_in/p_out >= 1 (expansion ratio), ``eta`` from the turbine map (Eq. 9).
+    """
+    h_in = h_scalar(c, t_in)
+    if method == ENTROPY:
+        t_is = t_from_s0_scalar(c, s0_scalar(c, t_in) - r * np.log(pr), t_in * pr ** -0.25)
+        h_is = h_scalar(c, t_is)
+        h_ss = h_in - (h_in - h_is) * eta
+        return t_from_h_scalar(c, h_ss, t_is), h_ss, h_is
+    t_ss = t_in * pr ** -0.25 - 10.0
+    h_is = h_in
+    h_ss = h_in
+    for _ in range(_FIXED_POINT_ITERATIONS):
+        cp_m = (h_in - h_scalar(c, t_ss)) / (t_in - t_ss) if abs(t_ss - t_in) > 1e-6 else 1100.0
+        kappa = cp_m / (cp_m - r)
+        t_is = t_in * pr ** (-(kappa - 1.0) / kappa)
+        h_is = h_scalar(c, t_is)
+        h_ss = h_in - (h_in - h_is) * eta
+        t_ss = t_from_h_scalar(c, h_ss, t_ss)
+    return t_ss, h_ss, h_is
+
+
+def isentropic_outlet(c: np.ndarray, r: float, t_in, pr, eta, *, expand: bool, method: int) -> np.ndarray:
+    """Vectorised front end: T_ss_out for arrays of (t_in, pr, eta)."""
+    fn = expansion if expand else compression
+    t_in, pr, eta = np.broadcast_arrays(np.asarray(t_in, float), np.asarray(pr, float), np.asarray(eta, float))
+    out = np.empty(t_in.shape)
+    for i in np.ndindex(t_in.shape):
+        out[i] = fn(c, r, float(t_in[i]), float(pr[i]), float(eta[i]), method)[0]
+    return out
