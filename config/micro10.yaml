@@ -33,25 +33,25 @@ design:
 
 compressor:
   map_file: {value: maps/compressor.yaml, unit: path, source: assumed, note: "public IPC01 radial map scaled to MICRO-10 (see file provenance)"}
-  pr_design:   {value: 3.0, unit: "-", source: assumed, note: "cycle pressure ratio of the brief's pyCycle reference model"}
+  pr_design:   {value: 2.6, unit: "-", source: assumed, note: "cycle pressure ratio at the map design point (recuperated optimum at TIT ~ 930 K)"}
   flow_design_kg_s: {value: 0.159179, unit: kg/s, source: calibrated, note: "corrected air flow at the map design point"}
-  eta_design:  {value: 0.78, unit: "-", source: assumed, note: "isentropic efficiency at the map design point, 10 kWe-class centrifugal stage"}
+  eta_design:  {value: 0.77, unit: "-", source: assumed, note: "isentropic efficiency at the map design point, 10 kWe-class centrifugal stage"}
   casing_heat_capacity_j_k: {value: 2500.0, unit: J/K, source: assumed, note: "m_c c_c of Eq. 8: ~5 kg of aluminium housing"}
   g_turbine_to_compressor_w_k: {value: 0.8, unit: W/K, source: assumed, note: "conductance of Q_t-c (Eq. 8), Q = G (T_t,out - T_c,out); ~0.35 kW at nominal"}
 
 turbine:
   map_file: {value: maps/turbine.yaml, unit: path, source: assumed, note: "mean-line radial turbine map (see file provenance)"}
-  pr_design:   {value: 2.75, unit: "-", source: assumed, note: "expansion ratio at the map design point"}
-  flow_design_kg_s: {value: 0.10072, unit: kg/s, source: calibrated, note: "corrected gas flow m sqrt(T/Tref)/(p/pref) at the map design point"}
-  eta_design:  {value: 0.86, unit: "-", source: assumed, note: "isentropic efficiency at the map design point, small uncooled radial turbine"}
+  pr_design:   {value: 2.4, unit: "-", source: assumed, note: "expansion ratio at the map design point (compressor PR less the cycle losses)"}
+  flow_design_kg_s: {value: 0.122944, unit: kg/s, source: calibrated, note: "corrected gas flow m sqrt(T/Tref)/(p/pref) at the map design point"}
+  eta_design:  {value: 0.83, unit: "-", source: assumed, note: "isentropic efficiency at the map design point, small uncooled radial turbine"}
   tit_design_k: {value: 1050.0, unit: K, source: assumed, note: "inlet temperature at which the map's corrected speed is 1.0"}
   casing_heat_capacity_j_k: {value: 4000.0, unit: J/K, source: assumed, note: "m_t c_t of Eq. 11: ~8 kg of steel volute and shroud"}
   g_loss_w_k: {value: 0.6, unit: W/K, source: assumed, note: "conductance of the ambient part of Q_t,loss (Eq. 11), Q = G (T_t,out - T_amb)"}
 
 recuperator:
-  model: {value: paper, unit: "paper|bounded", source: paper, note: "paper = Eqs. 12-13 as written; bounded = counterflow cells, second-law safe"}
-  ua_w_k: {value: 2712.94, unit: W/K, source: calibrated, note: "UA of Eqs. 12-13 (each side), effectiveness 0.90 at nominal"}
-  ua_bounded_w_k: {value: 3295.68, unit: W/K, source: calibrated, note: "UA per side of the bounded form, effectiveness 0.90 at nominal"}
+  model: {value: bounded, unit: "paper|bounded", source: assumed, note: "bounded = counterflow cells, second-law safe (default); paper = Eqs. 12-13 as written, violations flagged"}
+  ua_w_k: {value: 2699.73, unit: W/K, source: calibrated, note: "UA of Eqs. 12-13 (each side), effectiveness 0.90 at nominal"}
+  ua_bounded_w_k: {value: 3258.78, unit: W/K, source: calibrated, note: "UA per side of the bounded form, effectiveness 0.90 at nominal"}
   bounded_cells: {value: 12, unit: "-", source: assumed, note: "number of counterflow cells of the bounded form"}
   wall_heat_capacity_j_k: {value: 20000.0, unit: J/K, source: assumed, note: "m_rec c_rec of Eq. 16: ~40 kg of stainless microchannel core"}
   dp_cold_pa_per_kg_s: {value: 55000.0, unit: Pa/(kg/s), source: assumed, note: "Eq. 17 linear cold-side drop, ~2.9 % at nominal (MITIS target < 4 %)"}
@@ -78,7 +78,7 @@ pipes:
 
 shaft:
   inertia_kg_m2: {value: 2.0e-4, unit: kg m^2, source: assumed, note: "I of Eq. 20: compressor, turbine and PMSG rotor on one shaft"}
-  bearing_loss_nominal_w: {value: 287.26, unit: W, source: calibrated, note: "P_b of Eq. 20 at nominal speed (foil bearings and windage)"}
+  bearing_loss_nominal_w: {value: 502.565, unit: W, source: calibrated, note: "P_b of Eq. 20 at nominal speed (foil bearings and windage)"}
   bearing_loss_exponent: {value: 2.0, unit: "-", source: assumed, note: "P_b = P_b,nom (N/N_nom)^n, windage-like"}
   eta_generator: {value: 0.99, unit: "-", source: paper, note: "PMSG efficiency"}
   eta_power_electronics: {value: 0.95, unit: "-", source: paper, note: "IRB / inverter conversion efficiency"}
@@ -88,16 +88,16 @@ irb:
   kp_w_per_rad_s: {value: 12.0, unit: W/(rad/s), source: assumed, note: "speed-loop proportional gain, tuned for a well-damped 10 % step"}
   ki_w_per_rad: {value: 24.0, unit: W/rad, source: assumed, note: "speed-loop integral gain"}
   ramp_rpm_per_s: {value: 5000.0, unit: rpm/s, source: assumed, note: "speed reference slew limit inside the IRB"}
-  p_generate_max_w: {value: 15000.0, unit: W, source: assumed, note: "generating limit of the rectifier"}
+  p_generate_max_w: {value: 20000.0, unit: W, source: assumed, note: "generating limit of the rectifier (2x nominal, short-term)"}
   p_motor_max_w: {value: 6000.0, unit: W, source: assumed, note: "motoring limit of the inverter (start-up)"}
 
 fuel_controller:
   rate_hz: {value: 10.0, unit: Hz, source: assumed, note: "runs on the 10 Hz TOT thermocouple samples"}
-  kp_kg_s_per_k: {value: 4.0e-6, unit: kg/s/K, source: assumed, note: "TOT PI proportional gain"}
-  ki_kg_s2_per_k: {value: 4.0e-7, unit: kg/s^2/K, source: assumed, note: "TOT PI integral gain"}
+  kp_kg_s_per_k: {value: 4.5e-5, unit: kg/s/K, source: calibrated, note: "TOT PI proportional gain, tuned on speed_steps by an ensemble grid search (docs)"}
+  ki_kg_s2_per_k: {value: 1.0e-6, unit: kg/s^2/K, source: calibrated, note: "TOT PI integral gain, same grid search"}
   mf_min_kg_s: {value: 1.0e-4, unit: kg/s, source: assumed, note: "lean blow-out guard"}
   mf_max_kg_s: {value: 1.2e-3, unit: kg/s, source: assumed, note: "fuel valve limit (~150 % of nominal)"}
-  tot_ref_design_k: {value: 743.658, unit: K, source: calibrated, note: "TOT reference at the nominal point"}
+  tot_ref_design_k: {value: 848.753, unit: K, source: calibrated, note: "TOT reference at the nominal point"}
   fuel_nominal_kg_s: {value: 0.00082058, unit: kg/s, source: calibrated, note: "fuel flow of the nominal steady state (scenario fuel is in % of this)"}
 
 sensors:

@@ -16,7 +16,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .config import EngineConfig, load_config
-from .layout import P, Y, describe_status
+from .layout import P, X, Y, describe_status
 from .plant import Plant, inputs
 from .thermo.nasa7 import h as h_np
 
@@ -159,4 +159,15 @@ def steady_state(cfg: EngineConfig | None = None, *, speed_rpm: float | None = N
         raise SteadyError(f"steady state at {speed:.0f} rpm did not converge")
     pl.p[:, P.SPEED_HELD] = 0.0
     pl.p[:, P.THERMAL_SCALE] = 1.0
+    _hold_controllers(pl, y)
     return SteadyPoint(y.copy(), pl, pl._last_status)
+
+
+def _hold_controllers(pl: Plant, y: np.ndarray) -> None:
+    """Controller and sensor states consistent with the steady point (bumpless start)."""
+    pl.x[:, X.IRB_INT] = y[Y.P_EL]
+    pl.x[:, X.P_EL] = y[Y.P_EL]
+    pl.x[:, X.IRB_REF] = y[Y.OMEGA]
+    pl.x[:, X.FUEL_INT] = y[Y.M_F]
+    pl.x[:, X.M_F] = y[Y.M_F]
+    pl.x[:, X.TOT_MEAS] = y[Y.T5]

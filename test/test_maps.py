@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
+import importlib.util
 import sys
 from pathlib import Path
 from typing import Any, Callable
@@ -25,11 +27,35 @@ TURBINE = MAP_DIR / "turbine.yaml"
 # Illustrative MITIS MICRO-10 design values (PR ~3, 160 g/s; turbine corrected
 # flow 0.16 kg/s * sqrt(1223/288.15) / (2.9 bar/1.013 bar) ~ 0.115 kg/s).
 DESIGN = {"compressor": (3.0, 0.160, 0.78), "turbine": (2.85, 0.115, 0.82)}
-# Regular grids that contain every raw node (compressor speeds have 3 decimals,
-# beta = k/19; turbine speeds lie on a 0.075 grid, beta = k/59).
-ALIGNED = {"compressor": (786, 115), "turbine": (13, 119)}
+# Aligned grids (see aligned_intervals) have at least this many intervals per axis.
+ALIGNED_MIN_INTERVALS = 100
 NODE_TOL = 1e-9
 FINE_TOL = 0.01
+
+
+def _load_generator() -> Any:
+    """Import tools/make_maps.py (not a package) to read the source constants."""
+    spec = importlib.util.spec_from_file_location("make_maps", REPO_ROOT / "tools" / "make_maps.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+make_maps = _load_generator()
+
+
+def aligned_intervals(nodes: np.ndarray, min_intervals: int = ALIGNED_MIN_INTERVALS,
+                      max_base: int = 10000) -> int:
+    """Number of intervals of a regular grid over [nodes[0], nodes[-1]] holding every node.
+
+    The smallest such count (e.g. 894 for compressor speeds with 3 decimals on
+    [0.25, 1.144], 19 for beta = k/19), multiplied up to at least ``min_intervals``.
+    """
+    pos = (nodes - nodes[0]) / (nodes[-1] - nodes[0])
+    for base in range(1, max_base + 1):
+        if np.all(np.abs(pos * base - np.round(pos * base)) < 1e-6):
+            return base * -(-min_intervals // base)
+    raise AssertionError(f"no regular grid with <= {max_base} intervals holds {nodes}")
 
 
 @pytest.fixture(scope="module", params=["compressor", "turbine"])
@@ -53,10 +79,50 @@ def scaled(raw: RawMap, pm1: np.ndarray, flow: np.ndarray,
 def test_shipped_maps_load() -> None:
     comp, turb = load_map(COMPRESSOR), load_map(TURBINE)
     assert comp.kind == "compressor" and turb.kind == "turbine"
-    assert comp.pr_minus_one_norm.shape == (9, 20)
+    # IPC01's speed lines plus the low-speed similarity extension line
+    n_lines = len(make_maps.IPC01_SPEED) + 1
+    assert comp.pr_minus_one_norm.shape == (n_lines, make_maps.IPC01_N_BETA)
+    np.testing.assert_array_equal(comp.speed[1:], make_maps.IPC01_SPEED)
+    assert comp.speed[0] == make_maps.LOW_SPEED_EXTENSION == 0.25
+    assert "low_speed_extension" in comp.provenance
+    # the 0.25 line: monotonic beta line, below the 0.359 line at every beta
+    assert np.all(np.diff(comp.pr_minus_one_norm[0]) > 0.0)
+    assert np.all(np.diff(comp.flow_norm[0]) <= 0.0) and np.all(comp.flow_norm[0] > 0.0)
+    assert np.all(comp.pr_minus_one_norm[0] < comp.pr_minus_one_norm[1])
+    assert np.all(comp.flow_norm[0] < comp.flow_norm[1])
     assert turb.flow_norm.shape == (turb.speed.size, turb.beta.size)
     assert "Himscipy/EAGERS" in comp.provenance and "Dixon" in turb.provenance
     assert comp.design_speed == turb.design_speed == 1.0
+
+
+def test_compressor_sensible_at_start_speed() -> None:
+    """Hot start at 30 % speed lies inside the map (low-speed extension line 0.25)."""
+    tab = build_table(load_map(COMPRESSOR), *DESIGN["compressor"])
+    assert tab.speed_min <= 0.30
+    pr, wc, eta, status = lookup(tab, 0.30, tab.beta)
+    assert np.all(status == MAP_OK)
+    assert np.mean(pr > 1.0) > 0.7 and pr[-1] > 1.1  # compresses over most of the line
+    assert np.all(wc > 0.0) and np.all(np.diff(wc) <= 0.0)
+    eta_floor = make_maps.ETA_FLOOR_NORM * DESIGN["compressor"][2]
+    assert np.all(eta >= eta_floor - 1e-12)
+
+
+def test_build_table_rejects_pr_dip_across_speed() -> None:
+    """A low line ordered at the nodes but steeper at the choke end than the next line
+    (the first, kinked version of the 0.25 extension) makes the increment-form PCHIP
+    dip between the speed lines; build_table must refuse that table."""
+    raw = load_map(COMPRESSOR)
+    speed, _, flow, pr, _ = make_maps.ipc01_arrays()
+    _, pr, _ = make_maps.repair_monotonic(flow, pr)
+    k, g = raw.speed[0] / speed[0], (make_maps.AIR_GAMMA - 1.0) / make_maps.AIR_GAMMA
+    head = pr[0] ** g - 1.0
+    kinked = (1.0 + np.where(head > 0.0, head * k * k, head * (2.0 - k * k))) ** (1.0 / g)
+    pr_d_minus_one = (pr[0, -1] - 1.0) / raw.pr_minus_one_norm[1, -1]
+    pm1 = raw.pr_minus_one_norm.copy()
+    pm1[0] = (kinked - 1.0) / pr_d_minus_one
+    assert np.all(np.diff(pm1, axis=0) > 0.0) and np.all(np.diff(pm1[0]) > 0.0)  # nodes fine
+    with pytest.raises(MapError, match="increase with speed"):
+        build_table(dataclasses.replace(raw, pr_minus_one_norm=pm1), *DESIGN["compressor"])
 
 
 def test_design_point_normalises_to_one(raw: RawMap, table: MapTable) -> None:
@@ -72,6 +138,7 @@ def test_fine_table_monotonic_and_contiguous(table: MapTable) -> None:
     assert np.all(np.diff(table.pr, axis=1) > 0.0)
     dwc = np.diff(table.wc, axis=1)
     assert np.all(dwc <= 0.0) if table.kind == "compressor" else np.all(dwc >= 0.0)
+    assert np.all(table.wc > 0.0)
     if table.kind == "compressor":
         assert np.all(np.diff(table.pr, axis=0) > 0.0)
     for arr in (table.speed, table.beta, table.pr, table.wc, table.eta):
@@ -89,7 +156,10 @@ def test_resample_reproduces_raw_nodes(raw: RawMap) -> None:
 
 
 def test_lookup_reproduces_raw_nodes_on_aligned_grid(raw: RawMap) -> None:
-    tab = build_table(raw, *DESIGN[raw.kind], *ALIGNED[raw.kind])
+    n_speed, n_beta = (aligned_intervals(raw.speed) + 1, aligned_intervals(raw.beta) + 1)
+    tab = build_table(raw, *DESIGN[raw.kind], n_speed, n_beta)
+    for grid, nodes in ((tab.speed, raw.speed), (tab.beta, raw.beta)):  # every raw node on it
+        assert np.all(np.min(np.abs(grid[:, None] - nodes[None, :]), axis=0) < NODE_TOL)
     s, b = np.meshgrid(raw.speed, raw.beta, indexing="ij")
     *got, status = lookup(tab, s, b)
     ref = scaled(raw, raw.pr_minus_one_norm, raw.flow_norm, raw.eta_norm)

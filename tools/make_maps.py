@@ -50,6 +50,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+from scipy.interpolate import PchipInterpolator
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_OUT_DIR = REPO_ROOT / "config" / "maps"
@@ -302,30 +303,71 @@ LOW_SPEED_EXTENSION = 0.25   # normalised speed of the similarity-extrapolated l
 AIR_GAMMA = 1.4              # ratio of specific heats of the similarity scaling (cold air)
 
 
-def extend_low_speed(speed, flow, pr, eta):
+def _along_line(u: np.ndarray, y: np.ndarray, u_new: np.ndarray) -> np.ndarray:
+    """Evaluate a beta line y(u) at u_new: PCHIP on [0, 1], tangent continuation for u < 0.
+
+    The continuation uses the PCHIP end derivative at u = 0, so the line stays C1 where
+    it leaves the source data.
+    """
+    interp = PchipInterpolator(u, y)
+    slope0 = float(interp.derivative()(0.0))
+    return np.where(u_new < 0.0, y[0] + slope0 * u_new, interp(np.clip(u_new, 0.0, 1.0)))
+
+
+def extend_low_speed(speed: np.ndarray, beta: np.ndarray, flow: np.ndarray, pr: np.ndarray,
+                     eta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                               dict[str, float]]:
     """Add a speed line at ``LOW_SPEED_EXTENSION`` by similarity from the lowest IPC01 line.
 
-    Why: IPC01's lowest line is 0.359, the MICRO-10 hot start begins at 30 % speed.  Fan
-    laws at constant beta (same incidence, same velocity triangles): corrected flow scales
-    with N, isentropic head (PR^((g-1)/g) - 1) with N^2, and efficiency is kept.  This is
-    the standard first-order extrapolation of a compressor map towards low speed.
+    Why: IPC01's lowest line is 0.359, the MICRO-10 hot start begins at 30 % speed.
+
+    Physics (fan laws, point by point along the characteristic): at equal flow coefficient
+    phi = W/N the velocity triangles are similar, so the isentropic head coefficient
+    psi = (PR^((g-1)/g) - 1)/N^2 and the efficiency are the same.  The 0.25 characteristic
+    is therefore the 0.359 one mapped by W -> k W, head -> k^2 head (k = 0.25/0.359); this
+    includes the throttling part (PR < 1), whose loss also scales with the dynamic head.
+
+    Beta: beta is only an auxiliary coordinate along a line.  Keeping beta fixed under the
+    mapping would put the 0.25 choke end *above* the 0.359 one (head k^2 h > h for h < 0),
+    i.e. pressure ratio would fall with speed at fixed beta, which the map format forbids.
+    IPC01 itself resolves this by extending its low-speed lines further into throttling:
+    the choke-end flow coefficient rises as speed falls (W/N at beta 0: 303 at 0.528, 347 at
+    0.359, published units).  The 0.25 choke end is placed on that trend (linear in N,
+    ~376), reached by continuing the 0.359 characteristic along its choke-end tangent in
+    (phi, psi); the line from there to the mapped surge end is re-parametrised uniformly,
+    beta_0.25 = (u - u0)/(1 - u0), u = beta on the 0.359 line, u0 < 0 the continuation.
+    Efficiency of the continuation = the 0.359 choke-end value (far below the floor anyway).
+
+    Returns (speed, flow, pr, eta) with the new line prepended, plus a summary dict for
+    the provenance block.  Raises ValueError if the result would not be ordered in speed.
     """
-    k = LOW_SPEED_EXTENSION / speed[0]
+    n0, n_low = float(speed[0]), LOW_SPEED_EXTENSION
     g = (AIR_GAMMA - 1.0) / AIR_GAMMA
-    head = pr[0] ** g - 1.0
-    # where the source line throttles (PR < 1 at the choke end) the loss grows, not shrinks,
-    # as speed falls at fixed beta: keep the extension monotonic across speed there
-    head_low = np.where(head > 0.0, head * k * k, head * (2.0 - k * k))
+    phi = flow[0] / n0
+    psi = (pr[0] ** g - 1.0) / n0 ** 2
+    # Choke-end flow coefficient of the two lowest source lines, extrapolated linearly in N.
+    phi_c = flow[:2, 0] / speed[:2]
+    phi_c_low = phi_c[0] + (phi_c[1] - phi_c[0]) / (speed[1] - speed[0]) * (n_low - n0)
+    dphi0 = float(PchipInterpolator(beta, phi).derivative()(0.0))
+    u0 = min((phi_c_low - phi[0]) / dphi0, 0.0)
+    u_new = u0 + (1.0 - u0) * beta
+    flow_low = n_low * _along_line(beta, phi, u_new)
+    head_low = n_low ** 2 * _along_line(beta, psi, u_new)
     pr_low = (1.0 + head_low) ** (1.0 / g)
-    return (np.concatenate([[LOW_SPEED_EXTENSION], speed]), np.vstack([flow[0] * k, flow]),
-            np.vstack([pr_low, pr]), np.vstack([eta[0], eta]))
+    eta_low = np.where(u_new < 0.0, eta[0, 0], PchipInterpolator(beta, eta[0])(np.clip(u_new, 0, 1)))
+    if np.any(pr_low >= pr[0]) or np.any(np.diff(pr_low) <= 0.0) or np.any(np.diff(flow_low) > 0.0):
+        raise ValueError("low-speed extension is not ordered below the lowest source line")
+    info = {"phi_choke_low": float(phi_c_low * IPC01_FLOW_DIVISOR), "u0": float(u0),
+            "pr_margin_choke": float((pr[0, 0] - pr_low[0]) * IPC01_PR_MINUS_ONE_DIVISOR)}
+    return (np.concatenate([[n_low], speed]), np.vstack([flow_low, flow]),
+            np.vstack([pr_low, pr]), np.vstack([eta_low, eta]), info)
 
 
 def compressor_document(date: str) -> dict[str, Any]:
     """Build the compressor YAML document (normalised IPC01 map)."""
     speed, beta, flow, pr, eta = ipc01_arrays()
     flow, pr, repairs = repair_monotonic(flow, pr)
-    speed, flow, pr, eta = extend_low_speed(speed, flow, pr, eta)
+    speed, flow, pr, eta, ext = extend_low_speed(speed, beta, flow, pr, eta)
     i_d = int(np.flatnonzero(np.isclose(speed, DESIGN_SPEED))[0])
     j_d = choose_design_beta_index(eta[i_d])
     pr_d, flow_d, eta_d = pr[i_d, j_d], flow[i_d, j_d], eta[i_d, j_d]
@@ -359,10 +401,20 @@ def compressor_document(date: str) -> dict[str, Any]:
                             f"isentropic efficiency is not a valid map value); "
                             f"{n_clipped} of {eta.size} points clipped",
         "monotonic_repairs": repairs or ["none"],
-        "low_speed_extension": f"speed line {LOW_SPEED_EXTENSION} added by similarity from the 0.359 "
-                               "line: flow ~ N, (PR^((g-1)/g) - 1) ~ N^2 with g = 1.4, efficiency "
-                               "kept; where PR < 1 (throttling) the loss is increased instead "
-                               "(tools/make_maps.py extend_low_speed); not in the source",
+        "low_speed_extension": f"speed line {LOW_SPEED_EXTENSION} added by similarity (fan laws) "
+                               f"from the {IPC01_SPEED[0]} line, not in the source: at equal flow "
+                               "coefficient W/N, head coefficient (PR^((g-1)/g) - 1)/N^2 (g = "
+                               f"{AIR_GAMMA}, source PR scaling) and efficiency are kept, i.e. "
+                               "W ~ N, head ~ N^2, also in the throttling part (PR < 1). The choke "
+                               "end follows IPC01's own trend of choke-end W/N with speed (linear "
+                               f"in N: {ext['phi_choke_low']:.1f}, published flow units), reached by "
+                               f"continuing the {IPC01_SPEED[0]} characteristic along its choke-end "
+                               "tangent; beta is re-parametrised uniformly along the line "
+                               f"(source beta u = {ext['u0']:.4f} + {1 - ext['u0']:.4f} beta), so "
+                               "PR rises with speed at every beta (choke-end PR margin "
+                               f"{ext['pr_margin_choke']:.5f}, published units); efficiency of the "
+                               "continuation = the source choke-end value (floored) "
+                               "(tools/make_maps.py extend_low_speed)",
         "repair_rule": "flow: running minimum along beta; PR: at least previous + "
                        f"{IPC01_MIN_PR_STEP:g} (published units)",
     }
@@ -564,7 +616,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out-dir", type=Path, default=DEFAULT_OUT_DIR)
     args = parser.parse_args(argv)
     sys.path.insert(0, str(REPO_ROOT))
-    from mgt_twin.components.maps import load_map  # noqa: E402  (after path setup)
+    from mgt_twin.components.maps import build_table, load_map  # noqa: E402  (after path setup)
 
     date = generation_date()
     for name, doc in (("compressor.yaml", compressor_document(date)),
@@ -572,6 +624,9 @@ def main(argv: list[str] | None = None) -> int:
         path = args.out_dir / name
         write_map(path, doc)
         raw = load_map(path)  # raises MapError if the generated file is invalid
+        # the default fine table must keep monotonicity (incl. PR rising with speed) too;
+        # the checks do not depend on the engine's design values
+        build_table(raw, 2.0, 1.0, 0.999 / float(raw.eta_norm.max()))
         print(f"wrote {path} ({raw.kind}: {raw.speed.size} speed lines x "
               f"{raw.beta.size} beta, design beta {raw.design_beta:.6f})")
     return 0

@@ -272,6 +272,14 @@ def _pchip_across_speed(raw_speed: np.ndarray, lines: np.ndarray, speed: np.ndar
     weakly monotonic beta line stays strictly / weakly monotonic at every
     intermediate speed.  Interpolating the values themselves does not give
     that guarantee (IPC01's flat choke lines picked up 3e-5 wiggles).
+
+    Monotonicity *across* speed at fixed beta (compressor pressure ratio) is
+    guaranteed by the same argument when the beta = 0 column and every
+    increment column are non-decreasing in speed, i.e. a lower speed line is
+    below and flatter than the next one (fan laws; true for IPC01 and its
+    low-speed extension).  Increments moving in opposite directions across a
+    speed interval can make the re-summed value dip between the nodes;
+    ``_check_table`` rejects such a table.
     """
     if not monotone:
         return PchipInterpolator(raw_speed, lines, axis=0)(speed)
@@ -323,8 +331,14 @@ def _check_table(src: str, kind: str, pr: np.ndarray, wc: np.ndarray, eta: np.nd
     dwc = np.diff(wc, axis=1)
     if (kind == "compressor" and np.any(dwc > 0.0)) or (kind == "turbine" and np.any(dwc < 0.0)):
         _fail(src, "flow_norm", "resampled beta line lost flow monotonicity")
+    if kind == "compressor" and np.any(np.diff(pr, axis=0) <= 0.0):
+        i, j = np.argwhere(np.diff(pr, axis=0) <= 0.0)[0]
+        _fail(src, "pr_minus_one_norm", "resampled compressor pressure ratio must increase with "
+              f"speed at fixed beta (fine rows {i}-{i + 1}, column {j})")
     if np.any(pr <= 0.0):
         _fail(src, "pr_minus_one_norm", "scaled pressure ratio must stay positive")
+    if np.any(wc <= 0.0):
+        _fail(src, "flow_norm", "resampled corrected flow must stay positive")
     if np.any(eta <= 0.0) or np.any(eta > 1.0):
         _fail(src, "eta_norm", "scaled efficiency must be in (0, 1]; lower eta_design")
 
