@@ -105,6 +105,9 @@ sensors:
   sigma_per_accuracy: {value: 0.5, unit: "-", source: assumed, note: "accuracy class read as a 2-sigma bound"}
   sample_rate_hz: {value: 10.0, unit: Hz, source: paper, note: "bench logging rate"}
   temperature_accuracy: {value: 0.0075, unit: "-", source: paper, note: "Table 2, class 2 type K, inlet/outlet of components"}
+  temperature_accuracy_abs_k: {value: 2.5, unit: K, source: paper, note: "class 2 type K: +-2.5 degC or 0.75 %, the larger"}
+  tot_accuracy_abs_k: {value: 1.5, unit: K, source: paper, note: "class 1 type K: +-1.5 degC or 0.4 %, the larger"}
+  power_accuracy: {value: 0.01, unit: "-", source: assumed, note: "IRB electrical power measurement (not in Table 2)"}
   tot_accuracy: {value: 0.004, unit: "-", source: paper, note: "Table 2, class 1 type K, turbine outlet"}
   pressure_accuracy: {value: 0.002, unit: "-", source: paper, note: "Table 2, 0.2 % (of full scale)"}
   speed_accuracy: {value: 0.005, unit: "-", source: paper, note: "Table 2, controller"}

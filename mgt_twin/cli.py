@@ -1,0 +1,166 @@
+"""``mgt-twin``: the command line of the MICRO-10 digital twin.
+
+Every user mistake (bad file, key, option, data) ends in one line ``error: ...`` and
+exit code 2 -- never a traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Callable
+
+from .errors import UserError
+
+
+def _cfg(args):
+    from .config import load_config
+    return load_config(args.config)
+
+
+def cmd_steady(args) -> int:
+    from .steady import steady_state
+    cfg = _cfg(args)
+    pt = steady_state(cfg, speed_rpm=args.speed_rpm, tot_ref_k=None if args.tot_c is None else args.tot_c + 273.15)
+    summary = pt.summary()
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        for k, v in summary.items():
+            if k != "stations":
+                print(f"{k:32s} {v}")
+    return 0
+
+
+def cmd_sensitivity(args) -> int:
+    from .sensitivity import PAPER_POINTS, sensitivity
+    res = sensitivity(_cfg(args))
+    if args.json:
+        print(json.dumps(res, indent=2))
+    else:
+        print(f"{'component':12s} {'drop %':>7s} {'twin pp':>8s} {'paper pp':>9s}")
+        for comp, vals in res.items():
+            for k, v in vals.items():
+                print(f"{comp:12s} {k:>7s} {v:8.2f} {PAPER_POINTS[comp][k]:9.2f}")
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    from .layout import describe_status
+    from .simulate import plot, run_scenario, write_csv
+    from .scenario import load_scenario
+    cfg = _cfg(args)
+    sc = load_scenario(args.scenario)
+    res = run_scenario(sc, cfg)
+    out = Path(args.out)
+    if out.suffix.lower() != ".csv":
+        raise UserError("--out", "path", "a .csv file name", str(out))
+    write_csv(res, out)
+    if args.plot:
+        if not args.plot.lower().endswith(".png"):
+            raise UserError("--plot", "path", "a .png file name", args.plot)
+        plot(res, Path(args.plot), f"{sc.name}: {sc.description}")
+    events = describe_status(int(res.status[0]))
+    print(json.dumps({"scenario": sc.name, "samples": int(res.y.shape[1]), "out": str(out),
+                      "plot": args.plot, "events": events}))
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from .bench import bench
+    res = bench(_cfg(args))
+    print(json.dumps(res, indent=2) if args.json else res)
+    return 0
+
+
+def cmd_calibrate(args) -> int:
+    from .calibrate import calibrate, write
+    cfg = _cfg(args)
+    values = calibrate(cfg)
+    if args.write:
+        write(cfg.path, values)
+    print(json.dumps(values, indent=2))
+    return 0
+
+
+def cmd_demo(args) -> int:
+    """The main job on the shipped data: steady point, sensitivity, both scenarios."""
+    from .sensitivity import sensitivity
+    from .simulate import plot, run_scenario, write_csv
+    from .steady import steady_state
+    cfg = _cfg(args)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    steady = steady_state(cfg).summary()
+    (out / "steady.json").write_text(json.dumps(steady, indent=2))
+    print(f"steady: P_el {steady['power_el_kw']:.2f} kW, eta_el {100 * steady['eta_el']:.2f} %, "
+          f"TIT {steady['tit_c']:.0f} C, TOT {steady['tot_c']:.0f} C -> {out / 'steady.json'}")
+    sens = sensitivity(cfg)
+    (out / "sensitivity.json").write_text(json.dumps(sens, indent=2))
+    print(f"sensitivity -> {out / 'sensitivity.json'}: {sens}")
+    for name in ("hot_start", "speed_steps"):
+        res = run_scenario(name, cfg)
+        write_csv(res, out / f"{name}.csv")
+        plot(res, out / f"{name}.png", name)
+        print(f"{name}: {res.y.shape[1]} samples -> {out / (name + '.csv')}, {out / (name + '.png')}")
+    for hook in _DEMO_HOOKS:
+        hook(cfg, out)
+    return 0
+
+
+# later stages (bench data, comparison, diagnosis) register extra demo steps here
+_DEMO_HOOKS: list[Callable] = []
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="mgt-twin", description="MITIS MICRO-10 digital twin")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    def add(name: str, fn, help_: str) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=help_)
+        p.add_argument("--config", default=None, help="engine config YAML (default config/micro10.yaml)")
+        p.set_defaults(fn=fn)
+        return p
+
+    p = add("steady", cmd_steady, "steady operating point (Table 1)")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--speed-rpm", type=float, default=None)
+    p.add_argument("--tot-c", type=float, default=None, help="TOT reference in degC (default: design)")
+    p = add("sensitivity", cmd_sensitivity, "eta_el sensitivity to isentropic efficiencies")
+    p.add_argument("--json", action="store_true")
+    p = add("simulate", cmd_simulate, "run a scenario")
+    p.add_argument("--scenario", required=True, help="hot_start, speed_steps or a scenario YAML")
+    p.add_argument("--out", required=True, help="CSV output file")
+    p.add_argument("--plot", default=None, help="PNG plot file")
+    p = add("bench", cmd_bench, "benchmarks")
+    p.add_argument("--json", action="store_true")
+    p = add("calibrate", cmd_calibrate, "fit calibrated parameters to Table 1")
+    p.add_argument("--write", action="store_true", help="write the values back into the config")
+    p = add("demo", cmd_demo, "the main job on the shipped data")
+    p.add_argument("--out", default="out/demo")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    try:
+        return int(args.fn(args) or 0)
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except ValueError as exc:  # map and data validation errors carry file/key context
+        from .components.maps import MapError
+        if isinstance(exc, MapError):
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        raise
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:  # output piped into head & co.
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
