@@ -85,17 +85,18 @@ shaft:
 
 irb:
   rate_hz: {value: 100.0, unit: Hz, source: paper, note: "low-frequency speed loop of the IRB"}
-  kp_w_per_rad_s: {value: 12.0, unit: W/(rad/s), source: assumed, note: "speed-loop proportional gain, tuned for a well-damped 10 % step"}
-  ki_w_per_rad: {value: 24.0, unit: W/rad, source: assumed, note: "speed-loop integral gain"}
+  kp_w_per_rad_s: {value: 60.0, unit: W/(rad/s), source: calibrated, note: "speed-loop proportional gain, ensemble grid search on speed_steps; kp dt/(I omega) < 1 down to 30 % speed"}
+  ki_w_per_rad: {value: 200.0, unit: W/rad, source: calibrated, note: "speed-loop integral gain, same grid search (overshoot 1 % of a 10 % step)"}
   ramp_rpm_per_s: {value: 5000.0, unit: rpm/s, source: assumed, note: "speed reference slew limit inside the IRB"}
   p_generate_max_w: {value: 20000.0, unit: W, source: assumed, note: "generating limit of the rectifier (2x nominal, short-term)"}
+  inertia_estimate_kg_m2: {value: 2.0e-4, unit: kg m^2, source: assumed, note: "IRB's rotor inertia estimate for the acceleration feed-forward (= shaft.inertia_kg_m2)"}
   p_motor_max_w: {value: 6000.0, unit: W, source: assumed, note: "motoring limit of the inverter (start-up)"}
 
 fuel_controller:
   rate_hz: {value: 10.0, unit: Hz, source: assumed, note: "runs on the 10 Hz TOT thermocouple samples"}
   kp_kg_s_per_k: {value: 4.5e-5, unit: kg/s/K, source: calibrated, note: "TOT PI proportional gain, tuned on speed_steps by an ensemble grid search (docs)"}
   ki_kg_s2_per_k: {value: 1.0e-6, unit: kg/s^2/K, source: calibrated, note: "TOT PI integral gain, same grid search"}
-  mf_min_kg_s: {value: 1.0e-4, unit: kg/s, source: assumed, note: "lean blow-out guard"}
+  mf_min_kg_s: {value: 2.0e-5, unit: kg/s, source: assumed, note: "lean blow-out guard (~2.5 % of nominal, idle)"}
   mf_max_kg_s: {value: 1.2e-3, unit: kg/s, source: assumed, note: "fuel valve limit (~150 % of nominal)"}
   tot_ref_design_k: {value: 848.753, unit: K, source: calibrated, note: "TOT reference at the nominal point"}
   fuel_nominal_kg_s: {value: 0.00082058, unit: kg/s, source: calibrated, note: "fuel flow of the nominal steady state (scenario fuel is in % of this)"}

@@ -47,7 +47,7 @@ SCHEMA: dict[str, str] = {
     "shaft.eta_generator": "frac", "shaft.eta_power_electronics": "frac",
     "irb.rate_hz": "pos", "irb.kp_w_per_rad_s": "nonneg", "irb.ki_w_per_rad": "nonneg",
     "irb.ramp_rpm_per_s": "pos", "irb.p_generate_max_w": "pos",
-    "irb.p_motor_max_w": "nonneg",
+    "irb.p_motor_max_w": "nonneg", "irb.inertia_estimate_kg_m2": "nonneg",
     "fuel_controller.rate_hz": "pos", "fuel_controller.kp_kg_s_per_k": "nonneg",
     "fuel_controller.ki_kg_s2_per_k": "nonneg", "fuel_controller.mf_min_kg_s": "nonneg",
     "fuel_controller.mf_max_kg_s": "pos", "fuel_controller.tot_ref_design_k": "pos",

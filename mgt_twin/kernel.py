@@ -230,7 +230,7 @@ def control_tick(x, p, u_row, tot_true: float, sample: bool):
             status |= S.FUEL_LIMIT
     p_el, x[X.IRB_INT], x[X.IRB_REF], lim = irb_ctl.update(
         x[X.IRB_INT], x[X.IRB_REF], x[X.OMEGA], u_row[U.N_REF_RPM], p[P.IRB_KP], p[P.IRB_KI],
-        p[P.IRB_RAMP], p[P.IRB_PMAX], p[P.IRB_PMOTOR], p[P.DT])
+        p[P.IRB_RAMP], p[P.IRB_PMAX], p[P.IRB_PMOTOR], p[P.DT], p[P.IRB_JFF])
     x[X.P_EL] = p_el
     if lim:
         status |= S.IRB_LIMIT

@@ -62,9 +62,10 @@ class P(IntEnum):
     FX_G_REC_LOSS = 60   # W/K, recuperator wall heat loss to ambient
     FX_DP_SCALE = 61     # multiplier on all pressure losses
     SPEED_HELD = 62      # 1 holds the shaft speed; P_el then closes Eq. (20) (steady solves)
+    IRB_JFF = 63         # IRB's rotor-inertia estimate for its acceleration feed-forward, kg m^2
 
 
-NP = 63
+NP = 64
 
 
 class U(IntEnum):

@@ -75,7 +75,7 @@ def parameter_row(cfg: EngineConfig, gas: GasModel) -> np.ndarray:
         P.ETA_PE: cfg["shaft.eta_power_electronics"],
         P.IRB_KP: cfg["irb.kp_w_per_rad_s"], P.IRB_KI: cfg["irb.ki_w_per_rad"],
         P.IRB_RAMP: cfg["irb.ramp_rpm_per_s"] * RPM, P.IRB_PMAX: cfg["irb.p_generate_max_w"],
-        P.IRB_PMOTOR: cfg["irb.p_motor_max_w"],
+        P.IRB_PMOTOR: cfg["irb.p_motor_max_w"], P.IRB_JFF: cfg["irb.inertia_estimate_kg_m2"],
         P.FUEL_KP: cfg["fuel_controller.kp_kg_s_per_k"], P.FUEL_KI: cfg["fuel_controller.ki_kg_s2_per_k"],
         P.FUEL_MIN: cfg["fuel_controller.mf_min_kg_s"], P.FUEL_MAX: cfg["fuel_controller.mf_max_kg_s"],
         P.TC_TAU: cfg["sensors.thermocouple_tau_s"], P.SAMPLE_DT: 1.0 / cfg["sensors.sample_rate_hz"],

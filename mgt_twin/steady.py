@@ -23,7 +23,7 @@ from .thermo.nasa7 import h as h_np
 STEADY_THERMAL_SCALE = 0.02   # heat capacities x 0.02: thermal time constants below ~1 s
 SETTLE_S = 60.0               # simulated seconds per settling run (>> 20 time constants)
 DERIVATIVE_TOL_K_S = 1e-6     # converged when every temperature moves less than this (K/s)
-TOT_TOL_K = 1e-4              # Brent tolerance on the fuel flow for the TOT target
+TOT_RUNAWAY_K = 2000.0        # a trial whose TOT passes this is treated as far too much fuel
 
 STATIONS = ("compressor_inlet", "compressor_outlet", "recuperator_cold_outlet", "turbine_inlet",
             "turbine_outlet", "recuperator_hot_outlet")
@@ -112,6 +112,31 @@ def _settle(plant: Plant, speed_rpm: float, m_f: float, t_in: float, p_in: float
     return res.y[0, -1]
 
 
+def _bracket_and_solve(f, lo: float, hi: float, guess: float) -> float | None:
+    """Brent's method on f(m_f) = TOT - TOT_ref after bracketing outward from ``guess``.
+
+    Bracketing from a physical guess (fuel ~ speed^2) avoids trials at absurd fuel flows,
+    where the recuperated cycle runs away thermally and the settle cannot converge.
+    """
+    a = min(max(guess, lo), hi)
+    fa = f(a)
+    b = a
+    fb = fa
+    factor = 1.25
+    for _ in range(40):
+        b = min(b * factor, hi) if fa < 0 else max(b / factor, lo)
+        fb = f(b)
+        if fa * fb <= 0.0:
+            break
+        a, fa = b, fb
+        if b in (lo, hi):
+            return None
+    else:
+        return None
+    lo_, hi_ = (a, b) if a < b else (b, a)
+    return brentq(f, lo_, hi_, xtol=1e-11, rtol=1e-10)
+
+
 def _converged(y: np.ndarray) -> bool:
     return max(abs(y[Y.DT2]), abs(y[Y.DT4]), abs(y[Y.DT5]), abs(y[Y.DTW])) / STEADY_THERMAL_SCALE < DERIVATIVE_TOL_K_S
 
@@ -139,19 +164,26 @@ def steady_state(cfg: EngineConfig | None = None, *, speed_rpm: float | None = N
         _settle(pl, speed, m_nom if m_f is None else m_f, t_in, p_in, p_amb, seconds=2 * SETTLE_S)
     if m_f is None:
         target = cfg["fuel_controller.tot_ref_design_k"] if tot_ref_k is None else tot_ref_k
+        x_start = pl.x.copy()
 
         def tot_error(mf: float) -> float:
-            return _settle(pl, speed, mf, t_in, p_in, p_amb)[Y.T5] - target
+            # every trial starts from the same state, so a run-away trial cannot spoil the next
+            pl.x[:] = x_start
+            y = _settle(pl, speed, mf, t_in, p_in, p_amb)
+            for _ in range(10):
+                if _converged(y) or not y[Y.T5] < TOT_RUNAWAY_K:
+                    break
+                y = _settle(pl, speed, mf, t_in, p_in, p_amb)
+            tot = y[Y.T5]
+            return tot - target if np.isfinite(tot) and tot < TOT_RUNAWAY_K else TOT_RUNAWAY_K
 
         lo, hi = cfg["fuel_controller.mf_min_kg_s"], cfg["fuel_controller.mf_max_kg_s"]
-        try:
-            m_f = brentq(tot_error, lo, hi, xtol=1e-10, rtol=1e-10) if tot_error(lo) < 0 < tot_error(hi) else None
-        except ValueError:
-            m_f = None
+        m_f = _bracket_and_solve(tot_error, lo, hi, m_nom * (speed / cfg["design.speed_rpm"]) ** 2)
         if m_f is None:
             raise SteadyError(f"no fuel flow in [{lo}, {hi}] kg/s gives TOT = {target:.1f} K at {speed:.0f} rpm")
+        pl.x[:] = x_start
     y = _settle(pl, speed, m_f, t_in, p_in, p_amb)
-    for _ in range(10):
+    for _ in range(30):
         if _converged(y):
             break
         y = _settle(pl, speed, m_f, t_in, p_in, p_amb)

@@ -1,0 +1,63 @@
+"""Sensor node: :class:`mgt_twin.sensors.SensorEmulator` (bench instruments, Table 2).
+
+Subscribes  truth/<name> of every contract signal (the 100 Hz truth/shaft_speed is
+            sampled at the 10 Hz sample instants, recognised by its stamp).
+Publishes   measured/<name> in the contract type and unit, same stamp as the truth sample;
+            Temperature / FluidPressure carry variance = sigma^2 of the emulated instrument
+            (0 with noise_enabled false).  Thermocouples get the first-order lag.
+"""
+from __future__ import annotations
+
+from rclpy.node import Node
+
+from ..contract import load_contract
+from ..sensors import SensorEmulator
+from .common import Param, declare, decode, encode, engine_config, loop_qos, msg_class, run_node, step_of
+
+NODE_NAME = "sensors"
+PARAMS = (
+    Param("engine_config", "", "engine config YAML (empty: the installed config/micro10.yaml)"),
+    Param("noise_enabled", True, "add Gaussian instrument noise (Table 2 accuracies)"),
+    Param("seed", 0, "seed of the per-signal noise streams", 0, 2**31 - 1),
+)
+IGNORED_SHARED = ("scenario", "initial_speed_frac", "lockstep")
+
+
+class SensorNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self.prm = declare(self, PARAMS)
+        self.cfg = engine_config(self.prm["engine_config"])
+        c = self.contract = load_contract()
+        self.emu = SensorEmulator(self.cfg, seed=self.prm["seed"], noise=self.prm["noise_enabled"], contract=c)
+        self.dt = self.cfg["simulation.dt_s"]
+        self.sps = int(round(1.0 / (self.cfg["sensors.sample_rate_hz"] * self.dt)))
+        self.last = {}
+        self.count = 0
+        qos = loop_qos()
+        self.pubs = {}
+        for name, sig in c.signals.items():
+            cls = msg_class(sig.msg_type)
+            self.pubs[name] = self.create_publisher(cls, sig.topic, qos)
+            self.create_subscription(cls, c.truth_topic(name), lambda m, name=name: self._on_truth(name, m), qos)
+
+    def _on_truth(self, name, msg):
+        sig = self.contract.signals[name]
+        v, stamp = decode(msg, sig.field)
+        k = step_of(stamp, self.dt)
+        if k is not None:
+            if k % self.sps or k <= self.last.get(name, -1):
+                return                       # between sample instants (100 Hz topic) or a duplicate
+            self.last[name] = k
+        meas = self.emu.measure(name, sig.to_si(float(v)))
+        var = float(self.emu.sigma(name, meas)) ** 2 if self.emu.noise else 0.0
+        self.pubs[name].publish(encode(sig.msg_type, sig.field, sig.from_si(meas), stamp, variance=var))
+        self.count += 1
+
+
+def main(argv=None) -> int:
+    return run_node(SensorNode, NODE_NAME, PARAMS, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

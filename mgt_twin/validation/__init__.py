@@ -1,0 +1,6 @@
+"""Validation of the twin against bench recordings (paper Sec. 4, Fig. 7 / Fig. 8)."""
+from __future__ import annotations
+
+from .compare import compare, cli_compare
+
+__all__ = ["compare", "cli_compare"]

@@ -1,0 +1,246 @@
+"""Drive the twin with a bench bag's inputs and score it against the bag's measurements.
+
+Like the paper's validation: the twin gets N_ref through its IRB, the *measured* fuel
+flow in open loop, and the measured compressor inlet temperature and pressure as
+boundary conditions (discharge pressure: ``ambient.p_pa`` of the config, the bench does
+not log it).  Boundary/fuel channels are averaged with a centred moving window before
+they drive the twin (``smooth_s``: 1 s for fuel, 5 s for inlet T/p) -- instrument noise
+is not physics, and unaveraged inlet-temperature noise alone would move the compressor
+operating point by more than the 0.2 % pressure band.  Masked input samples are
+interpolated linearly; the outputs during such samples are masked too.
+
+Initial state: a hot start as in :func:`mgt_twin.scenario.initialise` at the bag's
+first samples -- speed and fuel = mean of the first 1 s of measured shaft speed and fuel
+flow; recuperator wall temperature estimated from the first measured recuperator
+temperatures: start at the mean of the cold- and hot-outlet readings over the first
+0.5 s (with the wall held, the paper-form recuperator delivers both outlets at the
+wall temperature in a settled hot start), then two secant steps on T_wall so that the
+twin's settled mean of the two outlet temperatures equals the measured one (this also
+covers bags that start at a full steady state, where the wall sits between the two).
+
+Scores per contract output signal (role ``output``), on the wire unit (degC for
+temperatures, as the Table 2 classes are stated), on the twin output seen through the
+same thermocouple lag as the instrument (no noise):
+
+* ``mean_rel_error_pct`` / ``max_rel_error_pct``: paper Eq. 22, 100 |y_twin - y_meas| / |y_meas|;
+* ``bias``: mean(y_twin - y_meas) in the wire unit, ``bias_pct`` relative;
+* ``nrmse``: RMS error / (max - min) of the measurement;
+* ``uncertainty_pct``: mean over the samples of the Table 2 accuracy of the reading, in %;
+* ``within_uncertainty``: mean_rel_error_pct <= uncertainty_pct;
+* ``failing_windows``: [t_start, t_end] where |error| exceeds the sample's accuracy
+  continuously for >= ``FAIL_WINDOW_S`` (2 s);
+* ``samples_used`` / ``samples_masked``.
+
+Readings near zero (electrical power while the IRB motors the shaft at light-off) make
+Eq. 22 meaningless; the denominator is floored at ``REL_FLOOR`` (2 %) of the signal's
+largest reading, and the band uses the same denominator.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..bagio import BenchRecord, read_bag
+from ..config import EngineConfig, load_config
+from ..contract import load_contract
+from ..layout import NU, U, Y
+from ..plant import RPM, Plant
+from ..scenario import Scenario, initialise
+from ..sensors import SensorEmulator
+
+FAIL_WINDOW_S = 2.0
+REL_FLOOR = 0.02
+SMOOTH_S = {"fuel_mass_flow": 1.0, "compressor_inlet_temperature": 5.0, "compressor_inlet_pressure": 5.0}
+INIT_MEAN_S = 1.0
+WALL_MEAN_S = 0.5
+
+
+def _fill(x: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    """Linear interpolation over masked samples (held at the ends)."""
+    i = np.arange(len(x))
+    if ok.all():
+        return x.copy()
+    return np.interp(i, i[ok], x[ok])
+
+
+def _smooth(x: np.ndarray, n: int) -> np.ndarray:
+    """Centred moving average over n samples, window shrinking at the record ends."""
+    if n <= 1:
+        return x.copy()
+    k = np.ones(n)
+    num = np.convolve(x, k, mode="same")
+    den = np.convolve(np.ones_like(x), k, mode="same")
+    return num / den
+
+
+def twin_inputs(rec: BenchRecord, cfg: EngineConfig, smooth_s: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Input table (n, NU) for the twin from the bag, and a mask of samples with valid inputs."""
+    sm = dict(SMOOTH_S, **(smooth_s or {}))
+    fs = cfg["sensors.sample_rate_hz"]
+    u = np.zeros((rec.n, NU))
+    ok_all = np.ones(rec.n, bool)
+    for name, col in (("fuel_mass_flow", U.M_F_OPEN), ("compressor_inlet_temperature", U.T_IN),
+                      ("compressor_inlet_pressure", U.P_IN)):
+        ok = rec.mask[name]
+        ok_all &= ok
+        u[:, col] = _smooth(_fill(rec.signals[name], ok), int(round(sm[name] * fs)))
+    u[:, U.N_REF_RPM] = rec.commands["n_ref_rpm"]
+    u[:, U.TOT_REF] = rec.commands["tot_ref_k"]
+    u[:, U.FUEL_MODE] = 0.0                      # the paper's validation: measured fuel, open loop
+    u[:, U.P_AMB] = cfg["ambient.p_pa"]
+    return u, ok_all
+
+
+def _head_mean(rec: BenchRecord, name: str, seconds: float) -> float:
+    n = max(1, int(round(seconds * (1.0 / (rec.time[1] - rec.time[0]) if rec.n > 1 else 1.0))))
+    x = rec.signals[name][:n]
+    x = x[np.isfinite(x)]
+    if not len(x):
+        x = rec.signals[name][np.isfinite(rec.signals[name])][:n]
+    return float(np.mean(x))
+
+
+def initial_plant(rec: BenchRecord, cfg: EngineConfig, u: np.ndarray, effects=()) -> tuple[Plant, dict]:
+    """A twin put at the bag's first samples (see the module docstring); returns (plant, info)."""
+    speed_rpm = _head_mean(rec, "shaft_speed", INIT_MEAN_S) / RPM
+    m_f = _head_mean(rec, "fuel_mass_flow", INIT_MEAN_S)
+    target = 0.5 * (_head_mean(rec, "recuperator_cold_outlet_temperature", WALL_MEAN_S)
+                    + _head_mean(rec, "recuperator_hot_outlet_temperature", WALL_MEAN_S))
+    u0 = u[0].copy()
+    u0[U.M_F_OPEN] = m_f
+
+    def settled(t_wall: float) -> tuple[Plant, float]:
+        sc = Scenario("bag", "initial state from the bag", float(rec.time[-1]), False,
+                      {"kind": "hot", "speed_frac": speed_rpm / cfg["design.speed_rpm"],
+                       "fuel_frac": m_f / cfg["fuel_controller.fuel_nominal_kg_s"],
+                       "recuperator_wall_k": float(t_wall)}, {}, rec.source)
+        pl = Plant(cfg, n=1, effects=list(effects))
+        initialise(pl, sc, u0)
+        probe = Plant.__new__(Plant)
+        probe.__dict__.update(pl.__dict__)
+        probe.x = pl.x.copy()
+        y = probe.simulate(u0[None, :]).y[0, 0]
+        return pl, 0.5 * (y[Y.T3] + y[Y.T6])
+
+    tw0 = target
+    pl, f0 = settled(tw0)
+    info = {"speed_rpm": speed_rpm, "fuel_kg_s": m_f, "recuperator_wall_first_guess_k": tw0}
+    tw1 = tw0 + (target - f0)
+    for _ in range(2):
+        if abs(target - f0) < 0.05:
+            break
+        pl1, f1 = settled(tw1)
+        slope = (f1 - f0) / (tw1 - tw0) if tw1 != tw0 else 1.0
+        tw0, f0, pl = tw1, f1, pl1
+        tw1 = tw0 + (target - f0) / (slope if abs(slope) > 1e-3 else 1.0)
+    info["recuperator_wall_k"] = tw0
+    info["recuperator_mean_mismatch_k"] = target - f0
+    return pl, info
+
+
+def _windows(fail: np.ndarray, t: np.ndarray, min_s: float) -> list[list[float]]:
+    out = []
+    if not fail.any():
+        return out
+    dt = t[1] - t[0]
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], fail.astype(np.int8), [0]])))
+    for a, b in zip(edges[::2], edges[1::2]):
+        if (b - a) * dt >= min_s - 1e-9:
+            out.append([round(float(t[a]), 3), round(float(t[b - 1]), 3)])
+    return out
+
+
+def compare(bag_path: str | Path, cfg: EngineConfig | None = None, effects=(), *, allow_nan: bool = False,
+            smooth_s: dict | None = None, return_series: bool = False) -> dict:
+    """Score the twin (with ``effects``) against a bench bag; JSON-ready dict."""
+    cfg = cfg if cfg is not None else load_config()
+    con = load_contract()
+    rec = read_bag(bag_path, cfg, allow_nan=allow_nan)
+    u, in_ok = twin_inputs(rec, cfg, smooth_s)
+    plant, info = initial_plant(rec, cfg, u, effects)
+    res = plant.simulate(u)
+    y = res.y[0]
+    lag = SensorEmulator(cfg, noise=False)
+    t = rec.time
+    signals: dict[str, dict] = {}
+    series: dict[str, dict] = {}
+    for name, sig in con.signals.items():
+        if sig.role != "output":
+            continue
+        meas_si = rec.signals[name]
+        twin_si = lag.lag_batch(name, y[:, sig.column])
+        ok = rec.mask[name] & in_ok & np.isfinite(meas_si)
+        mw = sig.from_si(meas_si)
+        tw = sig.from_si(twin_si)
+        used = int(ok.sum())
+        entry: dict = {"unit": sig.unit, "samples_used": used, "samples_masked": int(rec.n - used)}
+        if used == 0:
+            entry.update({"mean_rel_error_pct": None, "max_rel_error_pct": None, "bias": None, "bias_pct": None,
+                          "nrmse": None, "uncertainty_pct": None, "within_uncertainty": False,
+                          "failing_windows": []})
+            signals[name] = entry
+            continue
+        floor = REL_FLOOR * np.nanmax(np.abs(mw[ok]))
+        den = np.maximum(np.abs(mw), floor)
+        den = np.where(ok, den, 1.0)
+        diff = np.where(ok, tw - mw, 0.0)
+        err = 100.0 * diff / den
+        band = 100.0 * np.where(ok, sig.accuracy(cfg, np.where(ok, meas_si, twin_si)), 0.0) / den
+        rng = float(np.ptp(mw[ok])) or float(np.abs(mw[ok]).mean()) or 1.0
+        fail = ok & (np.abs(err) > band)
+        mean_err = float(np.abs(err[ok]).mean())
+        unc = float(band[ok].mean())
+        entry.update({
+            "mean_rel_error_pct": mean_err,
+            "max_rel_error_pct": float(np.abs(err[ok]).max()),
+            "bias": float(diff[ok].mean()),
+            "bias_pct": float(err[ok].mean()),
+            "nrmse": float(np.sqrt(np.mean(diff[ok] ** 2)) / rng),
+            "uncertainty_pct": unc,
+            "within_uncertainty": bool(mean_err <= unc),
+            "failing_windows": _windows(fail, t, FAIL_WINDOW_S),
+        })
+        signals[name] = entry
+        if return_series:
+            series[name] = {"meas": mw, "twin": tw, "err_pct": err, "band_pct": band, "ok": ok}
+    scored = [v for v in signals.values() if v["mean_rel_error_pct"] is not None]
+    worst = max(signals, key=lambda k: (signals[k]["mean_rel_error_pct"] or 0) / max(signals[k]["uncertainty_pct"] or 1e-9, 1e-9))
+    overall = {
+        "bag": str(bag_path),
+        "samples": int(rec.n),
+        "duration_s": float(t[-1]) if rec.n else 0.0,
+        "signals_scored": len(scored),
+        "signals_within_uncertainty": int(sum(v["within_uncertainty"] for v in scored)),
+        "all_within_uncertainty": bool(all(v["within_uncertainty"] for v in scored)),
+        "mean_rel_error_pct": float(np.mean([v["mean_rel_error_pct"] for v in scored])) if scored else None,
+        "worst_signal": worst,
+        "failing_windows": int(sum(len(v["failing_windows"]) for v in signals.values())),
+        "samples_masked": int((~in_ok).sum()),
+        "gaps": rec.gaps,
+        "effects": [e.spec() if hasattr(e, "spec") else repr(e) for e in effects],
+        "initial_state": info,
+        "bag_metadata": rec.metadata,
+        "twin_status_bits": int(res.status[0]),
+    }
+    out = {"signals": signals, "overall": overall}
+    if return_series:
+        out["_series"] = {"time": t, **series}
+    return out
+
+
+def cli_compare(args) -> int:
+    """``mgt-twin compare BAG [--effect E ...] [--out result.json] [--allow-nan]``."""
+    from ..effects import parse_effects
+    from ..simulate import _atomic
+    cfg = load_config(args.config)
+    res = compare(args.bag, cfg, parse_effects(args.effect), allow_nan=args.allow_nan)
+    text = json.dumps(res, indent=2)
+    if args.out:
+        out = Path(args.out)
+        tmp = _atomic(out)
+        tmp.write_text(text)
+        tmp.replace(out)
+    print(text if not args.out else json.dumps(res["overall"], indent=2))
+    return 0
