@@ -213,6 +213,8 @@ def _custom_data(path: Path) -> dict:
 
 def _stream(file: Path):
     """Yield (topic, schema_name, stamp_ns, decoded message) in file order; detect truncation."""
+    import struct
+
     from mcap.exceptions import McapError
     from mcap.records import Channel, DataEnd, Footer, Message, Schema
     from mcap.stream_reader import StreamReader
@@ -232,7 +234,7 @@ def _stream(file: Path):
                     yield topic, sname, rec.log_time, rec.data
                 elif isinstance(rec, (DataEnd, Footer)):
                     complete = True
-    except (McapError, EOFError, ValueError, KeyError, OSError) as exc:
+    except (McapError, EOFError, ValueError, KeyError, OSError, struct.error) as exc:
         raise UserError(file, "(mcap)", "a complete MCAP file; it is truncated or corrupt "
                         f"({type(exc).__name__}) -- re-record it or try `mcap recover`") from None
     if not complete:
@@ -321,7 +323,7 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
             edges = np.flatnonzero(np.diff(np.concatenate([[0], miss.astype(np.int8), [0]])))
             for a, b in zip(edges[::2], edges[1::2]):
                 if b - a > gap_samples:
-                    gaps.append({"topic": topic, "t_start": float(time[a]), "t_end": float(time[b - 1]),
+                    gaps.append({"topic": topic, "t_start": round(float(time[a]), 3), "t_end": round(float(time[b - 1]), 3),
                                  "samples": int(b - a)})
         if key.startswith("cmd:"):
             # commands are set points: held between messages (zero-order hold)

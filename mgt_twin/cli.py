@@ -69,7 +69,7 @@ def cmd_simulate(args) -> int:
 
 def cmd_bench(args) -> int:
     from .bench import bench
-    res = bench(_cfg(args))
+    res = bench(_cfg(args), repeats=args.repeats, ensemble_n=args.ensemble_n)
     print(json.dumps(res, indent=2) if args.json else res)
     return 0
 
@@ -135,6 +135,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", default=None, help="PNG plot file")
     p = add("bench", cmd_bench, "benchmarks")
     p.add_argument("--json", action="store_true")
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--ensemble-n", type=int, default=256)
+    from .benchdata import cli_bench_record
+    from .validation.compare import cli_compare
+    p = add("bench-record", cli_bench_record, "record a synthetic bench run (truth plant + effects + noise) as an MCAP bag")
+    p.add_argument("--scenario", required=True, help="hot_start, speed_steps or a scenario YAML")
+    p.add_argument("--out", required=True, help="bag directory to create")
+    p.add_argument("--effect", action="append", default=None,
+                   help="name[:key=value,...], repeatable (e.g. turbine_compressor_heat:conductance_w_k=2.5)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-noise", action="store_true")
+    p = add("compare", cli_compare, "validate the twin against a bench bag (Eq. 22 errors, Table 2 bands)")
+    p.add_argument("bag", help="rosbag2 directory or .mcap file")
+    p.add_argument("--effect", action="append", default=None, help="effects to switch on in the twin")
+    p.add_argument("--out", default=None, help="write the full JSON result here")
+    p.add_argument("--json", action="store_true", help="print the JSON result (default)")
+    p.add_argument("--allow-nan", action="store_true", help="mask NaN samples instead of rejecting the bag")
+    lp = sub.add_parser("launch", help="start the four nodes as separate processes (Ctrl-C stops them)",
+                        add_help=False)
+    lp.set_defaults(fn=None)
     p = add("calibrate", cmd_calibrate, "fit calibrated parameters to Table 1")
     p.add_argument("--write", action="store_true", help="write the values back into the config")
     p = add("demo", cmd_demo, "the main job on the shipped data")
@@ -144,6 +164,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
+    argv = sys.argv[1:] if argv is None else argv
+    if argv and argv[0] == "launch":
+        from .launcher import main as launch_main
+        return int(launch_main(argv[1:]) or 0)
     args = ap.parse_args(argv)
     try:
         return int(args.fn(args) or 0)

@@ -47,13 +47,13 @@ def _step_metrics(res, t_step: float):
     overshoot = max(0.0, np.max((n - after) * np.sign(size))) / abs(size)
     late = (t >= t_step + SETTLE_S) & (t < t_step + 170.0)
     settle_err = np.max(np.abs(y[late, Y.SPEED_RPM] - after)) / abs(size)
-    return size / before, overshoot, settle_err
+    return size, overshoot, settle_err
 
 
 @pytest.mark.parametrize("t_step", STEPS_S)
-def test_speed_step_overshoot_and_settling(speed_steps, t_step):
-    rel, overshoot, settle_err = _step_metrics(speed_steps, t_step)
-    assert abs(rel) == pytest.approx(0.1, abs=0.02)        # ~10 % steps
+def test_speed_step_overshoot_and_settling(speed_steps, cfg, t_step):
+    size, overshoot, settle_err = _step_metrics(speed_steps, t_step)
+    assert abs(size) / cfg["design.speed_rpm"] == pytest.approx(0.1, abs=1e-9)   # 10 % of nominal speed
     assert overshoot < OVERSHOOT_MAX
     assert settle_err < SETTLE_BAND
 

@@ -113,8 +113,7 @@ def declare(node, specs: Sequence[Param]) -> dict:
         try:
             value = node.declare_parameter(s.name, s.default, d).value
         except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
-            got = getattr(exc, "parameter_value", None) or str(exc).split("\n")[0]
-            raise ConfigError("parameter", f"{node.get_name()}.{s.name}", s.expected(), got) from None
+            raise ConfigError("parameter", f"{node.get_name()}.{s.name}", s.expected()) from None
         if s.kind is float and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
         out[s.name] = s.check("parameter", f"{node.get_name()}.", value)

@@ -55,6 +55,8 @@ REL_FLOOR = 0.02
 SMOOTH_S = {"fuel_mass_flow": 1.0, "compressor_inlet_temperature": 5.0, "compressor_inlet_pressure": 5.0}
 INIT_MEAN_S = 1.0
 WALL_MEAN_S = 0.5
+STEADY_CHECK_S = 10.0     # a bag whose recuperator hot outlet drifts less than STEADY_DRIFT_K
+STEADY_DRIFT_K = 1.0      # over its first 10 s starts at a steady state
 
 
 def _fill(x: np.ndarray, ok: np.ndarray) -> np.ndarray:
@@ -124,9 +126,21 @@ def initial_plant(rec: BenchRecord, cfg: EngineConfig, u: np.ndarray, effects=()
         y = probe.simulate(u0[None, :]).y[0, 0]
         return pl, 0.5 * (y[Y.T3] + y[Y.T6])
 
+    n10 = min(rec.n, int(round(STEADY_CHECK_S / (rec.time[1] - rec.time[0]))))
+    t6 = rec.signals["recuperator_hot_outlet_temperature"][:n10]
+    t6 = t6[np.isfinite(t6)]
+    if len(t6) > 10 and abs(np.mean(t6[-len(t6) // 4:]) - np.mean(t6[:len(t6) // 4])) < STEADY_DRIFT_K:
+        # the bag starts at a steady state: solve it (TOT of the first second as the target)
+        from ..steady import steady_state
+        tot = _head_mean(rec, "turbine_outlet_temperature", INIT_MEAN_S)
+        pt = steady_state(cfg, speed_rpm=speed_rpm, tot_ref_k=tot, t_in=u0[U.T_IN], p_in=u0[U.P_IN],
+                          effects=list(effects))
+        pl = Plant(cfg, n=1, effects=list(effects))
+        pl.x[:] = pt.plant.x[0]
+        return pl, {"kind": "steady", "speed_rpm": speed_rpm, "tot_k": tot}
     tw0 = target
     pl, f0 = settled(tw0)
-    info = {"speed_rpm": speed_rpm, "fuel_kg_s": m_f, "recuperator_wall_first_guess_k": tw0}
+    info = {"kind": "hot", "speed_rpm": speed_rpm, "fuel_kg_s": m_f, "recuperator_wall_first_guess_k": tw0}
     tw1 = tw0 + (target - f0)
     for _ in range(2):
         if abs(target - f0) < 0.05:

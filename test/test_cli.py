@@ -1,0 +1,106 @@
+"""CLI: sensitivity JSON, bench keys, and one-line errors with exit code 2 for bad input."""
+from __future__ import annotations
+
+import json
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+import yaml
+
+from conftest import ROOT, run_cli
+
+PAPER = {"compressor": {"1": 0.36, "5": 1.92, "10": 4.15}, "turbine": {"1": 0.58, "5": 3.01, "10": 6.24}}
+
+
+def test_sensitivity_within_30_percent_of_paper():
+    proc = run_cli("sensitivity", "--json")
+    assert proc.returncode == 0, proc.stderr
+    res = json.loads(proc.stdout)
+    for comp, vals in PAPER.items():
+        for k, ref in vals.items():
+            assert res[comp][k] > 0
+            assert res[comp][k] == pytest.approx(ref, rel=0.30), (comp, k, res[comp][k])
+    # the turbine matters more than the compressor, as in the paper
+    assert all(res["turbine"][k] > res["compressor"][k] for k in ("1", "5", "10"))
+
+
+def _config_copy(tmp_path: Path) -> Path:
+    """A copy of the engine config with its map files, to break one thing at a time."""
+    shutil.copytree(ROOT / "config", tmp_path / "config")
+    return tmp_path / "config" / "micro10.yaml"
+
+
+def _assert_one_line_error(proc, *needles: str) -> None:
+    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
+    err = proc.stderr.strip()
+    assert "Traceback" not in err
+    assert len(err.splitlines()) == 1, err
+    for n in needles:
+        assert n in err, (n, err)
+
+
+def _edit(path: Path, section: str, key: str, value) -> None:
+    text = path.read_text()
+    pat = re.compile(rf"(^{section}:\n(?:(?:  .*|\s*)\n)*?  {key}:\s*\{{value:\s*)([^,]+)(,)", re.M)
+    text, n = pat.subn(lambda m: f"{m.group(1)}{value}{m.group(3)}", text, count=1)
+    assert n == 1
+    path.write_text(text)
+
+
+@pytest.mark.parametrize("value, expected", [("-0.5", "a number > 0"), ("abc", "a number > 0"), (".nan", "a number > 0")])
+def test_bad_parameter_value(tmp_path, value, expected):
+    cfg = _config_copy(tmp_path)
+    _edit(cfg, "shaft", "inertia_kg_m2", value)
+    _assert_one_line_error(run_cli("steady", "--json", "--config", str(cfg)), "micro10.yaml", "shaft.inertia_kg_m2", expected)
+
+
+def test_missing_parameter(tmp_path):
+    cfg = _config_copy(tmp_path)
+    text = "\n".join(l for l in cfg.read_text().splitlines() if not l.strip().startswith("eta_cc:"))
+    cfg.write_text(text)
+    _assert_one_line_error(run_cli("steady", "--config", str(cfg)), "micro10.yaml", "combustor.eta_cc", "missing")
+
+
+def test_missing_config_file(tmp_path):
+    _assert_one_line_error(run_cli("steady", "--config", str(tmp_path / "nope.yaml")), "nope.yaml")
+
+
+def test_unknown_scenario(tmp_path):
+    _assert_one_line_error(run_cli("simulate", "--scenario", "cold_crank", "--out", str(tmp_path / "x.csv")),
+                           "--scenario", "cold_crank", "hot_start")
+    assert not (tmp_path / "x.csv").exists()
+
+
+@pytest.mark.parametrize("kind, field", [("compressor", "pr_minus_one_norm"), ("turbine", "speed")])
+def test_non_monotonic_map(tmp_path, kind, field):
+    cfg = _config_copy(tmp_path)
+    mpath = cfg.parent / "maps" / f"{kind}.yaml"
+    doc = yaml.safe_load(mpath.read_text())
+    if field == "speed":
+        doc["speed"][2], doc["speed"][3] = doc["speed"][3], doc["speed"][2]
+    else:
+        row = doc[field][4]
+        row[5], row[6] = row[6], row[5]
+    mpath.write_text(yaml.safe_dump(doc))
+    _assert_one_line_error(run_cli("steady", "--config", str(cfg)), f"{kind}.yaml", field)
+
+
+def test_simulate_writes_csv_and_plot(tmp_path):
+    out, png = tmp_path / "hs.csv", tmp_path / "hs.png"
+    proc = run_cli("simulate", "--scenario", "hot_start", "--out", str(out), "--plot", str(png))
+    assert proc.returncode == 0, proc.stderr
+    lines = out.read_text().splitlines()
+    assert lines[0].startswith("time_s,speed_rpm")
+    assert len(lines) == 1 + 4001                      # 400 s at 10 Hz, both ends included
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_bench_json_keys():
+    proc = run_cli("bench", "--json", "--repeats", "1", "--ensemble-n", "8")
+    assert proc.returncode == 0, proc.stderr
+    res = json.loads(proc.stdout)
+    assert res["realtime_factor"] > 0 and res["ensemble_sim_seconds_per_second"] > 0
+    assert res["ensemble_n"] == 8

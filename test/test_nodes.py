@@ -1,0 +1,267 @@
+"""The rclpy graph: the four nodes against the batch closed loop, lockstep and live.
+
+(a) the four nodes composed in this process, one executor, lockstep, hot_start for 20 s
+    simulated, noise off: every truth signal equals the batch run_scenario within 0.1 %
+    and the sample count is the same;
+(b) the same with the nodes as separate processes (mgt_twin.launcher), 10 s simulated;
+(c) a supervisor with plain rclpy on the free-running graph: a 10 % N_ref step, the
+    measured speed settles within 5 s, /diagnostics is read;
+(d) a bad parameter file -> exit code 2 and one line naming the parameter.
+
+Every test uses its own ROS_DOMAIN_ID (from the pid) with localhost discovery and kills
+the processes it started.  Waits are on conditions with timeouts, never fixed sleeps.
+"""
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+rclpy = pytest.importorskip("rclpy")
+
+from mgt_twin.contract import load_contract  # noqa: E402
+from mgt_twin.layout import Y  # noqa: E402
+from mgt_twin.nodes.common import decode, msg_class, ros_env  # noqa: E402
+
+PARAMS_FILE = ROOT / "config" / "nodes.yaml"
+_DOMAIN_SALT = {"a": 0, "b": 1, "c": 2, "d": 3}
+
+
+def domain_id(tag: str) -> int:
+    """A domain id in 1..100, different per test and per pytest worker process."""
+    return 1 + (os.getpid() * 4 + _DOMAIN_SALT[tag]) % 100
+
+
+class Recorder:
+    """Collects every truth (and optionally measured) sample of the contract, keyed by step."""
+
+    def __init__(self, node, measured: bool = False, dt: float = 0.01):
+        self.c = load_contract()
+        self.dt = dt
+        self.truth: dict[str, dict[int, float]] = {n: {} for n in self.c.signals}
+        self.measured: dict[str, dict[int, float]] = {n: {} for n in self.c.signals}
+        self.diag = []
+        from mgt_twin.nodes.common import loop_qos
+        qos = loop_qos()
+        for name, sig in self.c.signals.items():
+            cls = msg_class(sig.msg_type)
+            node.create_subscription(cls, self.c.truth_topic(name),
+                                     lambda m, n=name: self._on(self.truth, n, m), qos)
+            if measured:
+                node.create_subscription(cls, sig.topic, lambda m, n=name: self._on(self.measured, n, m), qos)
+        from diagnostic_msgs.msg import DiagnosticArray
+        node.create_subscription(DiagnosticArray, self.c.internal["diagnostics"].topic, self.diag.append, 10)
+
+    def _on(self, store, name, msg):
+        sig = self.c.signals[name]
+        v, stamp = decode(msg, sig.field)
+        if stamp is None:                   # std_msgs/Float64: no stamp, samples in order
+            store[name][len(store[name])] = sig.to_si(float(v))
+            return
+        k = int(round(stamp / (self.dt * 1e9)))
+        if k % 10 == 0:
+            store[name][k // 10] = sig.to_si(float(v))
+
+    def complete(self, n: int) -> bool:
+        return all(len(d) >= n for d in self.truth.values())
+
+
+def batch(cfg, seconds: float):
+    from mgt_twin.simulate import run_scenario
+    res = run_scenario("hot_start", cfg)
+    n = int(round(seconds / res.sample_dt)) + 1
+    return res.y[0, :n]
+
+
+def compare(rec: Recorder, yb: np.ndarray) -> None:
+    n = len(yb)
+    for name, sig in rec.c.signals.items():
+        got = rec.truth[name]
+        assert len(got) == n, f"{name}: {len(got)} samples, batch {n}"
+        assert sorted(got) == list(range(n)), f"{name}: sample indices differ"
+        live = np.array([got[j] for j in range(n)])
+        ref = yb[:, sig.column]
+        err = np.max(np.abs(live - ref) / np.maximum(np.abs(ref), 1e-12))
+        assert err < 1e-3, f"{name}: max relative deviation {err:.2e}"
+
+
+def spin_until(executor, cond, timeout: float) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if cond():
+            return True
+        executor.spin_once(timeout_sec=0.05)
+    return cond()
+
+
+def test_composed_lockstep_matches_batch(cfg):
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+
+    from mgt_twin.nodes.fuel_node import FuelNode
+    from mgt_twin.nodes.irb_node import IRBNode
+    from mgt_twin.nodes.plant_node import PlantNode
+    from mgt_twin.nodes.sensor_node import SensorNode
+
+    seconds = 20.0
+    yb = batch(cfg, seconds)
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain_id("a"))
+    nodes = []
+    try:
+        common = [Parameter("scenario", value="hot_start"), Parameter("lockstep", value=True),
+                  Parameter("engine_config", value=str(cfg.path))]
+        nodes = [
+            PlantNode(context=ctx, parameter_overrides=common + [Parameter("duration_s", value=seconds),
+                                                                 Parameter("wait_subscribers", value=2)]),
+            IRBNode(context=ctx, parameter_overrides=common),
+            FuelNode(context=ctx, parameter_overrides=common),
+            SensorNode(context=ctx, parameter_overrides=[Parameter("noise_enabled", value=False)]),
+        ]
+        sup = Node("recorder", context=ctx)
+        nodes.append(sup)
+        rec = Recorder(sup)
+        ex = SingleThreadedExecutor(context=ctx)
+        for n in nodes:
+            ex.add_node(n)
+        t0 = time.monotonic()
+        assert spin_until(ex, lambda: nodes[0].finished and rec.complete(len(yb)), 120.0), \
+            f"plant at step {nodes[0].k}, truth samples {min(len(d) for d in rec.truth.values())}"
+        wall = time.monotonic() - t0
+        print(f"\ncomposed lockstep: {seconds:.0f} s simulated in {wall:.1f} s wall ({seconds / wall:.2f}x)")
+        spin_until(ex, lambda: False, 0.2)      # nothing more may arrive after duration_s
+        compare(rec, yb)
+    finally:
+        for n in nodes:
+            n.destroy_node()
+        rclpy.shutdown(context=ctx)
+
+
+def _start_launcher(dom: int, *args: str) -> subprocess.Popen:
+    code = ("import sys; from mgt_twin.launcher import main; sys.exit(main(sys.argv[1:]))")
+    return subprocess.Popen([sys.executable, "-c", code, "--domain-id", str(dom), *args], cwd=ROOT,
+                            env=ros_env(dom), start_new_session=True, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def _stop(proc: subprocess.Popen) -> str:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            out, _ = proc.communicate(timeout=15)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            out, _ = proc.communicate()
+    else:
+        out, _ = proc.communicate()
+    try:                                        # anything left of the group
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    return out
+
+
+class _Client:
+    """A plain rclpy process-local node for the supervisor side."""
+
+    def __init__(self, dom: int, name: str):
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        self.ctx = Context()
+        rclpy.init(context=self.ctx, domain_id=dom)
+        self.node = Node(name, context=self.ctx)
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(self.node)
+
+    def close(self):
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.ctx)
+
+
+def test_processes_lockstep_matches_batch(cfg):
+    seconds = 10.0
+    yb = batch(cfg, seconds)
+    dom = domain_id("b")
+    cl = _Client(dom, "recorder")
+    rec = Recorder(cl.node)
+    proc = _start_launcher(dom, "--lockstep", "--scenario", "hot_start", "--no-noise",
+                           "--duration", str(seconds), "--wait-subscribers", "2")
+    try:
+        t0 = time.monotonic()
+        ok = spin_until(cl.ex, lambda: rec.complete(len(yb)) or proc.poll() is not None, 120.0)
+        wall = time.monotonic() - t0
+        assert ok and proc.poll() is None, _stop(proc)
+        print(f"\nprocesses lockstep: {seconds:.0f} s simulated in {wall:.1f} s wall incl. start-up")
+        spin_until(cl.ex, lambda: False, 0.2)
+        compare(rec, yb)
+    finally:
+        out = _stop(proc)
+        cl.close()
+    assert proc.returncode == 0, out
+
+
+def test_supervisor_speed_step(cfg):
+    dom = domain_id("c")
+    cl = _Client(dom, "supervisor")
+    c = load_contract()
+    from std_msgs.msg import Float64
+    speed = []
+    sig = c.signals["shaft_speed"]
+    cl.node.create_subscription(msg_class(sig.msg_type), sig.topic,
+                                lambda m: speed.append((decode(m, sig.field)[1] * 1e-9, decode(m, sig.field)[0])), 100)
+    from diagnostic_msgs.msg import DiagnosticArray
+    diag = []
+    cl.node.create_subscription(DiagnosticArray, c.internal["diagnostics"].topic, diag.append, 10)
+    nref = c.commands["n_ref"]
+    pub = cl.node.create_publisher(msg_class(nref.msg_type), nref.topic, 10)
+    proc = _start_launcher(dom, "--initial-speed-frac", "0.8")
+    try:
+        n0 = 80000.0
+        assert spin_until(cl.ex, lambda: len(speed) > 5 and diag and pub.get_subscription_count() >= 1
+                          or proc.poll() is not None, 60.0), _stop(proc)
+        assert proc.poll() is None
+        w0 = speed[-1][1] * 60 / (2 * math.pi)
+        assert abs(w0 - n0) < 0.01 * n0
+        target = 1.1 * n0
+        pub.publish(Float64(data=target))
+        t_cmd = speed[-1][0]
+        w_cmd = time.monotonic()
+        assert spin_until(cl.ex, lambda: speed[-1][0] > t_cmd + 5.0, 60.0), "plant stopped stepping"
+        print(f"\nfree-running: 5 s simulated in {time.monotonic() - w_cmd:.1f} s wall")
+        late = [w * 60 / (2 * math.pi) for t, w in speed if t > t_cmd + 5.0 - 0.5]
+        assert late and all(abs(n - target) < 0.01 * target for n in late), late[:5]
+        # diagnostics: the plant reports, free-running, with its status
+        st = [s for a in diag for s in a.status if s.name == "mgt_twin/plant"]
+        assert st and {kv.key for kv in st[-1].values} >= {"step", "status_bits"}
+    finally:
+        out = _stop(proc)
+        cl.close()
+    assert proc.returncode == 0, out
+
+
+def test_bad_parameter_file(tmp_path):
+    bad = tmp_path / "nodes.yaml"
+    bad.write_text("plant:\n  ros__parameters:\n    stale_timeout_s: -3.0\n")
+    env = ros_env(domain_id("d"))
+    r = subprocess.run([sys.executable, "-m", "mgt_twin.nodes.plant_node", "--ros-args", "--params-file", str(bad)],
+                       cwd=ROOT, env=env, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2, r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "stale_timeout_s" in lines[0], r.stderr
+    bad.write_text("plant: [unclosed\n")
+    r = subprocess.run([sys.executable, "-m", "mgt_twin.nodes.plant_node", "--ros-args", "--params-file", str(bad)],
+                       cwd=ROOT, env=env, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
