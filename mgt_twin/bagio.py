@@ -107,14 +107,17 @@ def _message(ts, msg_type: str, value: float, ns: int, variance: float = 0.0, na
 
 def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.ndarray],
               commands: dict[str, np.ndarray], *, start_ns: int = START_NS, metadata: dict | None = None,
-              contract: Contract | None = None, overwrite: bool = True) -> Path:
+              contract: Contract | None = None, overwrite: bool = True, compress: bool = True) -> Path:
     """Write a rosbag2 MCAP bag directory at ``path`` (atomically).
 
     ``measured_si[name]`` (n,) SI values of every measured contract signal;
     ``commands``: ``n_ref_rpm``, ``tot_ref_k``, ``fuel_closed_loop`` (0/1),
     ``fuel_open_loop_kg_s``, each (n,).  Sample k is stamped ``start_ns + k * Ts``.
+    ``compress``: zstd-compressed MCAP chunks (the rosbag2 ``mcap`` storage preset
+    ``zstd_fast`` layout; read by rosbag2, Foxglove, PlotJuggler and the ``mcap``
+    library alike) -- about a third of the uncompressed size.
     """
-    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
     con = contract or load_contract()
     ts = typestore()
     path = Path(path)
@@ -135,6 +138,8 @@ def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.nda
     tmp = tmp_parent / path.name
     try:
         writer = Writer(tmp, version=9, storage_plugin=StoragePlugin.MCAP)
+        if compress:
+            writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         writer.open()
         try:
             streams = []     # (connection, msg_type, wire values, variances)

@@ -106,3 +106,14 @@ def test_matching_converges_over_speed_range(cfg, frac):
     assert not (pt.status & (S.MATCH_FAILED | S.C_SURGE | S.C_CHOKE | S.C_SPEED_LOW | S.C_SPEED_HIGH))
     assert abs(pt.energy_balance_residual()) < 1e-3
     assert 0.0 < y[Y.BETA_C] < 1.0
+
+
+def test_paper_recuperator_form_meets_table1_and_reports_second_law(cfg):
+    """Eqs. 12-13 as written reach the same nominal point with their own UA, and every
+    step where an outlet passes the wall temperature is reported."""
+    from mgt_twin.steady import steady_state
+    pt = steady_state(cfg.replace(recuperator__model="paper"))
+    s = pt.summary()
+    assert s["recuperator_effectiveness"] == pytest.approx(0.90, abs=0.005)
+    assert s["power_el_kw"] == pytest.approx(10.0, rel=0.01)
+    assert "recuperator (paper form) outlet crossed the wall temperature" in s["events"]
