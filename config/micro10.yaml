@@ -94,8 +94,8 @@ irb:
 
 fuel_controller:
   rate_hz: {value: 10.0, unit: Hz, source: assumed, note: "runs on the 10 Hz TOT thermocouple samples"}
-  kp_kg_s_per_k: {value: 4.5e-5, unit: kg/s/K, source: calibrated, note: "TOT PI proportional gain, tuned on speed_steps by an ensemble grid search (docs)"}
-  ki_kg_s2_per_k: {value: 1.0e-6, unit: kg/s^2/K, source: calibrated, note: "TOT PI integral gain, same grid search"}
+  kp_kg_s_per_k: {value: 4.0e-5, unit: kg/s/K, source: calibrated, note: "TOT PI proportional gain, tuned on speed_steps by an ensemble grid search (docs)"}
+  ki_kg_s2_per_k: {value: 7.0e-7, unit: kg/s^2/K, source: calibrated, note: "TOT PI integral gain, same grid search"}
   mf_min_kg_s: {value: 2.0e-5, unit: kg/s, source: assumed, note: "lean blow-out guard (~2.5 % of nominal, idle)"}
   mf_max_kg_s: {value: 1.2e-3, unit: kg/s, source: assumed, note: "fuel valve limit (~150 % of nominal)"}
   tot_ref_design_k: {value: 848.753, unit: K, source: calibrated, note: "TOT reference at the nominal point"}

@@ -38,9 +38,14 @@ def run_scenario(sc: Scenario | str, cfg: EngineConfig, effects=()) -> SimResult
 
 
 def _atomic(path: Path):
+    """A temporary file beside ``path`` (renamed onto it when complete), with the
+    permissions a plain ``open`` would give (mkstemp's are owner-only)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
     return Path(tmp)
 
 
