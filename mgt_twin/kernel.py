@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .components import combustor, compressor, recuperator, shaft, turbine
 from .components.map_lookup import BETA_HIGH, BETA_LOW, SPEED_HIGH, SPEED_LOW
@@ -237,21 +237,22 @@ def control_tick(x, p, u_row, tot_true: float, sample: bool):
     return p_el, x[X.M_F], status
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def run(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u, steps_per_sample, t0, out):
     """Closed-loop simulation of an ensemble over the input rows ``u`` (one per sample).
 
     ``x`` (n, NX) and ``p`` (n, NP) have the ensemble axis first; ``out`` (n, len(u), NY)
     receives the outputs at each sample instant.  Same code path for n = 1 and n = 256.
-    Returns the OR of all status bits per engine.
+    Returns the OR of all status bits per engine.  Engines are independent, so they are
+    spread over the CPU cores (``prange``); each has its own scratch arrays.
     """
     n = x.shape[0]
     n_samples = u.shape[0]
     status_all = np.zeros(n, dtype=np.int64)
-    c_gas = np.empty((2, 7))
-    dtw = np.empty(x.shape[1])
-    y = np.empty(NY)
-    for e in range(n):
+    for e in prange(n):
+        c_gas = np.empty((2, 7))
+        dtw = np.empty(x.shape[1])
+        y = np.empty(NY)
         xe = x[e]
         pe = p[e]
         dt = pe[P.DT]
