@@ -7,7 +7,10 @@ measured signal of ``msg_defs/topics.yaml`` in its standard message type and wir
 (kg/s).  Log time = header stamp = ``start_ns + k * 100 ms`` (the 10 Hz time base);
 ``variance`` of Temperature / FluidPressure is the square of the noise sigma of the
 sensor model (``sensors.sigma_per_accuracy`` x the Table 2 accuracy of the reading), in
-the wire unit squared.  The bag is written into a temporary sibling directory and
+the wire unit squared.  MCAP chunks are zstd-compressed (standard MCAP chunk
+compression, what ``ros2 bag record --storage-preset-profile zstd_fast`` writes; rosbag2,
+Foxglove, PlotJuggler and the ``mcap`` library read it) -- a 400 s run is ~2.3 MB
+instead of 6.6 MB.  The bag is written into a temporary sibling directory and
 renamed into place, so a crash never leaves a half-written bag under the final name.
 
 Reading (:func:`read_bag`): a bag directory (``metadata.yaml`` + ``*.mcap``) or a bare
@@ -216,6 +219,18 @@ def _custom_data(path: Path) -> dict:
         return {}
 
 
+def _codec_errors() -> tuple:
+    """Exceptions of the chunk decompressors (corrupt zstd / lz4 data)."""
+    errs: list = []
+    try:
+        import zstandard
+        errs.append(zstandard.ZstdError)
+    except ImportError:
+        pass
+    errs.append(RuntimeError)          # lz4.frame raises RuntimeError on corrupt frames
+    return tuple(errs)
+
+
 def _stream(file: Path):
     """Yield (topic, schema_name, stamp_ns, decoded message) in file order; detect truncation."""
     import struct
@@ -239,7 +254,7 @@ def _stream(file: Path):
                     yield topic, sname, rec.log_time, rec.data
                 elif isinstance(rec, (DataEnd, Footer)):
                     complete = True
-    except (McapError, EOFError, ValueError, KeyError, OSError, struct.error) as exc:
+    except (McapError, EOFError, ValueError, KeyError, OSError, struct.error, *_codec_errors()) as exc:
         raise UserError(file, "(mcap)", "a complete MCAP file; it is truncated or corrupt "
                         f"({type(exc).__name__}) -- re-record it or try `mcap recover`") from None
     if not complete:
@@ -262,13 +277,30 @@ def _stamp_ns(msg, log_ns: int) -> int:
     return int(h.stamp.sec) * 10**9 + int(h.stamp.nanosec)
 
 
+def _message_count(path: Path, files: list[Path]) -> int | None:
+    """Messages in the bag according to metadata.yaml (None if unknown) -- for progress only."""
+    if not path.is_dir():
+        return None
+    import yaml
+    try:
+        doc = yaml.safe_load((path / "metadata.yaml").read_text()) or {}
+        return int(doc["rosbag2_bagfile_information"]["message_count"]) or None
+    except Exception:
+        return None
+
+
 def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
-             contract: Contract | None = None) -> BenchRecord:
-    """Read a bench bag (directory or bare .mcap) onto its 10 Hz time base."""
+             contract: Contract | None = None, progress=None) -> BenchRecord:
+    """Read a bench bag (directory or bare .mcap) onto its 10 Hz time base.
+
+    ``progress``: optional callable getting the fraction of messages read (0..1).
+    """
     con = contract or load_contract()
     ts = typestore()
     path = Path(path)
     files = _mcap_files(path)
+    total = _message_count(path, files) if progress else None
+    seen = 0
     wanted: dict[str, tuple[str, str, str]] = {}       # topic -> (key, expected type, field)
     for name, sig in con.signals.items():
         wanted[sig.topic] = (name, sig.msg_type, sig.field)
@@ -279,6 +311,9 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
     last: dict[str, int] = {}
     for f in files:
         for topic, sname, log_ns, data in _stream(f):
+            seen += 1
+            if progress and total and seen % 2000 == 0:
+                progress(seen / total)
             if topic not in wanted:
                 continue
             key, mtype, fld = wanted[topic]
@@ -295,6 +330,8 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
             ts_l, vs = raw.setdefault(topic, ([], []))
             ts_l.append(t)
             vs.append(_value(msg, fld))
+    if progress:
+        progress(1.0)
     for topic, (key, mtype, _) in wanted.items():
         if topic not in raw or not raw[topic][0]:
             raise UserError(path, topic, f"a recorded topic of type {mtype} (required by the topic contract); "

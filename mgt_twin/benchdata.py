@@ -29,6 +29,34 @@ from .sensors import SensorEmulator
 TOT_SIGNAL = "turbine_outlet_temperature"
 
 
+def provenance(cfg: EngineConfig) -> dict:
+    """Which model made a recording: package version, git commit of the source tree (if it is
+    one, "+dirty" with uncommitted changes), config file (relative to the package root when
+    inside it) and the SHA-256 of its text."""
+    import hashlib
+    import subprocess
+
+    from . import __version__, share_dir
+    path = Path(cfg.path)
+    try:
+        rel = str(path.resolve().relative_to(share_dir().resolve()))
+    except ValueError:
+        rel = str(path)
+    out = {"mgt_twin_version": __version__, "config": rel,
+           "config_sha256": hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None}
+    try:
+        root = Path(__file__).resolve().parent.parent
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True,
+                                timeout=5).stdout.strip()
+        if commit:
+            dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                                   capture_output=True, text=True, timeout=5).stdout.strip()
+            out["git_commit"] = commit + ("+dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return out
+
+
 def simulate_bench(sc: Scenario | str, cfg: EngineConfig, effects=(), seed: int = 0, noise: bool = True):
     """Run the truth plant with a noisy TOT loop; return (inputs u, outputs y, measured dict)."""
     sc = load_scenario(sc) if isinstance(sc, str) else sc
@@ -55,7 +83,7 @@ def bench_record(scenario: Scenario | str, out_dir: str | Path, effects=(), seed
                 "fuel_closed_loop": u[:, U.FUEL_MODE], "fuel_open_loop_kg_s": u[:, U.M_F_OPEN]}
     meta = {"scenario": sc.name, "seed": int(seed), "noise": bool(noise),
             "effects": [e.spec() if hasattr(e, "spec") else repr(e) for e in effects],
-            "config": str(cfg.path), "generator": "mgt_twin.benchdata.bench_record"}
+            "generator": "mgt_twin.benchdata.bench_record", **provenance(cfg)}
     return write_bag(out_dir, cfg, measured, commands, start_ns=start_ns, metadata=meta)
 
 
