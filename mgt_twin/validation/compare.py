@@ -10,13 +10,18 @@ operating point by more than the 0.2 % pressure band.  Masked input samples are
 interpolated linearly; the outputs during such samples are masked too.
 
 Initial state: a hot start as in :func:`mgt_twin.scenario.initialise` at the bag's
-first samples -- speed and fuel = mean of the first 1 s of measured shaft speed and fuel
-flow; recuperator wall temperature estimated from the first measured recuperator
-temperatures: start at the mean of the cold- and hot-outlet readings over the first
-0.5 s (with the wall held, the paper-form recuperator delivers both outlets at the
-wall temperature in a settled hot start), then two secant steps on T_wall so that the
-twin's settled mean of the two outlet temperatures equals the measured one (this also
-covers bags that start at a full steady state, where the wall sits between the two).
+first samples.  "The value at t = 0" of a measured signal is the intercept of a
+straight line fitted to its first ``INIT_FIT_S`` (3 s) -- a plain average would be
+biased by the start of a ramp (a 1 s mean of a hot start's speed reads ~200 rpm high
+and starts the twin visibly off the bench) and a single sample carries its full noise.
+Speed and fuel = those t = 0 values of measured shaft speed and fuel flow; recuperator
+wall temperature: start at the mean of the t = 0 values of the cold- and hot-outlet
+readings (with the wall held, the paper-form recuperator delivers both outlets at the
+wall temperature in a settled hot start), then up to two secant steps on T_wall so that
+the twin's settled mean of the two outlet temperatures equals the measured one.  A bag
+whose recuperator hot outlet drifts less than 1 K over its first 10 s starts at a
+steady state instead: :func:`mgt_twin.steady.steady_state` at the measured speed, TOT
+and inlet conditions (all thermal states, casings and recuperator wall, in equilibrium).
 
 Scores per contract output signal (role ``output``), on the wire unit (degC for
 temperatures, as the Table 2 classes are stated), on the twin output seen through the
@@ -28,7 +33,7 @@ same thermocouple lag as the instrument (no noise):
 * ``uncertainty_pct``: mean over the samples of the Table 2 accuracy of the reading, in %;
 * ``within_uncertainty``: mean_rel_error_pct <= uncertainty_pct;
 * ``failing_windows``: [t_start, t_end] where |error| exceeds the sample's accuracy
-  continuously for >= ``FAIL_WINDOW_S`` (2 s);
+  continuously for >= ``FAIL_WINDOW_S`` (2 s); ``failing_time_s`` their total length;
 * ``samples_used`` / ``samples_masked``.
 
 Readings near zero (electrical power while the IRB motors the shaft at light-off) make
@@ -53,8 +58,7 @@ from ..sensors import SensorEmulator
 FAIL_WINDOW_S = 2.0
 REL_FLOOR = 0.02
 SMOOTH_S = {"fuel_mass_flow": 1.0, "compressor_inlet_temperature": 5.0, "compressor_inlet_pressure": 5.0}
-INIT_MEAN_S = 1.0
-WALL_MEAN_S = 0.5
+INIT_FIT_S = 3.0          # t = 0 values: intercept of a line fitted to the first 3 s
 STEADY_CHECK_S = 10.0     # a bag whose recuperator hot outlet drifts less than STEADY_DRIFT_K
 STEADY_DRIFT_K = 1.0      # over its first 10 s starts at a steady state
 
@@ -95,21 +99,25 @@ def twin_inputs(rec: BenchRecord, cfg: EngineConfig, smooth_s: dict | None = Non
     return u, ok_all
 
 
-def _head_mean(rec: BenchRecord, name: str, seconds: float) -> float:
-    n = max(1, int(round(seconds * (1.0 / (rec.time[1] - rec.time[0]) if rec.n > 1 else 1.0))))
-    x = rec.signals[name][:n]
-    x = x[np.isfinite(x)]
-    if not len(x):
+def _head_mean(rec: BenchRecord, name: str, seconds: float = INIT_FIT_S) -> float:
+    """Value of a measured signal at t = 0: intercept of a line fitted to its first ``seconds``."""
+    dt = float(rec.time[1] - rec.time[0]) if rec.n > 1 else 1.0
+    n = max(2, int(round(seconds / dt)))
+    x, t = rec.signals[name][:n], rec.time[:n]
+    ok = np.isfinite(x)
+    if ok.sum() < 3:                           # masked start: first valid samples, averaged
         x = rec.signals[name][np.isfinite(rec.signals[name])][:n]
-    return float(np.mean(x))
+        return float(np.mean(x)) if len(x) else float("nan")
+    slope, icpt = np.polyfit(t[ok], x[ok], 1)
+    return float(icpt)
 
 
 def initial_plant(rec: BenchRecord, cfg: EngineConfig, u: np.ndarray, effects=()) -> tuple[Plant, dict]:
     """A twin put at the bag's first samples (see the module docstring); returns (plant, info)."""
-    speed_rpm = _head_mean(rec, "shaft_speed", INIT_MEAN_S) / RPM
-    m_f = _head_mean(rec, "fuel_mass_flow", INIT_MEAN_S)
-    target = 0.5 * (_head_mean(rec, "recuperator_cold_outlet_temperature", WALL_MEAN_S)
-                    + _head_mean(rec, "recuperator_hot_outlet_temperature", WALL_MEAN_S))
+    speed_rpm = _head_mean(rec, "shaft_speed") / RPM
+    m_f = _head_mean(rec, "fuel_mass_flow")
+    target = 0.5 * (_head_mean(rec, "recuperator_cold_outlet_temperature")
+                    + _head_mean(rec, "recuperator_hot_outlet_temperature"))
     u0 = u[0].copy()
     u0[U.M_F_OPEN] = m_f
 
@@ -132,7 +140,7 @@ def initial_plant(rec: BenchRecord, cfg: EngineConfig, u: np.ndarray, effects=()
     if len(t6) > 10 and abs(np.mean(t6[-len(t6) // 4:]) - np.mean(t6[:len(t6) // 4])) < STEADY_DRIFT_K:
         # the bag starts at a steady state: solve it (TOT of the first second as the target)
         from ..steady import steady_state
-        tot = _head_mean(rec, "turbine_outlet_temperature", INIT_MEAN_S)
+        tot = _head_mean(rec, "turbine_outlet_temperature")
         pt = steady_state(cfg, speed_rpm=speed_rpm, tot_ref_k=tot, t_in=u0[U.T_IN], p_in=u0[U.P_IN],
                           effects=list(effects))
         pl = Plant(cfg, n=1, effects=list(effects))
@@ -166,23 +174,56 @@ def _windows(fail: np.ndarray, t: np.ndarray, min_s: float) -> list[list[float]]
     return out
 
 
-def compare(bag_path: str | Path, cfg: EngineConfig | None = None, effects=(), *, allow_nan: bool = False,
-            smooth_s: dict | None = None, return_series: bool = False) -> dict:
-    """Score the twin (with ``effects``) against a bench bag; JSON-ready dict."""
+SIM_CHUNK_S = 20.0        # the twin is simulated in chunks of 20 s (progress; same result as one call)
+
+
+def _json_safe(d: dict) -> dict:
+    return {k: (float(v) if isinstance(v, (np.floating, float)) and not isinstance(v, bool) else v)
+            for k, v in d.items()}
+
+
+def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effects=(), *,
+            allow_nan: bool = False, smooth_s: dict | None = None, return_series: bool = False,
+            progress=None) -> dict:
+    """Score the twin (with ``effects``) against a bench bag; JSON-ready dict.
+
+    ``bag``: a bag directory, a bare ``.mcap`` or an already read :class:`BenchRecord`
+    (to compare one recording with several twins without reading it again).
+    ``return_series``: add ``"_series"`` (numpy arrays per signal, for
+    :func:`mgt_twin.validation.report.write_report`; not JSON).  ``progress``: a
+    :class:`~mgt_twin.validation.progress.Progress` (stderr bar) or None.
+    """
+    from .progress import Progress
+    prog = progress if progress is not None else Progress(enabled=False)
     cfg = cfg if cfg is not None else load_config()
+    effects = list(effects)
     con = load_contract()
-    rec = read_bag(bag_path, cfg, allow_nan=allow_nan)
+    if isinstance(bag, BenchRecord):
+        rec = bag
+    else:
+        rec = read_bag(bag, cfg, allow_nan=allow_nan, progress=prog.stage("reading bag"))
+    bag_path = rec.source
+    adv = prog.stage("initial state")
     u, in_ok = twin_inputs(rec, cfg, smooth_s)
     plant, info = initial_plant(rec, cfg, u, effects)
-    res = plant.simulate(u)
-    y = res.y[0]
+    adv(1.0)
+    adv = prog.stage("simulating")
+    fs = cfg["sensors.sample_rate_hz"]
+    chunk = max(1, int(round(SIM_CHUNK_S * fs)))
+    y = np.empty((rec.n, plant.simulate(u[:0]).y.shape[2]))
+    status = 0
+    for a in range(0, rec.n, chunk):
+        r = plant.simulate(u[a:a + chunk], t0=a / fs)
+        y[a:a + chunk] = r.y[0]
+        status |= int(r.status[0])
+        adv(min(a + chunk, rec.n) / rec.n)
+    adv = prog.stage("scoring")
     lag = SensorEmulator(cfg, noise=False)
     t = rec.time
     signals: dict[str, dict] = {}
     series: dict[str, dict] = {}
-    for name, sig in con.signals.items():
-        if sig.role != "output":
-            continue
+    outputs = [(n, s) for n, s in con.signals.items() if s.role == "output"]
+    for i, (name, sig) in enumerate(outputs):
         meas_si = rec.signals[name]
         twin_si = lag.lag_batch(name, y[:, sig.column])
         ok = rec.mask[name] & in_ok & np.isfinite(meas_si)
@@ -193,7 +234,7 @@ def compare(bag_path: str | Path, cfg: EngineConfig | None = None, effects=(), *
         if used == 0:
             entry.update({"mean_rel_error_pct": None, "max_rel_error_pct": None, "bias": None, "bias_pct": None,
                           "nrmse": None, "uncertainty_pct": None, "within_uncertainty": False,
-                          "failing_windows": []})
+                          "failing_windows": [], "failing_time_s": 0.0})
             signals[name] = entry
             continue
         floor = REL_FLOOR * np.nanmax(np.abs(mw[ok]))
@@ -201,11 +242,14 @@ def compare(bag_path: str | Path, cfg: EngineConfig | None = None, effects=(), *
         den = np.where(ok, den, 1.0)
         diff = np.where(ok, tw - mw, 0.0)
         err = 100.0 * diff / den
-        band = 100.0 * np.where(ok, sig.accuracy(cfg, np.where(ok, meas_si, twin_si)), 0.0) / den
+        band_abs = np.where(ok, sig.accuracy(cfg, np.where(ok, meas_si, twin_si)), 0.0)
+        band = 100.0 * band_abs / den
         rng = float(np.ptp(mw[ok])) or float(np.abs(mw[ok]).mean()) or 1.0
         fail = ok & (np.abs(err) > band)
         mean_err = float(np.abs(err[ok]).mean())
         unc = float(band[ok].mean())
+        wins = _windows(fail, t, FAIL_WINDOW_S)
+        dt = float(t[1] - t[0]) if rec.n > 1 else 0.0
         entry.update({
             "mean_rel_error_pct": mean_err,
             "max_rel_error_pct": float(np.abs(err[ok]).max()),
@@ -214,11 +258,14 @@ def compare(bag_path: str | Path, cfg: EngineConfig | None = None, effects=(), *
             "nrmse": float(np.sqrt(np.mean(diff[ok] ** 2)) / rng),
             "uncertainty_pct": unc,
             "within_uncertainty": bool(mean_err <= unc),
-            "failing_windows": _windows(fail, t, FAIL_WINDOW_S),
+            "failing_windows": wins,
+            "failing_time_s": round(float(sum(b - a + dt for a, b in wins)), 3),
         })
         signals[name] = entry
         if return_series:
-            series[name] = {"meas": mw, "twin": tw, "err_pct": err, "band_pct": band, "ok": ok}
+            series[name] = {"meas": np.where(ok, mw, np.nan), "twin": tw, "err_pct": np.where(ok, err, np.nan),
+                            "band_pct": band, "band": band_abs, "fail": fail, "ok": ok, "unit": sig.unit}
+        adv((i + 1) / len(outputs))
     scored = [v for v in signals.values() if v["mean_rel_error_pct"] is not None]
     worst = max(signals, key=lambda k: (signals[k]["mean_rel_error_pct"] or 0) / max(signals[k]["uncertainty_pct"] or 1e-9, 1e-9))
     overall = {
@@ -234,9 +281,9 @@ def compare(bag_path: str | Path, cfg: EngineConfig | None = None, effects=(), *
         "samples_masked": int((~in_ok).sum()),
         "gaps": rec.gaps,
         "effects": [e.spec() if hasattr(e, "spec") else repr(e) for e in effects],
-        "initial_state": info,
+        "initial_state": _json_safe(info),
         "bag_metadata": rec.metadata,
-        "twin_status_bits": int(res.status[0]),
+        "twin_status_bits": int(status),
     }
     out = {"signals": signals, "overall": overall}
     if return_series:
@@ -245,11 +292,26 @@ def compare(bag_path: str | Path, cfg: EngineConfig | None = None, effects=(), *
 
 
 def cli_compare(args) -> int:
-    """``mgt-twin compare BAG [--effect E ...] [--out result.json] [--allow-nan]``."""
+    """``mgt-twin compare BAG [--effect E ...] [--out result.json] [--report DIR] [--allow-nan]``.
+
+    Prints the JSON result (only its ``overall`` part when ``--out`` is given); with
+    ``--report DIR`` also writes the report for people (see
+    :mod:`mgt_twin.validation.report`).  A progress bar runs on stderr (when stderr is a
+    terminal, or with ``MGT_TWIN_PROGRESS=1``).
+    """
     from ..effects import parse_effects
     from ..simulate import _atomic
+    from .progress import Progress
     cfg = load_config(args.config)
-    res = compare(args.bag, cfg, parse_effects(args.effect), allow_nan=args.allow_nan)
+    effects = parse_effects(args.effect)
+    report_dir = getattr(args, "report", None)
+    with Progress() as prog:
+        res = compare(args.bag, cfg, effects, allow_nan=args.allow_nan, return_series=bool(report_dir),
+                      progress=prog)
+        if report_dir:
+            from .report import write_report
+            res["overall"]["report"] = str(write_report(res, report_dir, progress=prog.stage("report")))
+    res.pop("_series", None)
     text = json.dumps(res, indent=2)
     if args.out:
         out = Path(args.out)
