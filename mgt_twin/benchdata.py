@@ -27,11 +27,15 @@ from .scenario import Scenario, build_inputs, initialise, load_scenario
 from .sensors import SensorEmulator
 
 TOT_SIGNAL = "turbine_outlet_temperature"
+# the files that decide what bench_record writes (the ROS nodes and the launcher do not)
+MODEL_PATHS = ("mgt_twin", "config", "msg_defs", ":(exclude)mgt_twin/nodes", ":(exclude)mgt_twin/launcher.py",
+               ":(exclude)mgt_twin/validation", ":(exclude)mgt_twin/cli.py")
 
 
 def provenance(cfg: EngineConfig) -> dict:
     """Which model made a recording: package version, git commit of the source tree (if it is
-    one, "+dirty" with uncommitted changes), config file (relative to the package root when
+    one, "+dirty" with uncommitted changes to the files that make a recording, ``MODEL_PATHS``),
+    config file (relative to the package root when
     inside it) and the SHA-256 of its text."""
     import hashlib
     import subprocess
@@ -49,8 +53,8 @@ def provenance(cfg: EngineConfig) -> dict:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True,
                                 timeout=5).stdout.strip()
         if commit:
-            dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
-                                   capture_output=True, text=True, timeout=5).stdout.strip()
+            dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", *MODEL_PATHS],
+                                   cwd=root, capture_output=True, text=True, timeout=5).stdout.strip()
             out["git_commit"] = commit + ("+dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         pass
