@@ -244,7 +244,7 @@ def _stream(file: Path):
     complete = False
     try:
         with file.open("rb") as fh:
-            for rec in StreamReader(fh, skip_magic=False).records:
+            for rec in StreamReader(fh, skip_magic=False, validate_crcs=True).records:
                 if isinstance(rec, Schema):
                     schemas[rec.id] = rec.name
                 elif isinstance(rec, Channel):
@@ -320,7 +320,11 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
             if sname != mtype:
                 raise UserError(f, topic, f"messages of type {mtype} (topic contract msg_defs/topics.yaml); "
                                 "fix the recorder's publisher type", sname)
-            msg = ts.deserialize_cdr(data, mtype)
+            try:
+                msg = ts.deserialize_cdr(data, mtype)
+            except Exception as exc:   # noqa: BLE001 - any decoder failure is a corrupt record
+                raise UserError(f, topic, f"decodable CDR messages of type {mtype}; the file is corrupt "
+                                f"({type(exc).__name__}) -- re-record it or try `mcap recover`") from None
             t = _stamp_ns(msg, log_ns)
             if topic in last and t < last[topic]:
                 raise UserError(f, topic, "time stamps that never go backwards; the recording mixes runs or the "

@@ -216,3 +216,51 @@ def test_dropout_is_masked_and_counted(tmp_path, cfg):
     assert rec.samples_masked["compressor_outlet_pressure"] == 300
     assert np.isnan(rec.signals["compressor_outlet_pressure"][150:450]).all()
     assert rec.gaps == [{"topic": P2, "t_start": 15.0, "t_end": 44.9, "samples": 300}]
+
+
+# ------------------------------------------------------------------ compression, shipped bags
+def test_chunks_are_zstd_and_uncompressed_still_reads(bag, tmp_path, cfg):
+    from mcap.reader import make_reader
+    path, meas, cmds = bag
+    with _mcap(path).open("rb") as fh:
+        summary = make_reader(fh).get_summary()
+    assert {c.compression for c in summary.chunk_indexes} == {"zstd"}
+    raw = bagio.write_bag(tmp_path / "raw", cfg, meas, cmds, compress=False)
+    with _mcap(raw).open("rb") as fh:
+        assert {c.compression for c in make_reader(fh).get_summary().chunk_indexes} == {""}
+    assert np.allclose(bagio.read_bag(raw, cfg).signals["shaft_speed"], meas["shaft_speed"])
+
+
+def test_corrupt_chunk(bag, tmp_path, cfg):
+    d = tmp_path / "corrupt"
+    shutil.copytree(bag[0], d)
+    f = _mcap(d)
+    data = bytearray(f.read_bytes())
+    mid = len(data) // 2
+    data[mid:mid + 64] = bytes(64)          # zero 64 bytes inside the compressed chunk
+    f.write_bytes(bytes(data))
+    _err(d, cfg, "bag.mcap", "truncated or corrupt")
+
+
+SHIPPED = bagio.Path(__file__).resolve().parents[1] / "bags"
+
+
+@pytest.mark.parametrize("name", ["hot_start_heat", "hot_start_clean", "speed_steps"])
+def test_shipped_bags_read_by_rosbags_and_mcap_ros2(name, cfg):
+    from mcap_ros2.reader import read_ros2_messages
+    from rosbags.rosbag2 import Reader
+    path = SHIPPED / name
+    con = load_contract()
+    rec = bagio.read_bag(path, cfg)
+    sig = con.signals["compressor_outlet_pressure"]
+    with Reader(path) as r:
+        assert {c.topic for c in r.connections} >= {s.topic for s in con.signals.values()}
+        assert all(c.msgcount == rec.n for c in r.connections)
+        conns = [c for c in r.connections if c.topic == sig.topic]
+        ts = bagio.typestore()
+        vals = [ts.deserialize_cdr(raw, c.msgtype).fluid_pressure for c, _, raw in r.messages(connections=conns)]
+    assert np.allclose(vals, rec.signals["compressor_outlet_pressure"])
+    speed = [m.ros_msg.velocity[0] for m in read_ros2_messages(str(_mcap(path)),
+                                                               topics=[con.signals["shaft_speed"].topic])]
+    assert np.allclose(speed, rec.signals["shaft_speed"])
+    assert path.stat().st_size < 5e6 and _mcap(path).stat().st_size < 5e6      # a few MB at most

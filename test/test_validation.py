@@ -1,76 +1,122 @@
-"""Validation: a clean bag is inside the bands; a bag with the heat effect is not."""
+"""Validation on the SHIPPED bags (bags/README.md): the issue's acceptance, and the
+"add the effect and watch the error fall" story.
+
+* ``mgt-twin compare bags/hot_start_heat --json``: the issue's JSON keys; the baseline twin is
+  outside the band on compressor outlet pressure and temperature in at least one failing
+  window, inside it on shaft speed;
+* ``bags/hot_start_clean`` (no effect): every signal ``within_uncertainty`` -- the noise floor;
+* the same heat bag compared with ``--effect turbine_compressor_heat``: back inside the band;
+* ``bags/speed_steps`` (no effect, starts at a steady state): inside the band;
+* the shipped bags are what the current model records (else: re-record, bags/README.md).
+"""
 import json
 
+import numpy as np
 import pytest
 
-from mgt_twin.benchdata import bench_record
-from mgt_twin.config import load_config
-from mgt_twin.effects import TurbineToCompressorHeat
+from conftest import ROOT, run_cli
+from mgt_twin.bagio import read_bag
+from mgt_twin.benchdata import simulate_bench
+from mgt_twin.effects import TurbineToCompressorHeat, parse_effects
 from mgt_twin.validation import compare
 
+BAGS = ROOT / "bags"
+HEAT, CLEAN, STEPS = BAGS / "hot_start_heat", BAGS / "hot_start_clean", BAGS / "speed_steps"
+ISSUE_KEYS = {"mean_rel_error_pct", "max_rel_error_pct", "uncertainty_pct", "within_uncertainty",
+              "failing_windows", "samples_used", "samples_masked"}
+EXTRA_KEYS = {"bias", "bias_pct", "nrmse", "failing_time_s", "unit"}
+OUTPUTS = {"compressor_outlet_temperature", "compressor_outlet_pressure", "recuperator_cold_outlet_temperature",
+           "recuperator_cold_outlet_pressure", "turbine_inlet_temperature", "turbine_inlet_pressure",
+           "turbine_outlet_temperature", "turbine_outlet_pressure", "recuperator_hot_outlet_temperature",
+           "recuperator_hot_outlet_pressure", "shaft_speed", "air_mass_flow", "electrical_power"}
+
 
 @pytest.fixture(scope="module")
-def cfg():
-    return load_config()
+def heat_cli():
+    """The issue's acceptance command, run as a user runs it."""
+    proc = run_cli("compare", str(HEAT), "--json")
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout)
 
 
 @pytest.fixture(scope="module")
-def clean(tmp_path_factory, cfg):
-    bag = bench_record("hot_start", tmp_path_factory.mktemp("v") / "clean", seed=11, cfg=cfg)
-    return compare(bag, cfg)
+def heat_rec(cfg):
+    return read_bag(HEAT, cfg)
 
 
 @pytest.fixture(scope="module")
-def heated(tmp_path_factory, cfg):
-    bag = bench_record("hot_start", tmp_path_factory.mktemp("v") / "heat", effects=[TurbineToCompressorHeat()],
-                       seed=12, cfg=cfg)
-    return compare(bag, cfg)
+def heat_fx(cfg, heat_rec):
+    return compare(heat_rec, cfg, parse_effects(["turbine_compressor_heat"]))
 
 
-KEYS = {"mean_rel_error_pct", "max_rel_error_pct", "bias", "nrmse", "uncertainty_pct", "within_uncertainty",
-        "failing_windows", "samples_used", "samples_masked"}
+@pytest.fixture(scope="module")
+def clean(cfg):
+    return compare(CLEAN, cfg)
 
 
-def test_format(clean):
-    json.dumps(clean)
-    assert set(clean) == {"signals", "overall"}
-    assert "compressor_inlet_temperature" not in clean["signals"]      # boundary, not scored
-    for v in clean["signals"].values():
-        assert KEYS <= set(v)
+def test_json_format(heat_cli):
+    assert set(heat_cli) == {"signals", "overall"}
+    assert set(heat_cli["signals"]) == OUTPUTS          # boundary (inlet T/p) and input (fuel) are not scored
+    for name, v in heat_cli["signals"].items():
+        assert ISSUE_KEYS | EXTRA_KEYS <= set(v), name
         assert v["samples_used"] == 4001 and v["samples_masked"] == 0
+        assert isinstance(v["within_uncertainty"], bool)
+        for a, b in v["failing_windows"]:
+            assert b - a >= 2.0 - 1e-9
+    ov = heat_cli["overall"]
+    assert {"bag", "samples", "duration_s", "all_within_uncertainty", "worst_signal", "initial_state",
+            "samples_masked", "effects"} <= set(ov)
+    assert ov["samples"] == 4001 and ov["effects"] == []
+    assert ov["initial_state"]["kind"] == "hot"
 
 
-def test_clean_bag_within_uncertainty(clean):
+def test_shipped_heat_bag_fails_on_compressor_outlet(heat_cli):
+    s = heat_cli["signals"]
+    for name in ("compressor_outlet_pressure", "compressor_outlet_temperature"):
+        assert not s[name]["within_uncertainty"], name
+        assert len(s[name]["failing_windows"]) >= 1, name
+    p2, t2 = s["compressor_outlet_pressure"], s["compressor_outlet_temperature"]
+    assert p2["mean_rel_error_pct"] > 2.0 > 10 * p2["uncertainty_pct"] - 0.01  # the paper's "> 2 %", band 0.2 %
+    assert p2["bias"] > 0 and t2["bias"] < 0       # bench p2 low AND T2 high: heat into the compressor
+    assert s["shaft_speed"]["within_uncertainty"] and s["shaft_speed"]["failing_windows"] == []
+
+
+def test_shipped_clean_bag_within_uncertainty(clean):
     bad = {k: (v["mean_rel_error_pct"], v["uncertainty_pct"]) for k, v in clean["signals"].items()
            if not v["within_uncertainty"]}
     assert not bad
     assert clean["overall"]["all_within_uncertainty"]
-    assert clean["overall"]["initial_state"]["kind"] == "hot"
-    assert abs(clean["overall"]["initial_state"]["recuperator_wall_k"] - 700.0) < 2.0
-    assert clean["signals"]["compressor_outlet_pressure"]["failing_windows"] == []
+    # the noise floor: pressures ~0.09 % against 0.2 %, no window on any pressure or temperature
+    assert clean["signals"]["compressor_outlet_pressure"]["mean_rel_error_pct"] < 0.12
+    assert abs(clean["overall"]["initial_state"]["recuperator_wall_k"] - 700.0) < 1.5
+    for name, v in clean["signals"].items():
+        if name != "electrical_power":        # power: short windows at its zero crossing (light-off)
+            assert v["failing_windows"] == [], name
 
 
-def test_heat_effect_detected(heated):
-    s = heated["signals"]
+def test_effect_brings_the_heat_bag_back_inside(heat_cli, heat_fx):
+    base, fx = heat_cli["signals"], heat_fx["signals"]
+    assert heat_fx["overall"]["effects"] == ["turbine_compressor_heat:conductance_w_k=2.5"]
     for name in ("compressor_outlet_pressure", "compressor_outlet_temperature"):
-        assert not s[name]["within_uncertainty"], name
-        assert len(s[name]["failing_windows"]) >= 1
-        a, b = s[name]["failing_windows"][0]
-        assert b - a >= 2.0
-    assert s["compressor_outlet_pressure"]["mean_rel_error_pct"] > 2.0
-    assert s["compressor_outlet_pressure"]["bias"] > 0          # the adiabatic twin over-predicts p2
-    assert s["shaft_speed"]["within_uncertainty"] and s["shaft_speed"]["failing_windows"] == []
+        assert fx[name]["within_uncertainty"], name
+        assert fx[name]["failing_windows"] == [], name
+        assert fx[name]["mean_rel_error_pct"] < 0.2 * base[name]["mean_rel_error_pct"]
+    assert heat_fx["overall"]["all_within_uncertainty"]
 
 
-def test_twin_with_the_effect_matches_again(tmp_path, cfg):
-    bag = bench_record("hot_start", tmp_path / "heat", effects=[TurbineToCompressorHeat()], seed=13, cfg=cfg)
-    res = compare(bag, cfg, effects=[TurbineToCompressorHeat()])
-    assert res["signals"]["compressor_outlet_pressure"]["within_uncertainty"]
-    assert res["signals"]["compressor_outlet_temperature"]["within_uncertainty"]
-
-
-def test_steady_start_bag_within_uncertainty(tmp_path, cfg):
-    bag = bench_record("speed_steps", tmp_path / "ss", seed=5, cfg=cfg)
-    res = compare(bag, cfg)
+def test_shipped_speed_steps_within_uncertainty(cfg):
+    res = compare(STEPS, cfg)
     assert res["overall"]["initial_state"]["kind"] == "steady"
+    assert res["overall"]["samples"] == 7801
     assert res["overall"]["all_within_uncertainty"], {k: v["mean_rel_error_pct"] for k, v in res["signals"].items()}
+
+
+def test_shipped_heat_bag_is_what_the_model_records(cfg, heat_rec):
+    """A model change makes the shipped bags stale: re-record them (bags/README.md) and update the numbers."""
+    meta = heat_rec.metadata
+    assert meta["seed"] == 1 and meta["effects"] == ["turbine_compressor_heat:conductance_w_k=2.5"]
+    _, _, measured = simulate_bench("hot_start", cfg, [TurbineToCompressorHeat()], seed=1)
+    for name in ("compressor_outlet_pressure", "compressor_outlet_temperature", "shaft_speed", "electrical_power"):
+        got = heat_rec.signals[name]
+        assert np.allclose(got, measured[name], rtol=1e-9, atol=1e-6), (
+            f"{name}: bags/hot_start_heat is stale against the current model -- re-record it (bags/README.md)")

@@ -32,8 +32,9 @@ same thermocouple lag as the instrument (no noise):
 * ``nrmse``: RMS error / (max - min) of the measurement;
 * ``uncertainty_pct``: mean over the samples of the Table 2 accuracy of the reading, in %;
 * ``within_uncertainty``: mean_rel_error_pct <= uncertainty_pct;
-* ``failing_windows``: [t_start, t_end] where |error| exceeds the sample's accuracy
-  continuously for >= ``FAIL_WINDOW_S`` (2 s); ``failing_time_s`` their total length;
+* ``failing_windows``: [t_start, t_end] (first and last failing sample) where |error|
+  exceeds the sample's accuracy at every sample and t_end - t_start >= ``FAIL_WINDOW_S``
+  (2 s); ``failing_time_s`` the sum of t_end - t_start;
 * ``samples_used`` / ``samples_masked``.
 
 Readings near zero (electrical power while the IRB motors the shaft at light-off) make
@@ -169,7 +170,7 @@ def _windows(fail: np.ndarray, t: np.ndarray, min_s: float) -> list[list[float]]
     dt = t[1] - t[0]
     edges = np.flatnonzero(np.diff(np.concatenate([[0], fail.astype(np.int8), [0]])))
     for a, b in zip(edges[::2], edges[1::2]):
-        if (b - a) * dt >= min_s - 1e-9:
+        if (b - 1 - a) * dt >= min_s - 1e-9:       # span from the first to the last failing sample
             out.append([round(float(t[a]), 3), round(float(t[b - 1]), 3)])
     return out
 
@@ -249,7 +250,6 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
         mean_err = float(np.abs(err[ok]).mean())
         unc = float(band[ok].mean())
         wins = _windows(fail, t, FAIL_WINDOW_S)
-        dt = float(t[1] - t[0]) if rec.n > 1 else 0.0
         entry.update({
             "mean_rel_error_pct": mean_err,
             "max_rel_error_pct": float(np.abs(err[ok]).max()),
@@ -259,7 +259,7 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
             "uncertainty_pct": unc,
             "within_uncertainty": bool(mean_err <= unc),
             "failing_windows": wins,
-            "failing_time_s": round(float(sum(b - a + dt for a, b in wins)), 3),
+            "failing_time_s": round(float(sum(b - a for a, b in wins)), 3),
         })
         signals[name] = entry
         if return_series:

@@ -11,7 +11,7 @@ import os
 import sys
 
 # relative weights of the stages: roughly their share of the wall time on a 400 s bag
-STAGES = {"reading bag": 0.40, "initial state": 0.10, "simulating": 0.25, "scoring": 0.05, "report": 0.20}
+STAGES = {"reading bag": 0.30, "initial state": 0.10, "simulating": 0.20, "scoring": 0.05, "report": 0.35}
 
 
 def enabled_by_default() -> bool:
@@ -49,7 +49,7 @@ class Progress:
         """A callable ``advance(fraction in [0, 1])`` for stage ``name``."""
         a, w = self._start.get(name, (self._pos, 0.0))
         if self._bar is not None:
-            self._bar.set_description_str(name, refresh=False)
+            self._bar.set_description_str(name, refresh=True)
         self._set(a)
 
         def advance(frac: float) -> None:
