@@ -20,8 +20,9 @@ readings (with the wall held, the paper-form recuperator delivers both outlets a
 wall temperature in a settled hot start), then up to two secant steps on T_wall so that
 the twin's settled mean of the two outlet temperatures equals the measured one.  A bag
 whose recuperator hot outlet drifts less than 1 K over its first 10 s starts at a
-steady state instead: :func:`mgt_twin.steady.steady_state` at the measured speed, TOT
-and inlet conditions (all thermal states, casings and recuperator wall, in equilibrium).
+steady state instead: :func:`mgt_twin.steady.steady_state` at the measured speed and TOT
+(means over those first 10 s) and the inlet conditions (all thermal states, casings and
+recuperator wall, in equilibrium).
 
 Scores per contract output signal (role ``output``), on the wire unit (degC for
 temperatures, as the Table 2 classes are stated), on the twin output seen through the
@@ -139,9 +140,15 @@ def initial_plant(rec: BenchRecord, cfg: EngineConfig, u: np.ndarray, effects=()
     t6 = rec.signals["recuperator_hot_outlet_temperature"][:n10]
     t6 = t6[np.isfinite(t6)]
     if len(t6) > 10 and abs(np.mean(t6[-len(t6) // 4:]) - np.mean(t6[:len(t6) // 4])) < STEADY_DRIFT_K:
-        # the bag starts at a steady state: solve it (TOT of the first second as the target)
+        # the bag starts at a steady state: solve it at the speed and TOT averaged over the
+        # steady check window (a 10 s mean: a quarter of the variance of a 3 s intercept)
         from ..steady import steady_state
-        tot = _head_mean(rec, "turbine_outlet_temperature")
+
+        def steady_mean(name: str) -> float:
+            x = rec.signals[name][:n10]
+            return float(np.mean(x[np.isfinite(x)]))
+        speed_rpm = steady_mean("shaft_speed") / RPM
+        tot = steady_mean("turbine_outlet_temperature")
         pt = steady_state(cfg, speed_rpm=speed_rpm, tot_ref_k=tot, t_in=u0[U.T_IN], p_in=u0[U.P_IN],
                           effects=list(effects))
         pl = Plant(cfg, n=1, effects=list(effects))
