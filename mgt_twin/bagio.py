@@ -110,7 +110,8 @@ def _message(ts, msg_type: str, value: float, ns: int, variance: float = 0.0, na
 
 def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.ndarray],
               commands: dict[str, np.ndarray], *, start_ns: int = START_NS, metadata: dict | None = None,
-              contract: Contract | None = None, overwrite: bool = True, compress: bool = True) -> Path:
+              contract: Contract | None = None, overwrite: bool = True, compress: bool = True,
+              omit_nan: bool = False) -> Path:
     """Write a rosbag2 MCAP bag directory at ``path`` (atomically).
 
     ``measured_si[name]`` (n,) SI values of every measured contract signal;
@@ -118,7 +119,9 @@ def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.nda
     ``fuel_open_loop_kg_s``, each (n,).  Sample k is stamped ``start_ns + k * Ts``.
     ``compress``: zstd-compressed MCAP chunks (the rosbag2 ``mcap`` storage preset
     ``zstd_fast`` layout; read by rosbag2, Foxglove, PlotJuggler and the ``mcap``
-    library alike) -- about a third of the uncompressed size.
+    library alike) -- about a third of the uncompressed size.  ``omit_nan``: a NaN
+    measured sample is not written at all (a logger dropout: the reader masks and counts
+    it) instead of being written as a NaN message.
     """
     from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
     con = contract or load_contract()
@@ -162,6 +165,8 @@ def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.nda
             for k in range(n):
                 t = start_ns + k * ts_ns
                 for conn, mtype, vals, var in streams:
+                    if omit_nan and not math.isfinite(vals[k]):
+                        continue
                     msg = _message(ts, mtype, vals[k], t, var[k])
                     writer.write(conn, t, bytes(ts.serialize_cdr(msg, mtype)))
         finally:
