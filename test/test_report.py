@@ -135,3 +135,22 @@ def test_progress_bar_on_stderr(capsys):
     with Progress(enabled=False) as prog:
         prog.stage("reading bag")(0.5)
     assert capsys.readouterr().err == ""
+
+
+def test_demo_hook(cfg, tmp_path, capsys, monkeypatch):
+    from mgt_twin.validation import demo
+
+    def stub(res, name, path):             # the plots themselves are tested above; keep this one fast
+        path.write_bytes(PNG)
+    monkeypatch.setattr(report, "plot_signal", stub)
+    out = demo.demo_hook(cfg, tmp_path)
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 2
+    assert lines[0].startswith("compare bags/hot_start_heat (baseline): inside 3/13")
+    assert "compressor_outlet_pressure 2." in lines[0] and "OUT" in lines[0] and "--effect turbine_compressor_heat" in lines[0]
+    assert "(+turbine_compressor_heat): inside 13/13" in lines[1] and "OUT" not in lines[1]
+    assert (tmp_path / "report_hot_start_heat" / "index.md").is_file()
+    assert (tmp_path / "report_hot_start_heat_effect" / "index.md").is_file()
+    assert json.loads((tmp_path / "compare_hot_start_heat.json").read_text()).keys() == {"baseline",
+                                                                                           "+turbine_compressor_heat"}
+    assert out["baseline"]["overall"]["bag"] == "bags/hot_start_heat"

@@ -120,3 +120,12 @@ def test_shipped_heat_bag_is_what_the_model_records(cfg, heat_rec):
         got = heat_rec.signals[name]
         assert np.allclose(got, measured[name], rtol=1e-9, atol=1e-6), (
             f"{name}: bags/hot_start_heat is stale against the current model -- re-record it (bags/README.md)")
+
+
+def test_closed_loop_on_speed_steps(cfg):
+    """--closed-loop: the twin's own TOT controller makes the fuel flow; it is scored too."""
+    res = compare(STEPS, cfg, closed_loop=True)
+    s = res["signals"]
+    assert "fuel_mass_flow" in s and res["overall"]["fuel"].startswith("closed loop")
+    assert abs(s["fuel_mass_flow"]["bias_pct"]) < 0.5          # same fuel on average as the bench's controller
+    assert res["overall"]["all_within_uncertainty"], {k: v["mean_rel_error_pct"] for k, v in s.items()}

@@ -9,6 +9,11 @@ is not physics, and unaveraged inlet-temperature noise alone would move the comp
 operating point by more than the 0.2 % pressure band.  Masked input samples are
 interpolated linearly; the outputs during such samples are masked too.
 
+Optionally (``closed_loop=True``, CLI ``--closed-loop``) the twin's fuel controller closes
+on the bag's TOT_ref wherever the bag's ``cmd/fuel_closed_loop`` is true, like the bench
+did; its controller is then fed the bench's TOT reading noise (reading minus its 5 s
+centred mean), and the fuel mass flow is scored as an output as well.
+
 Initial state: a hot start as in :func:`mgt_twin.scenario.initialise` at the bag's
 first samples.  "The value at t = 0" of a measured signal is the intercept of a
 straight line fitted to its first ``INIT_FIT_S`` (3 s) -- a plain average would be
@@ -60,6 +65,7 @@ from ..sensors import SensorEmulator
 FAIL_WINDOW_S = 2.0
 REL_FLOOR = 0.02
 SMOOTH_S = {"fuel_mass_flow": 1.0, "compressor_inlet_temperature": 5.0, "compressor_inlet_pressure": 5.0}
+TOT_NOISE_HP_S = 5.0      # closed loop: TOT reading noise = reading - its 5 s centred mean
 INIT_FIT_S = 3.0          # t = 0 values: intercept of a line fitted to the first 3 s
 STEADY_CHECK_S = 10.0     # a bag whose recuperator hot outlet drifts less than STEADY_DRIFT_K
 STEADY_DRIFT_K = 1.0      # over its first 10 s starts at a steady state
@@ -83,21 +89,38 @@ def _smooth(x: np.ndarray, n: int) -> np.ndarray:
     return num / den
 
 
-def twin_inputs(rec: BenchRecord, cfg: EngineConfig, smooth_s: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Input table (n, NU) for the twin from the bag, and a mask of samples with valid inputs."""
+def twin_inputs(rec: BenchRecord, cfg: EngineConfig, smooth_s: dict | None = None,
+                closed_loop: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Input table (n, NU) for the twin from the bag, and a mask of samples with valid inputs.
+
+    ``closed_loop``: the twin's fuel controller closes on the bag's ``cmd/tot_ref`` wherever
+    the bag's ``cmd/fuel_closed_loop`` is true (elsewhere the measured fuel drives it);
+    default: measured fuel everywhere (open loop, as the paper validates).
+    """
     sm = dict(SMOOTH_S, **(smooth_s or {}))
     fs = cfg["sensors.sample_rate_hz"]
     u = np.zeros((rec.n, NU))
     ok_all = np.ones(rec.n, bool)
+    mode = (rec.commands["fuel_closed_loop"] > 0.5) if closed_loop else np.zeros(rec.n, bool)
     for name, col in (("fuel_mass_flow", U.M_F_OPEN), ("compressor_inlet_temperature", U.T_IN),
                       ("compressor_inlet_pressure", U.P_IN)):
         ok = rec.mask[name]
-        ok_all &= ok
+        ok_all &= (ok | mode) if name == "fuel_mass_flow" else ok
+        if not ok.any():          # (closed loop: a bag without any fuel reading still runs)
+            u[:, col] = 0.0
+            continue
         u[:, col] = _smooth(_fill(rec.signals[name], ok), int(round(sm[name] * fs)))
     u[:, U.N_REF_RPM] = rec.commands["n_ref_rpm"]
     u[:, U.TOT_REF] = rec.commands["tot_ref_k"]
-    u[:, U.FUEL_MODE] = 0.0                      # the paper's validation: measured fuel, open loop
+    u[:, U.FUEL_MODE] = mode.astype(float)
     u[:, U.P_AMB] = cfg["ambient.p_pa"]
+    if closed_loop and mode.any():
+        # the bench's controller acted on the bench's noisy TOT reading: give the twin's
+        # controller the same noise (the reading minus its 5 s centred mean), else the
+        # bench's fuel jitter (its PI answering thermocouple noise) counts as model error
+        name = "turbine_outlet_temperature"
+        x = _fill(rec.signals[name], rec.mask[name])
+        u[:, U.TOT_NOISE] = np.where(mode, x - _smooth(x, int(round(TOT_NOISE_HP_S * fs))), 0.0)
     return u, ok_all
 
 
@@ -192,7 +215,7 @@ def _json_safe(d: dict) -> dict:
 
 def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effects=(), *,
             allow_nan: bool = False, smooth_s: dict | None = None, return_series: bool = False,
-            progress=None) -> dict:
+            progress=None, closed_loop: bool = False) -> dict:
     """Score the twin (with ``effects``) against a bench bag; JSON-ready dict.
 
     ``bag``: a bag directory, a bare ``.mcap`` or an already read :class:`BenchRecord`
@@ -200,6 +223,8 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
     ``return_series``: add ``"_series"`` (numpy arrays per signal, for
     :func:`mgt_twin.validation.report.write_report`; not JSON).  ``progress``: a
     :class:`~mgt_twin.validation.progress.Progress` (stderr bar) or None.
+    ``closed_loop``: fuel from the twin's own TOT controller where the bag says closed
+    loop (see :func:`twin_inputs`); the fuel mass flow is then scored as an output too.
     """
     from .progress import Progress
     prog = progress if progress is not None else Progress(enabled=False)
@@ -212,7 +237,7 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
         rec = read_bag(bag, cfg, allow_nan=allow_nan, progress=prog.stage("reading bag"))
     bag_path = rec.source
     adv = prog.stage("initial state")
-    u, in_ok = twin_inputs(rec, cfg, smooth_s)
+    u, in_ok = twin_inputs(rec, cfg, smooth_s, closed_loop)
     plant, info = initial_plant(rec, cfg, u, effects)
     adv(1.0)
     adv = prog.stage("simulating")
@@ -230,7 +255,8 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
     t = rec.time
     signals: dict[str, dict] = {}
     series: dict[str, dict] = {}
-    outputs = [(n, s) for n, s in con.signals.items() if s.role == "output"]
+    outputs = [(n, s) for n, s in con.signals.items()
+               if s.role == "output" or (closed_loop and n == "fuel_mass_flow" and u[:, U.FUEL_MODE].any())]
     for i, (name, sig) in enumerate(outputs):
         meas_si = rec.signals[name]
         twin_si = lag.lag_batch(name, y[:, sig.column])
@@ -288,6 +314,8 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
         "samples_masked": int((~in_ok).sum()),
         "gaps": rec.gaps,
         "effects": [e.spec() if hasattr(e, "spec") else repr(e) for e in effects],
+        "fuel": ("closed loop on cmd/tot_ref where cmd/fuel_closed_loop, measured elsewhere" if closed_loop
+                 else "measured (open loop)"),
         "initial_state": _json_safe(info),
         "bag_metadata": rec.metadata,
         "twin_status_bits": int(status),
@@ -299,7 +327,7 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
 
 
 def cli_compare(args) -> int:
-    """``mgt-twin compare BAG [--effect E ...] [--out result.json] [--report DIR] [--allow-nan]``.
+    """``mgt-twin compare BAG [--effect E ...] [--out result.json] [--report DIR] [--allow-nan] [--closed-loop]``.
 
     Prints the JSON result (only its ``overall`` part when ``--out`` is given); with
     ``--report DIR`` also writes the report for people (see
@@ -314,7 +342,7 @@ def cli_compare(args) -> int:
     report_dir = getattr(args, "report", None)
     with Progress() as prog:
         res = compare(args.bag, cfg, effects, allow_nan=args.allow_nan, return_series=bool(report_dir),
-                      progress=prog)
+                      progress=prog, closed_loop=bool(getattr(args, "closed_loop", False)))
         if report_dir:
             from .report import write_report
             res["overall"]["report"] = str(write_report(res, report_dir, progress=prog.stage("report")))
