@@ -43,7 +43,7 @@ class Launch:
         if initial_speed_frac is not None:
             over["initial_speed_frac"] = repr(float(initial_speed_frac))
         self.overrides = {n: dict(over) for n in NODES}
-        self.overrides["sensor_node"] = {k: v for k, v in over.items() if k == "engine_config"}
+        self.overrides["sensor_node"] = {k: v for k, v in over.items() if k in ("engine_config", "lockstep")}
         if noise is not None:
             self.overrides["sensor_node"]["noise_enabled"] = "true" if noise else "false"
         if duration_s is not None:

@@ -8,8 +8,10 @@
     measured speed settles within 5 s, /diagnostics is read;
 (d) a bad parameter file -> exit code 2 and one line naming the parameter.
 
-Every test uses its own ROS_DOMAIN_ID (from the pid) with localhost discovery and kills
-the processes it started.  Waits are on conditions with timeouts, never fixed sleeps.
+Every test leases its own ROS_DOMAIN_ID (mgt_twin.nodes.common.DomainLease: a lock file
+per id, so parallel workers and other runs on the host never share one) with localhost
+discovery and kills the processes it started.  Waits are on conditions with generous,
+bounded timeouts, never fixed sleeps; a timeout reports where the graph stood.
 """
 from __future__ import annotations
 
@@ -29,15 +31,17 @@ rclpy = pytest.importorskip("rclpy")
 
 from mgt_twin.contract import load_contract  # noqa: E402
 from mgt_twin.layout import Y  # noqa: E402
-from mgt_twin.nodes.common import decode, msg_class, ros_env  # noqa: E402
+from mgt_twin.nodes.common import DomainLease, decode, make_executor, msg_class, ros_env  # noqa: E402
 
 PARAMS_FILE = ROOT / "config" / "nodes.yaml"
-_DOMAIN_SALT = {"a": 0, "b": 1, "c": 2, "d": 3}
 
 
-def domain_id(tag: str) -> int:
-    """A domain id in 1..100, different per test and per pytest worker process."""
-    return 1 + (os.getpid() * 4 + _DOMAIN_SALT[tag]) % 100
+@pytest.fixture
+def dom():
+    """A ROS_DOMAIN_ID held by this test alone."""
+    lease = DomainLease()
+    yield lease.domain_id
+    lease.close()
 
 
 class Recorder:
@@ -102,9 +106,8 @@ def spin_until(executor, cond, timeout: float) -> bool:
     return cond()
 
 
-def test_composed_lockstep_matches_batch(cfg):
+def test_composed_lockstep_matches_batch(cfg, dom):
     from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
@@ -117,7 +120,7 @@ def test_composed_lockstep_matches_batch(cfg):
     yb = batch(cfg, seconds)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     ctx = Context()
-    rclpy.init(context=ctx, domain_id=domain_id("a"))
+    rclpy.init(context=ctx, domain_id=dom)
     nodes = []
     try:
         common = [Parameter("scenario", value="hot_start"), Parameter("lockstep", value=True),
@@ -132,14 +135,15 @@ def test_composed_lockstep_matches_batch(cfg):
         sup = Node("recorder", context=ctx)
         nodes.append(sup)
         rec = Recorder(sup)
-        ex = SingleThreadedExecutor(context=ctx)
+        ex = make_executor(context=ctx)
         for n in nodes:
             ex.add_node(n)
         t0 = time.monotonic()
-        assert spin_until(ex, lambda: nodes[0].finished and rec.complete(len(yb)), 120.0), \
+        assert spin_until(ex, lambda: nodes[0].finished and rec.complete(len(yb)), 180.0), \
             f"plant at step {nodes[0].k}, truth samples {min(len(d) for d in rec.truth.values())}"
         wall = time.monotonic() - t0
-        print(f"\ncomposed lockstep: {seconds:.0f} s simulated in {wall:.1f} s wall ({seconds / wall:.2f}x)")
+        print(f"\ncomposed lockstep: {seconds:.0f} s simulated in {wall:.1f} s wall incl. discovery "
+              f"({seconds / wall:.2f}x)")
         spin_until(ex, lambda: False, 0.2)      # nothing more may arrive after duration_s
         compare(rec, yb)
     finally:
@@ -156,6 +160,9 @@ def _start_launcher(dom: int, *args: str) -> subprocess.Popen:
 
 
 def _stop(proc: subprocess.Popen) -> str:
+    """Stop the launcher (SIGINT, then SIGKILL of its group); its output (idempotent)."""
+    if hasattr(proc, "_mgt_out"):
+        return proc._mgt_out
     if proc.poll() is None:
         proc.send_signal(signal.SIGINT)
         try:
@@ -169,6 +176,7 @@ def _stop(proc: subprocess.Popen) -> str:
         os.killpg(proc.pid, signal.SIGKILL)
     except ProcessLookupError:
         pass
+    proc._mgt_out = out
     return out
 
 
@@ -177,13 +185,12 @@ class _Client:
 
     def __init__(self, dom: int, name: str):
         from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
         self.ctx = Context()
         rclpy.init(context=self.ctx, domain_id=dom)
         self.node = Node(name, context=self.ctx)
-        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex = make_executor(context=self.ctx)
         self.ex.add_node(self.node)
 
     def close(self):
@@ -191,20 +198,37 @@ class _Client:
         rclpy.shutdown(context=self.ctx)
 
 
-def test_processes_lockstep_matches_batch(cfg):
+def _plant_status(rec: Recorder) -> str:
+    st = [s for a in rec.diag for s in a.status if s.name == "mgt_twin/plant"]
+    if not st:
+        return "no plant diagnostics received"
+    lvl = st[-1].level
+    lvl = lvl if isinstance(lvl, int) else ord(lvl)
+    return f"plant: level {lvl} '{st[-1].message}' " + \
+        ", ".join(f"{kv.key}={kv.value}" for kv in st[-1].values)
+
+
+def test_processes_lockstep_matches_batch(cfg, dom):
+    """Robust against load: the graph's start-up is a condition (the plant starts once
+    every loop endpoint is matched, and transient-local loop topics make a late match
+    lose nothing), the wait is bounded but generous, and a failure says where it stood."""
     seconds = 10.0
     yb = batch(cfg, seconds)
-    dom = domain_id("b")
     cl = _Client(dom, "recorder")
     rec = Recorder(cl.node)
     proc = _start_launcher(dom, "--lockstep", "--scenario", "hot_start", "--no-noise",
                            "--duration", str(seconds), "--wait-subscribers", "2")
     try:
         t0 = time.monotonic()
-        ok = spin_until(cl.ex, lambda: rec.complete(len(yb)) or proc.poll() is not None, 120.0)
+        ok = spin_until(cl.ex, lambda: rec.complete(len(yb)) or proc.poll() is not None, 240.0)
         wall = time.monotonic() - t0
-        assert ok and proc.poll() is None, _stop(proc)
-        print(f"\nprocesses lockstep: {seconds:.0f} s simulated in {wall:.1f} s wall incl. start-up")
+        if not (ok and proc.poll() is None):
+            got = min(len(d) for d in rec.truth.values())
+            pytest.fail(f"after {wall:.0f} s: {got}/{len(yb)} truth samples, launcher "
+                        f"{'exited ' + str(proc.returncode) if proc.poll() is not None else 'running'}; "
+                        f"{_plant_status(rec)}\n{_stop(proc)}")
+        print(f"\nprocesses lockstep: {seconds:.0f} s simulated in {wall:.1f} s wall incl. start-up; "
+              f"{_plant_status(rec)}")
         spin_until(cl.ex, lambda: False, 0.2)
         compare(rec, yb)
     finally:
@@ -213,8 +237,7 @@ def test_processes_lockstep_matches_batch(cfg):
     assert proc.returncode == 0, out
 
 
-def test_supervisor_speed_step(cfg):
-    dom = domain_id("c")
+def test_supervisor_speed_step(cfg, dom):
     cl = _Client(dom, "supervisor")
     c = load_contract()
     from std_msgs.msg import Float64
@@ -252,10 +275,10 @@ def test_supervisor_speed_step(cfg):
     assert proc.returncode == 0, out
 
 
-def test_bad_parameter_file(tmp_path):
+def test_bad_parameter_file(tmp_path, dom):
     bad = tmp_path / "nodes.yaml"
     bad.write_text("plant:\n  ros__parameters:\n    stale_timeout_s: -3.0\n")
-    env = ros_env(domain_id("d"))
+    env = ros_env(dom)
     r = subprocess.run([sys.executable, "-m", "mgt_twin.nodes.plant_node", "--ros-args", "--params-file", str(bad)],
                        cwd=ROOT, env=env, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2, r.stderr

@@ -47,6 +47,49 @@ def ros_env(domain_id: int | None = None, base: dict | None = None) -> dict:
     return env
 
 
+class DomainLease:
+    """A ROS_DOMAIN_ID no other process on this host holds (``flock`` on a lock file).
+
+    Tests and benchmarks that start a graph take one (``with DomainLease() as dom:``), so
+    two runs at once -- pytest workers, another checkout's tests, a benchmark -- never
+    share a domain and see each other's topics.  A pid-derived id can collide; a lease
+    cannot (among processes that use it).  The lock is released when the lease is
+    closed or the process dies.
+    """
+
+    LO, HI = 1, 100                 # Fast DDS port ranges are safe for 0..101 on Linux
+
+    def __init__(self, lock_dir: str | None = None):
+        import fcntl
+        import random
+        import tempfile
+        d = Path(lock_dir or os.path.join(tempfile.gettempdir(), "mgt_twin_ros_domains"))
+        d.mkdir(parents=True, exist_ok=True)
+        ids = list(range(self.LO, self.HI + 1))
+        random.Random(os.getpid() ^ int.from_bytes(os.urandom(4), "little")).shuffle(ids)
+        for i in ids:
+            fh = open(d / f"{i}.lock", "a+")
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                fh.close()
+                continue
+            self.domain_id, self._fh = i, fh
+            return
+        raise RuntimeError(f"no free ROS_DOMAIN_ID in {self.LO}..{self.HI} (locks in {d})")
+
+    def close(self) -> None:
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+
+    def __enter__(self) -> int:
+        return self.domain_id
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 # -- parameters -----------------------------------------------------------------------------
 
 
@@ -195,6 +238,41 @@ def encode(type_str: str, field: str, value, stamp_ns: int | None = None, varian
     return m
 
 
+class Encoder:
+    """One reusable message of a contract topic: ``fill(value, stamp_ns)`` -> the message.
+
+    rclpy serialises at ``publish``, so re-filling the same object each step is safe and
+    saves the per-step construction (a JointState with a header costs ~25 us to build).
+    """
+
+    def __init__(self, type_str: str, field: str, joint: str = "shaft", variance: float | None = None):
+        self.msg = msg_class(type_str)()
+        self.field = field
+        self.kind = ("joint" if type_str == "sensor_msgs/msg/JointState" else
+                     "bool" if type_str == "std_msgs/msg/Bool" else "scalar")
+        self.stamp = self.msg.header.stamp if hasattr(self.msg, "header") else None
+        if self.kind == "joint":
+            self.msg.name = [joint]
+        if variance is not None and hasattr(self.msg, "variance"):
+            self.msg.variance = float(variance)
+        self.has_variance = hasattr(self.msg, "variance")
+
+    def fill(self, value, stamp_ns: int | None = None, variance: float | None = None):
+        m = self.msg
+        if self.stamp is not None and stamp_ns is not None:
+            self.stamp.sec = stamp_ns // 1_000_000_000
+            self.stamp.nanosec = stamp_ns % 1_000_000_000
+        if self.kind == "joint":
+            setattr(m, self.field, [float(value)])
+        elif self.kind == "bool":
+            m.data = bool(value)
+        else:
+            setattr(m, self.field, float(value))
+        if variance is not None and self.has_variance:
+            m.variance = float(variance)
+        return m
+
+
 def decode(msg, field: str):
     """(value, stamp in ns or None) of the contract field of a message."""
     v = getattr(msg, field)
@@ -207,11 +285,21 @@ def decode(msg, field: str):
     return v, stamp
 
 
-def loop_qos(depth: int = 1000):
-    """Reliable, deep queue: the closed loop must not lose a sample."""
+def loop_qos(depth: int = 1000, latched: bool = False):
+    """Reliable, deep queue: the closed loop must not lose a sample.
+
+    ``latched`` = durability TRANSIENT_LOCAL.  Loop *publishers* always offer it; loop
+    *subscribers* request it in lockstep mode only.  Discovery is asymmetric: a writer
+    can match a reader a moment after the reader has matched the writer, and a volatile
+    sample published in that gap is never delivered -- in lockstep, where every message
+    is answered exactly once, one such sample at the start deadlocks the graph (seen
+    under load).  With transient-local durability the late match receives the writer's
+    history, so no sample is lost however slowly discovery completes.  Free-running
+    subscribers stay volatile, so a restarted node does not replay old samples.
+    """
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, DurabilityPolicy
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
 # -- engine, scenario and initial state --------------------------------------------------------
@@ -264,13 +352,47 @@ def step_of(stamp_ns: int | None, dt: float) -> int | None:
 
 # -- main -----------------------------------------------------------------------------------
 
+EXECUTOR_ENV = "MGT_TWIN_EXECUTOR"
+
+
+def make_executor(context=None, kind: str | None = None):
+    """The executor the nodes spin in: rclpy's ``EventsExecutor`` when this rclpy has it.
+
+    The EventsExecutor (``rclpy.experimental``, C++ event queue) dispatches a message
+    without rebuilding a wait set, which is what bounds the lockstep speed.
+    ``kind`` (or the environment variable ``MGT_TWIN_EXECUTOR``) = ``single`` forces
+    the classic ``SingleThreadedExecutor``.
+    """
+    kind = kind or os.environ.get(EXECUTOR_ENV, "events")
+    if kind == "events":
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:
+            kind = "single"
+        else:
+            return EventsExecutor(context=context)
+    from rclpy.executors import SingleThreadedExecutor
+    return SingleThreadedExecutor(context=context)
+
+
+
+def spin(ex, node=None) -> None:
+    """Spin until shutdown (or ``node.done``).  A loop of ``spin_once``: the
+    EventsExecutor's own ``spin()`` of this rclpy never returns and fires no timer here."""
+    import rclpy
+    ctx = ex.context if hasattr(ex, "context") else None
+    while rclpy.ok(context=ctx) if ctx is not None else rclpy.ok():
+        ex.spin_once(timeout_sec=0.5)
+        if node is not None and getattr(node, "done", False):
+            break
+
 
 def run_node(factory, node_name: str, specs: Sequence[Param], argv: Sequence[str] | None = None) -> int:
     """Start rclpy, build the node, spin until SIGINT/SIGTERM; user errors -> one line, exit 2."""
     argv = list(sys.argv if argv is None else argv)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
     node = None
     try:
         for f in params_files(argv):
@@ -282,9 +404,9 @@ def run_node(factory, node_name: str, specs: Sequence[Param], argv: Sequence[str
             raise ConfigError(files[0] if files else "--ros-args", "(arguments)",
                               "valid ROS arguments / parameter file", str(exc).split("\n")[0]) from None
         node = factory()
-        ex = SingleThreadedExecutor()
+        ex = make_executor()
         ex.add_node(node)
-        ex.spin()
+        spin(ex, node)
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr, flush=True)
         return exc.exit_code

@@ -7,9 +7,20 @@ Publishes   control/fuel_flow (contract type, kg/s): exactly one command per mea
             sample (10 Hz, driven by the plant's sample instants), so the plant's lockstep
             can match commands to samples by order (stamped if the contract type has a header).
 
+            Also subscribes measured/fuel_mass_flow (the flow meter) for the restart below.
+
 Set points: the last cmd received on each topic; before any, the scenario's profile at the
 sample instant (``scenario``), else the parameters (``fuel_closed_loop``, ``tot_ref_k`` 0 ->
 config design TOT_ref, ``fuel_open_loop_kg_s`` 0 -> initial fuel flow).
+
+Start.  At the start of a run (first TOT sample at step 0) the controller starts from the
+graph's initial state, like the batch kernel.  Started into a running graph (first TOT
+sample later than step 0: a restart after a crash), with ``restart_bumpless`` it starts
+bumpless from the *measured* fuel flow of that sample, as a real ECU reads its valve
+back: the integrator is set so that the first command equals the measured flow.  In
+free-running mode the node waits for that sample's measured flow (it comes right after
+the TOT); in lockstep it cannot wait (the plant waits for its answer), so it uses the
+latest measured flow it has, else the initial state.
 """
 from __future__ import annotations
 
@@ -18,7 +29,7 @@ from rclpy.node import Node
 from ..contract import load_contract
 from ..control.fuel import CLOSED_LOOP, OPEN_LOOP, FuelController
 from ..layout import U, X, Y
-from .common import SHARED, Param, declare, decode, encode, engine_config, initial_state, loop_qos, msg_class, \
+from .common import SHARED, Encoder, Param, declare, decode, engine_config, initial_state, loop_qos, msg_class, \
     run_node, step_of
 
 NODE_NAME = "fuel_controller"
@@ -27,6 +38,7 @@ PARAMS = SHARED + (
     Param("tot_ref_k", 0.0, "TOT set point before any cmd/tot_ref, K (0: config design value)", 0.0, 1300.0),
     Param("fuel_open_loop_kg_s", 0.0, "open-loop fuel flow before any cmd/fuel_open_loop, kg/s (0: initial flow)",
           0.0, 0.01),
+    Param("restart_bumpless", True, "started into a running graph: start from the measured fuel flow"),
 )
 
 
@@ -46,11 +58,18 @@ class FuelNode(Node):
         }
         self.cmd = {}
         self.j = -1
-        qos = loop_qos()
+        self.first = True
+        self.pending = None            # restart: a TOT sample waiting for its measured fuel flow
+        self.m_meas = None             # latest measured fuel flow (kg/s) and its step
+        self.m_meas_k = None
+        qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.prm["lockstep"])
         self.tot = next(s for s in c.signals.values() if s.column == Y.T5)
+        self.flow = next(s for s in c.signals.values() if s.column == Y.M_F)
         self.out = c.internal["fuel_command"]
         self.pub = self.create_publisher(msg_class(self.out.msg_type), self.out.topic, qos)
-        self.create_subscription(msg_class(self.tot.msg_type), self.tot.topic, self._on_tot, qos)
+        self.enc = Encoder(self.out.msg_type, self.out.field, joint="fuel")
+        self.create_subscription(msg_class(self.tot.msg_type), self.tot.topic, self._on_tot, sub_qos)
+        self.create_subscription(msg_class(self.flow.msg_type), self.flow.topic, self._on_flow, sub_qos)
         for key, name, conv in (("tot_ref", "tot_ref", lambda v: v + 273.15), ("mode", "fuel_mode", lambda v: int(bool(v))),
                                 ("m_open", "fuel_open_loop", float)):
             t = c.commands[name]
@@ -69,14 +88,36 @@ class FuelNode(Node):
         col = {"mode": U.FUEL_MODE, "tot_ref": U.TOT_REF, "m_open": U.M_F_OPEN}[key]
         return int(row[col]) if key == "mode" else float(row[col])
 
+    def _on_flow(self, msg):
+        v, stamp = decode(msg, self.flow.field)
+        self.m_meas = self.flow.to_si(float(v))
+        self.m_meas_k = step_of(stamp, self.start.dt)
+        if self.pending is not None and (self.m_meas_k is None or self.m_meas_k >= self.pending[1]):
+            (v, k, stamp), self.pending = self.pending, None
+            self._control(v, k, stamp)
+
     def _on_tot(self, msg):
         v, stamp = decode(msg, self.tot.field)
         k = step_of(stamp, self.start.dt)
         k = (self.j + 1) * self.start.steps_per_sample if k is None else k
+        if self.first and k > 0 and self.prm["restart_bumpless"] and not self.prm["lockstep"] \
+                and (self.m_meas_k is None or self.m_meas_k < k):
+            self.pending = (float(v), k, stamp)        # wait for this sample's measured fuel flow
+            return
+        self._control(float(v), k, stamp)
+
+    def _control(self, v, k, stamp):
         self.j = k // self.start.steps_per_sample
-        m_f = self.ctl.step(self.tot.to_si(float(v)), self.setpoint("tot_ref", k), self.setpoint("mode", k),
-                            self.setpoint("m_open", k))
-        self.pub.publish(encode(self.out.msg_type, self.out.field, m_f, stamp, joint="fuel"))
+        tot, ref, mode = self.tot.to_si(v), self.setpoint("tot_ref", k), self.setpoint("mode", k)
+        if self.first:
+            self.first = False
+            if k > 0 and self.prm["restart_bumpless"] and self.m_meas is not None:
+                # first command = measured flow: I + kp e = m_meas (closed loop)
+                self.ctl.integ = self.m_meas - (self.ctl.kp * (ref - tot) if mode else 0.0)
+                self.get_logger().info(f"started into a running graph at step {k}: bumpless from the measured "
+                                       f"fuel flow {self.m_meas:.3e} kg/s")
+        m_f = self.ctl.step(tot, ref, mode, self.setpoint("m_open", k))
+        self.pub.publish(self.enc.fill(m_f, stamp))
 
 
 def main(argv=None) -> int:

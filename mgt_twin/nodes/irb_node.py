@@ -19,7 +19,7 @@ from rclpy.node import Node
 from ..contract import load_contract
 from ..control.irb import IRBSpeedController
 from ..layout import U, X
-from .common import SHARED, Param, declare, decode, encode, engine_config, initial_state, loop_qos, msg_class, \
+from .common import SHARED, Encoder, Param, declare, decode, engine_config, initial_state, loop_qos, msg_class, \
     run_node, step_of
 
 NODE_NAME = "irb"
@@ -42,12 +42,13 @@ class IRBNode(Node):
         self.n_ref_default = self.prm["n_ref_rpm"] or float(self.start.x[X.OMEGA]) * 60.0 / (2 * 3.141592653589793)
         self.n_ref_cmd = None
         self.k = -1
-        qos = loop_qos()
+        qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.prm["lockstep"])
         sp = c.internal["shaft_speed_true"]
         self.speed_field = sp.field
         self.out = c.internal["generator_power"]
         self.pub = self.create_publisher(msg_class(self.out.msg_type), self.out.topic, qos)
-        self.create_subscription(msg_class(sp.msg_type), sp.topic, self._on_speed, qos)
+        self.enc = Encoder(self.out.msg_type, self.out.field, joint="generator")
+        self.create_subscription(msg_class(sp.msg_type), sp.topic, self._on_speed, sub_qos)
         n = c.commands["n_ref"]
         self.create_subscription(msg_class(n.msg_type), n.topic, lambda m: self._on_nref(decode(m, n.field)[0]), 10)
 
@@ -66,7 +67,7 @@ class IRBNode(Node):
         k = self.k + 1 if k is None else k
         self.k = k
         p_el = self.ctl.step(float(omega), self.n_ref(k))
-        self.pub.publish(encode(self.out.msg_type, self.out.field, p_el, stamp, joint="generator"))
+        self.pub.publish(self.enc.fill(p_el, stamp))
 
 
 def main(argv=None) -> int:

@@ -4,18 +4,27 @@ Subscribes  control/generator_power (IRB), control/fuel_flow (fuel controller).
 Publishes   truth/shaft_speed (JointState ['shaft'], velocity rad/s) every 10 ms step;
             truth/<name> of every contract signal at the 10 Hz sample instants, in the
             contract's type and unit (Temperature degC, variance 0; FluidPressure Pa;
-            Float64); /diagnostics (DiagnosticArray, 1 Hz): plant status bits
-            (describe_status) -> WARN (map edges, limits) / ERROR (surge, choke, matching
-            failed); stale command input -> ERROR.
+            Float64); /diagnostics (DiagnosticArray, status ``mgt_twin/plant``) at once
+            on every change of level or fault state and every ``diagnostics_period_s``
+            (wall s) besides: plant status bits (describe_status) -> WARN (map edges,
+            limits) / ERROR (surge, choke, matching failed); lost or stale command
+            input -> ERROR (see *Faults*); waiting for the graph -> WARN.
 
 Time.  One fixed plant step (``simulation.dt_s`` = 10 ms) per tick.  Every stamp is the
 plant's simulated time t_k = k dt of the step the value belongs to (integer ns), so
 stamps identify steps exactly; the sensor node keeps only sample-instant stamps of the
 100 Hz speed topic.
 
-Free-running mode (lockstep false): a timer of period dt on the node clock (wall, or
-/clock with use_sim_time) steps with the latest commands (zero-order hold, one step of
-transport delay, like a real bench).
+Free-running mode (lockstep false): a timer of period dt on the node clock -- wall time,
+or ``/clock`` with ``use_sim_time`` (e.g. from :mod:`mgt_twin.nodes.clock_node`) -- steps
+with the latest commands (zero-order hold, one step of transport delay, like a real
+bench).  Steps are keyed to the clock: step k runs in the timer slot k after the start,
+so a slot the executor missed is caught up in the next tick (at most
+``max_catch_up_steps``) and the simulated time tracks the clock.  The plant starts
+stepping once its command inputs have publishers and the sensor / fuel loop is
+connected (as in lockstep), or after ``start_wait_s`` anyway.  Tick timing is counted
+for ``mgt-twin bench`` (diagnostics values ``ticks``, ``late_ticks`` = ticks that started
+more than ``late_tick_ms`` after their slot, missed slots included, ``max_late_ms``).
 
 Lockstep mode (lockstep true), the order of the batch kernel (mgt_twin.kernel.run):
 for step k the plant publishes truth/shaft_speed(t_k) and, at a sample instant, the true
@@ -27,16 +36,32 @@ command topics are std_msgs/Float64 (no stamp) in the contract, so commands are 
 to steps by order: reliable QoS with a deep queue, the controllers answer each input
 exactly once, and the plant only starts once every loop endpoint is matched.  If the
 contract's command type has a header (e.g. JointState), commands are matched by stamp
-instead (stale or duplicate ones dropped) -- no node code change needed.
+instead (stale or duplicate ones dropped) -- no node code change needed.  When
+``duration_s`` is reached the plant reports ``lockstep_wall_s`` and ``lockstep_speedup``
+(simulated / wall seconds from the first step, start-up excluded) on /diagnostics.
+
+Faults (free-running; all times simulated seconds, i.e. plant steps x dt).
+  * Fuel command lost: no control/fuel_flow for ``fuel_timeout_s`` (default 0.3 s = 3
+    missed 10 Hz samples) -> /diagnostics ERROR at once ("fuel command lost").  Safe
+    action: **hold** the last fuel command for ``fuel_hold_s`` more, then **ramp** the
+    fuel flow down at ``fuel_ramp_kg_s2`` to ``fuel_min_kg_s`` (0 = the fuel
+    controller's lower limit ``fuel_controller.mf_min_kg_s``) and stay there (the
+    combustor stays lit; the IRB keeps holding speed, drawing on the stored heat).
+    The ``fuel`` diagnostics value says ``ok`` / ``hold`` / ``ramp`` / ``min``.  The
+    first fuel command after the loss ends the fault: the plant applies it and reports
+    OK again (a restarted fuel controller starts bumpless from the measured fuel flow).
+  * Generator-power command stale for ``stale_timeout_s``: ERROR, the last command is
+    held (the IRB is the speed loop; the plant cannot stand in for it).
+  * The plant never stalls on a silent controller in free-running mode: the timer
+    steps regardless.  In lockstep the plant by definition waits; after
+    ``stale_timeout_s`` (wall) of waiting it reports ERROR ("lockstep: no command").
 """
 from __future__ import annotations
 
 import collections
 import time
 
-import numpy as np
-
-from .common import SHARED, Param, declare, decode, encode, engine_config, initial_state, loop_qos, msg_class, \
+from .common import SHARED, Encoder, Param, declare, decode, engine_config, initial_state, loop_qos, msg_class, \
     run_node, step_of
 
 NODE_NAME = "plant"
@@ -44,14 +69,31 @@ PARAMS = SHARED + (
     Param("t_in_k", 288.15, "compressor inlet temperature boundary condition, K (no scenario)", 200.0, 350.0),
     Param("p_in_pa", 101325.0, "compressor inlet pressure boundary condition, Pa (no scenario)", 5.0e4, 1.2e5),
     Param("p_amb_pa", 101325.0, "exhaust discharge pressure, Pa (no scenario)", 5.0e4, 1.2e5),
-    Param("stale_timeout_s", 0.5, "a command older than this (wall s) is stale -> diagnostics ERROR", 0.02, 60.0),
+    Param("stale_timeout_s", 0.25, "generator-power command older than this (simulated s; lockstep: waiting this "
+                                   "long, wall s) -> diagnostics ERROR, last command held", 0.02, 60.0),
+    Param("fuel_timeout_s", 0.3, "no fuel command for this long (simulated s) -> diagnostics ERROR and the "
+                                 "fuel-loss safe action (free-running)", 0.05, 60.0),
+    Param("fuel_hold_s", 1.0, "fuel loss: hold the last fuel command this long after fuel_timeout_s "
+                              "(simulated s), then ramp down", 0.0, 600.0),
+    Param("fuel_ramp_kg_s2", 1.0e-4, "fuel loss: ramp-down rate of the fuel flow, kg/s per s", 1.0e-8, 1.0),
+    Param("fuel_min_kg_s", 0.0, "fuel loss: fuel flow the ramp ends at, kg/s (0: the fuel controller's lower "
+                                "limit fuel_controller.mf_min_kg_s)", 0.0, 0.01),
+    Param("diagnostics_period_s", 0.5, "periodic /diagnostics, wall s (changes are published at once)", 0.02, 60.0),
     Param("duration_s", 0.0, "stop stepping after this simulated time, s (0: run forever)", 0.0, 1.0e7),
-    Param("wait_subscribers", 1, "lockstep: matched subscribers each truth topic needs before the first step "
+    Param("wait_subscribers", 1, "matched subscribers each truth topic needs before the first step "
                                  "(1 = the sensor node; more when recorders listen)", 0, 100),
+    Param("start_wait_s", 30.0, "free-running: start stepping after this long (wall s) even if the graph "
+                                "is not connected yet", 0.0, 3600.0),
+    Param("max_catch_up_steps", 10, "free-running: most steps one tick runs to catch up missed clock slots "
+                                    "(beyond: the plant falls behind the clock and re-anchors)", 1, 1000),
+    Param("late_tick_ms", 2.0, "free-running: a tick starting later than this after its slot counts as late", 0.0,
+          1000.0),
 )
 
 WARN_BITS = 4 | 8 | 16 | 32 | 64 | 128 | 256 | 1024 | 2048
 ERROR_BITS = 1 | 2 | 512
+FUEL_OK, FUEL_HOLD, FUEL_RAMP, FUEL_MIN = 0, 1, 2, 3
+FUEL_STATE = ("ok", "hold", "ramp", "min")
 
 
 class PlantNode:
@@ -63,6 +105,7 @@ class PlantNode:
 
 def _make():
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from rclpy.clock import Clock, ClockType
     from rclpy.node import Node
 
     from ..contract import load_contract
@@ -72,52 +115,78 @@ def _make():
     class _PlantNode(Node):
         def __init__(self, **kwargs):
             super().__init__(NODE_NAME, **kwargs)
-            self.prm = declare(self, PARAMS)
-            self.cfg = engine_config(self.prm["engine_config"])
+            self.prm = prm = declare(self, PARAMS)
+            self.cfg = engine_config(prm["engine_config"])
             self.contract = c = load_contract()
-            self.start = initial_state(self.cfg, self.prm["scenario"], self.prm["initial_speed_frac"])
+            self.start = initial_state(self.cfg, prm["scenario"], prm["initial_speed_frac"])
             self.plant = Plant(self.cfg, n=1)
             self.plant.x[0] = self.start.x
             self.dt = float(self.plant.p[0, P.DT])
             self.dt_ns = int(round(self.dt * 1e9))
             self.sps = self.plant.steps_per_sample
-            self.lockstep = self.prm["lockstep"]
+            self.lockstep = prm["lockstep"]
             self.k = 0
             self.p_el = float(self.start.x[X.P_EL])
-            self.m_f = float(self.start.x[X.M_F])
+            self.m_f = float(self.start.x[X.M_F])      # fuel flow applied
+            self.m_f_cmd = self.m_f                    # last fuel command received
+            self.fuel_min = prm["fuel_min_kg_s"] or float(self.cfg["fuel_controller.mf_min_kg_s"])
+            self.fuel_state = FUEL_OK
+            self.irb_stale = False
             self.finished = False
+            self.done = False                          # never set: the node keeps answering
             self.status_acc = 0
             self.last_status = 0
-            now = time.monotonic()
-            self.last_cmd = {"generator_power": now, "fuel_command": now}
+            self.started = False
+            self.t_created = time.monotonic()
+            # the step at which each command last arrived (simulated-time staleness)
+            self.cmd_step = {"generator_power": 0, "fuel_command": 0}
+            self.cmd_count = {"generator_power": 0, "fuel_command": 0}
             self.waiting_since = None
             self.queues = {"generator_power": collections.deque(), "fuel_command": collections.deque()}
             self.stamped = {"generator_power": {}, "fuel_command": {}}
-            qos = loop_qos()
+            # free-running timing
+            self.grid0 = None          # clock ns of slot 0
+            self.slot_last = -1
+            self.k_anchor = 0
+            self.ticks = 0
+            self.late_ticks = 0
+            self.max_late_ns = 0
+            self.late_ns = int(prm["late_tick_ms"] * 1e6)
+            self.lock_t0 = self.lock_t1 = None
+            qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.lockstep)
             # publishers: the 100 Hz speed topic doubles as truth/shaft_speed at the sample instants
             sp = c.internal["shaft_speed_true"]
             self.speed_topic = sp
             self.speed_pub = self.create_publisher(msg_class(sp.msg_type), sp.topic, qos)
+            self.speed_enc = Encoder(sp.msg_type, sp.field)
             self.truth = {}
             for name, sig in c.signals.items():
                 topic = c.truth_topic(name)
                 if topic == sp.topic:
                     continue
-                self.truth[name] = (sig, self.create_publisher(msg_class(sig.msg_type), topic, qos))
+                self.truth[name] = (sig, self.create_publisher(msg_class(sig.msg_type), topic, qos),
+                                    Encoder(sig.msg_type, sig.field, variance=0.0))
             self.tot_name = next(n for n, s in c.signals.items() if s.column == Y.T5)
+            self.tail = [(sig.column, sig.unit == "degC", pub, enc) for name, (sig, pub, enc) in self.truth.items()
+                         if name != self.tot_name]
             self.subs = {}
             for key in ("generator_power", "fuel_command"):
                 t = c.internal[key]
                 self.subs[key] = self.create_subscription(msg_class(t.msg_type), t.topic,
-                                                          lambda m, key=key: self._on_cmd(key, m), qos)
+                                                          lambda m, key=key: self._on_cmd(key, m), sub_qos)
             d = c.internal["diagnostics"]
             self.diag_pub = self.create_publisher(DiagnosticArray, d.topic, 10)
-            self.create_timer(1.0, self._diagnostics)
+            self.diag_key = None
+            self.diag_bits_step = -1
+            self._diag_names = (DiagnosticStatus, KeyValue, DiagnosticArray, describe_status)
+            # periodic diagnostics on the steady (wall) clock: reported even while /clock stands still
+            self.create_timer(prm["diagnostics_period_s"], self._diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self._ready_since = None
             if self.lockstep:
-                self._ready_since = None
                 self._start_timer = self.create_timer(0.05, self._try_start)
             else:
-                self.create_timer(self.dt, self._tick)
+                self.timer = self.create_timer(self.dt, self._tick)
+            self._publish_diag()
 
         # -- inputs ----------------------------------------------------------------------
         def _boundary(self, k):
@@ -129,12 +198,20 @@ def _make():
         def _on_cmd(self, key, msg):
             t = self.contract.internal[key]
             value, stamp = decode(msg, t.field)
-            self.last_cmd[key] = time.monotonic()
+            self.cmd_step[key] = self.k
+            self.cmd_count[key] += 1
             if not self.lockstep:
                 if key == "generator_power":
                     self.p_el = float(value)
+                    if self.irb_stale:
+                        self.irb_stale = False
+                        self._publish_diag()
                 else:
-                    self.m_f = float(value)
+                    self.m_f_cmd = self.m_f = float(value)
+                    if self.fuel_state != FUEL_OK:
+                        self.fuel_state = FUEL_OK
+                        self.get_logger().info("fuel command back: normal operation")
+                        self._publish_diag()
                 return
             if stamp is None:
                 self.queues[key].append(float(value))
@@ -160,19 +237,18 @@ def _make():
             """Values of step k known before stepping: shaft speed; the true TOT at samples."""
             ns = k * self.dt_ns
             x = self.plant.x[0]
-            self.speed_pub.publish(encode(self.speed_topic.msg_type, self.speed_topic.field, x[X.OMEGA], ns))
+            self.speed_pub.publish(self.speed_enc.fill(x[X.OMEGA], ns))
             if k % self.sps == 0:
-                sig, pub = self.truth[self.tot_name]
-                pub.publish(encode(sig.msg_type, sig.field, sig.from_si(x[X.T_T_OUT]), ns, variance=0.0))
+                sig, pub, enc = self.truth[self.tot_name]
+                pub.publish(enc.fill(sig.from_si(x[X.T_T_OUT]), ns))
 
         def _publish_tail(self, k, y):
             if k % self.sps:
                 return
             ns = k * self.dt_ns
-            for name, (sig, pub) in self.truth.items():
-                if name == self.tot_name:
-                    continue
-                pub.publish(encode(sig.msg_type, sig.field, sig.from_si(y[sig.column]), ns, variance=0.0))
+            for col, degc, pub, enc in self.tail:
+                v = y[col]
+                pub.publish(enc.fill(v - 273.15 if degc else v, ns))
 
         def _advance(self, p_el, m_f):
             k = self.k
@@ -186,33 +262,102 @@ def _make():
             dur = self.prm["duration_s"]
             if dur > 0 and self.k * self.dt > dur + 0.5 * self.dt:
                 self.finished = True
+                if self.lockstep and self.lock_t0 is not None:
+                    self.lock_t1 = time.monotonic()
+                self._publish_diag()
+            elif self.k - self.diag_bits_step >= self.sps:     # level from the status bits: <= 10 Hz
+                self._check_diag()
 
-        # -- free-running ----------------------------------------------------------------
-        def _tick(self):
-            if self.finished:
-                return
-            self._publish_head(self.k)
-            self._advance(self.p_el, self.m_f)
-
-        # -- lockstep --------------------------------------------------------------------
-        def _try_start(self):
+        # -- graph readiness -----------------------------------------------------------
+        def _ready(self) -> bool:
             c = self.contract
             need = self.prm["wait_subscribers"]
             tot_meas = c.signals[self.tot_name].topic
-            ready = (self.speed_pub.get_subscription_count() >= need + 1
-                     and all(pub.get_subscription_count() >= need for _, pub in self.truth.values())
-                     and all(s.get_publisher_count() >= 1 for s in self.subs.values())
-                     and self.count_subscribers(tot_meas) >= 1 and self.count_publishers(tot_meas) >= 1)
-            if not ready:
+            return (self.speed_pub.get_subscription_count() >= need + 1
+                    and all(pub.get_subscription_count() >= need for _, pub, _ in self.truth.values())
+                    and all(s.get_publisher_count() >= 1 for s in self.subs.values())
+                    and self.count_subscribers(tot_meas) >= 1 and self.count_publishers(tot_meas) >= 1)
+
+        def _settled_ready(self) -> bool:
+            """Ready, and for 0.3 s: let discovery settle on the far side too."""
+            if not self._ready():
                 self._ready_since = None
-                return
-            if self._ready_since is None:          # let discovery settle on the far side too
+                return False
+            if self._ready_since is None:
                 self._ready_since = time.monotonic()
-                return
-            if time.monotonic() - self._ready_since < 0.3:
+            return time.monotonic() - self._ready_since >= 0.3
+
+        # -- free-running ----------------------------------------------------------------
+        def _tick(self):
+            now = self.get_clock().now().nanoseconds
+            ttnc = self.timer.time_until_next_call()
+            sched = now if ttnc is None else now + ttnc - self.dt_ns      # this tick's slot on the clock
+            if not self.started:
+                if self._settled_ready() or time.monotonic() - self.t_created > self.prm["start_wait_s"]:
+                    self.started = True
+                    self.grid0, self.slot_last, self.k_anchor = sched, -1, self.k
+                    self.cmd_step = {k: self.k for k in self.cmd_step}
+                    self.get_logger().info("free-running: starting" + ("" if self._ready() else
+                                                                       " (graph not connected)"))
+                    self._publish_diag()
+                else:
+                    return
+            slot = (sched - self.grid0 + self.dt_ns // 2) // self.dt_ns
+            if slot < self.slot_last:            # the clock went backwards (sim restart): re-anchor
+                self.grid0, self.slot_last, self.k_anchor = sched, -1, self.k
+                slot = 0
+            missed = max(0, slot - self.slot_last - 1)
+            late = now - sched
+            self.ticks += 1 + missed
+            self.late_ticks += missed + (late > self.late_ns)
+            if late > self.max_late_ns:
+                self.max_late_ns = late
+            self.slot_last = slot
+            target = self.k_anchor + slot + 1
+            n = 0
+            while self.k < target and not self.finished:
+                if n == self.prm["max_catch_up_steps"]:
+                    self.k_anchor = self.k - slot - 1        # fall behind the clock, keep stepping from here
+                    break
+                self._free_step()
+                n += 1
+
+        def _free_step(self):
+            k = self.k
+            self._faults(k)
+            self._publish_head(k)
+            self._advance(self.p_el, self.m_f)
+
+        def _faults(self, k):
+            """Staleness of the command inputs in simulated time, and the fuel-loss safe action."""
+            age_f = (k - self.cmd_step["fuel_command"]) * self.dt
+            prm = self.prm
+            state = self.fuel_state
+            if age_f > prm["fuel_timeout_s"]:
+                if age_f <= prm["fuel_timeout_s"] + prm["fuel_hold_s"]:
+                    state = FUEL_HOLD
+                    self.m_f = self.m_f_cmd
+                else:
+                    self.m_f = max(self.fuel_min, min(self.m_f, self.m_f_cmd) - prm["fuel_ramp_kg_s2"] * self.dt)
+                    state = FUEL_MIN if self.m_f <= self.fuel_min else FUEL_RAMP
+            irb_stale = (k - self.cmd_step["generator_power"]) * self.dt > prm["stale_timeout_s"]
+            if state != self.fuel_state or irb_stale != self.irb_stale:
+                if state != self.fuel_state and state == FUEL_HOLD:
+                    self.get_logger().error(f"fuel command lost for {age_f:.2f} s: holding "
+                                            f"{self.m_f_cmd:.3e} kg/s for {prm['fuel_hold_s']:g} s, then "
+                                            f"ramping down to {self.fuel_min:.3e} kg/s")
+                self.fuel_state, self.irb_stale = state, irb_stale
+                self._publish_diag()
+
+        # -- lockstep --------------------------------------------------------------------
+        def _try_start(self):
+            if not self._settled_ready():
                 return
             self._start_timer.cancel()
             self.get_logger().info("lockstep: loop endpoints matched, starting")
+            self.started = True
+            self.lock_t0 = time.monotonic()
+            self._publish_diag()
             self._begin()
 
         def _begin(self):
@@ -236,36 +381,67 @@ def _make():
             self._begin()
 
         # -- diagnostics -----------------------------------------------------------------
-        def _diagnostics(self):
-            now = time.monotonic()
-            bits = self.status_acc
-            self.status_acc = 0
-            st = DiagnosticStatus(name="mgt_twin/plant", hardware_id="MICRO-10")
-            msgs = describe_status(bits)
-            level = DiagnosticStatus.OK
-            if bits & WARN_BITS:
-                level = DiagnosticStatus.WARN
-            if bits & ERROR_BITS:
-                level = DiagnosticStatus.ERROR
+        def _level(self, bits):
             stale = []
+            if not self.started:
+                return DiagnosticStatus.WARN, ["waiting for the graph (command publishers, sensor loop)"]
             if not self.finished:
                 if self.lockstep:
+                    now = time.monotonic()
                     if self.waiting_since is not None and now - self.waiting_since > self.prm["stale_timeout_s"]:
                         stale.append(f"lockstep: no command for step {self.k} for {now - self.waiting_since:.1f} s")
                 else:
-                    for key, t in self.last_cmd.items():
-                        age = now - t
-                        if age > self.prm["stale_timeout_s"]:
-                            stale.append(f"stale command input {self.contract.internal[key].topic} ({age:.1f} s)")
-            if stale:
+                    topics = self.contract.internal
+                    if self.fuel_state != FUEL_OK:
+                        act = {FUEL_HOLD: f"holding {self.m_f:.3e} kg/s",
+                               FUEL_RAMP: f"ramping fuel down, {self.m_f:.3e} kg/s",
+                               FUEL_MIN: f"fuel at minimum {self.m_f:.3e} kg/s"}[self.fuel_state]
+                        age = (self.k - self.cmd_step["fuel_command"]) * self.dt
+                        stale.append(f"fuel command lost ({topics['fuel_command'].topic} silent {age:.2f} s): {act}")
+                    if self.irb_stale:
+                        age = (self.k - self.cmd_step["generator_power"]) * self.dt
+                        stale.append(f"stale command input {topics['generator_power'].topic} ({age:.2f} s): "
+                                     f"holding {self.p_el:.0f} W")
+            level = DiagnosticStatus.OK
+            if bits & WARN_BITS:
+                level = DiagnosticStatus.WARN
+            if bits & ERROR_BITS or stale:
                 level = DiagnosticStatus.ERROR
+            return level, stale
+
+        def _check_diag(self):
+            """Publish at once if the level derived from the current state changed."""
+            self.diag_bits_step = self.k
+            level, _ = self._level(self.last_status)
+            if (level, self.fuel_state, self.irb_stale, self.started, self.finished) != self.diag_key:
+                self._publish_diag(self.last_status)
+
+        def _diagnostics(self):
+            self._publish_diag()
+
+        def _publish_diag(self, bits=None):
+            bits = self.status_acc if bits is None else bits
+            self.status_acc = 0
+            level, stale = self._level(bits)
+            self.diag_key = (level, self.fuel_state, self.irb_stale, self.started, self.finished)
+            st = DiagnosticStatus(name="mgt_twin/plant", hardware_id="MICRO-10")
             st.level = level
-            st.message = "; ".join(stale + msgs) or ("finished" if self.finished else "OK")
-            st.values = [KeyValue(key="step", value=str(self.k)),
-                         KeyValue(key="sim_time_s", value=f"{self.k * self.dt:.3f}"),
-                         KeyValue(key="status_bits", value=str(bits)),
-                         KeyValue(key="lockstep", value=str(self.lockstep).lower()),
-                         KeyValue(key="finished", value=str(self.finished).lower())]
+            st.message = "; ".join(stale + describe_status(bits)) or ("finished" if self.finished else "OK")
+            vals = {"step": str(self.k), "sim_time_s": f"{self.k * self.dt:.3f}", "status_bits": str(bits),
+                    "lockstep": str(self.lockstep).lower(), "started": str(self.started).lower(),
+                    "finished": str(self.finished).lower(), "fuel": FUEL_STATE[self.fuel_state],
+                    "fuel_flow_kg_s": f"{self.m_f:.6e}", "generator_power_w": f"{self.p_el:.1f}",
+                    "fuel_cmd_age_s": f"{(self.k - self.cmd_step['fuel_command']) * self.dt:.3f}",
+                    "fuel_cmd_count": str(self.cmd_count["fuel_command"]),
+                    "generator_cmd_count": str(self.cmd_count["generator_power"])}
+            if not self.lockstep:
+                vals.update(ticks=str(self.ticks), late_ticks=str(self.late_ticks),
+                            max_late_ms=f"{self.max_late_ns * 1e-6:.3f}")
+            elif self.lock_t0 is not None:
+                wall = (self.lock_t1 or time.monotonic()) - self.lock_t0
+                vals.update(lockstep_wall_s=f"{wall:.4f}",
+                            lockstep_speedup=f"{self.k * self.dt / wall:.3f}" if wall > 0 else "0")
+            st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
             arr = DiagnosticArray()
             arr.header.stamp = self.get_clock().now().to_msg()
             arr.status = [st]

@@ -12,15 +12,17 @@ from rclpy.node import Node
 
 from ..contract import load_contract
 from ..sensors import SensorEmulator
-from .common import Param, declare, decode, encode, engine_config, loop_qos, msg_class, run_node, step_of
+from .common import Encoder, Param, declare, decode, engine_config, loop_qos, msg_class, run_node, step_of
 
 NODE_NAME = "sensors"
 PARAMS = (
     Param("engine_config", "", "engine config YAML (empty: the installed config/micro10.yaml)"),
     Param("noise_enabled", True, "add Gaussian instrument noise (Table 2 accuracies)"),
     Param("seed", 0, "seed of the per-signal noise streams", 0, 2**31 - 1),
+    Param("lockstep", False, "the graph runs in lockstep: truth subscriptions are transient-local, so no "
+                             "sample is lost to a late discovery match (see common.loop_qos)"),
 )
-IGNORED_SHARED = ("scenario", "initial_speed_frac", "lockstep")
+IGNORED_SHARED = ("scenario", "initial_speed_frac")
 
 
 class SensorNode(Node):
@@ -34,12 +36,12 @@ class SensorNode(Node):
         self.sps = int(round(1.0 / (self.cfg["sensors.sample_rate_hz"] * self.dt)))
         self.last = {}
         self.count = 0
-        qos = loop_qos()
+        qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.prm["lockstep"])
         self.pubs = {}
         for name, sig in c.signals.items():
             cls = msg_class(sig.msg_type)
-            self.pubs[name] = self.create_publisher(cls, sig.topic, qos)
-            self.create_subscription(cls, c.truth_topic(name), lambda m, name=name: self._on_truth(name, m), qos)
+            self.pubs[name] = (self.create_publisher(cls, sig.topic, qos), Encoder(sig.msg_type, sig.field))
+            self.create_subscription(cls, c.truth_topic(name), lambda m, name=name: self._on_truth(name, m), sub_qos)
 
     def _on_truth(self, name, msg):
         sig = self.contract.signals[name]
@@ -51,7 +53,8 @@ class SensorNode(Node):
             self.last[name] = k
         meas = self.emu.measure(name, sig.to_si(float(v)))
         var = float(self.emu.sigma(name, meas)) ** 2 if self.emu.noise else 0.0
-        self.pubs[name].publish(encode(sig.msg_type, sig.field, sig.from_si(meas), stamp, variance=var))
+        pub, enc = self.pubs[name]
+        pub.publish(enc.fill(sig.from_si(meas), stamp, variance=var))
         self.count += 1
 
 
