@@ -436,6 +436,7 @@ def render_index(result: dict, title: str | None = None) -> str:
     lines = [f"# {title or 'Twin vs bench: ' + Path(bag).name}", ""]
     fx = ", ".join(ov.get("effects") or []) or "none (baseline twin)"
     lines.append(f"Bag `{bag}`: {ov['samples']} samples, {ov['duration_s']:.1f} s. Twin effects: {fx}. "
+                 f"Fuel: {ov.get('fuel', 'measured (open loop)')}. "
                  f"Masked input samples: {ov['samples_masked']}"
                  + (f"; dropouts: {len(ov['gaps'])}" if ov.get("gaps") else "") + ".")
     if ini.get("kind") == "hot":
