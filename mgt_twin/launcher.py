@@ -31,7 +31,8 @@ class Launch:
     """The running graph: ``start()``, ``wait()``, ``stop()``."""
 
     def __init__(self, config=None, params_file=None, lockstep=False, domain_id=None, scenario=None,
-                 noise=None, duration_s=None, wait_subscribers=None, initial_speed_frac=None, grace_s=10.0):
+                 noise=None, duration_s=None, wait_subscribers=None, initial_speed_frac=None, grace_s=10.0,
+                 extra=None, popen_kwargs=None):
         self.params_file = Path(params_file) if params_file else default_params_file()
         over = {}
         if config:
@@ -50,7 +51,10 @@ class Launch:
             self.overrides["plant_node"]["duration_s"] = repr(float(duration_s))
         if wait_subscribers is not None:
             self.overrides["plant_node"]["wait_subscribers"] = str(int(wait_subscribers))
+        for node, kv in (extra or {}).items():       # {"plant_node": {"fuel_hold_s": "1.0"}, ...}
+            self.overrides[node].update({k: str(v).lower() if isinstance(v, bool) else str(v) for k, v in kv.items()})
         self.env = ros_env(domain_id)
+        self.popen_kwargs = dict(popen_kwargs or {})
         self.grace_s = grace_s
         self.procs: dict[str, subprocess.Popen] = {}
 
@@ -63,8 +67,16 @@ class Launch:
 
     def start(self) -> "Launch":
         for node in NODES:
-            self.procs[node] = subprocess.Popen(self.command(node), env=self.env)
+            self.start_node(node)
         return self
+
+    def start_node(self, node: str) -> subprocess.Popen:
+        """(Re)start one node (e.g. after it crashed); returns its process."""
+        old = self.procs.get(node)
+        if old is not None and old.poll() is None:
+            raise RuntimeError(f"{node} is still running (pid {old.pid})")
+        self.procs[node] = subprocess.Popen(self.command(node), env=self.env, **self.popen_kwargs)
+        return self.procs[node]
 
     def poll(self):
         """Name and code of the first node that has exited, or None."""
