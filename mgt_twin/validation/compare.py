@@ -57,6 +57,7 @@ import numpy as np
 from ..bagio import BenchRecord, read_bag
 from ..config import EngineConfig, load_config
 from ..contract import load_contract
+from ..errors import UserError
 from ..layout import NU, U, Y
 from ..plant import RPM, Plant
 from ..scenario import Scenario, initialise
@@ -340,6 +341,8 @@ def cli_compare(args) -> int:
     cfg = load_config(args.config)
     effects = parse_effects(args.effect)
     report_dir = getattr(args, "report", None)
+    if report_dir and Path(report_dir).exists() and not Path(report_dir).is_dir():
+        raise UserError(report_dir, "--report", "a directory for the report (it is an existing file)", report_dir)
     with Progress() as prog:
         res = compare(args.bag, cfg, effects, allow_nan=args.allow_nan, return_series=bool(report_dir),
                       progress=prog, closed_loop=bool(getattr(args, "closed_loop", False)))
