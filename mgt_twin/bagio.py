@@ -8,7 +8,7 @@ measured signal of ``msg_defs/topics.yaml`` in its standard message type and wir
 ``variance`` of Temperature / FluidPressure is the square of the noise sigma of the
 sensor model (``sensors.sigma_per_accuracy`` x the Table 2 accuracy of the reading), in
 the wire unit squared.  MCAP chunks are zstd-compressed (standard MCAP chunk
-compression, what ``ros2 bag record --storage-preset-profile zstd_fast`` writes; rosbag2,
+compression, as rosbag2's own ``zstd_fast`` / ``zstd_small`` MCAP storage presets write it; rosbag2,
 Foxglove, PlotJuggler and the ``mcap`` library read it) -- a 400 s run is ~2.3 MB
 instead of 6.6 MB.  The bag is written into a temporary sibling directory and
 renamed into place, so a crash never leaves a half-written bag under the final name.

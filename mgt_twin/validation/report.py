@@ -316,8 +316,7 @@ def verdict(result: dict) -> str:
     if ov["all_within_uncertainty"]:
         lo = min(v["mean_rel_error_pct"] for v in sig.values() if v["mean_rel_error_pct"] is not None)
         hi = max(v["mean_rel_error_pct"] for v in sig.values() if v["mean_rel_error_pct"] is not None)
-        s = (f"{who} stays inside the sensor band on all {n} signals: mean errors "
-             f"{lo:.2f}–{hi:.2f} %, the noise floor of this recording.")
+        s = f"{who} stays inside the sensor band on all {n} signals: mean errors {lo:.2f}–{hi:.2f} %."
         exc = [f for f in findings(result) if f["kind"] == "excursion"]
         if exc:
             s += f" {len(exc)} signal(s) leave the band for 2 s or more somewhere (listed below)."
