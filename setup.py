@@ -46,6 +46,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE_NAME]),
         ('share/' + PACKAGE_NAME, ['package.xml']),
         *_tree('config', 'share/' + PACKAGE_NAME + '/config'),
+        *_tree('bags', 'share/' + PACKAGE_NAME + '/bags'),
         ('share/' + PACKAGE_NAME + '/msg_defs', _files('msg_defs/*')),
         ('share/' + PACKAGE_NAME + '/launch', _files('launch/*.py')),
     ],

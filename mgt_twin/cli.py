@@ -113,6 +113,15 @@ def cmd_demo(args) -> int:
 _DEMO_HOOKS: list[Callable] = []
 
 
+def _validation_demo(cfg, out) -> None:
+    """Shipped hot-start heat bag: baseline twin and twin with the effect, both reports."""
+    from .validation.demo import demo_hook
+    demo_hook(cfg, out)
+
+
+_DEMO_HOOKS.append(_validation_demo)
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="mgt-twin", description="MITIS MICRO-10 digital twin")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -152,6 +161,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="write the full JSON result here")
     p.add_argument("--json", action="store_true", help="print the JSON result (default)")
     p.add_argument("--allow-nan", action="store_true", help="mask NaN samples instead of rejecting the bag")
+    p.add_argument("--report", default=None, metavar="DIR",
+                   help="write the report for people (index.md, Fig. 7 chart, a PNG per signal) into DIR")
+    p.add_argument("--closed-loop", action="store_true",
+                   help="fuel from the twin's TOT controller where the bag's cmd/fuel_closed_loop is true "
+                        "(default: the measured fuel, open loop)")
+    from .importcsv import cli_import_csv
+    p = add("import-csv", cli_import_csv, "convert a CSV bench log into a bench bag (units declared in a column map)")
+    p.add_argument("file", help="CSV bench log")
+    p.add_argument("--columns", required=True, help="column map YAML (see config/csv_columns_example.yaml)")
+    p.add_argument("--out", required=True, help="bag directory to create")
     lp = sub.add_parser("launch", help="start the four nodes as separate processes (Ctrl-C stops them)",
                         add_help=False)
     lp.set_defaults(fn=None)
