@@ -18,7 +18,7 @@ plant:
     # fuel-loss safe action (free-running): no control/fuel_flow for fuel_timeout_s -> ERROR on
     # /diagnostics and hold the last command for fuel_hold_s, then ramp the fuel down at
     # fuel_ramp_kg_s2 to fuel_min_kg_s (0: fuel_controller.mf_min_kg_s); the next command resumes
-    fuel_timeout_s: 0.3        # simulated s (3 missed 10 Hz samples)
+    fuel_timeout_s: 0.4        # simulated s (4 missed 10 Hz samples; ERROR <= 0.41 s after the last one)
     fuel_hold_s: 1.0           # simulated s
     fuel_ramp_kg_s2: 1.0e-4    # kg/s per s
     fuel_min_kg_s: 0.0         # kg/s (0: the fuel controller's lower limit)

@@ -1,7 +1,9 @@
 """Start the four mgt_twin nodes as separate processes and stop them cleanly.
 
 ``launch(...)`` runs ``python -m mgt_twin.nodes.<node> --ros-args --params-file <file>
--p ...`` for the plant, IRB, fuel controller and sensor nodes, each with localhost
+-p ...`` for the plant, IRB, fuel controller and sensor nodes (with ``clock_rate``, also
+the clock node driving /clock at that many times real time, and ``use_sim_time:=true``
+for the four), each with localhost
 discovery and the given ROS_DOMAIN_ID, forwards SIGINT/SIGTERM to them, and returns when
 they have all exited (0 if all ended cleanly, else the first non-zero code; a child that
 does not stop within ``grace_s`` after the signal is killed).  If one node dies the
@@ -19,7 +21,8 @@ from pathlib import Path
 from .nodes.common import ros_env
 
 NODES = ("plant_node", "irb_node", "fuel_node", "sensor_node")
-NODE_NAMES = {"plant_node": "plant", "irb_node": "irb", "fuel_node": "fuel_controller", "sensor_node": "sensors"}
+NODE_NAMES = {"plant_node": "plant", "irb_node": "irb", "fuel_node": "fuel_controller", "sensor_node": "sensors",
+              "clock_node": "clock"}
 
 
 def default_params_file() -> Path:
@@ -32,7 +35,7 @@ class Launch:
 
     def __init__(self, config=None, params_file=None, lockstep=False, domain_id=None, scenario=None,
                  noise=None, duration_s=None, wait_subscribers=None, initial_speed_frac=None, grace_s=10.0,
-                 extra=None, popen_kwargs=None):
+                 extra=None, popen_kwargs=None, clock_rate=None):
         self.params_file = Path(params_file) if params_file else default_params_file()
         over = {}
         if config:
@@ -43,8 +46,16 @@ class Launch:
             over["scenario"] = scenario
         if initial_speed_frac is not None:
             over["initial_speed_frac"] = repr(float(initial_speed_frac))
+        self.nodes = list(NODES)
+        if clock_rate:
+            over["use_sim_time"] = "true"
+            self.nodes.append("clock_node")
         self.overrides = {n: dict(over) for n in NODES}
-        self.overrides["sensor_node"] = {k: v for k, v in over.items() if k in ("engine_config", "lockstep")}
+        self.overrides["sensor_node"] = {k: v for k, v in over.items()
+                                         if k in ("engine_config", "lockstep", "use_sim_time")}
+        self.overrides["clock_node"] = {k: v for k, v in over.items() if k == "engine_config"}
+        if clock_rate:
+            self.overrides["clock_node"]["rate"] = repr(float(clock_rate))
         if noise is not None:
             self.overrides["sensor_node"]["noise_enabled"] = "true" if noise else "false"
         if duration_s is not None:
@@ -66,7 +77,7 @@ class Launch:
         return cmd
 
     def start(self) -> "Launch":
-        for node in NODES:
+        for node in self.nodes:
             self.start_node(node)
         return self
 
@@ -138,10 +149,12 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, help="simulated seconds before the plant stops stepping")
     ap.add_argument("--wait-subscribers", type=int, help="lockstep: subscribers per truth topic before start")
     ap.add_argument("--initial-speed-frac", type=float, help="steady start speed fraction (no scenario)")
+    ap.add_argument("--clock-rate", type=float, help="run on /clock at this many times real time (clock node, "
+                                                    "use_sim_time for all)")
     a = ap.parse_args(argv)
     return launch(a.config, a.params_file, a.lockstep, a.domain_id, scenario=a.scenario,
                   noise=False if a.no_noise else None, duration_s=a.duration, wait_subscribers=a.wait_subscribers,
-                  initial_speed_frac=a.initial_speed_frac)
+                  initial_speed_frac=a.initial_speed_frac, clock_rate=a.clock_rate)
 
 
 if __name__ == "__main__":

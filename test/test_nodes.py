@@ -288,3 +288,64 @@ def test_bad_parameter_file(tmp_path, dom):
     r = subprocess.run([sys.executable, "-m", "mgt_twin.nodes.plant_node", "--ros-args", "--params-file", str(bad)],
                        cwd=ROOT, env=env, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def _free_run(dom: int, seconds: float, *extra: str) -> tuple[Recorder, dict]:
+    """hot_start free-running (noise off) for ``seconds`` simulated; truth samples and the
+    plant's last diagnostics values."""
+    cl = _Client(dom, "recorder")
+    rec = Recorder(cl.node)
+    n = int(round(seconds / 0.1)) + 1
+    proc = _start_launcher(dom, "--scenario", "hot_start", "--no-noise", "--duration", str(seconds),
+                           "--wait-subscribers", "2", *extra)
+    try:
+        def done():
+            st = [s for a in rec.diag for s in a.status if s.name == "mgt_twin/plant"]
+            fin = bool(st) and {kv.key: kv.value for kv in st[-1].values}.get("finished") == "true"
+            return (fin and rec.complete(n)) or proc.poll() is not None
+        ok = spin_until(cl.ex, done, 240.0)
+        if not (ok and proc.poll() is None):
+            pytest.fail(f"{extra}: {min(len(d) for d in rec.truth.values())}/{n} samples; {_plant_status(rec)}\n"
+                        f"{_stop(proc)}")
+        st = [s for a in rec.diag for s in a.status if s.name == "mgt_twin/plant"][-1]
+        return rec, {kv.key: kv.value for kv in st.values}
+    finally:
+        out = _stop(proc)
+        cl.close()
+        assert proc.returncode == 0, out
+
+
+def test_clock_matches_wall(cfg, dom):
+    """use_sim_time: the same inputs (hot_start profiles, noise off) give the same outputs
+    free-running at wall speed and 4x faster under /clock (clock node), within 0.1 %.
+
+    The paced /clock run answers every step in time, so it is the batch run too.  At wall
+    speed on a loaded machine an answer can miss its 10 ms deadline (the plant then holds
+    the older command and lists the step in ``late_steps``, which ``mgt-twin bench``
+    measures); a late *fuel* answer shifts that sample's fuel flow by one profile step
+    (~0.2 % here), so samples at a late fuel step are left out of the wall comparison --
+    counted, at most 2 % of them."""
+    seconds = 8.0
+    n = int(round(seconds / 0.1)) + 1
+    wall, dw = _free_run(dom, seconds)
+    fast, df = _free_run(dom, seconds, "--clock-rate", "4")
+    assert dw["use_sim_time"] == "false" and df["use_sim_time"] == "true"
+    late_fuel = {int(e.split(":")[0]) // 10 for e in dw["late_steps"].split(",") if e and "f" in e}
+    print(f"\nlate commands (zero-order hold of an older command): wall {dw['late_commands']} "
+          f"({len(late_fuel)} fuel), /clock 4x {df['late_commands']} of {int(seconds / 0.01)} steps")
+    assert df["late_commands"] == "0", df
+    compare(fast, batch(cfg, seconds))
+    assert len(late_fuel) <= 0.02 * n, dw["late_steps"]
+    keep = [j for j in range(n) if j not in late_fuel]
+    worst = {}
+    for name, sig in wall.c.signals.items():
+        a = np.array([wall.truth[name][j] for j in keep])
+        b = np.array([fast.truth[name][j] for j in keep])
+        worst[name] = float(np.max(np.abs(a - b) / np.maximum(np.abs(a), 1e-12)))
+    name = max(worst, key=worst.get)
+    print(f"largest wall vs /clock deviation: {name} {worst[name]:.2e}")
+    bad = {k: v for k, v in worst.items() if v >= 1e-3}
+    assert not bad, f"wall vs /clock deviations >= 0.1 %: {bad}"
+    # the run really moved: N_ref ramps in hot_start
+    speed = np.array([wall.truth["shaft_speed"][j] for j in range(n)])
+    assert speed[-1] > 1.01 * speed[0]

@@ -24,6 +24,7 @@ Initial state
 """
 from __future__ import annotations
 
+import gc
 import os
 import sys
 from dataclasses import dataclass
@@ -376,13 +377,17 @@ def make_executor(context=None, kind: str | None = None):
 
 
 
-def spin(ex, node=None) -> None:
-    """Spin until shutdown (or ``node.done``).  A loop of ``spin_once``: the
-    EventsExecutor's own ``spin()`` of this rclpy never returns and fires no timer here."""
+def spin(ex, node=None, stop: list | None = None) -> None:
+    """Spin until shutdown, ``node.done`` or a signal recorded in ``stop``.
+
+    A loop of short ``spin_once`` calls: the EventsExecutor's own ``spin()`` of this rclpy
+    never returns and fires no timer here, and the loop lets a SIGINT / SIGTERM handler
+    (run between two calls) end the node cleanly between callbacks.
+    """
     import rclpy
-    ctx = ex.context if hasattr(ex, "context") else None
-    while rclpy.ok(context=ctx) if ctx is not None else rclpy.ok():
-        ex.spin_once(timeout_sec=0.5)
+    ctx = getattr(ex, "context", None)
+    while (rclpy.ok(context=ctx) if ctx is not None else rclpy.ok()) and not stop:
+        ex.spin_once(timeout_sec=0.1)
         if node is not None and getattr(node, "done", False):
             break
 
@@ -391,22 +396,34 @@ def run_node(factory, node_name: str, specs: Sequence[Param], argv: Sequence[str
     """Start rclpy, build the node, spin until SIGINT/SIGTERM; user errors -> one line, exit 2."""
     argv = list(sys.argv if argv is None else argv)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    import signal
+
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
     node = None
+    stop: list = []
+    # our own SIGINT/SIGTERM handler instead of rclpy's: rclpy's shuts the context down at
+    # once, under a running callback (whose next publish then fails); ours stops the spin
+    # loop between callbacks and the node is destroyed cleanly
+    old = {s: signal.signal(s, lambda signum, _f: stop.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         for f in params_files(argv):
             check_params_file(f, node_name, specs)
         try:
-            rclpy.init(args=argv)
+            rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
         except Exception as exc:  # noqa: BLE001 - rcl's parser errors are one RCLError
             files = params_files(argv)
             raise ConfigError(files[0] if files else "--ros-args", "(arguments)",
                               "valid ROS arguments / parameter file", str(exc).split("\n")[0]) from None
         node = factory()
+        # everything built so far (numba, numpy, rclpy, maps) lives for the whole run: keep it out
+        # of the cyclic collector, so a full collection cannot pause a 10 ms tick for milliseconds
+        gc.collect()
+        gc.freeze()
         ex = make_executor()
         ex.add_node(node)
-        spin(ex, node)
+        spin(ex, node, stop)
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr, flush=True)
         return exc.exit_code
@@ -420,4 +437,6 @@ def run_node(factory, node_name: str, specs: Sequence[Param], argv: Sequence[str
                 pass
         if rclpy.ok():
             rclpy.shutdown()
+        for s, h in old.items():
+            signal.signal(s, h)
     return 0

@@ -13,6 +13,9 @@ Set points: the last cmd received on each topic; before any, the scenario's prof
 sample instant (``scenario``), else the parameters (``fuel_closed_loop``, ``tot_ref_k`` 0 ->
 config design TOT_ref, ``fuel_open_loop_kg_s`` 0 -> initial fuel flow).
 
+A TOT sample with the stamp of the sample just answered (the plant's start handshake)
+gets the same answer again without stepping the controller; older ones are ignored.
+
 Start.  At the start of a run (first TOT sample at step 0) the controller starts from the
 graph's initial state, like the batch kernel.  Started into a running graph (first TOT
 sample later than step 0: a restart after a crash), with ``restart_bumpless`` it starts
@@ -99,6 +102,13 @@ class FuelNode(Node):
     def _on_tot(self, msg):
         v, stamp = decode(msg, self.tot.field)
         k = step_of(stamp, self.start.dt)
+        if k is not None and self.j >= 0:
+            j = k // self.start.steps_per_sample
+            if j == self.j:                        # a repeated sample (start handshake): same answer
+                self.pub.publish(self.enc.msg)
+                return
+            if 0 < j < self.j:                     # a replay of older samples: ignore
+                return
         k = (self.j + 1) * self.start.steps_per_sample if k is None else k
         if self.first and k > 0 and self.prm["restart_bumpless"] and not self.prm["lockstep"] \
                 and (self.m_meas_k is None or self.m_meas_k < k):

@@ -7,6 +7,10 @@ Publishes   control/generator_power (contract type; W, > 0 generating): exactly 
             plant's lockstep can match commands to steps by order.  If the contract type has
             a header, the command carries the stamp of the speed sample it answers.
 
+A speed sample with the stamp of the step just answered (the plant's start handshake
+re-sends step 0 until the loop answers) gets the same answer again, without stepping the
+controller; older stamps (a replay) are ignored, except step 0 (a restarted plant).
+
 Set point N_ref: the last cmd/n_ref received; before any, the scenario's profile at the
 step's sample instant (``scenario`` parameter, as the batch input table), else ``n_ref_rpm``
 (0: the initial speed).  The controller starts bumpless from the same initial state as
@@ -64,6 +68,11 @@ class IRBNode(Node):
     def _on_speed(self, msg):
         omega, stamp = decode(msg, self.speed_field)
         k = step_of(stamp, self.start.dt)
+        if k is not None and k == self.k:          # a repeated step (the plant's start handshake)
+            self.pub.publish(self.enc.msg)         # same answer again, the controller does not step
+            return
+        if k is not None and 0 < k < self.k:       # older than the last step: a replay, ignore
+            return
         k = self.k + 1 if k is None else k
         self.k = k
         p_el = self.ctl.step(float(omega), self.n_ref(k))

@@ -41,7 +41,7 @@ instead (stale or duplicate ones dropped) -- no node code change needed.  When
 (simulated / wall seconds from the first step, start-up excluded) on /diagnostics.
 
 Faults (free-running; all times simulated seconds, i.e. plant steps x dt).
-  * Fuel command lost: no control/fuel_flow for ``fuel_timeout_s`` (default 0.3 s = 3
+  * Fuel command lost: no control/fuel_flow for ``fuel_timeout_s`` (default 0.4 s = 4
     missed 10 Hz samples) -> /diagnostics ERROR at once ("fuel command lost").  Safe
     action: **hold** the last fuel command for ``fuel_hold_s`` more, then **ramp** the
     fuel flow down at ``fuel_ramp_kg_s2`` to ``fuel_min_kg_s`` (0 = the fuel
@@ -71,7 +71,7 @@ PARAMS = SHARED + (
     Param("p_amb_pa", 101325.0, "exhaust discharge pressure, Pa (no scenario)", 5.0e4, 1.2e5),
     Param("stale_timeout_s", 0.25, "generator-power command older than this (simulated s; lockstep: waiting this "
                                    "long, wall s) -> diagnostics ERROR, last command held", 0.02, 60.0),
-    Param("fuel_timeout_s", 0.3, "no fuel command for this long (simulated s) -> diagnostics ERROR and the "
+    Param("fuel_timeout_s", 0.4, "no fuel command for this long (simulated s) -> diagnostics ERROR and the "
                                  "fuel-loss safe action (free-running)", 0.05, 60.0),
     Param("fuel_hold_s", 1.0, "fuel loss: hold the last fuel command this long after fuel_timeout_s "
                               "(simulated s), then ramp down", 0.0, 600.0),
@@ -86,6 +86,9 @@ PARAMS = SHARED + (
                                 "is not connected yet", 0.0, 3600.0),
     Param("max_catch_up_steps", 10, "free-running: most steps one tick runs to catch up missed clock slots "
                                     "(beyond: the plant falls behind the clock and re-anchors)", 1, 1000),
+    Param("sim_answer_wait_s", 0.5, "free-running under use_sim_time: wait up to this long (wall s) for the "
+                                     "previous step's command answers before stepping on an older command "
+                                     "(0: never wait)", 0.0, 10.0),
     Param("late_tick_ms", 2.0, "free-running: a tick starting later than this after its slot counts as late", 0.0,
           1000.0),
 )
@@ -125,6 +128,8 @@ def _make():
             self.dt_ns = int(round(self.dt * 1e9))
             self.sps = self.plant.steps_per_sample
             self.lockstep = prm["lockstep"]
+            self.sim_time = bool(self.get_parameter("use_sim_time").value)
+            self.defer_s = prm["sim_answer_wait_s"] if (self.sim_time and not self.lockstep) else 0.0
             self.k = 0
             self.p_el = float(self.start.x[X.P_EL])
             self.m_f = float(self.start.x[X.M_F])      # fuel flow applied
@@ -141,6 +146,10 @@ def _make():
             # the step at which each command last arrived (simulated-time staleness)
             self.cmd_step = {"generator_power": 0, "fuel_command": 0}
             self.cmd_count = {"generator_power": 0, "fuel_command": 0}
+            self.cmd_expected = {"generator_power": 0, "fuel_command": 0}   # inputs published for them
+            self.late_commands = 0
+            self.late_split = [0, 0]             # steps with the IRB / the fuel answer late
+            self.late_steps = collections.deque(maxlen=100)   # the last of them, "k:g", "k:f", "k:gf"
             self.waiting_since = None
             self.queues = {"generator_power": collections.deque(), "fuel_command": collections.deque()}
             self.stamped = {"generator_power": {}, "fuel_command": {}}
@@ -152,6 +161,10 @@ def _make():
             self.late_ticks = 0
             self.max_late_ns = 0
             self.late_ns = int(prm["late_tick_ms"] * 1e6)
+            self.target = 0
+            self.slot_now = 0
+            self.deferred_since = None
+            self.probe_t = None
             self.lock_t0 = self.lock_t1 = None
             qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.lockstep)
             # publishers: the 100 Hz speed topic doubles as truth/shaft_speed at the sample instants
@@ -186,6 +199,8 @@ def _make():
                 self._start_timer = self.create_timer(0.05, self._try_start)
             else:
                 self.timer = self.create_timer(self.dt, self._tick)
+                if self.defer_s > 0:             # ends a deferral whose answers never come
+                    self.create_timer(0.02, self._catch_up, clock=Clock(clock_type=ClockType.STEADY_TIME))
             self._publish_diag()
 
         # -- inputs ----------------------------------------------------------------------
@@ -205,13 +220,17 @@ def _make():
                     self.p_el = float(value)
                     if self.irb_stale:
                         self.irb_stale = False
+                        self.cmd_count[key] = self.cmd_expected[key]       # a restarted IRB: count afresh
                         self._publish_diag()
                 else:
                     self.m_f_cmd = self.m_f = float(value)
                     if self.fuel_state != FUEL_OK:
                         self.fuel_state = FUEL_OK
+                        self.cmd_count[key] = self.cmd_expected[key]
                         self.get_logger().info("fuel command back: normal operation")
                         self._publish_diag()
+                if self.deferred_since is not None:
+                    self._catch_up()
                 return
             if stamp is None:
                 self.queues[key].append(float(value))
@@ -233,14 +252,19 @@ def _make():
             return (k in self.stamped[key]) or bool(self.queues[key])
 
         # -- outputs ---------------------------------------------------------------------
-        def _publish_head(self, k):
-            """Values of step k known before stepping: shaft speed; the true TOT at samples."""
+        def _publish_head(self, k, count=True):
+            """Values of step k known before stepping: shaft speed; the true TOT at samples.
+            ``count``: the controllers owe an answer to it (free-running bookkeeping)."""
             ns = k * self.dt_ns
             x = self.plant.x[0]
             self.speed_pub.publish(self.speed_enc.fill(x[X.OMEGA], ns))
-            if k % self.sps == 0:
+            sample = k % self.sps == 0
+            if sample:
                 sig, pub, enc = self.truth[self.tot_name]
                 pub.publish(enc.fill(sig.from_si(x[X.T_T_OUT]), ns))
+            if count:
+                self.cmd_expected["generator_power"] += 1
+                self.cmd_expected["fuel_command"] += sample
 
         def _publish_tail(self, k, y):
             if k % self.sps:
@@ -292,41 +316,98 @@ def _make():
             now = self.get_clock().now().nanoseconds
             ttnc = self.timer.time_until_next_call()
             sched = now if ttnc is None else now + ttnc - self.dt_ns      # this tick's slot on the clock
-            if not self.started:
-                if self._settled_ready() or time.monotonic() - self.t_created > self.prm["start_wait_s"]:
-                    self.started = True
-                    self.grid0, self.slot_last, self.k_anchor = sched, -1, self.k
-                    self.cmd_step = {k: self.k for k in self.cmd_step}
-                    self.get_logger().info("free-running: starting" + ("" if self._ready() else
-                                                                       " (graph not connected)"))
-                    self._publish_diag()
-                else:
-                    return
+            if not self.started and not self._start_free(sched):
+                return
             slot = (sched - self.grid0 + self.dt_ns // 2) // self.dt_ns
             if slot < self.slot_last:            # the clock went backwards (sim restart): re-anchor
                 self.grid0, self.slot_last, self.k_anchor = sched, -1, self.k
                 slot = 0
-            missed = max(0, slot - self.slot_last - 1)
-            late = now - sched
-            self.ticks += 1 + missed
-            self.late_ticks += missed + (late > self.late_ns)
-            if late > self.max_late_ns:
-                self.max_late_ns = late
+            if not self.sim_time:                # tick timing means something on the wall clock only
+                missed = max(0, slot - self.slot_last - 1)
+                late = now - sched
+                self.ticks += 1 + missed
+                self.late_ticks += missed + (late > self.late_ns)
+                if late > self.max_late_ns:
+                    self.max_late_ns = late
             self.slot_last = slot
-            target = self.k_anchor + slot + 1
+            self.target = self.k_anchor + slot + 1
+            self.slot_now = slot
+            self._catch_up()
+
+        def _start_free(self, sched) -> bool:
+            """Start handshake: once the graph is connected, publish the head of step 0 (speed,
+            true TOT) and start the clock grid when both answers are in -- the whole loop
+            plant -> IRB -> plant and plant -> sensor -> fuel -> plant has then carried a
+            message, so no later sample is lost to a discovery match still under way.  The
+            head is re-sent every 0.25 s (the IRB, sensor and fuel nodes answer a repeated
+            stamp by repeating their answer).  After ``start_wait_s`` start anyway."""
+            mono = time.monotonic()
+            give_up = mono - self.t_created > self.prm["start_wait_s"]
+            if self.probe_t is None:
+                if not (self._settled_ready() or give_up):
+                    return False
+                self.probe_t = mono
+                self._publish_head(self.k)
+                return False
+            if not (self._answered(self.k) or give_up):
+                if mono - self.probe_t > 0.25:
+                    self.probe_t = mono
+                    self._publish_head(self.k, count=False)
+                return False
+            self.started = True
+            for key in self.cmd_count:           # repeated answers counted once
+                self.cmd_count[key] = min(self.cmd_count[key], self.cmd_expected[key])
+            self.grid0, self.slot_last, self.k_anchor = sched, -1, self.k
+            self.cmd_step = {k: self.k for k in self.cmd_step}
+            self.get_logger().info("free-running: starting" + ("" if self._answered(self.k) else
+                                                               " (the loop has not answered)"))
+            self._publish_diag()
+            return True
+
+        def _answered(self, k) -> bool:
+            """The answers to step k's speed (and, at a sample, its TOT) are in."""
+            cnt, exp = self.cmd_count, self.cmd_expected
+            return cnt["generator_power"] >= exp["generator_power"] and \
+                (k % self.sps != 0 or cnt["fuel_command"] >= exp["fuel_command"])
+
+        def _catch_up(self):
+            """Step until the plant is at the clock's slot (at most max_catch_up_steps now).
+
+            Under use_sim_time a step whose answers are not in yet is deferred (up to
+            sim_answer_wait_s wall) and run when they arrive (see clock_node)."""
             n = 0
-            while self.k < target and not self.finished:
+            while self.k < self.target and not self.finished:
                 if n == self.prm["max_catch_up_steps"]:
-                    self.k_anchor = self.k - slot - 1        # fall behind the clock, keep stepping from here
+                    self.k_anchor = self.k - self.slot_now - 1    # fall behind the clock, keep stepping from here
+                    self.target = self.k
                     break
+                if self.defer_s > 0 and not self._answered(self.k):
+                    now = time.monotonic()
+                    if self.deferred_since is None:
+                        self.deferred_since = now
+                    if now - self.deferred_since < self.defer_s:
+                        return
+                self.deferred_since = None
                 self._free_step()
                 n += 1
 
         def _free_step(self):
+            """Step k on the latest commands -- the answers to step k's head, published at
+            the end of the previous tick, when the graph kept up (then the step is the batch
+            kernel's); an older command (zero-order hold) when not, counted in
+            ``late_commands`` -- then publish the head of step k+1."""
             k = self.k
+            if not self._answered(k):
+                self.late_commands += 1
+                g = self.cmd_count["generator_power"] < self.cmd_expected["generator_power"]
+                f = self.cmd_count["fuel_command"] < self.cmd_expected["fuel_command"]
+                self.late_split[0] += g
+                self.late_split[1] += f
+                self.late_steps.append(f"{k}:{'g' if g else ''}{'f' if f else ''}")
             self._faults(k)
-            self._publish_head(k)
             self._advance(self.p_el, self.m_f)
+            if not self.finished:
+                self._publish_head(self.k)
 
         def _faults(self, k):
             """Staleness of the command inputs in simulated time, and the fuel-loss safe action."""
@@ -428,13 +509,18 @@ def _make():
             st.level = level
             st.message = "; ".join(stale + describe_status(bits)) or ("finished" if self.finished else "OK")
             vals = {"step": str(self.k), "sim_time_s": f"{self.k * self.dt:.3f}", "status_bits": str(bits),
-                    "lockstep": str(self.lockstep).lower(), "started": str(self.started).lower(),
+                    "lockstep": str(self.lockstep).lower(), "use_sim_time": str(self.sim_time).lower(),
+                    "started": str(self.started).lower(),
                     "finished": str(self.finished).lower(), "fuel": FUEL_STATE[self.fuel_state],
                     "fuel_flow_kg_s": f"{self.m_f:.6e}", "generator_power_w": f"{self.p_el:.1f}",
                     "fuel_cmd_age_s": f"{(self.k - self.cmd_step['fuel_command']) * self.dt:.3f}",
                     "fuel_cmd_count": str(self.cmd_count["fuel_command"]),
                     "generator_cmd_count": str(self.cmd_count["generator_power"])}
             if not self.lockstep:
+                vals["late_commands"] = str(self.late_commands)
+                vals["late_generator_commands"], vals["late_fuel_commands"] = map(str, self.late_split)
+                vals["late_steps"] = ",".join(self.late_steps)
+            if not self.lockstep and not self.sim_time:
                 vals.update(ticks=str(self.ticks), late_ticks=str(self.late_ticks),
                             max_late_ms=f"{self.max_late_ns * 1e-6:.3f}")
             elif self.lock_t0 is not None:

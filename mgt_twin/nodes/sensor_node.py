@@ -5,6 +5,9 @@ Subscribes  truth/<name> of every contract signal (the 100 Hz truth/shaft_speed 
 Publishes   measured/<name> in the contract type and unit, same stamp as the truth sample;
             Temperature / FluidPressure carry variance = sigma^2 of the emulated instrument
             (0 with noise_enabled false).  Thermocouples get the first-order lag.
+
+A truth sample with the stamp of the last one (the plant's start handshake re-sends step
+0) is answered with the same reading again (no new noise draw, no lag step).
 """
 from __future__ import annotations
 
@@ -48,8 +51,15 @@ class SensorNode(Node):
         v, stamp = decode(msg, sig.field)
         k = step_of(stamp, self.dt)
         if k is not None:
-            if k % self.sps or k <= self.last.get(name, -1):
-                return                       # between sample instants (100 Hz topic) or a duplicate
+            if k % self.sps:
+                return                       # between sample instants (100 Hz topic)
+            last = self.last.get(name, -1)
+            if k == last:                    # a repeated sample (plant start handshake): same reading
+                pub, enc = self.pubs[name]
+                pub.publish(enc.msg)
+                return
+            if 0 < k < last:
+                return                       # a replay of older samples
             self.last[name] = k
         meas = self.emu.measure(name, sig.to_si(float(v)))
         var = float(self.emu.sigma(name, meas)) ** 2 if self.emu.noise else 0.0
