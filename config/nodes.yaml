@@ -1,13 +1,17 @@
 # ROS 2 parameter file of the mgt_twin nodes (python -m mgt_twin.nodes.<node> --ros-args
-# --params-file config/nodes.yaml; mgt_twin.launcher passes it to all four).  Every
-# parameter is declared with a description and range: `ros2 param describe /plant t_in_k`.
+# --params-file config/nodes.yaml; mgt_twin.launcher passes it to all of them).  Every
+# parameter is declared with a description and range (`ros2 param describe /plant t_in_k`),
+# and the file is checked against them before rclpy reads it: a wrong type, an
+# out-of-range value or an unknown name in a node's section ends the node with one line
+# naming the parameter.  The values here are the code's defaults (a test checks that);
+# docs/nodes.md describes each one.
 /**:
   ros__parameters:
     engine_config: ""          # empty: the installed config/micro10.yaml
     scenario: ""               # e.g. hot_start: initial state, boundary and set-point profiles
     initial_speed_frac: 1.0    # steady start at this fraction of design speed (no scenario)
     lockstep: false            # true: plant waits for each step's commands (no sample lost)
-    use_sim_time: false
+    use_sim_time: false        # true: follow /clock (mgt-twin launch --clock-rate R starts a clock node)
 
 plant:
   ros__parameters:
@@ -25,8 +29,9 @@ plant:
     diagnostics_period_s: 0.5  # periodic /diagnostics, wall s (changes are published at once)
     duration_s: 0.0            # stop stepping after this simulated time (0: never)
     wait_subscribers: 1        # subscribers per truth topic before the first step (1 = sensor node)
-    start_wait_s: 30.0         # free-running: start after this long even if the graph is incomplete
+    start_wait_s: 30.0         # free-running: start after this long even if the loop has not answered
     max_catch_up_steps: 10     # free-running: steps one tick may run to catch up missed clock slots
+    sim_answer_wait_s: 0.5     # under use_sim_time: wall s a step waits for its answers before holding
     late_tick_ms: 2.0          # free-running: a tick later than this after its slot counts as late
 
 irb:
@@ -42,5 +47,15 @@ fuel_controller:
 
 sensors:
   ros__parameters:
-    noise_enabled: true
-    seed: 0
+    noise_enabled: true        # Gaussian instrument noise (Table 2 accuracies)
+    seed: 0                    # seed of the per-signal noise streams
+
+clock:                         # only with --clock-rate (mgt_twin.nodes.clock_node)
+  ros__parameters:
+    rate: 5.0                  # simulated s per wall s (ceiling when paced)
+    start_s: 0.0               # simulated time the clock starts at
+    duration_s: 0.0            # stop advancing after this long (0: never)
+    wait_subscribers: 4        # hold the clock until the four nodes subscribe /clock
+    max_catch_up_steps: 10     # unpaced: steps one late wall tick may advance
+    pace: true                 # advance only when the graph has answered the previous step
+    pace_timeout_s: 0.5        # paced: advance anyway after this long (wall s)

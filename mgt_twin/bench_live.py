@@ -101,7 +101,8 @@ def live_late_ticks(domain_id: int, seconds: float = 20.0, warmup_s: float = 2.0
     """Free-running graph at wall time: late-tick share over ``seconds`` after ``warmup_s``."""
 
     def fn(probe, la):
-        d0 = probe.wait(lambda d: d.get("started") == "true" and "ticks" in d, START_TIMEOUT_S, "free-running start", la)
+        d0 = probe.wait(lambda d: d.get("started") == "true" and "ticks" in d, START_TIMEOUT_S,
+                        "free-running start", la)
         t_start = float(d0["sim_time_s"])
         d0 = probe.wait(lambda d: float(d["sim_time_s"]) >= t_start + warmup_s, 60.0 + 3 * warmup_s, "warm-up", la)
         d1 = probe.wait(lambda d: d["_wall"] >= d0["_wall"] + seconds, 3 * seconds + 30.0, "the end of the window", la)

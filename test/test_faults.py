@@ -6,8 +6,9 @@ SIGKILL and checks, in the plant's simulated time (the ``sim_time_s`` value of i
 /diagnostics and the stamps of the measured signals):
 
 * the plant reports ERROR ("fuel command lost") within 0.5 s of simulated time after
-  the kill; the kill instant is bounded from below by the stamp of the last measured TOT
-  the test saw before sending the signal, so the check is, if anything, stricter;
+  the kill; the kill instant is bounded from below (by the stamp of the last measured
+  TOT the test saw before sending the signal, and by the plant's last fuel command), so
+  the check is, if anything, stricter;
 * the documented safe action: the last fuel command is held for ``fuel_hold_s``, then
   the fuel flow ramps down (``fuel`` = hold -> ramp, flow decreasing);
 * the plant does not stall: its simulated time keeps pace with the wall clock;
@@ -146,7 +147,6 @@ def test_fuel_controller_killed_and_restarted(graph, cfg):
 
     # -- kill -9 the fuel controller ------------------------------------------------------
     t_kill_sim = w.sim_now()              # lower bound of the plant's simulated time at the kill
-    n_cmds = len(w.cmds)
     la.procs["fuel_node"].send_signal(signal.SIGKILL)
     la.procs["fuel_node"].wait(timeout=30)
     wall_kill = time.monotonic()
@@ -161,9 +161,12 @@ def test_fuel_controller_killed_and_restarted(graph, cfg):
     t_err = float(err[3]["sim_time_s"])
     assert "fuel command lost" in err[2], err
     assert err[3]["fuel"] == "hold"
-    delay = t_err - t_kill_sim
-    print(f"\nfuel controller killed at sim >= {t_kill_sim:.2f} s; ERROR at sim {t_err:.2f} s "
-          f"(+{delay:.2f} s, last command {float(err[3]['fuel_cmd_age_s']):.2f} s before)")
+    # two lower bounds of the kill instant in simulated time: the last TOT stamp the test saw
+    # before the signal, and the plant's last fuel command (the dead node sent it earlier)
+    t_last_cmd = t_err - float(err[3]["fuel_cmd_age_s"])
+    delay = t_err - max(t_kill_sim, t_last_cmd)
+    print(f"\nfuel controller killed at sim >= {max(t_kill_sim, t_last_cmd):.2f} s; ERROR at sim {t_err:.2f} s "
+          f"(+{delay:.2f} s; last command at {t_last_cmd:.2f} s)")
     assert delay <= 0.5, f"ERROR {delay:.2f} s (simulated) after the kill: {err}"
     # every report between the kill and the ERROR was OK (no false alarm before)
     assert all(d[1] == 0 for d in w.diag[i0:w.diag.index(err)]), w.diag[i0:w.diag.index(err)]

@@ -30,7 +30,6 @@ ROOT = Path(__file__).resolve().parents[1]
 rclpy = pytest.importorskip("rclpy")
 
 from mgt_twin.contract import load_contract  # noqa: E402
-from mgt_twin.layout import Y  # noqa: E402
 from mgt_twin.nodes.common import DomainLease, decode, make_executor, msg_class, ros_env  # noqa: E402
 
 PARAMS_FILE = ROOT / "config" / "nodes.yaml"
@@ -324,7 +323,9 @@ def test_clock_matches_wall(cfg, dom):
     the older command and lists the step in ``late_steps``, which ``mgt-twin bench``
     measures); a late *fuel* answer shifts that sample's fuel flow by one profile step
     (~0.2 % here), so samples at a late fuel step are left out of the wall comparison --
-    counted, at most 2 % of them."""
+    counted, at most 2 % of them -- and a late IRB answer moves the electrical power
+    around zero (early hot_start), so the wall run is compared relative to each signal's
+    largest magnitude in the run (the /clock run matches the batch run sample by sample)."""
     seconds = 8.0
     n = int(round(seconds / 0.1)) + 1
     wall, dw = _free_run(dom, seconds)
@@ -341,11 +342,46 @@ def test_clock_matches_wall(cfg, dom):
     for name, sig in wall.c.signals.items():
         a = np.array([wall.truth[name][j] for j in keep])
         b = np.array([fast.truth[name][j] for j in keep])
-        worst[name] = float(np.max(np.abs(a - b) / np.maximum(np.abs(a), 1e-12)))
+        worst[name] = float(np.max(np.abs(a - b)) / max(np.max(np.abs(a)), 1e-12))
     name = max(worst, key=worst.get)
-    print(f"largest wall vs /clock deviation: {name} {worst[name]:.2e}")
+    a = np.array([wall.truth[name][j] for j in keep])
+    b = np.array([fast.truth[name][j] for j in keep])
+    j = int(np.argmax(np.abs(a - b)))
+    print(f"largest wall vs /clock deviation: {name} {worst[name]:.2e} of its largest magnitude "
+          f"{np.max(np.abs(a)):.4g} (sample {keep[j]}: {a[j]:.6g} vs {b[j]:.6g}); wall late steps: {dw['late_steps']}")
     bad = {k: v for k, v in worst.items() if v >= 1e-3}
     assert not bad, f"wall vs /clock deviations >= 0.1 %: {bad}"
     # the run really moved: N_ref ramps in hot_start
     speed = np.array([wall.truth["shaft_speed"][j] for j in range(n)])
     assert speed[-1] > 1.01 * speed[0]
+
+
+def test_docs_and_params_file_current():
+    """docs/nodes.md's generated reference and config/nodes.yaml match the code."""
+    import yaml
+
+    from mgt_twin.nodes import clock_node, fuel_node, irb_node, plant_node, sensor_node
+    from mgt_twin.nodes.docs import BEGIN, END, render
+    text = (ROOT / "docs" / "nodes.md").read_text()
+    generated = text.split(BEGIN, 1)[1].split(END, 1)[0].strip()
+    assert generated == render().strip(), "docs/nodes.md is stale: python -m mgt_twin.nodes.docs --write docs/nodes.md"
+    doc = yaml.safe_load(PARAMS_FILE.read_text())
+    shared = doc["/**"]["ros__parameters"]
+    for mod in (plant_node, irb_node, fuel_node, sensor_node, clock_node):
+        own = doc[mod.NODE_NAME]["ros__parameters"]
+        for p in mod.PARAMS:
+            v = own.get(p.name, shared.get(p.name))
+            assert v is not None, f"config/nodes.yaml: {mod.NODE_NAME}.{p.name} missing"
+            assert v == p.default, f"config/nodes.yaml: {mod.NODE_NAME}.{p.name} = {v!r}, code default {p.default!r}"
+
+
+@pytest.mark.slow
+def test_bench_live_keys():
+    """mgt_twin.bench_live measures both live figures (short windows here; speed goals
+    live in ``mgt-twin bench``, never in timed tests)."""
+    from mgt_twin.bench_live import bench_live
+    r = bench_live(live_seconds=3.0, lockstep_seconds=5.0)
+    print(f"\nbench_live (short windows): {r}")
+    assert 0.0 <= r["live_late_tick_fraction"] <= 1.0 and r["live_ticks"] >= 250
+    assert 0.5 < r["live_sim_per_wall"] < 1.5
+    assert r["lockstep_speedup"] > 0 and abs(r["lockstep_sim_seconds"] - 5.0) < 0.05

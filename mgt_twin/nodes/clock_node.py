@@ -1,4 +1,4 @@
-"""Clock node: drives ``/clock`` (rosgraph_msgs/Clock) so the graph runs on simulated time.
+"""Clock node: drives `/clock` (rosgraph_msgs/Clock) so the graph runs on simulated time.
 
 Publishes  /clock, advancing by one plant step (``simulation.dt_s`` of the engine config,
            10 ms) every ``step / rate`` wall seconds: ``rate`` = 5 runs the graph five
@@ -15,13 +15,14 @@ new step, the IRB's control/generator_power answer to it has arrived and, at a s
 instant (stamp), the fuel controller's control/fuel_flow answer to that sample's TOT.
 Because /clock and a command are different topics, the plant may still see the new
 clock before the command; under ``use_sim_time`` it therefore waits (up to
-``sim_answer_wait_s``) for the previous step's answers before stepping.  Every plant step
-then runs on the commands of the step before, exactly as at wall speed when the graph
-keeps up, so the same inputs give the same outputs at wall speed and under /clock; ``rate`` is a ceiling (the graph's round trips set the floor of
-the step time: three hops, ~1.5 ms here, so up to ~6x).  If the graph stops answering
-(plant finished, a controller gone) the clock moves on after ``pace_timeout_s`` (wall)
-per step.  Unpaced, the clock just runs at ``rate`` and the plant holds whatever command
-it has (zero-order hold), like a real bench that is too slow.
+``sim_answer_wait_s``) for a step's answers before stepping.  Every plant step then runs
+on the answers to its own head, exactly as at wall speed when the graph keeps up, so the
+same inputs give the same outputs at wall speed and under /clock.  ``rate`` is a ceiling:
+the graph's round trips set the floor of the step time (three hops, ~1.5 ms here, so up
+to ~6x).  If the graph stops answering (plant finished, a controller gone) the clock
+moves on after ``pace_timeout_s`` (wall) per step.  Unpaced, the clock just runs at
+``rate`` and the plant holds whatever command it has (zero-order hold), like a real bench
+that is too slow.
 """
 from __future__ import annotations
 

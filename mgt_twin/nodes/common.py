@@ -156,7 +156,7 @@ def declare(node, specs: Sequence[Param]) -> dict:
             d.integer_range = [IntegerRange(from_value=int(s.lo), to_value=int(s.hi), step=1)]
         try:
             value = node.declare_parameter(s.name, s.default, d).value
-        except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
+        except (InvalidParameterValueException, InvalidParameterTypeException):
             raise ConfigError("parameter", f"{node.get_name()}.{s.name}", s.expected()) from None
         if s.kind is float and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)

@@ -53,7 +53,10 @@ class FuelNode(Node):
         c = self.contract = load_contract()
         self.start = initial_state(self.cfg, self.prm["scenario"], self.prm["initial_speed_frac"])
         self.ctl = FuelController.from_config(self.cfg)
+        t = float(self.start.x[X.T_T_OUT])
+        self.ctl.step(t, t, CLOSED_LOOP, 0.0)                    # load the compiled law now, not at step 0
         self.ctl.integ = float(self.start.x[X.FUEL_INT])
+        self.ctl.limited = False
         self.defaults = {
             "mode": CLOSED_LOOP if self.prm["fuel_closed_loop"] else OPEN_LOOP,
             "tot_ref": self.prm["tot_ref_k"] or self.cfg["fuel_controller.tot_ref_design_k"],
@@ -73,7 +76,8 @@ class FuelNode(Node):
         self.enc = Encoder(self.out.msg_type, self.out.field, joint="fuel")
         self.create_subscription(msg_class(self.tot.msg_type), self.tot.topic, self._on_tot, sub_qos)
         self.create_subscription(msg_class(self.flow.msg_type), self.flow.topic, self._on_flow, sub_qos)
-        for key, name, conv in (("tot_ref", "tot_ref", lambda v: v + 273.15), ("mode", "fuel_mode", lambda v: int(bool(v))),
+        for key, name, conv in (("tot_ref", "tot_ref", lambda v: v + 273.15),
+                                ("mode", "fuel_mode", lambda v: int(bool(v))),
                                 ("m_open", "fuel_open_loop", float)):
             t = c.commands[name]
             if key == "tot_ref" and t.unit != "degC":
@@ -119,15 +123,18 @@ class FuelNode(Node):
     def _control(self, v, k, stamp):
         self.j = k // self.start.steps_per_sample
         tot, ref, mode = self.tot.to_si(v), self.setpoint("tot_ref", k), self.setpoint("mode", k)
+        note = None
         if self.first:
             self.first = False
             if k > 0 and self.prm["restart_bumpless"] and self.m_meas is not None:
                 # first command = measured flow: I + kp e = m_meas (closed loop)
                 self.ctl.integ = self.m_meas - (self.ctl.kp * (ref - tot) if mode else 0.0)
-                self.get_logger().info(f"started into a running graph at step {k}: bumpless from the measured "
-                                       f"fuel flow {self.m_meas:.3e} kg/s")
+                note = (f"started into a running graph at step {k}: bumpless from the measured fuel flow "
+                        f"{self.m_meas:.3e} kg/s")
         m_f = self.ctl.step(tot, ref, mode, self.setpoint("m_open", k))
         self.pub.publish(self.enc.fill(m_f, stamp))
+        if note:                                   # after the command: a first log line is slow
+            self.get_logger().info(note)
 
 
 def main(argv=None) -> int:

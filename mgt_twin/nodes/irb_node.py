@@ -43,6 +43,9 @@ class IRBNode(Node):
         self.ctl = IRBSpeedController.from_config(self.cfg)
         self.ctl.integ = float(self.start.x[X.IRB_INT])
         self.ctl.ref = float(self.start.x[X.IRB_REF])
+        self.ctl.step(float(self.start.x[X.OMEGA]), 0.0)         # load the compiled law now, not at step 0
+        self.ctl.integ = float(self.start.x[X.IRB_INT])
+        self.ctl.ref = float(self.start.x[X.IRB_REF])
         self.n_ref_default = self.prm["n_ref_rpm"] or float(self.start.x[X.OMEGA]) * 60.0 / (2 * 3.141592653589793)
         self.n_ref_cmd = None
         self.k = -1

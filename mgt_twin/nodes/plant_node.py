@@ -87,7 +87,7 @@ PARAMS = SHARED + (
     Param("max_catch_up_steps", 10, "free-running: most steps one tick runs to catch up missed clock slots "
                                     "(beyond: the plant falls behind the clock and re-anchors)", 1, 1000),
     Param("sim_answer_wait_s", 0.5, "free-running under use_sim_time: wait up to this long (wall s) for the "
-                                     "previous step's command answers before stepping on an older command "
+                                     "answers to a step's speed (and TOT) before stepping on an older command "
                                      "(0: never wait)", 0.0, 10.0),
     Param("late_tick_ms", 2.0, "free-running: a tick starting later than this after its slot counts as late", 0.0,
           1000.0),
@@ -123,6 +123,9 @@ def _make():
             self.contract = c = load_contract()
             self.start = initial_state(self.cfg, prm["scenario"], prm["initial_speed_frac"])
             self.plant = Plant(self.cfg, n=1)
+            self.plant.x[0] = self.start.x
+            # load the compiled step now, not in the first tick (~0.1 s: ten missed slots)
+            self.plant.step(float(self.start.x[X.P_EL]), float(self.start.x[X.M_F]), *self._boundary0())
             self.plant.x[0] = self.start.x
             self.dt = float(self.plant.p[0, P.DT])
             self.dt_ns = int(round(self.dt * 1e9))
@@ -191,19 +194,25 @@ def _make():
             self.diag_pub = self.create_publisher(DiagnosticArray, d.topic, 10)
             self.diag_key = None
             self.diag_bits_step = -1
-            self._diag_names = (DiagnosticStatus, KeyValue, DiagnosticArray, describe_status)
             # periodic diagnostics on the steady (wall) clock: reported even while /clock stands still
-            self.create_timer(prm["diagnostics_period_s"], self._diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME))
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self.create_timer(prm["diagnostics_period_s"], self._diagnostics, clock=steady)
             self._ready_since = None
             if self.lockstep:
                 self._start_timer = self.create_timer(0.05, self._try_start)
             else:
                 self.timer = self.create_timer(self.dt, self._tick)
                 if self.defer_s > 0:             # ends a deferral whose answers never come
-                    self.create_timer(0.02, self._catch_up, clock=Clock(clock_type=ClockType.STEADY_TIME))
+                    self.create_timer(0.02, self._catch_up, clock=steady)
             self._publish_diag()
 
         # -- inputs ----------------------------------------------------------------------
+        def _boundary0(self):
+            row = self.start.row(0)
+            if row is None:
+                return self.prm["t_in_k"], self.prm["p_in_pa"], self.prm["p_amb_pa"]
+            return float(row[U.T_IN]), float(row[U.P_IN]), float(row[U.P_AMB])
+
         def _boundary(self, k):
             row = self.start.row(k)
             if row is None:
@@ -316,8 +325,12 @@ def _make():
             now = self.get_clock().now().nanoseconds
             ttnc = self.timer.time_until_next_call()
             sched = now if ttnc is None else now + ttnc - self.dt_ns      # this tick's slot on the clock
-            if not self.started and not self._start_free(sched):
+            if not self.started:
+                self._start_free()
                 return
+            if self.grid0 is None:               # the first tick after the start: slot 0
+                self.grid0, self.slot_last, self.k_anchor = sched, -1, self.k
+                self.cmd_step = {k: self.k for k in self.cmd_step}
             slot = (sched - self.grid0 + self.dt_ns // 2) // self.dt_ns
             if slot < self.slot_last:            # the clock went backwards (sim restart): re-anchor
                 self.grid0, self.slot_last, self.k_anchor = sched, -1, self.k
@@ -334,13 +347,15 @@ def _make():
             self.slot_now = slot
             self._catch_up()
 
-        def _start_free(self, sched) -> bool:
+        def _start_free(self) -> bool:
             """Start handshake: once the graph is connected, publish the head of step 0 (speed,
             true TOT) and start the clock grid when both answers are in -- the whole loop
             plant -> IRB -> plant and plant -> sensor -> fuel -> plant has then carried a
             message, so no later sample is lost to a discovery match still under way.  The
             head is re-sent every 0.25 s (the IRB, sensor and fuel nodes answer a repeated
-            stamp by repeating their answer).  After ``start_wait_s`` start anyway."""
+            stamp by repeating their answer).  After ``start_wait_s`` start anyway.  The
+            grid starts at the next tick, so nothing slow here (the first log line costs
+            ~0.1 s) can make the first steps late."""
             mono = time.monotonic()
             give_up = mono - self.t_created > self.prm["start_wait_s"]
             if self.probe_t is None:
@@ -357,8 +372,7 @@ def _make():
             self.started = True
             for key in self.cmd_count:           # repeated answers counted once
                 self.cmd_count[key] = min(self.cmd_count[key], self.cmd_expected[key])
-            self.grid0, self.slot_last, self.k_anchor = sched, -1, self.k
-            self.cmd_step = {k: self.k for k in self.cmd_step}
+            self.grid0 = None
             self.get_logger().info("free-running: starting" + ("" if self._answered(self.k) else
                                                                " (the loop has not answered)"))
             self._publish_diag()
