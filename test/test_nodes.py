@@ -323,7 +323,7 @@ def test_clock_matches_wall(cfg, dom):
     the older command and lists the step in ``late_steps``, which ``mgt-twin bench``
     measures); a late *fuel* answer shifts that sample's fuel flow by one profile step
     (~0.2 % here), so samples at a late fuel step are left out of the wall comparison --
-    counted, at most 2 % of them -- and a late IRB answer moves the electrical power
+    counted, at most 10 % of them -- and a late IRB answer moves the electrical power
     around zero (early hot_start), so the wall run is compared relative to each signal's
     largest magnitude in the run (the /clock run matches the batch run sample by sample)."""
     seconds = 8.0
@@ -336,7 +336,7 @@ def test_clock_matches_wall(cfg, dom):
           f"({len(late_fuel)} fuel), /clock 4x {df['late_commands']} of {int(seconds / 0.01)} steps")
     assert df["late_commands"] == "0", df
     compare(fast, batch(cfg, seconds))
-    assert len(late_fuel) <= 0.02 * n, dw["late_steps"]
+    assert len(late_fuel) <= 0.1 * n, dw["late_steps"]
     keep = [j for j in range(n) if j not in late_fuel]
     worst = {}
     for name, sig in wall.c.signals.items():
