@@ -27,9 +27,12 @@ def _median_time(fn, repeats: int) -> float:
     return statistics.median(times)
 
 
-def bench(cfg: EngineConfig | None = None, repeats: int = REPEATS, ensemble_n: int = ENSEMBLE_N) -> dict:
-    """realtime_factor (hot_start, one engine, model + controllers, no ROS) and
-    ensemble_sim_seconds_per_second (``ensemble_n`` engines at once)."""
+def bench(cfg: EngineConfig | None = None, repeats: int = REPEATS, ensemble_n: int = ENSEMBLE_N,
+          live: bool = True) -> dict:
+    """realtime_factor (hot_start, one engine, model + controllers, no ROS),
+    ensemble_sim_seconds_per_second (``ensemble_n`` engines at once) and, with ``live``,
+    the live-graph figures of :mod:`mgt_twin.bench_live` (live_late_tick_fraction,
+    lockstep_speedup)."""
     cfg = cfg if cfg is not None else load_config()
     sc = load_scenario("hot_start")
     u = build_inputs(sc, cfg)
@@ -52,7 +55,7 @@ def bench(cfg: EngineConfig | None = None, repeats: int = REPEATS, ensemble_n: i
         many.simulate(u)
 
     tn = _median_time(run_many, max(1, repeats // 2))
-    return {
+    out = {
         "scenario": "hot_start",
         "simulated_seconds": sc.duration_s,
         "dt_s": cfg["simulation.dt_s"],
@@ -63,3 +66,10 @@ def bench(cfg: EngineConfig | None = None, repeats: int = REPEATS, ensemble_n: i
         "ensemble_wall_seconds_median": round(tn, 3),
         "repeats": repeats,
     }
+    if live:
+        try:
+            from .bench_live import bench_live
+            out.update(bench_live())
+        except Exception as exc:  # noqa: BLE001 - no ROS runtime here: say so, keep the core figures
+            out["live_error"] = f"{type(exc).__name__}: {exc}"
+    return out

@@ -69,7 +69,7 @@ def cmd_simulate(args) -> int:
 
 def cmd_bench(args) -> int:
     from .bench import bench
-    res = bench(_cfg(args), repeats=args.repeats, ensemble_n=args.ensemble_n)
+    res = bench(_cfg(args), repeats=args.repeats, ensemble_n=args.ensemble_n, live=not args.no_live)
     print(json.dumps(res, indent=2) if args.json else res)
     return 0
 
@@ -146,6 +146,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--ensemble-n", type=int, default=256)
+    p.add_argument("--no-live", action="store_true", help="skip the live ROS 2 graph figures")
     from .benchdata import cli_bench_record
     from .validation.compare import cli_compare
     p = add("bench-record", cli_bench_record, "record a synthetic bench run (truth plant + effects + noise) as an MCAP bag")

@@ -99,7 +99,7 @@ def test_simulate_writes_csv_and_plot(tmp_path):
 
 
 def test_bench_json_keys():
-    proc = run_cli("bench", "--json", "--repeats", "1", "--ensemble-n", "8")
+    proc = run_cli("bench", "--json", "--repeats", "1", "--ensemble-n", "8", "--no-live")
     assert proc.returncode == 0, proc.stderr
     res = json.loads(proc.stdout)
     assert res["realtime_factor"] > 0 and res["ensemble_sim_seconds_per_second"] > 0

@@ -22,7 +22,8 @@ from .nasa7 import h_scalar, s0_scalar, t_from_h_scalar, t_from_s0_scalar
 
 PAPER = 0      # isentropic method code: Eqs. (5)-(6), mean kappa
 ENTROPY = 1    # isentropic method code: exact, from s°(T)
-_FIXED_POINT_ITERATIONS = 8   # kappa iteration of Eq. (6); converges to < 1e-6 K in 4-5
+_FIXED_POINT_ITERATIONS = 12  # at most, for the kappa iteration of Eq. (6)
+_FIXED_POINT_TOL_K = 1e-7      # its convergence on T_ss,out (reached in 4-6 passes)
 
 
 @njit(cache=True)
@@ -46,7 +47,11 @@ def compression(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, met
         t_is = t_in * pr ** ((kappa - 1.0) / kappa)
         h_is = h_scalar(c, t_is)
         h_ss = h_in + (h_is - h_in) / eta
-        t_ss = t_from_h_scalar(c, h_ss, t_ss)
+        t_new = t_from_h_scalar(c, h_ss, t_ss)
+        done = abs(t_new - t_ss) < _FIXED_POINT_TOL_K
+        t_ss = t_new
+        if done:
+            break
     return t_ss, h_ss, h_is
 
 
@@ -71,7 +76,11 @@ def expansion(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, metho
         t_is = t_in * pr ** (-(kappa - 1.0) / kappa)
         h_is = h_scalar(c, t_is)
         h_ss = h_in - (h_in - h_is) * eta
-        t_ss = t_from_h_scalar(c, h_ss, t_ss)
+        t_new = t_from_h_scalar(c, h_ss, t_ss)
+        done = abs(t_new - t_ss) < _FIXED_POINT_TOL_K
+        t_ss = t_new
+        if done:
+            break
     return t_ss, h_ss, h_is
 
 
