@@ -77,8 +77,7 @@ setup(
             'irb_speed_controller_node = mgt_twin.nodes.irb_node:main',
             'fuel_controller_node = mgt_twin.nodes.fuel_node:main',
             'sensor_noise_node = mgt_twin.nodes.sensor_node:main',
-            'residual_monitor_node = mgt_twin.nodes.residual_monitor_node:main',
-            'supervisor_node = mgt_twin.nodes.supervisor_node:main',
+            'clock_node = mgt_twin.nodes.clock_node:main',
         ],
     },
 )
