@@ -208,10 +208,12 @@ def _plant_status(rec: Recorder) -> str:
 
 
 def test_processes_lockstep_matches_batch(cfg, dom):
-    """Robust against load: the graph's start-up is a condition (the plant starts once
-    every loop endpoint is matched, and transient-local loop topics make a late match
-    lose nothing), the wait is bounded but generous, and a failure says where it stood."""
-    seconds = 10.0
+    """The whole hot_start (400 s) through the four nodes as separate processes in
+    lockstep, noise off, equals the batch run within 0.1 % on every signal, every sample
+    counted.  Robust against load: the graph's start-up is a condition (the plant starts
+    once every loop endpoint is matched, and transient-local loop topics make a late
+    match lose nothing), the wait is bounded but generous, and a failure says where it stood."""
+    seconds = 400.0
     yb = batch(cfg, seconds)
     cl = _Client(dom, "recorder")
     rec = Recorder(cl.node)
@@ -219,7 +221,7 @@ def test_processes_lockstep_matches_batch(cfg, dom):
                            "--duration", str(seconds), "--wait-subscribers", "2")
     try:
         t0 = time.monotonic()
-        ok = spin_until(cl.ex, lambda: rec.complete(len(yb)) or proc.poll() is not None, 240.0)
+        ok = spin_until(cl.ex, lambda: rec.complete(len(yb)) or proc.poll() is not None, 480.0)
         wall = time.monotonic() - t0
         if not (ok and proc.poll() is None):
             got = min(len(d) for d in rec.truth.values())
