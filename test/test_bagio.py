@@ -264,3 +264,27 @@ def test_shipped_bags_read_by_rosbags_and_mcap_ros2(name, cfg):
                                                                topics=[con.signals["shaft_speed"].topic])]
     assert np.allclose(speed, rec.signals["shaft_speed"])
     assert path.stat().st_size < 5e6 and _mcap(path).stat().st_size < 5e6      # a few MB at most
+
+
+@pytest.mark.parametrize("case", ["missing", "truncated", "wrong_type"])
+def test_compare_cli_bad_bag_exit_2_one_line(case, bag, tmp_path, cfg):
+    """The user-facing path: `mgt-twin compare BAD` -> one line on stderr, exit 2, no traceback,
+    no report directory left behind."""
+    import subprocess
+    import sys
+    from conftest import ROOT
+    if case == "missing":
+        path = tmp_path / "nope"
+    elif case == "truncated":
+        path = tmp_path / "cut.mcap"
+        data = _mcap(bag[0]).read_bytes()
+        path.write_bytes(data[: len(data) // 2])
+    else:
+        path = _write(tmp_path / "b", cfg, wrong=P2)
+    report = tmp_path / "report"
+    proc = subprocess.run([sys.executable, "-m", "mgt_twin.cli", "compare", str(path), "--report", str(report)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2, proc.stderr
+    err = proc.stderr.strip().splitlines()
+    assert len(err) == 1 and "Traceback" not in proc.stderr and path.name in err[0], proc.stderr
+    assert not report.exists()
