@@ -78,6 +78,7 @@ setup(
             'fuel_controller_node = mgt_twin.nodes.fuel_node:main',
             'sensor_noise_node = mgt_twin.nodes.sensor_node:main',
             'clock_node = mgt_twin.nodes.clock_node:main',
+            'residual_monitor_node = mgt_twin.nodes.residual_monitor_node:main',
         ],
     },
 )

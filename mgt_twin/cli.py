@@ -172,6 +172,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", help="CSV bench log")
     p.add_argument("--columns", required=True, help="column map YAML (see config/csv_columns_example.yaml)")
     p.add_argument("--out", required=True, help="bag directory to create")
+    from .replay import cli_replay
+    p = add("replay", cli_replay, "replay a bench bag through the live ROS graph (/clock) and score it like compare")
+    p.add_argument("bag", help="bag directory or .mcap")
+    p.add_argument("--rate", type=float, default=10.0, help="simulated s per wall s (ceiling; paced /clock)")
+    p.add_argument("--out", metavar="DIR", help="result bag of the twin's true outputs (same contract)")
+    p.add_argument("--duration", type=float, metavar="S", help="replay only the bag's first S seconds")
     lp = sub.add_parser("launch", help="start the four nodes as separate processes (Ctrl-C stops them)",
                         add_help=False)
     lp.set_defaults(fn=None)

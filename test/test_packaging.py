@@ -37,7 +37,7 @@ NODE_EXECUTABLES = (
     "fuel_controller_node",
     "sensor_noise_node",
 )
-ALL_EXECUTABLES = NODE_EXECUTABLES + ("clock_node", "mgt-twin")
+ALL_EXECUTABLES = NODE_EXECUTABLES + ("clock_node", "residual_monitor_node", "mgt-twin")
 EXEC_DEPENDS = {
     "rclpy", "std_msgs", "sensor_msgs", "diagnostic_msgs", "rosgraph_msgs",
     "ament_index_python", "python3-numpy", "python3-scipy", "python3-yaml",
