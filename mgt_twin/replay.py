@@ -112,42 +112,11 @@ def score(rec: BenchRecord, cfg: EngineConfig, y: np.ndarray, u: np.ndarray, in_
         meas_si = rec.signals[name]
         twin_si = lag.lag_batch(name, y[:, sig.column])
         ok = rec.mask[name] & in_ok & np.isfinite(meas_si)
-        mw, tw = sig.from_si(meas_si), sig.from_si(twin_si)
-        used = int(ok.sum())
-        entry: dict = {"unit": sig.unit, "samples_used": used, "samples_masked": int(rec.n - used)}
-        if used == 0:
-            entry.update({"mean_rel_error_pct": None, "max_rel_error_pct": None, "bias": None, "bias_pct": None,
-                          "nrmse": None, "uncertainty_pct": None, "within_uncertainty": False,
-                          "failing_windows": [], "failing_time_s": 0.0})
-            signals[name] = entry
-            continue
-        floor = cmp.REL_FLOOR * np.nanmax(np.abs(mw[ok]))
-        den = np.where(ok, np.maximum(np.abs(mw), floor), 1.0)
-        diff = np.where(ok, tw - mw, 0.0)
-        err = 100.0 * diff / den
-        band = 100.0 * np.where(ok, sig.accuracy(cfg, np.where(ok, meas_si, twin_si)), 0.0) / den
-        rng = float(np.ptp(mw[ok])) or float(np.abs(mw[ok]).mean()) or 1.0
-        fail = ok & (np.abs(err) > band)
-        mean_err, unc = float(np.abs(err[ok]).mean()), float(band[ok].mean())
-        wins = cmp._windows(fail, t, cmp.FAIL_WINDOW_S)
-        entry.update({"mean_rel_error_pct": mean_err, "max_rel_error_pct": float(np.abs(err[ok]).max()),
-                      "bias": float(diff[ok].mean()), "bias_pct": float(err[ok].mean()),
-                      "nrmse": float(np.sqrt(np.mean(diff[ok] ** 2)) / rng), "uncertainty_pct": unc,
-                      "within_uncertainty": bool(mean_err <= unc), "failing_windows": wins,
-                      "failing_time_s": round(float(sum(b - a for a, b in wins)), 3)})
+        entry, _ = cmp.score_signal(sig, cfg, meas_si, twin_si, ok, t)
         signals[name] = entry
-    scored = [v for v in signals.values() if v["mean_rel_error_pct"] is not None]
-    worst = max(signals, key=lambda k: (signals[k]["mean_rel_error_pct"] or 0)
-                / max(signals[k]["uncertainty_pct"] or 1e-9, 1e-9))
     overall = {
-        "bag": str(rec.source), "samples": int(rec.n), "duration_s": float(t[-1]) if rec.n else 0.0,
-        "signals_scored": len(scored),
-        "signals_within_uncertainty": int(sum(v["within_uncertainty"] for v in scored)),
-        "all_within_uncertainty": bool(all(v["within_uncertainty"] for v in scored)),
-        "mean_rel_error_pct": float(np.mean([v["mean_rel_error_pct"] for v in scored])) if scored else None,
-        "worst_signal": worst,
-        "failing_windows": int(sum(len(v["failing_windows"]) for v in signals.values())),
-        "samples_masked": int((~in_ok).sum()), "gaps": rec.gaps, "effects": [], "fuel": "measured (open loop)",
+        "bag": str(rec.source), **cmp.summarise(signals, rec, in_ok),
+        "gaps": rec.gaps, "effects": [], "fuel": "measured (open loop)",
         "initial_state": cmp._json_safe(info), "bag_metadata": rec.metadata, "twin_status_bits": int(status),
     }
     return {"signals": signals, "overall": overall}

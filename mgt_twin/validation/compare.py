@@ -214,6 +214,69 @@ def _json_safe(d: dict) -> dict:
             for k, v in d.items()}
 
 
+def score_signal(sig, cfg: EngineConfig, meas_si: np.ndarray, twin_si: np.ndarray, ok: np.ndarray,
+                 t: np.ndarray) -> tuple[dict, dict | None]:
+    """Scores of one signal (see the module docstring) and its series for the report.
+
+    Shared by :func:`compare` and :func:`mgt_twin.replay.score`, so the batch and the live
+    comparison are the same arithmetic.
+    """
+    mw = sig.from_si(meas_si)
+    tw = sig.from_si(twin_si)
+    used = int(ok.sum())
+    entry: dict = {"unit": sig.unit, "samples_used": used, "samples_masked": int(len(ok) - used)}
+    if used == 0:
+        entry.update({"mean_rel_error_pct": None, "max_rel_error_pct": None, "bias": None, "bias_pct": None,
+                      "nrmse": None, "uncertainty_pct": None, "within_uncertainty": False,
+                      "failing_windows": [], "failing_time_s": 0.0})
+        return entry, None
+    floor = REL_FLOOR * np.nanmax(np.abs(mw[ok]))
+    den = np.maximum(np.abs(mw), floor)
+    den = np.where(ok, den, 1.0)
+    diff = np.where(ok, tw - mw, 0.0)
+    err = 100.0 * diff / den
+    band_abs = np.where(ok, sig.accuracy(cfg, np.where(ok, meas_si, twin_si)), 0.0)
+    band = 100.0 * band_abs / den
+    rng = float(np.ptp(mw[ok])) or float(np.abs(mw[ok]).mean()) or 1.0
+    fail = ok & (np.abs(err) > band)
+    mean_err = float(np.abs(err[ok]).mean())
+    unc = float(band[ok].mean())
+    wins = _windows(fail, t, FAIL_WINDOW_S)
+    entry.update({
+        "mean_rel_error_pct": mean_err,
+        "max_rel_error_pct": float(np.abs(err[ok]).max()),
+        "bias": float(diff[ok].mean()),
+        "bias_pct": float(err[ok].mean()),
+        "nrmse": float(np.sqrt(np.mean(diff[ok] ** 2)) / rng),
+        "uncertainty_pct": unc,
+        "within_uncertainty": bool(mean_err <= unc),
+        "failing_windows": wins,
+        "failing_time_s": round(float(sum(b - a for a, b in wins)), 3),
+    })
+    series = {"meas": np.where(ok, mw, np.nan), "twin": tw, "err_pct": np.where(ok, err, np.nan),
+              "band_pct": band, "band": band_abs, "fail": fail, "ok": ok, "unit": sig.unit}
+    return entry, series
+
+
+def summarise(signals: dict[str, dict], rec: BenchRecord, in_ok: np.ndarray) -> dict:
+    """The signal-independent part of ``overall`` (counts, worst signal, masking)."""
+    scored = [v for v in signals.values() if v["mean_rel_error_pct"] is not None]
+    worst = max(signals, key=lambda k: (signals[k]["mean_rel_error_pct"] or 0)
+                / max(signals[k]["uncertainty_pct"] or 1e-9, 1e-9))
+    t = rec.time
+    return {
+        "samples": int(rec.n),
+        "duration_s": float(t[-1]) if rec.n else 0.0,
+        "signals_scored": len(scored),
+        "signals_within_uncertainty": int(sum(v["within_uncertainty"] for v in scored)),
+        "all_within_uncertainty": bool(all(v["within_uncertainty"] for v in scored)),
+        "mean_rel_error_pct": float(np.mean([v["mean_rel_error_pct"] for v in scored])) if scored else None,
+        "worst_signal": worst,
+        "failing_windows": int(sum(len(v["failing_windows"]) for v in signals.values())),
+        "samples_masked": int((~in_ok).sum()),
+    }
+
+
 def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effects=(), *,
             allow_nan: bool = False, smooth_s: dict | None = None, return_series: bool = False,
             progress=None, closed_loop: bool = False) -> dict:
@@ -262,57 +325,14 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
         meas_si = rec.signals[name]
         twin_si = lag.lag_batch(name, y[:, sig.column])
         ok = rec.mask[name] & in_ok & np.isfinite(meas_si)
-        mw = sig.from_si(meas_si)
-        tw = sig.from_si(twin_si)
-        used = int(ok.sum())
-        entry: dict = {"unit": sig.unit, "samples_used": used, "samples_masked": int(rec.n - used)}
-        if used == 0:
-            entry.update({"mean_rel_error_pct": None, "max_rel_error_pct": None, "bias": None, "bias_pct": None,
-                          "nrmse": None, "uncertainty_pct": None, "within_uncertainty": False,
-                          "failing_windows": [], "failing_time_s": 0.0})
-            signals[name] = entry
-            continue
-        floor = REL_FLOOR * np.nanmax(np.abs(mw[ok]))
-        den = np.maximum(np.abs(mw), floor)
-        den = np.where(ok, den, 1.0)
-        diff = np.where(ok, tw - mw, 0.0)
-        err = 100.0 * diff / den
-        band_abs = np.where(ok, sig.accuracy(cfg, np.where(ok, meas_si, twin_si)), 0.0)
-        band = 100.0 * band_abs / den
-        rng = float(np.ptp(mw[ok])) or float(np.abs(mw[ok]).mean()) or 1.0
-        fail = ok & (np.abs(err) > band)
-        mean_err = float(np.abs(err[ok]).mean())
-        unc = float(band[ok].mean())
-        wins = _windows(fail, t, FAIL_WINDOW_S)
-        entry.update({
-            "mean_rel_error_pct": mean_err,
-            "max_rel_error_pct": float(np.abs(err[ok]).max()),
-            "bias": float(diff[ok].mean()),
-            "bias_pct": float(err[ok].mean()),
-            "nrmse": float(np.sqrt(np.mean(diff[ok] ** 2)) / rng),
-            "uncertainty_pct": unc,
-            "within_uncertainty": bool(mean_err <= unc),
-            "failing_windows": wins,
-            "failing_time_s": round(float(sum(b - a for a, b in wins)), 3),
-        })
+        entry, ser = score_signal(sig, cfg, meas_si, twin_si, ok, t)
         signals[name] = entry
-        if return_series:
-            series[name] = {"meas": np.where(ok, mw, np.nan), "twin": tw, "err_pct": np.where(ok, err, np.nan),
-                            "band_pct": band, "band": band_abs, "fail": fail, "ok": ok, "unit": sig.unit}
+        if return_series and ser is not None:
+            series[name] = ser
         adv((i + 1) / len(outputs))
-    scored = [v for v in signals.values() if v["mean_rel_error_pct"] is not None]
-    worst = max(signals, key=lambda k: (signals[k]["mean_rel_error_pct"] or 0) / max(signals[k]["uncertainty_pct"] or 1e-9, 1e-9))
     overall = {
         "bag": str(bag_path),
-        "samples": int(rec.n),
-        "duration_s": float(t[-1]) if rec.n else 0.0,
-        "signals_scored": len(scored),
-        "signals_within_uncertainty": int(sum(v["within_uncertainty"] for v in scored)),
-        "all_within_uncertainty": bool(all(v["within_uncertainty"] for v in scored)),
-        "mean_rel_error_pct": float(np.mean([v["mean_rel_error_pct"] for v in scored])) if scored else None,
-        "worst_signal": worst,
-        "failing_windows": int(sum(len(v["failing_windows"]) for v in signals.values())),
-        "samples_masked": int((~in_ok).sum()),
+        **summarise(signals, rec, in_ok),
         "gaps": rec.gaps,
         "effects": [e.spec() if hasattr(e, "spec") else repr(e) for e in effects],
         "fuel": ("closed loop on cmd/tot_ref where cmd/fuel_closed_loop, measured elsewhere" if closed_loop
