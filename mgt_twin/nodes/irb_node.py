@@ -21,7 +21,7 @@ from __future__ import annotations
 from rclpy.node import Node
 
 from ..contract import load_contract
-from ..control.irb import IRBSpeedController
+from ..control.irb import RPM_TO_RAD_S, IRBSpeedController
 from ..layout import U, X
 from .common import SHARED, Encoder, Param, declare, decode, engine_config, initial_state, loop_qos, msg_class, \
     run_node, step_of
@@ -41,12 +41,10 @@ class IRBNode(Node):
         c = self.contract = load_contract()
         self.start = initial_state(self.cfg, self.prm["scenario"], self.prm["initial_speed_frac"])
         self.ctl = IRBSpeedController.from_config(self.cfg)
-        self.ctl.integ = float(self.start.x[X.IRB_INT])
-        self.ctl.ref = float(self.start.x[X.IRB_REF])
         self.ctl.step(float(self.start.x[X.OMEGA]), 0.0)         # load the compiled law now, not at step 0
         self.ctl.integ = float(self.start.x[X.IRB_INT])
         self.ctl.ref = float(self.start.x[X.IRB_REF])
-        self.n_ref_default = self.prm["n_ref_rpm"] or float(self.start.x[X.OMEGA]) * 60.0 / (2 * 3.141592653589793)
+        self.n_ref_default = self.prm["n_ref_rpm"] or float(self.start.x[X.OMEGA]) / RPM_TO_RAD_S
         self.n_ref_cmd = None
         self.k = -1
         qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.prm["lockstep"])
