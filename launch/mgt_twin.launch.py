@@ -1,27 +1,36 @@
 """Launch the mgt_twin closed loop: plant, IRB speed controller, fuel controller, sensor noise.
 
-    ros2 launch mgt_twin mgt_twin.launch.py [params_file:=/path/to/nodes.yaml] [use_sim_time:=true]
+    ros2 launch mgt_twin mgt_twin.launch.py [params_file:=/path/to/nodes.yaml]
+        [use_sim_time:=true] [clock_rate:=10.0]
 
-Parameters default to the installed ``share/mgt_twin/config/nodes.yaml``.  Remember that every
-process that starts rclpy needs ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and its own
-``ROS_DOMAIN_ID`` in this project; set them in the environment before launching.
+The mirror of ``mgt-twin launch``: the four nodes under the names their sections in the
+parameter file use (``plant``, ``irb``, ``fuel_controller``, ``sensors``).  With
+``clock_rate`` > 0 the clock node (section ``clock``) also runs and drives /clock at that
+many times real time, and the four nodes run on it (``use_sim_time`` true), like
+``mgt-twin launch --clock-rate``.  Parameters default to the installed
+``share/mgt_twin/config/nodes.yaml``.  Every process that starts rclpy needs
+``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and its own ``ROS_DOMAIN_ID`` in this
+project; set them in the environment before launching.
 """
 import os
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
-from launch.substitutions import LaunchConfiguration
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
 PACKAGE = 'mgt_twin'
-EXECUTABLES = (
-    'plant_node',
-    'irb_speed_controller_node',
-    'fuel_controller_node',
-    'sensor_noise_node',
+# executable -> node name (the section of the parameter file; mgt_twin.launcher.NODE_NAMES)
+NODES = (
+    ('plant_node', 'plant'),
+    ('irb_speed_controller_node', 'irb'),
+    ('fuel_controller_node', 'fuel_controller'),
+    ('sensor_noise_node', 'sensors'),
 )
+CLOCK = ('clock_node', 'clock')
 
 
 def generate_launch_description():
@@ -30,6 +39,9 @@ def generate_launch_description():
 
     params_file = LaunchConfiguration('params_file')
     use_sim_time = LaunchConfiguration('use_sim_time')
+    clock_rate = LaunchConfiguration('clock_rate')
+    with_clock = PythonExpression(['float(', clock_rate, ') > 0.0'])
+    sim_time = PythonExpression(["'", use_sim_time, "'.lower() == 'true' or float(", clock_rate, ') > 0.0'])
 
     actions = [
         DeclareLaunchArgument(
@@ -38,17 +50,34 @@ def generate_launch_description():
         DeclareLaunchArgument(
             'use_sim_time', default_value='false',
             description='Use /clock (rosgraph_msgs/Clock) instead of wall time'),
+        DeclareLaunchArgument(
+            'clock_rate', default_value='0.0',
+            description='> 0: also start the clock node, driving /clock at this many times real time '
+                        '(implies use_sim_time)'),
     ]
-    for executable in EXECUTABLES:
+    for executable, name in NODES:
         actions.append(Node(
             package=PACKAGE,
             executable=executable,
-            name=executable,
+            name=name,
             output='screen',
             emulate_tty=True,
             parameters=[
                 params_file,
-                {'use_sim_time': ParameterValue(use_sim_time, value_type=bool)},
+                {'use_sim_time': ParameterValue(sim_time, value_type=bool)},
             ],
         ))
+    executable, name = CLOCK
+    actions.append(Node(
+        package=PACKAGE,
+        executable=executable,
+        name=name,
+        output='screen',
+        emulate_tty=True,
+        condition=IfCondition(with_clock),
+        parameters=[
+            params_file,
+            {'rate': ParameterValue(clock_rate, value_type=float)},
+        ],
+    ))
     return LaunchDescription(actions)

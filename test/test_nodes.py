@@ -3,7 +3,8 @@
 (a) the four nodes composed in this process, one executor, lockstep, hot_start for 20 s
     simulated, noise off: every truth signal equals the batch run_scenario within 0.1 %
     and the sample count is the same;
-(b) the same with the nodes as separate processes (mgt_twin.launcher), 10 s simulated;
+(b) the same with the nodes as separate processes (mgt_twin.launcher), the whole 400 s,
+    every 100 Hz speed step counted as well;
 (c) a supervisor with plain rclpy on the free-running graph: a 10 % N_ref step, the
     measured speed settles within 5 s, /diagnostics is read;
 (d) a bad parameter file -> exit code 2 and one line naming the parameter.
@@ -46,14 +47,15 @@ def dom():
 class Recorder:
     """Collects every truth (and optionally measured) sample of the contract, keyed by step."""
 
-    def __init__(self, node, measured: bool = False, dt: float = 0.01):
+    def __init__(self, node, measured: bool = False, dt: float = 0.01, depth: int = 1000):
         self.c = load_contract()
         self.dt = dt
         self.truth: dict[str, dict[int, float]] = {n: {} for n in self.c.signals}
+        self.steps: dict[str, set[int]] = {n: set() for n in self.c.signals}   # every stamped step seen
         self.measured: dict[str, dict[int, float]] = {n: {} for n in self.c.signals}
         self.diag = []
         from mgt_twin.nodes.common import loop_qos
-        qos = loop_qos()
+        qos = loop_qos(depth)
         for name, sig in self.c.signals.items():
             cls = msg_class(sig.msg_type)
             node.create_subscription(cls, self.c.truth_topic(name),
@@ -70,6 +72,8 @@ class Recorder:
             store[name][len(store[name])] = sig.to_si(float(v))
             return
         k = int(round(stamp / (self.dt * 1e9)))
+        if store is self.truth:
+            self.steps[name].add(k)
         if k % 10 == 0:
             store[name][k // 10] = sig.to_si(float(v))
 
@@ -208,24 +212,27 @@ def _plant_status(rec: Recorder) -> str:
 
 
 def test_processes_lockstep_matches_batch(cfg, dom):
-    """hot_start through the four nodes as separate processes in lockstep, noise off,
-    equals the batch run within 0.1 % on every signal, every sample counted.
+    """The whole hot_start (400 s) through the four nodes as separate processes in
+    lockstep, noise off, equals the batch run within 0.1 % on every signal, every sample
+    counted (40001 speed steps, 4001 samples of every other signal).
 
-    The span is the first 10 s: the whole 400 s passes on a quiet machine (33 s wall),
-    but under CI load this test's own recorder (one rclpy process taking ~3000 msg/s)
-    falls more than the writers' 1000-sample history behind and loses samples -- a limit
-    of the recorder, not of the graph (the plant reports all 40001 steps done).  Robust against load: the graph's start-up is a condition (the plant starts
-    once every loop endpoint is matched, and transient-local loop topics make a late
-    match lose nothing), the wait is bounded but generous, and a failure says where it stood."""
-    seconds = 10.0
+    The graph loses nothing by construction (lockstep: the clock advances only when the
+    plant has published the step).  The observer must not either: this test's recorder is
+    one rclpy process taking ~3000 msg/s, and under load it falls thousands of samples
+    behind the graph, so its reader caches are sized to hold the whole run (like a bag
+    recorder's queue), not the loop's 1000.  Robust against load: the graph's start-up is
+    a condition (the plant starts once every loop endpoint is matched, and transient-local
+    loop topics make a late match lose nothing), the wait is bounded but generous, and a
+    failure says where it stood."""
+    seconds = 400.0
     yb = batch(cfg, seconds)
     cl = _Client(dom, "recorder")
-    rec = Recorder(cl.node)
+    rec = Recorder(cl.node, depth=int(round(seconds / 0.01)) + 100)
     proc = _start_launcher(dom, "--lockstep", "--scenario", "hot_start", "--no-noise",
                            "--duration", str(seconds), "--wait-subscribers", "2")
     try:
         t0 = time.monotonic()
-        ok = spin_until(cl.ex, lambda: rec.complete(len(yb)) or proc.poll() is not None, 240.0)
+        ok = spin_until(cl.ex, lambda: rec.complete(len(yb)) or proc.poll() is not None, 600.0)
         wall = time.monotonic() - t0
         if not (ok and proc.poll() is None):
             got = min(len(d) for d in rec.truth.values())
@@ -236,6 +243,9 @@ def test_processes_lockstep_matches_batch(cfg, dom):
               f"{_plant_status(rec)}")
         spin_until(cl.ex, lambda: False, 0.2)
         compare(rec, yb)
+        steps = int(round(seconds * rec.c.internal["shaft_speed_true"].rate_hz)) + 1
+        assert rec.steps["shaft_speed"] == set(range(steps)), \
+            f"truth/shaft_speed: {len(rec.steps['shaft_speed'])} of {steps} 100 Hz steps received"
     finally:
         out = _stop(proc)
         cl.close()

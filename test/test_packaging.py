@@ -21,6 +21,7 @@ import ast
 import configparser
 import os
 import py_compile
+import re
 import shutil
 import subprocess
 import sys
@@ -97,6 +98,87 @@ def test_launch_file_compiles(tmp_path):
                if isinstance(n, ast.Constant) and isinstance(n.value, str)}
     for needed in NODE_EXECUTABLES + (PKG, "params_file", "use_sim_time", "nodes.yaml"):
         assert needed in strings, needed
+
+
+def _fake_launch_modules(share: Path) -> dict:
+    """Recording stand-ins for ``launch``, ``launch_ros`` and ``ament_index_python``, which
+    have no PyPI wheels here: each action keeps its arguments, and the two substitutions
+    the launch file uses resolve like ``ros2 launch`` resolves them (``evaluate(args)``)."""
+    import types
+
+    class Rec:
+        def __init__(self, *args, **kwargs):
+            self.args, self.kwargs = args, kwargs
+
+    class LaunchConfiguration(Rec):
+        def evaluate(self, args):
+            return args[self.args[0]]
+
+    class PythonExpression(Rec):
+        def evaluate(self, args):
+            return str(eval("".join(p if isinstance(p, str) else p.evaluate(args) for p in self.args[0])))
+
+    mods = {}
+    for name, attrs in {
+        "ament_index_python": {}, "ament_index_python.packages":
+            {"get_package_share_directory": lambda pkg: str(share)},
+        "launch": {"LaunchDescription": Rec}, "launch.actions": {"DeclareLaunchArgument": Rec},
+        "launch.conditions": {"IfCondition": Rec},
+        "launch.substitutions": {"LaunchConfiguration": LaunchConfiguration, "PythonExpression": PythonExpression},
+        "launch_ros": {}, "launch_ros.actions": {"Node": Rec},
+        "launch_ros.parameter_descriptions": {"ParameterValue": Rec},
+    }.items():
+        m = types.ModuleType(name)
+        m.__dict__.update(attrs)
+        mods[name] = m
+    return mods
+
+
+def test_launch_file_starts_the_nodes_by_their_parameter_sections(monkeypatch):
+    """The launch file's node names are the parameter file's sections (a renamed node would
+    silently ignore its parameters), its executables are console scripts, and
+    ``clock_rate`` > 0 adds the clock node and sim time for the four, like
+    ``mgt-twin launch --clock-rate``."""
+    import importlib.util
+    import yaml
+
+    from mgt_twin.launcher import NODE_NAMES, NODES
+    for name, mod in _fake_launch_modules(REPO).items():
+        monkeypatch.setitem(sys.modules, name, mod)
+    spec = importlib.util.spec_from_file_location("mgt_twin_launch", LAUNCH_FILE)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    desc = module.generate_launch_description()
+    actions = desc.args[0]
+    declared = {a.args[0]: a.kwargs["default_value"] for a in actions if "default_value" in a.kwargs}
+    assert {"params_file", "use_sim_time", "clock_rate"} <= set(declared)
+    nodes = [a for a in actions if "executable" in a.kwargs]
+    sections = set(yaml.safe_load((REPO / "config" / "nodes.yaml").read_text()))
+    scripts = set(re.findall(r"'([\w-]+) = mgt_twin", (REPO / "setup.py").read_text()))
+    assert {n.kwargs["name"] for n in nodes} == {NODE_NAMES[n] for n in NODES} | {"clock"}
+    for n in nodes:
+        assert n.kwargs["name"] in sections, n.kwargs
+        assert n.kwargs["executable"] in scripts, n.kwargs
+        assert n.kwargs["package"] == PKG
+
+    def started(**over):
+        args = {**declared, **over}
+        out = {}
+        for n in nodes:
+            cond = n.kwargs.get("condition")
+            if cond is not None and cond.args[0].evaluate(args) != "True":
+                continue
+            extra = n.kwargs["parameters"][1]
+            out[n.kwargs["name"]] = {k: v.args[0].evaluate(args) for k, v in extra.items()}
+        return out
+
+    plain = started()
+    assert set(plain) == {"plant", "irb", "fuel_controller", "sensors"}
+    assert all(v["use_sim_time"] == "False" for v in plain.values()), plain
+    assert all(v["use_sim_time"] == "True" for v in started(use_sim_time="true").values())
+    clocked = started(clock_rate="10.0")
+    assert clocked["clock"] == {"rate": "10.0"}
+    assert all(clocked[n]["use_sim_time"] == "True" for n in plain), clocked
 
 
 # --------------------------------------------------------------------------- colcon
