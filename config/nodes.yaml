@@ -32,6 +32,8 @@ plant:
     start_wait_s: 30.0         # free-running: start after this long even if the loop has not answered
     max_catch_up_steps: 10     # free-running: steps one tick may run to catch up missed clock slots
     sim_answer_wait_s: 0.5     # under use_sim_time: wall s a step waits for its answers before holding
+    lockstep_fuel_timeout_s: 2.0  # lockstep: wall s without the fuel answer at a sample -> fuel-loss safe action
+    truth_history_depth: 10000 # samples each truth writer keeps for a subscriber that falls behind (recorders)
     late_tick_ms: 2.0          # free-running: a tick later than this after its slot counts as late
 
 irb:
@@ -44,6 +46,7 @@ fuel_controller:
     tot_ref_k: 0.0             # before any cmd/tot_ref (0: config design TOT_ref)
     fuel_open_loop_kg_s: 0.0   # before any cmd/fuel_open_loop (0: initial fuel flow)
     restart_bumpless: true     # started into a running graph: start from the measured fuel flow
+    restart_settle_s: 0.3      # lockstep restart: wall s for the replayed sensor history, then the newest sample
 
 sensors:
   ros__parameters:

@@ -191,11 +191,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
     argv = sys.argv[1:] if argv is None else argv
-    if argv and argv[0] == "launch":
-        from .launcher import main as launch_main
-        return int(launch_main(argv[1:]) or 0)
-    args = ap.parse_args(argv)
     try:
+        if argv and argv[0] == "launch":
+            from .launcher import main as launch_main
+            return int(launch_main(argv[1:]) or 0)
+        args = ap.parse_args(argv)
         return int(args.fn(args) or 0)
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -151,10 +151,32 @@ def main(argv=None) -> int:
     ap.add_argument("--initial-speed-frac", type=float, help="steady start speed fraction (no scenario)")
     ap.add_argument("--clock-rate", type=float, help="run on /clock at this many times real time (clock node, "
                                                     "use_sim_time for all)")
+    ap.add_argument("-p", "--param", action="append", default=[], metavar="NODE:NAME:=VALUE",
+                    help="set one node parameter, e.g. plant:truth_history_depth:=50000 (repeatable; "
+                         f"nodes: {', '.join(NODE_NAMES.values())})")
     a = ap.parse_args(argv)
     return launch(a.config, a.params_file, a.lockstep, a.domain_id, scenario=a.scenario,
                   noise=False if a.no_noise else None, duration_s=a.duration, wait_subscribers=a.wait_subscribers,
-                  initial_speed_frac=a.initial_speed_frac, clock_rate=a.clock_rate)
+                  initial_speed_frac=a.initial_speed_frac, clock_rate=a.clock_rate, extra=parse_params(a.param))
+
+
+def parse_params(items) -> dict:
+    """``["plant:duration_s:=10", ...]`` -> ``{"plant_node": {"duration_s": "10"}, ...}``.
+
+    A malformed item or an unknown node is a :class:`mgt_twin.errors.UserError` naming it;
+    the parameter name and value are checked by the node itself (one-line error, exit 2)."""
+    from .errors import UserError
+    by_name = {v: k for k, v in NODE_NAMES.items()}
+    out: dict = {}
+    for item in items:
+        node, sep, rest = item.partition(":")
+        name, sep2, value = rest.partition(":=")
+        if not (sep and sep2 and node and name):
+            raise UserError("command line", "--param", "NODE:NAME:=VALUE, e.g. plant:duration_s:=10", item)
+        if node not in by_name:
+            raise UserError("command line", f"--param {item}", f"a node out of {', '.join(by_name)}", node)
+        out.setdefault(by_name[node], {})[name] = value
+    return out
 
 
 if __name__ == "__main__":

@@ -1,9 +1,10 @@
 """Fault acceptance: the fuel controller dies mid-run and comes back (separate processes).
 
-The four nodes run as separate processes (``mgt_twin.launcher.Launch``), free-running at
-wall speed from a steady start at 80 % speed.  The test kills the fuel controller with
-SIGKILL and checks, in the plant's simulated time (the ``sim_time_s`` value of its
-/diagnostics and the stamps of the measured signals):
+The four nodes run as separate processes (``mgt_twin.launcher.Launch``) from a steady
+start at 80 % speed, free-running at wall speed, and again in lockstep (as fast as the
+graph answers).  The test kills the fuel controller with SIGKILL and checks, in the
+plant's simulated time (the ``sim_time_s`` value of its /diagnostics and the stamps of
+the measured signals):
 
 * the plant reports ERROR ("fuel command lost") within 0.5 s of simulated time after
   the kill; the kill instant is bounded from below (by the stamp of the last measured
@@ -11,7 +12,9 @@ SIGKILL and checks, in the plant's simulated time (the ``sim_time_s`` value of i
   the check is, if anything, stricter;
 * the documented safe action: the last fuel command is held for ``fuel_hold_s``, then
   the fuel flow ramps down (``fuel`` = hold -> ramp, flow decreasing);
-* the plant does not stall: its simulated time keeps pace with the wall clock;
+* the plant does not stall: its simulated time keeps pace with the wall clock (in
+  lockstep the plant stops at the first sample without a fuel answer, reports ERROR at
+  once and, after ``lockstep_fuel_timeout_s`` of wall time, steps on without it);
 * after the fuel controller is restarted, /diagnostics is back to OK, the plant applies
   the controller's commands again (``fuel`` = ok) and the TOT is under control again:
   the fuel flow climbs back from the ramped-down value and the measured TOT settles at
@@ -113,10 +116,10 @@ class Watcher:
         rclpy.shutdown(context=self.ctx)
 
 
-@pytest.fixture
-def graph():
+@pytest.fixture(params=["free_running", "lockstep"])
+def graph(request):
     lease = DomainLease()
-    la = Launch(domain_id=lease.domain_id, initial_speed_frac=0.8, noise=False,
+    la = Launch(domain_id=lease.domain_id, initial_speed_frac=0.8, noise=False, lockstep=request.param == "lockstep",
                 extra={"plant_node": {"diagnostics_period_s": 0.5}},
                 popen_kwargs=dict(stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT,
                                   start_new_session=True))
@@ -159,8 +162,14 @@ def test_fuel_controller_killed_and_restarted(graph, cfg):
     assert w.spin_until(lambda: first(lambda d: d[1] == 2, i0) is not None, 30.0), w.status()
     err = first(lambda d: d[1] == 2, i0)
     t_err = float(err[3]["sim_time_s"])
-    assert "fuel command lost" in err[2], err
-    assert err[3]["fuel"] == "hold"
+    lockstep = err[3]["lockstep"] == "true"
+    # the safe action starts with the ERROR (free-running) or once lockstep_fuel_timeout_s
+    # of waiting has run out, at the same simulated time (lockstep)
+    assert w.spin_until(lambda: first(lambda d: "fuel command lost" in d[2], i0) is not None, 30.0), w.status()
+    lost = first(lambda d: "fuel command lost" in d[2], i0)
+    assert lost[3]["fuel"] == "hold" and lost[1] == 2, lost
+    assert lost is err or (lockstep and "lockstep: no command" in err[2] and lost[3]["sim_time_s"] == err[3][
+        "sim_time_s"] and lost[3]["fuel_pairing"] == "latest"), (err, lost)
     # two lower bounds of the kill instant in simulated time: the last TOT stamp the test saw
     # before the signal, and the plant's last fuel command (the dead node sent it earlier)
     t_last_cmd = t_err - float(err[3]["fuel_cmd_age_s"])
@@ -180,6 +189,7 @@ def test_fuel_controller_killed_and_restarted(graph, cfg):
     assert HOLD_S - 0.1 <= held <= HOLD_S + 0.3, f"held {held:.2f} s, expected {HOLD_S} s"
     assert w.spin_until(lambda: float(w.last()[3]["fuel_flow_kg_s"]) < 0.9 * last_cmd, 30.0), w.status()
     assert all(d[1] == 2 for d in w.diag[w.diag.index(err):]), "ERROR must persist while the fuel command is lost"
+    assert float(w.last()[3]["sim_time_s"]) > t_err + HOLD_S, f"plant stalled: {w.status()}"
     sim_span = float(w.last()[3]["sim_time_s"]) - t_err
     wall_span = w.last()[0] - wall_kill
     assert sim_span > 0.5 * wall_span - 0.5, f"plant stalled: {sim_span:.2f} s simulated in {wall_span:.2f} s wall"

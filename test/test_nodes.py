@@ -218,18 +218,23 @@ def test_processes_lockstep_matches_batch(cfg, dom):
 
     The graph loses nothing by construction (lockstep: the clock advances only when the
     plant has published the step).  The observer must not either: this test's recorder is
-    one rclpy process taking ~3000 msg/s, and under load it falls thousands of samples
-    behind the graph, so its reader caches are sized to hold the whole run (like a bag
-    recorder's queue), not the loop's 1000.  Robust against load: the graph's start-up is
+    one rclpy process taking ~3000 msg/s, and on a loaded host it falls tens of thousands
+    of samples behind the graph (which runs at ~10x real time).  A reliable DDS reader
+    that far behind only gets what the *writer* still holds (measured here: a reader
+    that takes nothing for 12 s receives the writer's history plus a few thousand), so
+    the plant's truth writers hold the whole run (``truth_history_depth``) and the
+    recorder's reader caches too -- what a bag recorder that must miss nothing needs.  Robust against load: the graph's start-up is
     a condition (the plant starts once every loop endpoint is matched, and transient-local
     loop topics make a late match lose nothing), the wait is bounded but generous, and a
     failure says where it stood."""
     seconds = 400.0
     yb = batch(cfg, seconds)
     cl = _Client(dom, "recorder")
-    rec = Recorder(cl.node, depth=int(round(seconds / 0.01)) + 100)
+    depth = int(round(seconds / 0.01)) + 100
+    rec = Recorder(cl.node, depth=depth)
     proc = _start_launcher(dom, "--lockstep", "--scenario", "hot_start", "--no-noise",
-                           "--duration", str(seconds), "--wait-subscribers", "2")
+                           "--duration", str(seconds), "--wait-subscribers", "2",
+                           "--param", f"plant:truth_history_depth:={depth}")
     try:
         t0 = time.monotonic()
         ok = spin_until(cl.ex, lambda: rec.complete(len(yb)) or proc.poll() is not None, 600.0)
@@ -303,6 +308,22 @@ def test_bad_parameter_file(tmp_path, dom):
     r = subprocess.run([sys.executable, "-m", "mgt_twin.nodes.plant_node", "--ros-args", "--params-file", str(bad)],
                        cwd=ROOT, env=env, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_launch_param_option(capsys):
+    """``mgt-twin launch -p NODE:NAME:=VALUE`` reaches that node's command line, node-qualified;
+    a malformed item or an unknown node is one line and exit 2 before anything starts."""
+    from mgt_twin.cli import main
+    from mgt_twin.launcher import Launch, parse_params
+    extra = parse_params(["plant:truth_history_depth:=40100", "fuel_controller:restart_settle_s:=0.5"])
+    assert extra == {"plant_node": {"truth_history_depth": "40100"}, "fuel_node": {"restart_settle_s": "0.5"}}
+    la = Launch(extra=extra)
+    assert "plant:truth_history_depth:=40100" in la.command("plant_node")
+    assert "fuel_controller:restart_settle_s:=0.5" in la.command("fuel_node")
+    for item, what in (("plantx:duration_s:=3", "plantx"), ("plant:duration_s", "NODE:NAME:=VALUE")):
+        assert main(["launch", "-p", item]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and what in err[0] and "--param" in err[0], err
 
 
 def _free_run(dom: int, seconds: float, *extra: str) -> tuple[Recorder, dict]:

@@ -22,8 +22,11 @@ sample later than step 0: a restart after a crash), with ``restart_bumpless`` it
 bumpless from the *measured* fuel flow of that sample, as a real ECU reads its valve
 back: the integrator is set so that the first command equals the measured flow.  In
 free-running mode the node waits for that sample's measured flow (it comes right after
-the TOT); in lockstep it cannot wait (the plant waits for its answer), so it uses the
-latest measured flow it has, else the initial state.
+the TOT).  In lockstep the restarted node first receives the sensor topics' history
+(transient local, up to the loop depth of old samples) in one burst: it lets that burst
+settle for ``restart_settle_s`` (wall), then answers only the newest TOT sample, bumpless
+from the newest measured flow, and every later one as usual (the plant, which declared
+the fuel command lost and stepped on, applies commands as they arrive by then).
 """
 from __future__ import annotations
 
@@ -42,6 +45,9 @@ PARAMS = SHARED + (
     Param("fuel_open_loop_kg_s", 0.0, "open-loop fuel flow before any cmd/fuel_open_loop, kg/s (0: initial flow)",
           0.0, 0.01),
     Param("restart_bumpless", True, "started into a running graph: start from the measured fuel flow"),
+    Param("restart_settle_s", 0.3, "lockstep, started into a running graph: let the replayed history of the "
+                                   "sensor topics arrive this long (wall s), then answer the newest sample", 0.0,
+          10.0),
 )
 
 
@@ -66,6 +72,7 @@ class FuelNode(Node):
         self.j = -1
         self.first = True
         self.pending = None            # restart: a TOT sample waiting for its measured fuel flow
+        self.settle = None             # lockstep restart: the one-shot timer ending the history burst
         self.m_meas = None             # latest measured fuel flow (kg/s) and its step
         self.m_meas_k = None
         qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.prm["lockstep"])
@@ -114,11 +121,23 @@ class FuelNode(Node):
             if 0 < j < self.j:                     # a replay of older samples: ignore
                 return
         k = (self.j + 1) * self.start.steps_per_sample if k is None else k
+        if self.first and k > 0 and self.prm["restart_bumpless"] and self.prm["lockstep"]:
+            if self.pending is None or k >= self.pending[1]:
+                self.pending = (float(v), k, stamp)    # the newest sample of the burst so far
+            if self.settle is None:
+                self.settle = self.create_timer(self.prm["restart_settle_s"], self._settled)
+            return
         if self.first and k > 0 and self.prm["restart_bumpless"] and not self.prm["lockstep"] \
                 and (self.m_meas_k is None or self.m_meas_k < k):
             self.pending = (float(v), k, stamp)        # wait for this sample's measured fuel flow
             return
         self._control(float(v), k, stamp)
+
+    def _settled(self):
+        """Lockstep restart: the history burst is in; answer its newest sample."""
+        self.destroy_timer(self.settle)
+        (v, k, stamp), self.pending = self.pending, None
+        self._control(v, k, stamp)
 
     def _control(self, v, k, stamp):
         self.j = k // self.start.steps_per_sample

@@ -54,7 +54,23 @@ Faults (free-running; all times simulated seconds, i.e. plant steps x dt).
     held (the IRB is the speed loop; the plant cannot stand in for it).
   * The plant never stalls on a silent controller in free-running mode: the timer
     steps regardless.  In lockstep the plant by definition waits; after
-    ``stale_timeout_s`` (wall) of waiting it reports ERROR ("lockstep: no command").
+    ``stale_timeout_s`` (wall) of waiting it reports ERROR ("lockstep: no command"),
+    with the simulated time standing still.
+  * Lockstep fuel loss: waiting at a sample with the IRB's answer in and the fuel
+    controller's not for ``lockstep_fuel_timeout_s`` (wall) -> the same safe action as
+    free-running (hold ``fuel_hold_s``, then ramp down), timed in simulated steps from
+    that sample; the plant steps on with the IRB alone.  Float64 commands can no longer
+    be paired with samples by order after a loss, so from then on (``fuel_pairing`` =
+    latest) each fuel command is applied as it arrives, and once one is back the plant
+    waits at each sample, up to the same timeout, for one that arrived since the
+    previous sample (a restarted fuel controller answers the newest TOT sample bumpless,
+    see the fuel node).  A lost IRB stops a lockstep graph (ERROR): the plant cannot
+    hold the speed loop for it.
+  * Observers: the truth writers keep ``truth_history_depth`` samples, which is how far
+    behind a reliable subscriber (a recorder on a loaded host) may fall and still get
+    every sample resent; a recorder that must miss nothing of a long lockstep run at any
+    lag sets it to the run's step count (e.g. ``mgt-twin launch -p
+    plant:truth_history_depth:=40100`` for the 400 s hot_start).
 """
 from __future__ import annotations
 
@@ -89,6 +105,15 @@ PARAMS = SHARED + (
     Param("sim_answer_wait_s", 0.5, "free-running under use_sim_time: wait up to this long (wall s) for the "
                                      "answers to a step's speed (and TOT) before stepping on an older command "
                                      "(0: never wait)", 0.0, 10.0),
+    Param("lockstep_fuel_timeout_s", 2.0, "lockstep: waiting this long (wall s) at a sample for the fuel command, "
+                                          "the IRB's being in -> fuel command lost: step on without it (the "
+                                          "fuel-loss safe action) and from then on apply fuel commands as they "
+                                          "arrive", 0.05, 600.0),
+    Param("truth_history_depth", 10000, "history of every truth writer (reliable, KEEP_LAST): how far behind, in "
+                                        "samples, a subscriber can fall and still have every lost sample resent "
+                                        "(DDS repairs on heartbeats, ~3 s wall apart with Fast DDS: at lockstep "
+                                        "speed ~1500 speed samples), so no recorder on a loaded host loses any",
+          10, 1000000),
     Param("late_tick_ms", 2.0, "free-running: a tick starting later than this after its slot counts as late", 0.0,
           1000.0),
 )
@@ -140,6 +165,8 @@ def _make():
             self.fuel_min = prm["fuel_min_kg_s"] or float(self.cfg["fuel_controller.mf_min_kg_s"])
             self.fuel_state = FUEL_OK
             self.irb_stale = False
+            self.fuel_unpaired = False                 # lockstep after a fuel loss: latest command applied
+            self.fuel_arrivals = self.fuel_seen = 0    # unpaired: commands received, and by the last sample
             self.finished = False
             self.done = False                          # never set: the node keeps answering
             self.status_acc = 0
@@ -169,7 +196,8 @@ def _make():
             self.deferred_since = None
             self.probe_t = None
             self.lock_t0 = self.lock_t1 = None
-            qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.lockstep)
+            qos = loop_qos(prm["truth_history_depth"], latched=True)
+            sub_qos = loop_qos(latched=self.lockstep)
             # publishers: the 100 Hz speed topic doubles as truth/shaft_speed at the sample instants
             sp = c.internal["shaft_speed_true"]
             self.speed_topic = sp
@@ -200,6 +228,7 @@ def _make():
             self._ready_since = None
             if self.lockstep:
                 self._start_timer = self.create_timer(0.05, self._try_start)
+                self.create_timer(0.05, self._lockstep_watch, clock=steady)
             else:
                 self.timer = self.create_timer(self.dt, self._tick)
                 if self.defer_s > 0:             # ends a deferral whose answers never come
@@ -224,7 +253,7 @@ def _make():
             value, stamp = decode(msg, t.field)
             self.cmd_step[key] = self.k
             self.cmd_count[key] += 1
-            if not self.lockstep:
+            if not self.lockstep or (key == "fuel_command" and self.fuel_unpaired):
                 if key == "generator_power":
                     self.p_el = float(value)
                     if self.irb_stale:
@@ -240,8 +269,11 @@ def _make():
                         self._publish_diag()
                 if self.deferred_since is not None:
                     self._catch_up()
-                return
-            if stamp is None:
+                if not self.lockstep:
+                    return
+            if key == "fuel_command" and self.fuel_unpaired:
+                self.fuel_arrivals += 1              # applied above
+            elif stamp is None:
                 self.queues[key].append(float(value))
             else:
                 self.stamped[key][step_of(stamp, self.dt)] = float(value)
@@ -466,14 +498,53 @@ def _make():
                 return
             k = self.k
             sample = k % self.sps == 0
-            if not self._have("generator_power", k) or (sample and not self._have("fuel_command", k)):
+            if not self._have("generator_power", k) or (sample and not self._fuel_in(k)):
                 return
-            p_el = self._take("generator_power", k)
-            m_f = self._take("fuel_command", k) if sample else self.m_f
-            self.p_el, self.m_f = p_el, m_f
+            self.p_el = self._take("generator_power", k)
+            if self.fuel_unpaired:
+                self._faults(k)                      # hold / ramp while the fuel command is lost
+                if sample:
+                    self.fuel_seen = self.fuel_arrivals
+            elif sample:
+                self.m_f = self.m_f_cmd = self._take("fuel_command", k)
             self.waiting_since = None
-            self._advance(p_el, m_f)
+            self._advance(self.p_el, self.m_f)
             self._begin()
+
+        def _fuel_in(self, k) -> bool:
+            """The fuel answer for sample step k is in.  Paired: the next queued (or the
+            stamped) command.  Unpaired (after a loss): a command arrived since the last
+            sample -- or none is awaited, while the fuel command is lost."""
+            if not self.fuel_unpaired:
+                return self._have("fuel_command", k)
+            return self.fuel_state != FUEL_OK or self.fuel_arrivals > self.fuel_seen
+
+        def _lockstep_watch(self):
+            """Lockstep fuel loss: at a sample the IRB has answered and the fuel controller
+            has not for ``lockstep_fuel_timeout_s`` (wall) -> the fuel command is lost.  The
+            plant steps on without it: the free-running safe action (hold for
+            ``fuel_hold_s``, then ramp down), timed in simulated steps from this one as if
+            ``fuel_timeout_s`` had just run out; it no longer waits for fuel answers.
+            Commands can no longer be paired with samples by order, so from then on every
+            fuel command is applied as it arrives (``fuel_pairing`` = latest); once one
+            has come back the plant again waits at each sample, up to the same timeout,
+            for one that arrived since the previous sample."""
+            if self.waiting_since is None or self.finished:
+                return
+            k = self.k
+            waited = time.monotonic() - self.waiting_since
+            if k % self.sps or not self._have("generator_power", k) or self._fuel_in(k) \
+                    or waited < self.prm["lockstep_fuel_timeout_s"]:
+                return
+            self.fuel_unpaired = True
+            self.queues["fuel_command"].clear()
+            self.stamped["fuel_command"].clear()
+            self.cmd_step["fuel_command"] = k - int(self.prm["fuel_timeout_s"] / self.dt) - 1
+            self.get_logger().error(f"lockstep: no fuel command for step {k} for {waited:.1f} s (wall); "
+                                    "stepping on without it (fuel-loss safe action), fuel commands applied as "
+                                    "they arrive")
+            self._faults(k)                          # -> hold
+            self._try_step()
 
         # -- diagnostics -----------------------------------------------------------------
         def _level(self, bits):
@@ -481,18 +552,18 @@ def _make():
             if not self.started:
                 return DiagnosticStatus.WARN, ["waiting for the graph (command publishers, sensor loop)"]
             if not self.finished:
+                topics = self.contract.internal
                 if self.lockstep:
                     now = time.monotonic()
                     if self.waiting_since is not None and now - self.waiting_since > self.prm["stale_timeout_s"]:
                         stale.append(f"lockstep: no command for step {self.k} for {now - self.waiting_since:.1f} s")
-                else:
-                    topics = self.contract.internal
-                    if self.fuel_state != FUEL_OK:
-                        act = {FUEL_HOLD: f"holding {self.m_f:.3e} kg/s",
-                               FUEL_RAMP: f"ramping fuel down, {self.m_f:.3e} kg/s",
-                               FUEL_MIN: f"fuel at minimum {self.m_f:.3e} kg/s"}[self.fuel_state]
-                        age = (self.k - self.cmd_step["fuel_command"]) * self.dt
-                        stale.append(f"fuel command lost ({topics['fuel_command'].topic} silent {age:.2f} s): {act}")
+                if self.fuel_state != FUEL_OK:
+                    act = {FUEL_HOLD: f"holding {self.m_f:.3e} kg/s",
+                           FUEL_RAMP: f"ramping fuel down, {self.m_f:.3e} kg/s",
+                           FUEL_MIN: f"fuel at minimum {self.m_f:.3e} kg/s"}[self.fuel_state]
+                    age = (self.k - self.cmd_step["fuel_command"]) * self.dt
+                    stale.append(f"fuel command lost ({topics['fuel_command'].topic} silent {age:.2f} s): {act}")
+                if not self.lockstep:
                     if self.irb_stale:
                         age = (self.k - self.cmd_step["generator_power"]) * self.dt
                         stale.append(f"stale command input {topics['generator_power'].topic} ({age:.2f} s): "
@@ -530,7 +601,9 @@ def _make():
                     "fuel_cmd_age_s": f"{(self.k - self.cmd_step['fuel_command']) * self.dt:.3f}",
                     "fuel_cmd_count": str(self.cmd_count["fuel_command"]),
                     "generator_cmd_count": str(self.cmd_count["generator_power"])}
-            if not self.lockstep:
+            if self.lockstep:
+                vals["fuel_pairing"] = "latest" if self.fuel_unpaired else "sample"
+            else:
                 vals["late_commands"] = str(self.late_commands)
                 vals["late_generator_commands"], vals["late_fuel_commands"] = map(str, self.late_split)
                 vals["late_steps"] = ",".join(self.late_steps)
