@@ -51,7 +51,7 @@ class Recorder:
         self.c = load_contract()
         self.dt = dt
         self.truth: dict[str, dict[int, float]] = {n: {} for n in self.c.signals}
-        self.steps: dict[str, set[int]] = {n: set() for n in self.c.signals}   # every stamped step seen
+        self.speed_steps: set[int] = set()      # every step of the plant's 100 Hz speed topic seen
         self.measured: dict[str, dict[int, float]] = {n: {} for n in self.c.signals}
         self.diag = []
         from mgt_twin.nodes.common import loop_qos
@@ -62,6 +62,9 @@ class Recorder:
                                      lambda m, n=name: self._on(self.truth, n, m), qos)
             if measured:
                 node.create_subscription(cls, sig.topic, lambda m, n=name: self._on(self.measured, n, m), qos)
+        sp = self.c.internal["shaft_speed_irb"]
+        node.create_subscription(msg_class(sp.msg_type), sp.topic, lambda m: self.speed_steps.add(
+            int(round(decode(m, sp.field)[1] / (self.dt * 1e9)))), qos)
         from diagnostic_msgs.msg import DiagnosticArray
         node.create_subscription(DiagnosticArray, self.c.internal["diagnostics"].topic, self.diag.append, 10)
 
@@ -72,8 +75,6 @@ class Recorder:
             store[name][len(store[name])] = sig.to_si(float(v))
             return
         k = int(round(stamp / (self.dt * 1e9)))
-        if store is self.truth:
-            self.steps[name].add(k)
         if k % 10 == 0:
             store[name][k // 10] = sig.to_si(float(v))
 
@@ -248,9 +249,9 @@ def test_processes_lockstep_matches_batch(cfg, dom):
               f"{_plant_status(rec)}")
         spin_until(cl.ex, lambda: False, 0.2)
         compare(rec, yb)
-        steps = int(round(seconds * rec.c.internal["shaft_speed_true"].rate_hz)) + 1
-        assert rec.steps["shaft_speed"] == set(range(steps)), \
-            f"truth/shaft_speed: {len(rec.steps['shaft_speed'])} of {steps} 100 Hz steps received"
+        steps = int(round(seconds * rec.c.internal["shaft_speed_irb"].rate_hz)) + 1
+        assert rec.speed_steps == set(range(steps)), \
+            f"{rec.c.internal['shaft_speed_irb'].topic}: {len(rec.speed_steps)} of {steps} 100 Hz steps received"
     finally:
         out = _stop(proc)
         cl.close()

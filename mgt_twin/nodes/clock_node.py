@@ -10,7 +10,7 @@ to /clock (the four twin nodes), so nothing is lost to a late start; then it adv
 fixed steps on a steady wall timer, at most ``rate`` x real time.
 
 Paced (``pace`` true, the default): the clock advances to the next step only once the
-graph has answered the step it caused -- the plant has published truth/shaft_speed of a
+graph has answered the step it caused -- the plant has published control/shaft_speed of a
 new step, the IRB's control/generator_power answer to it has arrived and, at a sample
 instant (stamp), the fuel controller's control/fuel_flow answer to that sample's TOT.
 Because /clock and a command are different topics, the plant may still see the new
@@ -79,7 +79,7 @@ class ClockNode(Node):
             self.snap = dict(self.seen)  # counts when the clock last advanced
             self.t_advance = None
             qos = loop_qos()
-            sp = c.internal["shaft_speed_true"]
+            sp = c.internal["shaft_speed_irb"]
             self.create_subscription(msg_class(sp.msg_type), sp.topic, lambda m: self._on_step(m, sp.field), qos)
             for key, name in (("irb", "generator_power"), ("fuel", "fuel_command")):
                 t = c.internal[name]

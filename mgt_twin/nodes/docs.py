@@ -26,9 +26,9 @@ END = "<!-- END GENERATED -->"
 NODES = (
     ("plant_node", "plant_node", "plant",
      ("internal:generator_power", "internal:fuel_command", "clock?"),
-     ("internal:shaft_speed_true", "truth:*", "diagnostics")),
+     ("internal:shaft_speed_irb", "truth:*", "diagnostics")),
     ("irb_node", "irb_speed_controller_node", "irb",
-     ("internal:shaft_speed_true", "command:n_ref", "clock?"),
+     ("internal:shaft_speed_irb", "command:n_ref", "clock?"),
      ("internal:generator_power",)),
     ("fuel_node", "fuel_controller_node", "fuel_controller",
      ("measured:turbine_outlet_temperature", "measured:fuel_mass_flow", "command:tot_ref", "command:fuel_mode",
@@ -38,7 +38,7 @@ NODES = (
      ("truth:*", "clock?"),
      ("measured:*",)),
     ("clock_node", "python -m mgt_twin.nodes.clock_node", "clock",
-     ("internal:shaft_speed_true", "internal:generator_power", "internal:fuel_command"),
+     ("internal:shaft_speed_irb", "internal:generator_power", "internal:fuel_command"),
      ("clock",)),
 )
 
@@ -87,8 +87,6 @@ def _rows(ref: str, c, cfg) -> list[str]:
     for n in names:
         s = c.signals[n]
         if kind == "truth":
-            if c.truth_topic(n) == c.internal["shaft_speed_true"].topic:
-                continue                  # the 100 Hz speed topic is listed on its own
             out.append(row(c.truth_topic(n), s.msg_type, s.field, s.unit, s.rate_hz, "true value, variance 0"))
         else:
             out.append(row(s.topic, s.msg_type, s.field, s.unit, s.rate_hz, f"accuracy {_accuracy(cfg, s)}"))

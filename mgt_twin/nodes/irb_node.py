@@ -1,6 +1,6 @@
 """IRB node: :class:`mgt_twin.control.irb.IRBSpeedController` (100 Hz speed loop).
 
-Subscribes  truth/shaft_speed (JointState, rad/s; the IRB reads speed directly),
+Subscribes  control/shaft_speed (JointState, rad/s, every plant step; the IRB reads speed directly),
             cmd/n_ref (Float64, rpm).
 Publishes   control/generator_power (contract type; W, > 0 generating): exactly one
             command per speed sample received (100 Hz, driven by the plant's steps), so the
@@ -48,7 +48,7 @@ class IRBNode(Node):
         self.n_ref_cmd = None
         self.k = -1
         qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.prm["lockstep"])
-        sp = c.internal["shaft_speed_true"]
+        sp = c.internal["shaft_speed_irb"]
         self.speed_field = sp.field
         self.out = c.internal["generator_power"]
         self.pub = self.create_publisher(msg_class(self.out.msg_type), self.out.topic, qos)

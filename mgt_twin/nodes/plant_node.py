@@ -1,7 +1,8 @@
 """Plant node: :class:`mgt_twin.plant.Plant` on the ROS graph.
 
 Subscribes  control/generator_power (IRB), control/fuel_flow (fuel controller).
-Publishes   truth/shaft_speed (JointState ['shaft'], velocity rad/s) every 10 ms step;
+Publishes   control/shaft_speed (JointState ['shaft'], velocity rad/s) every 10 ms step,
+            for the IRB (which reads speed directly, like the real one);
             truth/<name> of every contract signal at the 10 Hz sample instants, in the
             contract's type and unit (Temperature degC, variance 0; FluidPressure Pa;
             Float64); /diagnostics (DiagnosticArray, status ``mgt_twin/plant``) at once
@@ -12,8 +13,7 @@ Publishes   truth/shaft_speed (JointState ['shaft'], velocity rad/s) every 10 ms
 
 Time.  One fixed plant step (``simulation.dt_s`` = 10 ms) per tick.  Every stamp is the
 plant's simulated time t_k = k dt of the step the value belongs to (integer ns), so
-stamps identify steps exactly; the sensor node keeps only sample-instant stamps of the
-100 Hz speed topic.
+stamps identify steps exactly.
 
 Free-running mode (lockstep false): a timer of period dt on the node clock -- wall time,
 or ``/clock`` with ``use_sim_time`` (e.g. from :mod:`mgt_twin.nodes.clock_node`) -- steps
@@ -27,7 +27,7 @@ for ``mgt-twin bench`` (diagnostics values ``ticks``, ``late_ticks`` = ticks tha
 more than ``late_tick_ms`` after their slot, missed slots included, ``max_late_ms``).
 
 Lockstep mode (lockstep true), the order of the batch kernel (mgt_twin.kernel.run):
-for step k the plant publishes truth/shaft_speed(t_k) and, at a sample instant, the true
+for step k the plant publishes control/shaft_speed(t_k) and, at a sample instant, the true
 TOT (the state x[T_T_OUT], which *is* the output y[T5] of that step) first; then waits for
 the IRB command of step k and, at a sample instant, the fuel command of that sample
 (IRB <- speed; sensor -> measured TOT -> fuel controller); then steps and publishes the
@@ -198,16 +198,14 @@ def _make():
             self.lock_t0 = self.lock_t1 = None
             qos = loop_qos(prm["truth_history_depth"], latched=True)
             sub_qos = loop_qos(latched=self.lockstep)
-            # publishers: the 100 Hz speed topic doubles as truth/shaft_speed at the sample instants
-            sp = c.internal["shaft_speed_true"]
+            # publishers: the 100 Hz speed for the IRB; every truth topic at the sample instants
+            sp = c.internal["shaft_speed_irb"]
             self.speed_topic = sp
             self.speed_pub = self.create_publisher(msg_class(sp.msg_type), sp.topic, qos)
             self.speed_enc = Encoder(sp.msg_type, sp.field)
             self.truth = {}
             for name, sig in c.signals.items():
                 topic = c.truth_topic(name)
-                if topic == sp.topic:
-                    continue
                 self.truth[name] = (sig, self.create_publisher(msg_class(sig.msg_type), topic, qos),
                                     Encoder(sig.msg_type, sig.field, variance=0.0))
             self.tot_name = next(n for n, s in c.signals.items() if s.column == Y.T5)
@@ -338,7 +336,7 @@ def _make():
             c = self.contract
             need = self.prm["wait_subscribers"]
             tot_meas = c.signals[self.tot_name].topic
-            return (self.speed_pub.get_subscription_count() >= need + 1
+            return (self.speed_pub.get_subscription_count() >= 1
                     and all(pub.get_subscription_count() >= need for _, pub, _ in self.truth.values())
                     and all(s.get_publisher_count() >= 1 for s in self.subs.values())
                     and self.count_subscribers(tot_meas) >= 1 and self.count_publishers(tot_meas) >= 1)

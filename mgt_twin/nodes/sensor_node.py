@@ -1,7 +1,7 @@
 """Sensor node: :class:`mgt_twin.sensors.SensorEmulator` (bench instruments, Table 2).
 
-Subscribes  truth/<name> of every contract signal (the 100 Hz truth/shaft_speed is
-            sampled at the 10 Hz sample instants, recognised by its stamp).
+Subscribes  truth/<name> of every contract signal (10 Hz, the sample instants; a
+            stamp between them is ignored).
 Publishes   measured/<name> in the contract type and unit, same stamp as the truth sample;
             Temperature / FluidPressure carry variance = sigma^2 of the emulated instrument
             (0 with noise_enabled false).  Thermocouples get the first-order lag.
