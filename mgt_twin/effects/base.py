@@ -27,11 +27,19 @@ class Effect:
     Subclasses set ``name`` (registry key), ``defaults`` (parameter name -> default float),
     optionally ``bounds`` (name -> (lo, hi), inclusive) and implement :meth:`apply`,
     which writes the effect's ``P.FX_*`` columns for all engines (rows) of ``p``.
+
+    For :mod:`mgt_twin.diagnosis` (``mgt-twin diagnose``) an effect also states, per
+    parameter, its ``neutral`` value (the effect switched off: conductances 0,
+    multipliers 1) and a physically plausible ``search`` range (lo, hi) inside ``bounds``
+    over which the parameter is fitted to a bag; a parameter without a ``search`` range
+    is not fitted.
     """
 
     name: ClassVar[str] = ""
     defaults: ClassVar[dict[str, float]] = {}
     bounds: ClassVar[dict[str, tuple[float, float]]] = {}
+    neutral: ClassVar[dict[str, float]] = {}
+    search: ClassVar[dict[str, tuple[float, float]]] = {}
 
     def __init__(self, **params: float) -> None:
         src = f"effect {self.name}"

@@ -40,6 +40,11 @@ class TurbineToCompressorHeat(Effect):
     name = "turbine_compressor_heat"
     defaults = {"conductance_w_k": 2.5}
     bounds = {"conductance_w_k": (0.0, 100.0)}
+    neutral = {"conductance_w_k": 0.0}                        # adiabatic intake, as in the paper
+    # 15 W/K at the ~600 K casing-to-intake difference puts ~9 kW into the intake air, about
+    # the engine's electrical output -- more than conduction through the shared housing,
+    # bearing carrier and shaft can carry (the default 2.5 W/K gives ~1.5 kW)
+    search = {"conductance_w_k": (0.0, 15.0)}
 
     def apply(self, p: np.ndarray) -> None:
         p[:, P.FX_G_INLET] = self.params["conductance_w_k"]
