@@ -116,6 +116,15 @@ class Watcher:
         rclpy.shutdown(context=self.ctx)
 
 
+def _exited(la) -> str:
+    """Which node exited, with the end of its output (for an assertion message)."""
+    first = la.poll()
+    if first is None:
+        return "all nodes running"
+    out = la.procs[first[0]].communicate()[0] or ""
+    return f"{first[0]} exited with code {first[1]}:\n{out[-3000:]}"
+
+
 @pytest.fixture(params=["free_running", "lockstep"])
 def graph(request):
     lease = DomainLease()
@@ -146,7 +155,7 @@ def test_fuel_controller_killed_and_restarted(graph, cfg):
 
     assert w.spin_until(lambda: running(w.last()) and len(w.tot) >= 20 or la.poll() is not None, 180.0), \
         f"graph did not come up: {w.status()}; exited: {la.poll()}"
-    assert la.poll() is None, la.poll()
+    assert la.poll() is None, _exited(la)
 
     # -- kill -9 the fuel controller ------------------------------------------------------
     t_kill_sim = w.sim_now()              # lower bound of the plant's simulated time at the kill
@@ -231,4 +240,66 @@ def test_fuel_controller_killed_and_restarted(graph, cfg):
     if again:
         print(f"transient alarms after the recovery (load?): {[(d[3]['sim_time_s'], d[2]) for d in again]}")
     assert w.spin_until(lambda: w.last()[1] == 0, 10.0), w.status()
-    assert la.poll() is None, la.poll()
+    assert la.poll() is None, _exited(la)
+
+
+def test_lockstep_restart_answers_the_newest_replayed_sample(cfg):
+    """A fuel controller restarted into a lockstep graph receives the sensor topics' history
+    in a burst (transient local): TOT and flow samples interleaved, oldest first.  It must
+    answer once, for the newest TOT sample, bumpless from the newest measured flow -- and
+    keep running (a flow sample arriving during the burst once crashed it)."""
+    from rclpy.context import Context
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+
+    from mgt_twin.nodes.common import Encoder, stamp_msg
+    from mgt_twin.nodes.fuel_node import FuelNode
+
+    c = load_contract()
+    tot = c.signals["turbine_outlet_temperature"]
+    flow = c.signals["fuel_mass_flow"]
+    cmd = c.internal["fuel_command"]
+    with DomainLease() as dom:
+        ctx = Context()
+        rclpy.init(context=ctx, domain_id=dom)
+        fuel = None
+        try:
+            src = Node("sensor_history", context=ctx)
+            qos = loop_qos(latched=True)
+            pub_t = src.create_publisher(msg_class(tot.msg_type), tot.topic, qos)
+            pub_f = src.create_publisher(msg_class(flow.msg_type), flow.topic, qos)
+            enc_t, enc_f = Encoder(tot.msg_type, tot.field), Encoder(flow.msg_type, flow.field)
+            m_hist = [4.0e-4 + 1e-6 * j for j in range(50, 60)]          # kg/s, samples 50..59
+            for j, m in zip(range(50, 60), m_hist):
+                ns = j * 100_000_000
+                pub_t.publish(enc_t.fill(tot.from_si(850.0), ns))
+                pub_f.publish(enc_f.fill(flow.from_si(m), ns))
+            got = []
+            src.create_subscription(msg_class(cmd.msg_type), cmd.topic,
+                                    lambda msg: got.append(decode(msg, cmd.field)[0]), qos)
+            fuel = FuelNode(context=ctx, parameter_overrides=[Parameter("lockstep", value=True),
+                                                               Parameter("engine_config", value=str(cfg.path)),
+                                                               Parameter("initial_speed_frac", value=0.8)])
+            ex = make_executor(context=ctx)
+            ex.add_node(src)
+            ex.add_node(fuel)
+
+
+            def spin(cond, timeout):
+                end = time.monotonic() + timeout
+                while time.monotonic() < end and not cond():
+                    ex.spin_once(timeout_sec=0.02)
+
+            spin(lambda: got, 30.0)
+            spin(lambda: False, 1.0)              # anything more the burst would cause
+            assert len(got) == 1, f"{len(got)} answers to the replayed burst: {got}"
+            assert fuel.j == 59, f"answered sample {fuel.j}, the newest is 59"
+            assert abs(got[0] - m_hist[-1]) <= 1e-9 + 1e-6 * m_hist[-1], (got[0], m_hist[-1])
+            # the next live sample is answered as usual
+            pub_t.publish(enc_t.fill(tot.from_si(850.0), 60 * 100_000_000))
+            spin(lambda: len(got) >= 2, 10.0)
+            assert len(got) == 2 and fuel.j == 60, (got, fuel.j)
+        finally:
+            if fuel is not None:
+                fuel.destroy_node()
+            rclpy.shutdown(context=ctx)

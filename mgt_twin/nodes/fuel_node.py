@@ -73,6 +73,7 @@ class FuelNode(Node):
         self.first = True
         self.pending = None            # restart: a TOT sample waiting for its measured fuel flow
         self.settle = None             # lockstep restart: the one-shot timer ending the history burst
+        self.burst = None              # lockstep restart: the newest TOT sample of that burst
         self.m_meas = None             # latest measured fuel flow (kg/s) and its step
         self.m_meas_k = None
         qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.prm["lockstep"])
@@ -122,8 +123,8 @@ class FuelNode(Node):
                 return
         k = (self.j + 1) * self.start.steps_per_sample if k is None else k
         if self.first and k > 0 and self.prm["restart_bumpless"] and self.prm["lockstep"]:
-            if self.pending is None or k >= self.pending[1]:
-                self.pending = (float(v), k, stamp)    # the newest sample of the burst so far
+            if self.burst is None or k >= self.burst[1]:
+                self.burst = (float(v), k, stamp)      # the newest sample of the burst so far
             if self.settle is None:
                 self.settle = self.create_timer(self.prm["restart_settle_s"], self._settled)
             return
@@ -135,8 +136,10 @@ class FuelNode(Node):
 
     def _settled(self):
         """Lockstep restart: the history burst is in; answer its newest sample."""
-        self.destroy_timer(self.settle)
-        (v, k, stamp), self.pending = self.pending, None
+        self.settle.cancel()                       # one shot
+        if self.burst is None:
+            return
+        (v, k, stamp), self.burst = self.burst, None
         self._control(v, k, stamp)
 
     def _control(self, v, k, stamp):
