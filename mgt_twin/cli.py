@@ -167,6 +167,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--closed-loop", action="store_true",
                    help="fuel from the twin's TOT controller where the bag's cmd/fuel_closed_loop is true "
                         "(default: the measured fuel, open loop)")
+    from .diagnosis import cli_diagnose
+    p = add("diagnose", cli_diagnose, "which candidate effect is the twin missing? fit each to a bench bag, rank them")
+    p.add_argument("bag", help="rosbag2 directory or .mcap file")
+    p.add_argument("--effects", default=None, metavar="NAME[,NAME]", help="try only these effects (default: all)")
+    p.add_argument("--json", action="store_true", help="print the JSON result (default; the table goes to stderr)")
+    p.add_argument("--out", default=None, help="write the full JSON result here (atomically)")
+    p.add_argument("--closed-loop", action="store_true", help="passed to compare: fuel from the twin's TOT controller")
     from .importcsv import cli_import_csv
     p = add("import-csv", cli_import_csv, "convert a CSV bench log into a bench bag (units declared in a column map)")
     p.add_argument("file", help="CSV bench log")
