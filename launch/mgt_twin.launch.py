@@ -33,6 +33,19 @@ NODES = (
 CLOCK = ('clock_node', 'clock')
 
 
+def _node(executable, name, params_file, overrides, **kwargs):
+    """One mgt_twin node: the parameter file, then the launch arguments' overrides."""
+    return Node(
+        package=PACKAGE,
+        executable=executable,
+        name=name,
+        output='screen',
+        emulate_tty=True,
+        parameters=[params_file, overrides],
+        **kwargs,
+    )
+
+
 def generate_launch_description():
     default_params = os.path.join(
         get_package_share_directory(PACKAGE), 'config', 'nodes.yaml')
@@ -56,28 +69,8 @@ def generate_launch_description():
                         '(implies use_sim_time)'),
     ]
     for executable, name in NODES:
-        actions.append(Node(
-            package=PACKAGE,
-            executable=executable,
-            name=name,
-            output='screen',
-            emulate_tty=True,
-            parameters=[
-                params_file,
-                {'use_sim_time': ParameterValue(sim_time, value_type=bool)},
-            ],
-        ))
-    executable, name = CLOCK
-    actions.append(Node(
-        package=PACKAGE,
-        executable=executable,
-        name=name,
-        output='screen',
-        emulate_tty=True,
-        condition=IfCondition(with_clock),
-        parameters=[
-            params_file,
-            {'rate': ParameterValue(clock_rate, value_type=float)},
-        ],
-    ))
+        actions.append(_node(executable, name, params_file,
+                             {'use_sim_time': ParameterValue(sim_time, value_type=bool)}))
+    actions.append(_node(*CLOCK, params_file, {'rate': ParameterValue(clock_rate, value_type=float)},
+                         condition=IfCondition(with_clock)))
     return LaunchDescription(actions)
