@@ -29,17 +29,19 @@ Verdict.  A candidate *explains* the residuals only if its fit lowers ``J`` by m
 ``J_noise = sqrt(2/pi) * sensors.sigma_per_accuracy`` -- the expected ``J`` of a perfect
 twin against instrument noise alone (mean |error| of Gaussian noise of sigma =
 ``sigma_per_accuracy`` x band; 0.40 for the shipped sensors; the clean hot-start bag
-measures 0.43).  Why these two: a fit can never remove noise, so on a bag the twin already
+measures 0.42).  Why these two: a fit can never remove noise, so on a bag the twin already
 matches (``J`` close to ``J_noise``) one free parameter buys only a little of ``J`` by
-fitting noise and start-up transients (measured on ``bags/hot_start_clean``: at most
-0.3 % of J, 0.001; ``bags/speed_steps``: < 0.1 %), far below 25 % and far below ``J_noise``; a missing effect that
-matters moves signals by a band or more, so ``J`` starts well above 1 and its fit removes
-most of ``J - J_noise`` (``bags/hot_start_heat``: 6.47 -> 0.43, -93 %).  The absolute
-margin stops a 25 % cut of an already small ``J`` from counting.  The best explaining
-candidate is the suggestion ("explained" when its ``J`` ends at or below 1, "partial"
-when it explains a clear share but ``J`` stays above 1 -- another effect is missing as
-well); with none the verdict is "none": no candidate effect explains the residuals (the
-expected answer for ``bags/hot_start_clean``).
+fitting noise and start-up transients (measured: ``bags/hot_start_clean`` at most 0.33 %
+of J, 0.0014; ``bags/speed_steps`` < 0.1 %) -- far below 25 % and below ``J_noise``.  A
+missing effect that matters moves signals by a band or more, so ``J`` starts well above 1
+and its fit removes most of ``J - J_noise`` (``bags/hot_start_heat``: 6.47 -> 0.43,
+-93 %), while a wrong candidate that mimics only part of its signature removes much less
+(there: compressor efficiency, which copies the hotter compressor outlet but not the
+lower pressure, -18 %).  The absolute margin stops a 25 % cut of an already small ``J``
+from counting.  The best explaining candidate is the suggestion ("explained" when its
+``J`` ends at or below 1, "partial" when it explains a clear share but ``J`` stays above 1
+-- another effect is missing as well); with none the verdict is "none": no candidate
+effect explains the residuals (the expected answer for ``bags/hot_start_clean``).
 """
 from __future__ import annotations
 
