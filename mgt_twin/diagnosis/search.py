@@ -68,8 +68,8 @@ from ..validation.progress import Progress
 GRID_POINTS = 5            # coarse grid over the search range (ends included)
 XTOL_FRAC = 0.005          # refinement tolerance and value grid: 0.5 % of the search range
 MAX_REFINE = 14            # bounded-Brent iterations after the grid
-MIN_REL_REDUCTION = 0.25   # an explanation lowers J by more than 25 % of the baseline ...
-TOP_SIGNALS = 3            # ... and by more than J_noise; report the 3 signals that gained most
+MIN_REL_REDUCTION = 0.25   # an explanation lowers J by > 25 % of the baseline (and by > J_noise)
+TOP_SIGNALS = 3            # the signals whose error fell most, reported per candidate
 
 
 @dataclass
@@ -111,8 +111,8 @@ def objective(result: dict) -> Evaluation:
         raise UserError(result["overall"]["bag"], "signals", "at least one scored output signal")
     ratios = [v["mean_rel_error_pct"] / max(v["uncertainty_pct"], 1e-12) for v in sig.values()]
     j = float(np.mean(ratios))
-    return Evaluation(None, j if math.isfinite(j) else math.inf, sum(bool(v["within_uncertainty"]) for v in sig.values()),
-                      len(sig), sig)
+    within = sum(bool(v["within_uncertainty"]) for v in sig.values())
+    return Evaluation(None, j if math.isfinite(j) else math.inf, within, len(sig), sig)
 
 
 def noise_floor(cfg: EngineConfig) -> float:
@@ -322,8 +322,8 @@ def diagnose(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, eff
 def render_table(res: dict) -> str:
     """A short table for people: candidates best first, then the verdict."""
     b = res["baseline"]
-    lines = [f"baseline twin: J {b['J']:.3f} (mean error / sensor band), "
-             f"{b['signals_within']} of {b['signals_scored']} signals within band; noise floor J {res['noise_floor_J']:.2f}",
+    lines = [f"baseline twin: J {b['J']:.3f} (mean error / sensor band), {b['signals_within']} of "
+             f"{b['signals_scored']} signals within band; noise floor J {res['noise_floor_J']:.2f}",
              f"{'candidate':45s} {'value':>9s} {'J':>7s} {'dJ %':>6s} {'within':>7s}  explains"]
     for c in res["candidates"]:
         flag = "yes" if c["explains"] else "no"
