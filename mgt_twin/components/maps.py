@@ -226,14 +226,38 @@ def _check_design_norm(raw: RawMap) -> None:
                   f"value at the design point must be 1 (normalised), got {v:g}")
 
 
+_CACHE: dict[tuple[str, int, int], RawMap] = {}
+
+
 def load_map(path: str | Path) -> RawMap:
     """Load and validate a normalised map file (schema of tools/make_maps.py).
 
     Raises MapError (one line: file, key, expectation) on a missing file, parse
     error, missing key, non-numeric or non-finite value, inconsistent shape,
     non-monotonic axis or beta line, or efficiency outside (0, 1.2].
+
+    A validated map is kept per (path, mtime, size): parsing the YAML is ~0.25 s, which
+    every :class:`~mgt_twin.plant.Plant` would otherwise pay (a diagnosis search builds
+    dozens).  An edited file is read again.  The cached arrays are read-only, so no
+    caller can change the map another one gets.
     """
     path = Path(path)
+    try:
+        st = path.stat()
+        key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+    except OSError:
+        key = None                       # missing: _read_yaml reports it
+    if key is not None and key in _CACHE:
+        return _CACHE[key]
+    raw = _load_map(path)
+    for arr in (raw.speed, raw.beta, raw.pr_minus_one_norm, raw.flow_norm, raw.eta_norm):
+        arr.flags.writeable = False
+    if key is not None:
+        _CACHE[key] = raw
+    return raw
+
+
+def _load_map(path: Path) -> RawMap:
     src = str(path)
     doc = _read_yaml(path)
     for key in REQUIRED_KEYS:

@@ -45,14 +45,13 @@ effect explains the residuals (the expected answer for ``bags/hot_start_clean``)
 """
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterator
+from typing import Callable
 
 import numpy as np
 from scipy.optimize import minimize_scalar
@@ -146,30 +145,6 @@ def parse_names(text: str | None) -> list[str] | None:
         if n not in REGISTRY:
             raise UserError("--effects", "name", "one of " + ", ".join(sorted(REGISTRY)), n)
     return list(dict.fromkeys(names))
-
-
-@contextlib.contextmanager
-def _shared_maps() -> Iterator[None]:
-    """Parse the compressor/turbine maps once for all twins of the search.
-
-    Every :class:`~mgt_twin.plant.Plant` re-reads both map YAML files (~0.5 s of a ~1.2 s
-    evaluation); the maps are read-only data, so within one search they are shared.  The
-    original loader is restored on exit.
-    """
-    from .. import plant as plant_mod
-    orig = plant_mod.load_maps
-    cache: dict[int, tuple[EngineConfig, object]] = {}
-
-    def cached(cfg: EngineConfig):
-        hit = cache.get(id(cfg))
-        if hit is None or hit[0] is not cfg:
-            hit = cache[id(cfg)] = (cfg, orig(cfg))
-        return hit[1]
-    plant_mod.load_maps = cached
-    try:
-        yield
-    finally:
-        plant_mod.load_maps = orig
 
 
 def _quantum(cand: Candidate) -> float:
@@ -294,16 +269,15 @@ def diagnose(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, eff
 
     j_noise = noise_floor(cfg)
     ranked = []
-    with _shared_maps():
-        prog.stage("baseline")
-        base = run([])
-        for c in cands:
-            adv, n = prog.stage(c.label), [0]
+    prog.stage("baseline")
+    base = run([])
+    for c in cands:
+        adv, n = prog.stage(c.label), [0]
 
-            def tick(adv=adv, n=n) -> None:
-                n[0] += 1
-                adv(n[0] / per)
-            ranked.append(_entry(c, fit(c, run, base, tick), base, j_noise))
+        def tick(adv=adv, n=n) -> None:
+            n[0] += 1
+            adv(n[0] / per)
+        ranked.append(_entry(c, fit(c, run, base, tick), base, j_noise))
     ranked.sort(key=lambda e: math.inf if e["J"] is None else e["J"])
     return {
         "bag": bag_name,
