@@ -145,12 +145,16 @@ def test_demo_hook(cfg, tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(report, "plot_signal", stub)
     out = demo.demo_hook(cfg, tmp_path)
     lines = capsys.readouterr().out.strip().splitlines()
-    assert len(lines) == 2
+    assert len(lines) == 3, lines
     assert lines[0].startswith("compare bags/hot_start_heat (baseline): inside 3/13")
     assert "compressor_outlet_pressure 2." in lines[0] and "OUT" in lines[0] and "--effect turbine_compressor_heat" in lines[0]
-    assert "(+turbine_compressor_heat): inside 13/13" in lines[1] and "OUT" not in lines[1]
+    # the diagnosis finds the hidden effect by itself; the second compare uses its fit
+    assert lines[1].startswith("diagnose bags/hot_start_heat: turbine_compressor_heat explains"), lines[1]
+    spec = out["diagnosis"]["suggestion"]
+    assert spec.startswith("turbine_compressor_heat:conductance_w_k=")
+    assert f"(+{spec}): inside 13/13" in lines[2] and "OUT" not in lines[2], lines[2]
     assert (tmp_path / "report_hot_start_heat" / "index.md").is_file()
     assert (tmp_path / "report_hot_start_heat_effect" / "index.md").is_file()
-    assert json.loads((tmp_path / "compare_hot_start_heat.json").read_text()).keys() == {"baseline",
-                                                                                           "+turbine_compressor_heat"}
+    assert json.loads((tmp_path / "compare_hot_start_heat.json").read_text()).keys() == {"baseline", "+" + spec}
+    assert json.loads((tmp_path / "diagnosis_hot_start_heat.json").read_text())["verdict"] == "explained"
     assert out["baseline"]["overall"]["bag"] == "bags/hot_start_heat"
