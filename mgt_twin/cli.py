@@ -171,6 +171,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("diagnose", cli_diagnose, "which candidate effect is the twin missing? fit each to a bench bag, rank them")
     p.add_argument("bag", help="rosbag2 directory or .mcap file")
     p.add_argument("--effects", default=None, metavar="NAME[,NAME]", help="try only these effects (default: all)")
+    p.add_argument("--effect", action="append", default=[], metavar="NAME:key=value",
+                   help="an effect the twin already carries (found before, or known): search for what is "
+                        "missing besides it (repeatable)")
     p.add_argument("--json", action="store_true", help="print the JSON result (default; the table goes to stderr)")
     p.add_argument("--out", default=None, help="write the full JSON result here (atomically)")
     p.add_argument("--closed-loop", action="store_true", help="passed to compare: fuel from the twin's TOT controller")

@@ -167,6 +167,9 @@ def test_clean_bag_no_candidate_explains_it(tmp_path):
     (["bags/hot_start_clean", "--effects", ","], "--effects"),
     (["bags/hot_start_clean", "--out", "bags"], "--out"),
     (["bags/README.md"], "README.md"),
+    (["bags/hot_start_clean", "--effect", "nosuch:x=1"], "nosuch"),
+    (["bags/hot_start_clean", "--effects", "efficiency_scale", "--effect", "efficiency_scale:turbine=0.9"],
+     "--effects"),
 ])
 def test_bad_input_is_one_line_exit_2(args, word):
     r = run_cli("diagnose", *args, timeout=120)
@@ -174,3 +177,30 @@ def test_bad_input_is_one_line_exit_2(args, word):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error:") and word in lines[0], r.stderr
     assert "Traceback" not in r.stderr and r.stdout == ""
+
+
+def test_two_missing_effects_are_found_in_two_rounds(tmp_path, cfg):
+    """A bench with two pieces of physics the twin lacks: heat into the compressor *and* a
+    turbine 5 % below its map.  The first search finds the stronger one but J stays
+    above 1 ("partial", and it says to search again on top of it); the second, with that
+    effect given, finds the other; with both the twin is back inside every band."""
+    from mgt_twin.benchdata import bench_record
+    from mgt_twin.effects import parse_effects
+    truth = parse_effects(["turbine_compressor_heat:conductance_w_k=2.0", "efficiency_scale:turbine=0.95"])
+    bag = bench_record("hot_start", tmp_path / "two", truth, seed=11, cfg=cfg)
+    names = ["turbine_compressor_heat", "efficiency_scale"]
+    r1 = diagnose(bag, cfg, names)
+    assert r1["verdict"] == "partial", r1["message"]
+    top = r1["candidates"][0]
+    assert (top["effect"], top["parameter"]) == ("turbine_compressor_heat", "conductance_w_k")
+    assert abs(top["value"] - 2.0) <= 0.3 * 2.0
+    assert f"--effect {top['spec']}" in r1["message"]
+    r2 = diagnose(bag, cfg, names, given=parse_effects([r1["suggestion"]]))
+    assert r2["given_effects"] == [top["spec"]]
+    assert {c["effect"] for c in r2["candidates"]} == {"efficiency_scale"}
+    assert r2["baseline"]["J"] == pytest.approx(top["J"], abs=1e-3)      # the round-1 twin is the baseline
+    best = r2["candidates"][0]
+    assert r2["verdict"] == "explained", r2["message"]
+    assert best["parameter"] == "turbine" and abs(best["value"] - 0.95) <= 0.01
+    assert best["signals_within_after"] == r2["baseline"]["signals_scored"]
+    assert r2["next_command"].count("--effect ") == 2

@@ -42,6 +42,12 @@ from counting.  The best explaining candidate is the suggestion ("explained" whe
 ``J`` ends at or below 1, "partial" when it explains a clear share but ``J`` stays above 1
 -- another effect is missing as well); with none the verdict is "none": no candidate
 effect explains the residuals (the expected answer for ``bags/hot_start_clean``).
+
+Iteration.  ``given`` (``--effect SPEC`` on the command line) puts effects the twin already
+carries into every run, the baseline included, and leaves their names out of the
+candidates: after a "partial" verdict the next search looks for what is missing besides
+the effect just found (two hidden effects are recovered in two rounds in
+``test/test_diagnosis.py``).
 """
 from __future__ import annotations
 
@@ -119,11 +125,14 @@ def noise_floor(cfg: EngineConfig) -> float:
     return math.sqrt(2.0 / math.pi) * float(cfg["sensors.sigma_per_accuracy"])
 
 
-def candidates(names: list[str] | None = None) -> tuple[list[Candidate], list[str]]:
-    """The parameters to fit (all registered effects, or ``names``) and the ones skipped."""
+def candidates(names: list[str] | None = None, exclude=()) -> tuple[list[Candidate], list[str]]:
+    """The parameters to fit (all registered effects, or ``names``; none of ``exclude``,
+    the effects the twin already carries) and the ones skipped."""
     chosen = sorted(REGISTRY) if not names else names
     out, skipped = [], []
     for name in chosen:
+        if name in exclude:
+            continue
         cls = REGISTRY[name]
         for key in cls.defaults:
             if key not in cls.search:
@@ -225,7 +234,7 @@ def _entry(cand: Candidate, best: Evaluation, base: Evaluation, j_noise: float) 
     }
 
 
-def _verdict(ranked: list[dict], base: Evaluation, j_noise: float, bag: str) -> dict:
+def _verdict(ranked: list[dict], base: Evaluation, j_noise: float, bag: str, given=()) -> dict:
     good = [c for c in ranked if c["explains"]]
     if not good:
         why = ("the twin already agrees with the bench to within the instrument bands" if base.j <= 1.0
@@ -239,33 +248,45 @@ def _verdict(ranked: list[dict], base: Evaluation, j_noise: float, bag: str) -> 
            f"of {base.scored}")
     if verdict == "partial":
         msg += "; J stays above 1 -- another effect is probably missing as well"
+    if verdict == "partial":
+        msg += (f" (search again on top of it: mgt-twin diagnose {bag} "
+                + " ".join(f"--effect {e}" for e in (*given, top["spec"])) + ")")
     return {"verdict": verdict, "suggestion": top["spec"],
-            "next_command": f"mgt-twin compare {bag} --effect {top['spec']}", "message": msg}
+            "next_command": f"mgt-twin compare {bag} " + " ".join(f"--effect {e}" for e in (*given, top["spec"])),
+            "message": msg}
 
 
-def progress_stages(effects: list[str] | None = None) -> dict[str, float]:
+def progress_stages(effects: list[str] | None = None, exclude=()) -> dict[str, float]:
     """Weights of the progress-bar stages of :func:`diagnose` (~ evaluations per stage)."""
     per = GRID_POINTS + MAX_REFINE // 2
-    return {"reading bag": 2.0, "baseline": 1.0, **{c.label: float(per) for c in candidates(effects)[0]}}
+    return {"reading bag": 2.0, "baseline": 1.0,
+            **{c.label: float(per) for c in candidates(effects, exclude)[0]}}
 
 
 def diagnose(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effects: list[str] | None = None,
-             *, closed_loop: bool = False, progress: Progress | None = None) -> dict:
+             *, closed_loop: bool = False, progress: Progress | None = None, given=()) -> dict:
     """Fit every candidate effect parameter to ``bag`` and rank them; JSON-ready dict.
 
     ``effects``: registered effect names to try (default all); ``closed_loop`` is passed
-    to :func:`~mgt_twin.validation.compare.compare`.  See the module docstring.
+    to :func:`~mgt_twin.validation.compare.compare`.  ``given``: effects (instances) the
+    twin already carries -- found by an earlier search, or known from the bench -- so
+    the search looks for what is missing *besides* them (the baseline then includes
+    them, and their effect names are not candidates).  See the module docstring.
     """
     t0 = time.perf_counter()
     cfg = cfg if cfg is not None else load_config()
-    cands, skipped = candidates(effects)
+    given = list(given)
+    cands, skipped = candidates(effects, {e.name for e in given})
+    if not cands:
+        raise UserError("--effects", "(value)", "at least one candidate effect the twin does not carry already",
+                        ",".join(effects or sorted(REGISTRY)))
     per = GRID_POINTS + MAX_REFINE // 2
     prog = progress if progress is not None else Progress(enabled=False)
     rec = bag if isinstance(bag, BenchRecord) else read_bag(bag, cfg, progress=prog.stage("reading bag"))
     bag_name = str(bag) if not isinstance(bag, BenchRecord) else str(rec.source)
 
     def run(fx: list[Effect]) -> Evaluation:
-        return objective(compare(rec, cfg, fx, closed_loop=closed_loop))
+        return objective(compare(rec, cfg, given + fx, closed_loop=closed_loop))
 
     j_noise = noise_floor(cfg)
     ranked = []
@@ -282,10 +303,11 @@ def diagnose(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, eff
     return {
         "bag": bag_name,
         "closed_loop": bool(closed_loop),
+        "given_effects": [e.spec() for e in given],
         "baseline": {"J": round(base.j, 4), "signals_within": base.within, "signals_scored": base.scored},
         "noise_floor_J": round(j_noise, 4),
         "threshold": {"min_rel_reduction": MIN_REL_REDUCTION, "min_abs_reduction": round(j_noise, 4)},
-        **_verdict(ranked, base, j_noise, bag_name),
+        **_verdict(ranked, base, j_noise, bag_name, [e.spec() for e in given]),
         "candidates": ranked,
         "skipped_parameters": skipped,
         "evaluations": 1 + sum(c["evaluations"] for c in ranked),
@@ -296,7 +318,8 @@ def diagnose(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, eff
 def render_table(res: dict) -> str:
     """A short table for people: candidates best first, then the verdict."""
     b = res["baseline"]
-    lines = [f"baseline twin: J {b['J']:.3f} (mean error / sensor band), {b['signals_within']} of "
+    twin = "twin with " + ", ".join(res["given_effects"]) if res.get("given_effects") else "baseline twin"
+    lines = [f"{twin}: J {b['J']:.3f} (mean error / sensor band), {b['signals_within']} of "
              f"{b['signals_scored']} signals within band; noise floor J {res['noise_floor_J']:.2f}",
              f"{'candidate':45s} {'value':>9s} {'J':>7s} {'dJ %':>6s} {'within':>7s}  explains"]
     for c in res["candidates"]:
@@ -326,8 +349,10 @@ def cli_diagnose(args) -> int:
     if not Path(args.bag).exists():
         raise UserError(str(args.bag), "BAG", "an existing bag directory or .mcap file")
     cfg = load_config(args.config)
-    with Progress(stages=progress_stages(names)) as prog:
-        res = diagnose(args.bag, cfg, names, closed_loop=bool(args.closed_loop), progress=prog)
+    from ..effects import parse_effects
+    given = parse_effects(getattr(args, "effect", None) or [])
+    with Progress(stages=progress_stages(names, {e.name for e in given})) as prog:
+        res = diagnose(args.bag, cfg, names, closed_loop=bool(args.closed_loop), progress=prog, given=given)
     text = json.dumps(res, indent=2)
     if out is not None:
         tmp = _atomic(out)
