@@ -37,20 +37,12 @@ class _Probe:
     """A node in its own context that keeps the latest plant diagnostics."""
 
     def __init__(self, domain_id: int):
-        import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.context import Context
-        from rclpy.node import Node
 
         from .contract import load_contract
-        from .nodes.common import make_executor
-        os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        self.rclpy = rclpy
-        self.ctx = Context()
-        rclpy.init(context=self.ctx, domain_id=domain_id)
-        self.node = Node("mgt_twin_bench_probe", context=self.ctx)
-        self.ex = make_executor(context=self.ctx)
-        self.ex.add_node(self.node)
+        from .nodes.common import LocalNode
+        self.local = LocalNode("mgt_twin_bench_probe", domain_id)
+        self.node, self.ex = self.local.node, self.local.ex
         self.last: dict | None = None
         self.node.create_subscription(DiagnosticArray, load_contract().internal["diagnostics"].topic,
                                       self._on_diag, 50)
@@ -74,10 +66,7 @@ class _Probe:
         raise TimeoutError(f"no {what} within {timeout:.0f} s (last plant diagnostics: {self.last})")
 
     def close(self) -> None:
-        try:
-            self.node.destroy_node()
-        finally:
-            self.rclpy.shutdown(context=self.ctx)
+        self.local.close()
 
 
 def _graph(domain_id: int, **kwargs):

@@ -126,20 +126,14 @@ class _Driver:
     """In-process rclpy node: records the twin's truth, feeds the monitor the bag's readings."""
 
     def __init__(self, dom: int, rec: BenchRecord):
-        import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.context import Context
-        from rclpy.node import Node
 
-        from .nodes.common import Encoder, loop_qos, make_executor, msg_class
+        from .nodes.common import Encoder, LocalNode, loop_qos, msg_class
         from .nodes.residual_monitor_node import bench_topic
         self.c = c = load_contract()
         self.rec = rec
-        self.ctx = Context()
-        rclpy.init(context=self.ctx, domain_id=dom)
-        self.node = Node("replay_driver", context=self.ctx)
-        self.ex = make_executor(context=self.ctx)
-        self.ex.add_node(self.node)
+        self.local = LocalNode("replay_driver", dom)
+        self.node, self.ex = self.local.node, self.local.ex
         self.truth: dict[str, dict[int, float]] = {n: {} for n in c.signals}
         self.tot_name = next(n for n, s in c.signals.items() if s.column == Y.T5)
         self.sent = -1
@@ -198,9 +192,7 @@ class _Driver:
             self.ex.spin_once(timeout_sec=0.02)
 
     def close(self):
-        import rclpy
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.ctx)
+        self.local.close()
 
 
 def replay(bag, rate: float = 10.0, cfg: EngineConfig | None = None, out=None, duration: float | None = None,

@@ -54,13 +54,10 @@ class Watcher:
 
     def __init__(self, dom: int):
         from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.context import Context
-        from rclpy.node import Node
-        self.ctx = Context()
-        rclpy.init(context=self.ctx, domain_id=dom)
-        self.node = Node("fault_watcher", context=self.ctx)
-        self.ex = make_executor(context=self.ctx)
-        self.ex.add_node(self.node)
+
+        from mgt_twin.nodes.common import LocalNode
+        self.local = LocalNode("fault_watcher", dom)
+        self.node, self.ex = self.local.node, self.local.ex
         c = self.c = load_contract()
         self.diag = []                      # (wall, level, message, {key: value})
         self.tot = []                       # (sim s, degC)
@@ -112,8 +109,7 @@ class Watcher:
         return "no plant diagnostics" if d is None else f"plant level {d[1]} '{d[2]}' {d[3]}"
 
     def close(self):
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.ctx)
+        self.local.close()
 
 
 def _exited(la) -> str:

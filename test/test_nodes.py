@@ -184,22 +184,10 @@ def _stop(proc: subprocess.Popen) -> str:
     return out
 
 
-class _Client:
+def _Client(dom: int, name: str):
     """A plain rclpy process-local node for the supervisor side."""
-
-    def __init__(self, dom: int, name: str):
-        from rclpy.context import Context
-        from rclpy.node import Node
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-        self.ctx = Context()
-        rclpy.init(context=self.ctx, domain_id=dom)
-        self.node = Node(name, context=self.ctx)
-        self.ex = make_executor(context=self.ctx)
-        self.ex.add_node(self.node)
-
-    def close(self):
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.ctx)
+    from mgt_twin.nodes.common import LocalNode
+    return LocalNode(name, dom)
 
 
 def _plant_status(rec: Recorder) -> str:

@@ -376,6 +376,29 @@ def make_executor(context=None, kind: str | None = None):
     return SingleThreadedExecutor(context=context)
 
 
+class LocalNode:
+    """A plain rclpy node in a context of its own, on ``domain_id`` with localhost
+    discovery, and the executor spinning it: what a tool process (replay driver, bench
+    probe, test recorder) needs to take part in a graph.  ``close()`` ends both."""
+
+    def __init__(self, name: str, domain_id: int):
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.node import Node
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"   # before the context starts
+        self._rclpy = rclpy
+        self.ctx = Context()
+        rclpy.init(context=self.ctx, domain_id=domain_id)
+        self.node = Node(name, context=self.ctx)
+        self.ex = make_executor(context=self.ctx)
+        self.ex.add_node(self.node)
+
+    def close(self) -> None:
+        try:
+            self.node.destroy_node()
+        finally:
+            self._rclpy.shutdown(context=self.ctx)
+
 
 def spin(ex, node=None, stop: list | None = None) -> None:
     """Spin until shutdown, ``node.done`` or a signal recorded in ``stop``.
