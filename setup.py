@@ -72,13 +72,13 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'mgt-twin = mgt_twin.cli:main',
-            'plant_node = mgt_twin.nodes.plant_node:main',
-            'irb_speed_controller_node = mgt_twin.nodes.irb_node:main',
-            'fuel_controller_node = mgt_twin.nodes.fuel_node:main',
-            'sensor_noise_node = mgt_twin.nodes.sensor_node:main',
-            'clock_node = mgt_twin.nodes.clock_node:main',
-            'residual_monitor_node = mgt_twin.nodes.residual_monitor_node:main',
+            'mgt-twin = mgt_twin.cli.main:main',
+            'plant_node = mgt_twin.ros.nodes.plant_node:main',
+            'irb_speed_controller_node = mgt_twin.ros.nodes.irb_node:main',
+            'fuel_controller_node = mgt_twin.ros.nodes.fuel_node:main',
+            'sensor_noise_node = mgt_twin.ros.nodes.sensor_node:main',
+            'clock_node = mgt_twin.ros.nodes.clock_node:main',
+            'residual_monitor_node = mgt_twin.ros.nodes.residual_monitor_node:main',
         ],
     },
 )

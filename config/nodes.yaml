@@ -1,5 +1,5 @@
-# ROS 2 parameter file of the mgt_twin nodes (python -m mgt_twin.nodes.<node> --ros-args
-# --params-file config/nodes.yaml; mgt_twin.launcher passes it to all of them).  Every
+# ROS 2 parameter file of the mgt_twin nodes (python -m mgt_twin.ros.nodes.<node> --ros-args
+# --params-file config/nodes.yaml; mgt_twin.ros.launcher passes it to all of them).  Every
 # parameter is declared with a description and range (`ros2 param describe /plant t_in_k`),
 # and the file is checked against them before rclpy reads it: a wrong type, an
 # out-of-range value or an unknown name in a node's section ends the node with one line
@@ -53,7 +53,7 @@ sensors:
     noise_enabled: true        # Gaussian instrument noise (Table 2 accuracies)
     seed: 0                    # seed of the per-signal noise streams
 
-clock:                         # only with --clock-rate (mgt_twin.nodes.clock_node)
+clock:                         # only with --clock-rate (mgt_twin.ros.nodes.clock_node)
   ros__parameters:
     rate: 5.0                  # simulated s per wall s (ceiling when paced)
     start_s: 0.0               # simulated time the clock starts at

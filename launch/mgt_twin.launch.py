@@ -23,7 +23,7 @@ from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
 PACKAGE = 'mgt_twin'
-# executable -> node name (the section of the parameter file; mgt_twin.launcher.NODE_NAMES)
+# executable -> node name (the section of the parameter file; mgt_twin.ros.launcher.NODE_NAMES)
 NODES = (
     ('plant_node', 'plant'),
     ('irb_speed_controller_node', 'irb'),

@@ -1,29 +1,16 @@
 """mgt_twin -- a ROS 2 digital twin of the MITIS MICRO-10 recuperated micro gas turbine.
 
-The physics core (thermo, components, plant, control, sensors, effects) is plain
-Python/numpy/numba and imports nothing from ROS; ``mgt_twin.nodes`` holds the thin rclpy
-adapters around the same objects.
+The folders are the layers:
+
+* the physics core -- ``thermo``, ``components``, ``control``, ``effects``, ``model``
+  (kernel, plant, steady points, scenarios, sensors) and ``studies`` (calibration,
+  sensitivity, benchmarks) -- is plain Python/numpy/numba and imports nothing from ROS;
+* ``io`` reads and writes what users bring and take away (engine config, topic contract,
+  bags, CSV logs, synthetic bench runs);
+* ``validation`` and ``diagnosis`` compare the twin with measurements;
+* ``ros`` holds the thin rclpy adapters (nodes, launcher, replay) around the same objects;
+* ``cli`` is the ``mgt-twin`` command line, with the one error mapping.
+
+A test (``test/test_architecture.py``) keeps the core free of ``ros``, ``cli`` and rclpy.
 """
-from pathlib import Path
-
 __version__ = "0.1.0"
-
-PACKAGE_DIR = Path(__file__).resolve().parent
-
-
-def share_dir() -> Path:
-    """Directory holding ``config/`` and ``msg_defs/`` (source tree or installed share)."""
-    src = PACKAGE_DIR.parent
-    if (src / "config" / "micro10.yaml").is_file():
-        return src
-    try:  # installed with colcon / pip data_files
-        from ament_index_python.packages import get_package_share_directory
-        return Path(get_package_share_directory("mgt_twin"))
-    except Exception:  # noqa: BLE001 - fall back to the sys.prefix share layout
-        import sys
-        return Path(sys.prefix) / "share" / "mgt_twin"
-
-
-def default_config() -> Path:
-    """The shipped engine configuration ``config/micro10.yaml``."""
-    return share_dir() / "config" / "micro10.yaml"

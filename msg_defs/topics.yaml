@@ -6,7 +6,7 @@ schema: mgt_twin/topic-contract/1
 namespace: /mgt
 
 # Bench instruments, as logged at 10 Hz (paper Table 2, Fig. 7).  `column` is the plant
-# output the signal measures (mgt_twin.layout.Y); `accuracy` the relative accuracy key and
+# output the signal measures (mgt_twin.model.layout.Y); `accuracy` the relative accuracy key and
 # `accuracy_abs` an absolute floor key (thermocouple classes); `lag` = thermocouple lag.
 measured:
   compressor_inlet_temperature:  {topic: measured/compressor_inlet_temperature, type: sensor_msgs/msg/Temperature, field: temperature, unit: degC, rate_hz: 10, column: T1, accuracy: temperature_accuracy, accuracy_abs: temperature_accuracy_abs_k, lag: true, role: boundary}

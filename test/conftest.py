@@ -14,29 +14,29 @@ if str(ROOT) not in sys.path:
 
 @pytest.fixture(scope="session")
 def cfg():
-    from mgt_twin.config import load_config
+    from mgt_twin.io.config import load_config
     return load_config(ROOT / "config" / "micro10.yaml")
 
 
 @pytest.fixture(scope="session")
 def nominal(cfg):
-    from mgt_twin.steady import steady_state
+    from mgt_twin.model.steady import steady_state
     return steady_state(cfg)
 
 
 @pytest.fixture(scope="session")
 def hot_start(cfg):
-    from mgt_twin.simulate import run_scenario
+    from mgt_twin.model.simulate import run_scenario
     return run_scenario("hot_start", cfg)
 
 
 @pytest.fixture(scope="session")
 def speed_steps(cfg):
-    from mgt_twin.simulate import run_scenario
+    from mgt_twin.model.simulate import run_scenario
     return run_scenario("speed_steps", cfg)
 
 
 def run_cli(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
     """Run ``mgt-twin`` as a user would (a fresh interpreter)."""
-    return subprocess.run([sys.executable, "-m", "mgt_twin.cli", *args], cwd=ROOT, capture_output=True,
+    return subprocess.run([sys.executable, "-m", "mgt_twin.cli.main", *args], cwd=ROOT, capture_output=True,
                           text=True, timeout=timeout)

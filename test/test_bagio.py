@@ -5,9 +5,9 @@ import shutil
 import numpy as np
 import pytest
 
-from mgt_twin import bagio
-from mgt_twin.config import load_config
-from mgt_twin.contract import load_contract
+from mgt_twin.io import bag as bagio
+from mgt_twin.io.config import load_config
+from mgt_twin.io.contract import load_contract
 from mgt_twin.errors import UserError
 
 N = 60          # 6 s at 10 Hz
@@ -282,7 +282,7 @@ def test_compare_cli_bad_bag_exit_2_one_line(case, bag, tmp_path, cfg):
     else:
         path = _write(tmp_path / "b", cfg, wrong=P2)
     report = tmp_path / "report"
-    proc = subprocess.run([sys.executable, "-m", "mgt_twin.cli", "compare", str(path), "--report", str(report)],
+    proc = subprocess.run([sys.executable, "-m", "mgt_twin.cli.main", "compare", str(path), "--report", str(report)],
                           cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 2, proc.stderr
     err = proc.stderr.strip().splitlines()

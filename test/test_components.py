@@ -8,7 +8,7 @@ from mgt_twin.components import recuperator, shaft
 from mgt_twin.control import fuel as fuel_ctl
 from mgt_twin.control.fuel import FuelController
 from mgt_twin.control.irb import IRBSpeedController
-from mgt_twin.layout import MAX_CELLS
+from mgt_twin.model.layout import MAX_CELLS
 from mgt_twin.thermo.gas import GasModel
 from mgt_twin.thermo.nasa7 import h as h_np
 

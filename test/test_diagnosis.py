@@ -36,7 +36,7 @@ def hidden_effect(bag: str) -> tuple[str, str, float]:
 
 @pytest.mark.parametrize("name", sorted(REGISTRY))
 def test_every_effect_declares_neutral_and_a_search_range_inside_its_bounds(name, cfg):
-    from mgt_twin.plant import Plant
+    from mgt_twin.model.plant import Plant
     cls = REGISTRY[name]
     assert set(cls.neutral) == set(cls.defaults) == set(cls.search)
     for k, (lo, hi) in cls.search.items():
@@ -110,7 +110,7 @@ def test_objective_is_mean_error_in_band_units():
 
 @pytest.fixture(scope="module")
 def heat(cfg):
-    from mgt_twin.bagio import read_bag
+    from mgt_twin.io.bag import read_bag
     rec = read_bag(ROOT / "bags" / "hot_start_heat", cfg)
     return rec, diagnose(rec, cfg)                     # every registered candidate
 
@@ -148,7 +148,7 @@ def test_clean_bag_no_candidate_explains_it(tmp_path):
     """Full candidate set through the CLI, with --out and the progress bar on."""
     out = tmp_path / "clean.json"
     env = dict(os.environ, MGT_TWIN_PROGRESS="1")
-    r = subprocess.run([sys.executable, "-m", "mgt_twin.cli", "diagnose", "bags/hot_start_clean", "--out", str(out)],
+    r = subprocess.run([sys.executable, "-m", "mgt_twin.cli.main", "diagnose", "bags/hot_start_clean", "--out", str(out)],
                        cwd=ROOT, capture_output=True, text=True, timeout=600, env=env)
     assert r.returncode == 0, r.stderr
     summary = json.loads(r.stdout)
@@ -184,7 +184,7 @@ def test_two_missing_effects_are_found_in_two_rounds(tmp_path, cfg):
     turbine 5 % below its map.  The first search finds the stronger one but J stays
     above 1 ("partial", and it says to search again on top of it); the second, with that
     effect given, finds the other; with both the twin is back inside every band."""
-    from mgt_twin.benchdata import bench_record
+    from mgt_twin.io.synthetic_bench import bench_record
     from mgt_twin.effects import parse_effects
     truth = parse_effects(["turbine_compressor_heat:conductance_w_k=2.0", "efficiency_scale:turbine=0.95"])
     bag = bench_record("hot_start", tmp_path / "two", truth, seed=11, cfg=cfg)

@@ -1,6 +1,6 @@
 """Fault acceptance: the fuel controller dies mid-run and comes back (separate processes).
 
-The four nodes run as separate processes (``mgt_twin.launcher.Launch``) from a steady
+The four nodes run as separate processes (``mgt_twin.ros.launcher.Launch``) from a steady
 start at 80 % speed, free-running at wall speed, and again in lockstep (as fast as the
 graph answers).  The test kills the fuel controller with SIGKILL and checks, in the
 plant's simulated time (the ``sim_time_s`` value of its /diagnostics and the stamps of
@@ -34,11 +34,13 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 rclpy = pytest.importorskip("rclpy")
 
-from mgt_twin.contract import load_contract  # noqa: E402
-from mgt_twin.launcher import Launch  # noqa: E402
-from mgt_twin.nodes.common import DomainLease, decode, loop_qos, make_executor, msg_class  # noqa: E402
+from mgt_twin.io.contract import load_contract  # noqa: E402
+from mgt_twin.ros.launcher import Launch  # noqa: E402
+from mgt_twin.ros.domain import DomainLease
+from mgt_twin.ros.messages import decode, loop_qos, msg_class
+from mgt_twin.ros.runtime import make_executor  # noqa: E402
 
-from mgt_twin.nodes.plant_node import PARAMS  # noqa: E402
+from mgt_twin.ros.nodes.plant_node import PARAMS  # noqa: E402
 
 # the shipped defaults (config/nodes.yaml repeats them): the test checks what users get
 HOLD_S = next(p.default for p in PARAMS if p.name == "fuel_hold_s")
@@ -55,7 +57,7 @@ class Watcher:
     def __init__(self, dom: int):
         from diagnostic_msgs.msg import DiagnosticArray
 
-        from mgt_twin.nodes.common import LocalNode
+        from mgt_twin.ros.runtime import LocalNode
         self.local = LocalNode("fault_watcher", dom)
         self.node, self.ex = self.local.node, self.local.ex
         c = self.c = load_contract()
@@ -248,8 +250,8 @@ def test_lockstep_restart_answers_the_newest_replayed_sample(cfg):
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
-    from mgt_twin.nodes.common import Encoder, stamp_msg
-    from mgt_twin.nodes.fuel_node import FuelNode
+    from mgt_twin.ros.messages import Encoder, stamp_msg
+    from mgt_twin.ros.nodes.fuel_node import FuelNode
 
     c = load_contract()
     tot = c.signals["turbine_outlet_temperature"]

@@ -3,13 +3,13 @@
 (a) the four nodes composed in this process, one executor, lockstep, hot_start for 20 s
     simulated, noise off: every truth signal equals the batch run_scenario within 0.1 %
     and the sample count is the same;
-(b) the same with the nodes as separate processes (mgt_twin.launcher), the whole 400 s,
+(b) the same with the nodes as separate processes (mgt_twin.ros.launcher), the whole 400 s,
     every 100 Hz speed step counted as well;
 (c) a supervisor with plain rclpy on the free-running graph: a 10 % N_ref step, the
     measured speed settles within 5 s, /diagnostics is read;
 (d) a bad parameter file -> exit code 2 and one line naming the parameter.
 
-Every test leases its own ROS_DOMAIN_ID (mgt_twin.nodes.common.DomainLease: a lock file
+Every test leases its own ROS_DOMAIN_ID (mgt_twin.ros.domain.DomainLease: a lock file
 per id, so parallel workers and other runs on the host never share one) with localhost
 discovery and kills the processes it started.  Waits are on conditions with generous,
 bounded timeouts, never fixed sleeps; a timeout reports where the graph stood.
@@ -30,8 +30,10 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 rclpy = pytest.importorskip("rclpy")
 
-from mgt_twin.contract import load_contract  # noqa: E402
-from mgt_twin.nodes.common import DomainLease, decode, make_executor, msg_class, ros_env  # noqa: E402
+from mgt_twin.io.contract import load_contract  # noqa: E402
+from mgt_twin.ros.domain import DomainLease, ros_env
+from mgt_twin.ros.messages import decode, msg_class
+from mgt_twin.ros.runtime import make_executor  # noqa: E402
 
 PARAMS_FILE = ROOT / "config" / "nodes.yaml"
 
@@ -54,7 +56,7 @@ class Recorder:
         self.speed_steps: set[int] = set()      # every step of the plant's 100 Hz speed topic seen
         self.measured: dict[str, dict[int, float]] = {n: {} for n in self.c.signals}
         self.diag = []
-        from mgt_twin.nodes.common import loop_qos
+        from mgt_twin.ros.messages import loop_qos
         qos = loop_qos(depth)
         for name, sig in self.c.signals.items():
             cls = msg_class(sig.msg_type)
@@ -83,7 +85,7 @@ class Recorder:
 
 
 def batch(cfg, seconds: float):
-    from mgt_twin.simulate import run_scenario
+    from mgt_twin.model.simulate import run_scenario
     res = run_scenario("hot_start", cfg)
     n = int(round(seconds / res.sample_dt)) + 1
     return res.y[0, :n]
@@ -115,10 +117,10 @@ def test_composed_lockstep_matches_batch(cfg, dom):
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
-    from mgt_twin.nodes.fuel_node import FuelNode
-    from mgt_twin.nodes.irb_node import IRBNode
-    from mgt_twin.nodes.plant_node import PlantNode
-    from mgt_twin.nodes.sensor_node import SensorNode
+    from mgt_twin.ros.nodes.fuel_node import FuelNode
+    from mgt_twin.ros.nodes.irb_node import IRBNode
+    from mgt_twin.ros.nodes.plant_node import PlantNode
+    from mgt_twin.ros.nodes.sensor_node import SensorNode
 
     seconds = 20.0
     yb = batch(cfg, seconds)
@@ -157,7 +159,7 @@ def test_composed_lockstep_matches_batch(cfg, dom):
 
 
 def _start_launcher(dom: int, *args: str) -> subprocess.Popen:
-    code = ("import sys; from mgt_twin.launcher import main; sys.exit(main(sys.argv[1:]))")
+    code = ("import sys; from mgt_twin.ros.launcher import main; sys.exit(main(sys.argv[1:]))")
     return subprocess.Popen([sys.executable, "-c", code, "--domain-id", str(dom), *args], cwd=ROOT,
                             env=ros_env(dom), start_new_session=True, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
@@ -186,7 +188,7 @@ def _stop(proc: subprocess.Popen) -> str:
 
 def _Client(dom: int, name: str):
     """A plain rclpy process-local node for the supervisor side."""
-    from mgt_twin.nodes.common import LocalNode
+    from mgt_twin.ros.runtime import LocalNode
     return LocalNode(name, dom)
 
 
@@ -288,13 +290,13 @@ def test_bad_parameter_file(tmp_path, dom):
     bad = tmp_path / "nodes.yaml"
     bad.write_text("plant:\n  ros__parameters:\n    stale_timeout_s: -3.0\n")
     env = ros_env(dom)
-    r = subprocess.run([sys.executable, "-m", "mgt_twin.nodes.plant_node", "--ros-args", "--params-file", str(bad)],
+    r = subprocess.run([sys.executable, "-m", "mgt_twin.ros.nodes.plant_node", "--ros-args", "--params-file", str(bad)],
                        cwd=ROOT, env=env, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2, r.stderr
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "stale_timeout_s" in lines[0], r.stderr
     bad.write_text("plant: [unclosed\n")
-    r = subprocess.run([sys.executable, "-m", "mgt_twin.nodes.plant_node", "--ros-args", "--params-file", str(bad)],
+    r = subprocess.run([sys.executable, "-m", "mgt_twin.ros.nodes.plant_node", "--ros-args", "--params-file", str(bad)],
                        cwd=ROOT, env=env, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
 
@@ -302,8 +304,8 @@ def test_bad_parameter_file(tmp_path, dom):
 def test_launch_param_option(capsys):
     """``mgt-twin launch -p NODE:NAME:=VALUE`` reaches that node's command line, node-qualified;
     a malformed item or an unknown node is one line and exit 2 before anything starts."""
-    from mgt_twin.cli import main
-    from mgt_twin.launcher import Launch, parse_params
+    from mgt_twin.cli.main import main
+    from mgt_twin.ros.launcher import Launch, parse_params
     extra = parse_params(["plant:truth_history_depth:=40100", "fuel_controller:restart_settle_s:=0.5"])
     assert extra == {"plant_node": {"truth_history_depth": "40100"}, "fuel_node": {"restart_settle_s": "0.5"}}
     la = Launch(extra=extra)
@@ -387,11 +389,11 @@ def test_docs_and_params_file_current():
     """docs/nodes.md's generated reference and config/nodes.yaml match the code."""
     import yaml
 
-    from mgt_twin.nodes import clock_node, fuel_node, irb_node, plant_node, sensor_node
-    from mgt_twin.nodes.docs import BEGIN, END, render
+    from mgt_twin.ros.nodes import clock_node, fuel_node, irb_node, plant_node, sensor_node
+    from mgt_twin.ros.docs import BEGIN, END, render
     text = (ROOT / "docs" / "nodes.md").read_text()
     generated = text.split(BEGIN, 1)[1].split(END, 1)[0].strip()
-    assert generated == render().strip(), "docs/nodes.md is stale: python -m mgt_twin.nodes.docs --write docs/nodes.md"
+    assert generated == render().strip(), "docs/nodes.md is stale: python -m mgt_twin.ros.docs --write docs/nodes.md"
     doc = yaml.safe_load(PARAMS_FILE.read_text())
     shared = doc["/**"]["ros__parameters"]
     for mod in (plant_node, irb_node, fuel_node, sensor_node, clock_node):
@@ -404,9 +406,9 @@ def test_docs_and_params_file_current():
 
 @pytest.mark.slow
 def test_bench_live_keys():
-    """mgt_twin.bench_live measures both live figures (short windows here; speed goals
+    """mgt_twin.ros.live_benchmark measures both live figures (short windows here; speed goals
     live in ``mgt-twin bench``, never in timed tests)."""
-    from mgt_twin.bench_live import bench_live
+    from mgt_twin.ros.live_benchmark import bench_live
     r = bench_live(live_seconds=3.0, lockstep_seconds=5.0)
     print(f"\nbench_live (short windows): {r}")
     assert 0.0 <= r["live_late_tick_fraction"] <= 1.0 and r["live_ticks"] >= 250

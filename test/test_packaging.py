@@ -142,7 +142,7 @@ def test_launch_file_starts_the_nodes_by_their_parameter_sections(monkeypatch):
     import importlib.util
     import yaml
 
-    from mgt_twin.launcher import NODE_NAMES, NODES
+    from mgt_twin.ros.launcher import NODE_NAMES, NODES
     for name, mod in _fake_launch_modules(REPO).items():
         monkeypatch.setitem(sys.modules, name, mod)
     spec = importlib.util.spec_from_file_location("mgt_twin_launch", LAUNCH_FILE)

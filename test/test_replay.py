@@ -14,8 +14,8 @@ SPAN_S = 60.0
 
 
 def test_replay_matches_compare(cfg, tmp_path):
-    from mgt_twin.bagio import read_bag
-    from mgt_twin.replay import head, replay
+    from mgt_twin.io.bag import read_bag
+    from mgt_twin.ros.replay import head, replay
     from mgt_twin.validation.compare import compare
 
     rec = read_bag(ROOT / "bags" / "hot_start_clean", cfg)

@@ -5,11 +5,11 @@ import json
 import pytest
 
 from conftest import ROOT
-from mgt_twin.bagio import read_bag
+from mgt_twin.io.bag import read_bag
 from mgt_twin.effects import parse_effects
 from mgt_twin.validation import compare, report
 from mgt_twin.validation.compare import cli_compare
-from mgt_twin.validation.progress import Progress
+from mgt_twin.progress import Progress
 
 HEAT = ROOT / "bags" / "hot_start_heat"
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -138,7 +138,7 @@ def test_progress_bar_on_stderr(capsys):
 
 
 def test_demo_hook(cfg, tmp_path, capsys, monkeypatch):
-    from mgt_twin.validation import demo
+    from mgt_twin.cli import demo
 
     def stub(res, name, path):             # the plots themselves are tested above; keep this one fast
         path.write_bytes(PNG)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mgt_twin.layout import S, Y, describe_status
+from mgt_twin.model.layout import S, Y, describe_status
 
 STEPS_S = (60.0, 240.0, 420.0, 600.0)      # N_ref step times of config/scenarios/speed_steps.yaml
 OVERSHOOT_MAX = 0.02                       # of the step size
@@ -71,8 +71,8 @@ def test_tot_held_after_each_step(speed_steps, t_step):
 
 def test_ensemble_equals_single_engine(cfg):
     """The batch of N engines runs the same code path as N = 1: identical results."""
-    from mgt_twin.plant import Plant
-    from mgt_twin.scenario import build_inputs, initialise, load_scenario
+    from mgt_twin.model.plant import Plant
+    from mgt_twin.model.scenario import build_inputs, initialise, load_scenario
     sc = load_scenario("hot_start")
     u = build_inputs(sc, cfg)[:600]
     one = Plant(cfg, n=1)

@@ -95,8 +95,8 @@ def test_matching_converges_over_speed_range(cfg, frac):
     Below ~70 % speed the recuperated engine cannot hold the design TOT at a steady point
     with positive fuel margin; the 30-70 % range is covered step by step by the hot-start
     transient in test_scenarios.py."""
-    from mgt_twin.layout import S, Y
-    from mgt_twin.steady import steady_state
+    from mgt_twin.model.layout import S, Y
+    from mgt_twin.model.steady import steady_state
     speed = frac * cfg["design.speed_rpm"]
     # part load the way the MICRO-10 runs it: TOT held at its design reference
     pt = steady_state(cfg, speed_rpm=speed)
@@ -111,7 +111,7 @@ def test_matching_converges_over_speed_range(cfg, frac):
 def test_paper_recuperator_form_meets_table1_and_reports_second_law(cfg):
     """Eqs. 12-13 as written reach the same nominal point with their own UA, and every
     step where an outlet passes the wall temperature is reported."""
-    from mgt_twin.steady import steady_state
+    from mgt_twin.model.steady import steady_state
     pt = steady_state(cfg.replace(recuperator__model="paper"))
     s = pt.summary()
     assert s["recuperator_effectiveness"] == pytest.approx(0.90, abs=0.005)

@@ -237,7 +237,7 @@ def load_map(path: str | Path) -> RawMap:
     non-monotonic axis or beta line, or efficiency outside (0, 1.2].
 
     A validated map is kept per (path, mtime, size): parsing the YAML is ~0.25 s, which
-    every :class:`~mgt_twin.plant.Plant` would otherwise pay (a diagnosis search builds
+    every :class:`~mgt_twin.model.plant.Plant` would otherwise pay (a diagnosis search builds
     dozens).  An edited file is read again.  The cached arrays are read-only, so no
     caller can change the map another one gets.
     """

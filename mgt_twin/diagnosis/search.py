@@ -62,13 +62,13 @@ from typing import Callable
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from ..bagio import BenchRecord, read_bag
-from ..config import EngineConfig, load_config
+from ..io.bag import BenchRecord, read_bag
+from ..io.config import EngineConfig, load_config
 from ..effects import REGISTRY, Effect
 from ..errors import UserError
-from ..steady import SteadyError
+from ..model.steady import SteadyError
 from ..validation.compare import compare
-from ..validation.progress import Progress
+from ..progress import Progress
 
 GRID_POINTS = 5            # coarse grid over the search range (ends included)
 XTOL_FRAC = 0.005          # refinement tolerance and value grid: 0.5 % of the search range
@@ -341,7 +341,7 @@ def cli_diagnose(args) -> int:
     full result then in the file, written atomically); the table and the suggested next
     command go to stderr, so stdout stays clean JSON.
     """
-    from ..simulate import _atomic
+    from ..model.simulate import _atomic
     names = parse_names(getattr(args, "effects", None))
     out = Path(args.out) if args.out else None
     if out is not None and out.is_dir():

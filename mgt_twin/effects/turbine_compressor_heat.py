@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..layout import P
+from ..model.layout import P
 from .base import Effect, register
 
 

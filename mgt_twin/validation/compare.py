@@ -14,7 +14,7 @@ on the bag's TOT_ref wherever the bag's ``cmd/fuel_closed_loop`` is true, like t
 did; its controller is then fed the bench's TOT reading noise (reading minus its 5 s
 centred mean), and the fuel mass flow is scored as an output as well.
 
-Initial state: a hot start as in :func:`mgt_twin.scenario.initialise` at the bag's
+Initial state: a hot start as in :func:`mgt_twin.model.scenario.initialise` at the bag's
 first samples.  "The value at t = 0" of a measured signal is the intercept of a
 straight line fitted to its first ``INIT_FIT_S`` (3 s) -- a plain average would be
 biased by the start of a ramp (a 1 s mean of a hot start's speed reads ~200 rpm high
@@ -25,7 +25,7 @@ readings (with the wall held, the paper-form recuperator delivers both outlets a
 wall temperature in a settled hot start), then up to two secant steps on T_wall so that
 the twin's settled mean of the two outlet temperatures equals the measured one.  A bag
 whose recuperator hot outlet drifts less than 1 K over its first 10 s starts at a
-steady state instead: :func:`mgt_twin.steady.steady_state` at the measured speed and TOT
+steady state instead: :func:`mgt_twin.model.steady.steady_state` at the measured speed and TOT
 (means over those first 10 s) and the inlet conditions (all thermal states, casings and
 recuperator wall, in equilibrium).
 
@@ -54,14 +54,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..bagio import BenchRecord, read_bag
-from ..config import EngineConfig, load_config
-from ..contract import load_contract
+from ..io.bag import BenchRecord, read_bag
+from ..io.config import EngineConfig, load_config
+from ..io.contract import load_contract
 from ..errors import UserError
-from ..layout import NU, U, Y
-from ..plant import RPM, Plant
-from ..scenario import Scenario, initialise
-from ..sensors import SensorEmulator
+from ..model.layout import NU, U, Y
+from ..model.plant import RPM, Plant
+from ..model.scenario import Scenario, initialise
+from ..model.sensors import SensorEmulator
 
 FAIL_WINDOW_S = 2.0
 REL_FLOOR = 0.02
@@ -166,7 +166,7 @@ def initial_plant(rec: BenchRecord, cfg: EngineConfig, u: np.ndarray, effects=()
     if len(t6) > 10 and abs(np.mean(t6[-len(t6) // 4:]) - np.mean(t6[:len(t6) // 4])) < STEADY_DRIFT_K:
         # the bag starts at a steady state: solve it at the speed and TOT averaged over the
         # steady check window (a 10 s mean: a quarter of the variance of a 3 s intercept)
-        from ..steady import steady_state
+        from ..model.steady import steady_state
 
         def steady_mean(name: str) -> float:
             x = rec.signals[name][:n10]
@@ -218,7 +218,7 @@ def score_signal(sig, cfg: EngineConfig, meas_si: np.ndarray, twin_si: np.ndarra
                  t: np.ndarray) -> tuple[dict, dict | None]:
     """Scores of one signal (see the module docstring) and its series for the report.
 
-    Shared by :func:`compare` and :func:`mgt_twin.replay.score`, so the batch and the live
+    Shared by :func:`compare` and :func:`mgt_twin.ros.replay.score`, so the batch and the live
     comparison are the same arithmetic.
     """
     mw = sig.from_si(meas_si)
@@ -286,11 +286,11 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
     (to compare one recording with several twins without reading it again).
     ``return_series``: add ``"_series"`` (numpy arrays per signal, for
     :func:`mgt_twin.validation.report.write_report`; not JSON).  ``progress``: a
-    :class:`~mgt_twin.validation.progress.Progress` (stderr bar) or None.
+    :class:`~mgt_twin.progress.Progress` (stderr bar) or None.
     ``closed_loop``: fuel from the twin's own TOT controller where the bag says closed
     loop (see :func:`twin_inputs`); the fuel mass flow is then scored as an output too.
     """
-    from .progress import Progress
+    from ..progress import Progress
     prog = progress if progress is not None else Progress(enabled=False)
     cfg = cfg if cfg is not None else load_config()
     effects = list(effects)
@@ -356,8 +356,8 @@ def cli_compare(args) -> int:
     terminal, or with ``MGT_TWIN_PROGRESS=1``).
     """
     from ..effects import parse_effects
-    from ..simulate import _atomic
-    from .progress import Progress
+    from ..model.simulate import _atomic
+    from ..progress import Progress
     cfg = load_config(args.config)
     effects = parse_effects(args.effect)
     report_dir = getattr(args, "report", None)

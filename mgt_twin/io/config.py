@@ -1,0 +1,145 @@
+"""Engine configuration: ``config/micro10.yaml`` loaded, validated and made typed.
+
+Every engine number lives in the YAML with a one-line provenance; this module only knows
+which keys must exist and what form each takes (the schema below), never their values.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ..paths import default_config
+from ..errors import ConfigError
+
+SOURCES = ("paper", "assumed", "calibrated")
+
+# key -> expected form.  pos: > 0; nonneg: >= 0; frac: in (0, 1]; unit: in [0, 1];
+# int: positive integer; choice:a|b; path: a file relative to the config file.
+SCHEMA: dict[str, str] = {
+    "ambient.t_k": "pos", "ambient.p_pa": "pos",
+    "reference.t_ref_k": "pos", "reference.p_ref_pa": "pos",
+    "composition.air_n2": "unit", "composition.air_o2": "unit", "composition.air_ar": "unit",
+    "composition.air_co2": "unit", "composition.fuel_ch4": "unit", "composition.fuel_c2h6": "unit",
+    "composition.fuel_co2": "unit",
+    "design.speed_rpm": "pos", "design.p_el_w": "pos", "design.eta_el": "frac",
+    "design.exhaust_flow_kg_s": "pos", "design.recuperator_effectiveness": "frac",
+    "compressor.map_file": "path", "compressor.pr_design": "pos", "compressor.flow_design_kg_s": "pos",
+    "compressor.eta_design": "frac", "compressor.casing_heat_capacity_j_k": "pos",
+    "compressor.g_turbine_to_compressor_w_k": "nonneg",
+    "turbine.map_file": "path", "turbine.pr_design": "pos", "turbine.flow_design_kg_s": "pos",
+    "turbine.eta_design": "frac", "turbine.tit_design_k": "pos", "turbine.casing_heat_capacity_j_k": "pos",
+    "turbine.g_loss_w_k": "nonneg",
+    "recuperator.model": "choice:paper|bounded", "recuperator.ua_w_k": "pos",
+    "recuperator.ua_bounded_w_k": "pos", "recuperator.bounded_cells": "int",
+    "recuperator.wall_heat_capacity_j_k": "pos", "recuperator.dp_cold_pa_per_kg_s": "nonneg",
+    "recuperator.dp_hot_a_pa_per_kg2_s2": "nonneg", "recuperator.dp_hot_b_pa_per_kg_s": "nonneg",
+    "combustor.heat_capacity_j_k": "pos", "combustor.eta_cc": "frac", "combustor.t_fuel_k": "pos",
+    "combustor.dp_a": "nonneg", "combustor.dp_b": "nonneg",
+    "pipes.compressor_recuperator_a": "nonneg", "pipes.compressor_recuperator_b": "nonneg",
+    "pipes.recuperator_combustor_a": "nonneg", "pipes.recuperator_combustor_b": "nonneg",
+    "pipes.turbine_recuperator_a": "nonneg", "pipes.turbine_recuperator_b": "nonneg",
+    "pipes.exhaust_a": "nonneg", "pipes.exhaust_b": "nonneg",
+    "shaft.inertia_kg_m2": "pos", "shaft.bearing_loss_nominal_w": "nonneg", "shaft.bearing_loss_exponent": "nonneg",
+    "shaft.eta_generator": "frac", "shaft.eta_power_electronics": "frac",
+    "irb.rate_hz": "pos", "irb.kp_w_per_rad_s": "nonneg", "irb.ki_w_per_rad": "nonneg",
+    "irb.ramp_rpm_per_s": "pos", "irb.p_generate_max_w": "pos",
+    "irb.p_motor_max_w": "nonneg", "irb.inertia_estimate_kg_m2": "nonneg",
+    "fuel_controller.rate_hz": "pos", "fuel_controller.kp_kg_s_per_k": "nonneg",
+    "fuel_controller.ki_kg_s2_per_k": "nonneg", "fuel_controller.mf_min_kg_s": "nonneg",
+    "fuel_controller.mf_max_kg_s": "pos", "fuel_controller.tot_ref_design_k": "pos",
+    "fuel_controller.fuel_nominal_kg_s": "pos",
+    "sensors.sigma_per_accuracy": "nonneg", "sensors.sample_rate_hz": "pos",
+    "sensors.temperature_accuracy": "nonneg", "sensors.temperature_accuracy_abs_k": "nonneg",
+    "sensors.tot_accuracy_abs_k": "nonneg", "sensors.power_accuracy": "nonneg", "sensors.tot_accuracy": "nonneg",
+    "sensors.pressure_accuracy": "nonneg", "sensors.speed_accuracy": "nonneg",
+    "sensors.fuel_flow_accuracy": "nonneg", "sensors.air_flow_accuracy": "nonneg",
+    "sensors.thermocouple_tau_s": "nonneg",
+    "simulation.dt_s": "pos", "simulation.isentropic_method": "choice:paper|entropy",
+    "simulation.matching_tolerance": "pos",
+}
+
+_EXPECT = {
+    "pos": "a number > 0", "nonneg": "a number >= 0", "frac": "a number in (0, 1]",
+    "unit": "a number in [0, 1]", "int": "a positive integer", "path": "a path to an existing file",
+}
+
+
+@dataclass
+class EngineConfig:
+    """Validated engine parameters: ``cfg["compressor.pr_design"]`` -> float (or str)."""
+
+    path: Path
+    values: dict[str, Any]
+    provenance: dict[str, str]
+
+    def __getitem__(self, key: str) -> Any:
+        return self.values[key]
+
+    def file(self, key: str) -> Path:
+        """A ``path`` parameter resolved relative to the config file."""
+        return (self.path.parent / self.values[key]).resolve()
+
+    def replace(self, **changes: Any) -> "EngineConfig":
+        """Copy with some values changed (keys with dots given as ``section__key``)."""
+        vals = dict(self.values)
+        for k, v in changes.items():
+            key = k.replace("__", ".")
+            if key not in vals:
+                raise KeyError(key)
+            vals[key] = v
+        return EngineConfig(self.path, vals, dict(self.provenance))
+
+
+def _check(path: Path, key: str, form: str, entry: Any) -> Any:
+    if not isinstance(entry, dict) or "value" not in entry:
+        raise ConfigError(path, key, "a mapping {value, unit, source, note}", entry)
+    src = entry.get("source")
+    if src not in SOURCES:
+        raise ConfigError(path, f"{key}.source", "one of " + "|".join(SOURCES), src)
+    v = entry["value"]
+    if form.startswith("choice:"):
+        options = form.split(":", 1)[1].split("|")
+        if v not in options:
+            raise ConfigError(path, key, "one of " + "|".join(options), v)
+        return v
+    if form == "path":
+        if not isinstance(v, str) or not (path.parent / v).is_file():
+            raise ConfigError(path, key, _EXPECT[form] + " (relative to the config file)", v)
+        return v
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+        raise ConfigError(path, key, _EXPECT[form], v)
+    v = float(v)
+    ok = {"pos": v > 0, "nonneg": v >= 0, "frac": 0 < v <= 1, "unit": 0 <= v <= 1,
+          "int": v >= 1 and v == int(v)}[form]
+    if not ok:
+        raise ConfigError(path, key, _EXPECT[form], entry["value"])
+    return int(v) if form == "int" else v
+
+
+def load_config(path: str | Path | None = None) -> EngineConfig:
+    """Load and validate an engine config; raises :class:`ConfigError` (one line) on any fault."""
+    path = Path(path) if path is not None else default_config()
+    if not path.is_file():
+        raise ConfigError(path, "(file)", "an existing engine config YAML file")
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        line = getattr(getattr(exc, "problem_mark", None), "line", None)
+        where = f"line {line + 1}" if line is not None else "(file)"
+        raise ConfigError(path, where, "valid YAML") from None
+    if not isinstance(doc, dict):
+        raise ConfigError(path, "(top level)", "a mapping of sections")
+    values: dict[str, Any] = {}
+    prov: dict[str, str] = {}
+    for key, form in SCHEMA.items():
+        section, name = key.split(".")
+        sec = doc.get(section)
+        if not isinstance(sec, dict) or name not in sec:
+            raise ConfigError(path, key, "a parameter here (missing)")
+        values[key] = _check(path, key, form, sec[name])
+        prov[key] = f"{sec[name].get('source')}: {sec[name].get('note', '')}"
+    return EngineConfig(path.resolve(), values, prov)

@@ -1,0 +1,112 @@
+"""The topic contract of ``msg_defs/topics.yaml``, typed.
+
+One source of truth for topics, message types, fields, units, rates and sensor
+accuracies; nodes, bag I/O and validation all go through :func:`load_contract`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import yaml
+
+from ..paths import share_dir
+from .config import EngineConfig
+from ..errors import ConfigError
+from ..model.layout import Y
+
+CONTRACT_FILE = "msg_defs/topics.yaml"
+ROLES = ("boundary", "input", "output")
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A measured bench signal."""
+
+    name: str
+    topic: str            # full topic name (namespace applied)
+    msg_type: str         # e.g. sensor_msgs/msg/Temperature
+    field: str
+    unit: str             # unit on the wire (degC for Temperature)
+    rate_hz: float
+    column: int           # plant output column (mgt_twin.model.layout.Y), SI inside
+    accuracy_key: str
+    accuracy_abs_key: str | None
+    lag: bool
+    role: str
+
+    def to_si(self, value):
+        """Wire unit -> SI (degC -> K)."""
+        return value + 273.15 if self.unit == "degC" else value
+
+    def from_si(self, value):
+        """SI -> wire unit (K -> degC)."""
+        return value - 273.15 if self.unit == "degC" else value
+
+    def accuracy(self, cfg: EngineConfig, value_si):
+        """Absolute accuracy in SI units of a reading (Table 2; class floors for thermocouples)."""
+        import numpy as np
+        rel = cfg[f"sensors.{self.accuracy_key}"]
+        ref = np.abs(self.from_si(value_si))           # thermocouple classes work on degC
+        acc = rel * ref
+        if self.accuracy_abs_key:
+            acc = np.maximum(acc, cfg[f"sensors.{self.accuracy_abs_key}"])
+        return acc
+
+
+@dataclass(frozen=True)
+class Topic:
+    name: str
+    topic: str
+    msg_type: str
+    field: str
+    unit: str
+    rate_hz: float
+
+
+@dataclass(frozen=True)
+class Contract:
+    namespace: str
+    signals: dict[str, Signal]
+    commands: dict[str, Topic]
+    internal: dict[str, Topic]
+    path: str
+
+    def truth_topic(self, name: str) -> str:
+        return f"{self.namespace}/{self.internal['truth_prefix'].topic}/{name}"
+
+
+def _full(ns: str, topic: str) -> str:
+    return topic if topic.startswith("/") else f"{ns}/{topic}"
+
+
+@lru_cache(maxsize=None)
+def load_contract(path: str | None = None) -> Contract:
+    """Load and validate ``msg_defs/topics.yaml``."""
+    p = Path(path) if path else share_dir() / CONTRACT_FILE
+    if not p.is_file():
+        raise ConfigError(p, "(file)", "the topic contract YAML")
+    doc = yaml.safe_load(p.read_text())
+    ns = doc.get("namespace", "/mgt")
+    sigs: dict[str, Signal] = {}
+    for name, d in (doc.get("measured") or {}).items():
+        for k in ("topic", "type", "field", "unit", "rate_hz", "column", "accuracy", "role"):
+            if k not in d:
+                raise ConfigError(p, f"measured.{name}.{k}", "a value here (missing)")
+        if d["column"] not in Y.__members__:
+            raise ConfigError(p, f"measured.{name}.column", "a plant output name of mgt_twin.model.layout.Y", d["column"])
+        if d["role"] not in ROLES:
+            raise ConfigError(p, f"measured.{name}.role", "|".join(ROLES), d["role"])
+        sigs[name] = Signal(name, _full(ns, d["topic"]), d["type"], d["field"], d["unit"], float(d["rate_hz"]),
+                            int(Y[d["column"]]), d["accuracy"], d.get("accuracy_abs"), bool(d.get("lag", False)),
+                            d["role"])
+
+    def topics(section: str) -> dict[str, Topic]:
+        out = {}
+        for name, d in (doc.get(section) or {}).items():
+            out[name] = Topic(name, _full(ns, d["topic"]) if name != "truth_prefix" else d["topic"],
+                              d.get("type", ""), d.get("field", ""), d.get("unit", ""), float(d.get("rate_hz", 0)))
+        return out
+
+    return Contract(ns, sigs, topics("commands"), topics("internal"), str(p))

@@ -1,0 +1,421 @@
+"""Real bench logs: a CSV file (any column names, declared units) -> a bench bag of the contract.
+
+``mgt-twin import-csv FILE --columns MAP.yaml --out DIR`` reads the CSV, takes each
+contract signal and command from the column the map names, converts it from the unit
+the map declares to SI, checks it, and writes a rosbag2 MCAP bag exactly like
+``bench-record`` does (:func:`mgt_twin.io.bag.write_bag`), so ``compare`` and the ROS
+tools read both alike.  See ``config/csv_columns_example.yaml`` for the map format.
+
+Checks, each a one-line :class:`~mgt_twin.errors.UserError` (exit 2) naming the file,
+column or map key, what is wrong and what to do:
+
+* every contract signal and command has a map entry with a ``column`` (or, for commands,
+  a constant ``value``) and a declared ``unit`` (no unit, no import: a number without a
+  unit is a guess), the unit is one this quantity can have, and a unit written in the
+  column header (``"T2 [K]"``, ``"p2 (bar)"``) agrees with the declared one;
+* every mapped column exists in the CSV and holds numbers; the time column increases;
+* values are physically plausible for the quantity (``RANGES``, SI).  A column whose
+  samples are mostly implausible has the wrong unit -- error, with the range it would
+  have in the declared unit.  A few implausible or empty/non-numeric cells are dropouts:
+  those samples are left out of the bag (the reader masks and counts them in
+  ``samples_masked``) and listed in the import summary, never silently changed.
+
+A log that is not at the bench's 10 Hz is resampled onto a 10 Hz grid (measured signals
+linearly, commands held); rows more than 1 s apart are not bridged (the samples in
+between are left out, i.e. masked).
+"""
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import math
+import re
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .bag import GAP_S, START_NS, write_bag
+from .config import EngineConfig, load_config
+from .contract import load_contract
+from ..errors import UserError
+
+SCHEMA = "mgt_twin/csv-columns/1"
+
+# quantity -> {unit: (scale, offset)} with SI = value * scale + offset
+UNITS: dict[str, dict[str, tuple[float, float]]] = {
+    "temperature": {"degC": (1.0, 273.15), "K": (1.0, 0.0)},
+    "pressure": {"Pa": (1.0, 0.0), "kPa": (1e3, 0.0), "bar": (1e5, 0.0), "mbar": (1e2, 0.0), "hPa": (1e2, 0.0)},
+    "speed": {"rpm": (2.0 * math.pi / 60.0, 0.0), "krpm": (2.0 * math.pi / 60.0 * 1e3, 0.0), "rad/s": (1.0, 0.0)},
+    "mass_flow": {"kg/s": (1.0, 0.0), "g/s": (1e-3, 0.0), "kg/h": (1.0 / 3600.0, 0.0)},
+    "power": {"W": (1.0, 0.0), "kW": (1e3, 0.0)},
+    "bool": {"bool": (1.0, 0.0)},
+    "time": {"s": (1.0, 0.0), "ms": (1e-3, 0.0), "min": (60.0, 0.0), "iso8601": (1.0, 0.0)},
+}
+ALIASES = {"°C": "degC", "degc": "degC", "c": "degC", "celsius": "degC", "k": "K", "kelvin": "K", "pa": "Pa",
+           "kpa": "kPa", "bar": "bar", "mbar": "mbar", "hpa": "hPa", "rpm": "rpm", "1/min": "rpm", "krpm": "krpm",
+           "rad/s": "rad/s", "kg/s": "kg/s", "g/s": "g/s", "kg/h": "kg/h", "w": "W", "kw": "kW", "s": "s",
+           "ms": "ms", "min": "min", "bool": "bool", "iso8601": "iso8601"}
+# quantity of each contract wire unit (the SI form the bag stores, before from_si)
+KIND_OF_WIRE = {"degC": "temperature", "Pa": "pressure", "rad/s": "speed", "kg/s": "mass_flow", "W": "power"}
+# plausible SI ranges of a MICRO-10 bench reading (a wrong unit lands outside by orders of magnitude)
+RANGES = {"temperature": (200.0, 1500.0), "pressure": (5.0e4, 1.0e6), "speed": (0.0, 16000.0),
+          "mass_flow": (0.0, 0.5), "power": (-20e3, 30e3), "bool": (0.0, 1.0)}
+# tighter, per signal (SI): they catch degC <-> K swaps on the cooler stations
+RANGE_OVERRIDE = {"fuel_mass_flow": (0.0, 0.01),                       # kg/s, at most 10 g/s
+                  "compressor_inlet_temperature": (230.0, 330.0),
+                  "compressor_inlet_pressure": (7.0e4, 1.1e5),
+                  "compressor_outlet_temperature": (230.0, 650.0),
+                  "recuperator_hot_outlet_temperature": (230.0, 900.0)}
+# a run's largest reading must reach this (SI), else the unit is too small by a factor (rpm for krpm, g/s for kg/s)
+MAX_AT_LEAST = {"shaft_speed": 1000.0, "air_mass_flow": 0.01, "n_ref": 1000.0}
+COMMAND_KIND = {"n_ref": "speed", "tot_ref": "temperature", "fuel_mode": "bool", "fuel_open_loop": "mass_flow"}
+MOSTLY_BAD = 0.5           # more than half of a column implausible or unreadable -> the column is wrong
+HEADER_UNIT = re.compile(r"[\[(]\s*([^\])]+?)\s*[\])]\s*$")
+TRUE = {"1", "true", "yes", "on", "closed", "closed_loop"}
+FALSE = {"0", "false", "no", "off", "open", "open_loop"}
+
+
+def _canon(unit) -> str | None:
+    if unit is None:
+        return None
+    u = str(unit).strip()
+    return ALIASES.get(u.lower(), ALIASES.get(u, u))
+
+
+def _pretty_range(kind: str, unit: str, rng: tuple[float, float]) -> str:
+    scale, off = UNITS[kind][unit]
+    lo, hi = ((v - off) / scale for v in rng)
+    return f"{lo:.4g}..{hi:.4g} {unit}"
+
+
+class ColumnMap:
+    """A parsed and checked column map (see ``config/csv_columns_example.yaml``)."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise UserError(self.path, "(file)", "an existing column map YAML (see config/csv_columns_example.yaml)")
+        try:
+            doc = yaml.safe_load(self.path.read_text()) or {}
+        except yaml.YAMLError as exc:
+            line = getattr(getattr(exc, "problem_mark", None), "line", None)
+            raise UserError(self.path, "(yaml)", "valid YAML" + (f" (line {line + 1})" if line is not None else ""))
+        if not isinstance(doc, dict):
+            raise UserError(self.path, "(top level)", "a mapping with time, signals and commands")
+        if doc.get("schema", SCHEMA) != SCHEMA:
+            raise UserError(self.path, "schema", SCHEMA, doc.get("schema"))
+        self.delimiter = doc.get("delimiter")
+        self.decimal = str(doc.get("decimal", "."))
+        self.start_time = doc.get("start_time")
+        con = load_contract()
+        t = doc.get("time")
+        if not isinstance(t, dict):
+            raise UserError(self.path, "time", "{column: NAME, unit: s|ms|min|iso8601}")
+        self.time = self._entry("time", t, "time")
+        sigs = doc.get("signals") or {}
+        cmds = doc.get("commands") or {}
+        if not isinstance(sigs, dict) or not isinstance(cmds, dict):
+            raise UserError(self.path, "signals/commands", "mappings of contract name -> {column, unit}")
+        for k in sigs:
+            if k not in con.signals:
+                raise UserError(self.path, f"signals.{k}", "a measured signal of msg_defs/topics.yaml: "
+                                + ", ".join(con.signals), k)
+        for k in cmds:
+            if k not in con.commands:
+                raise UserError(self.path, f"commands.{k}", "one of " + ", ".join(con.commands), k)
+        self.signals: dict[str, dict] = {}
+        for name, sig in con.signals.items():
+            if name not in sigs:
+                raise UserError(self.path, f"signals.{name}", "a column for every contract signal (the bag "
+                                "contract needs all of Table 2); add `{column: ..., unit: ...}`", "missing")
+            self.signals[name] = self._entry(f"signals.{name}", sigs[name], KIND_OF_WIRE[sig.unit])
+        self.commands: dict[str, dict] = {}
+        for name, kind in COMMAND_KIND.items():
+            if name not in cmds:
+                raise UserError(self.path, f"commands.{name}", "a column or a constant `value` for every desk "
+                                "command (n_ref, tot_ref, fuel_mode, fuel_open_loop)", "missing")
+            self.commands[name] = self._entry(f"commands.{name}", cmds[name], kind, constant_ok=True)
+
+    def _entry(self, key: str, d, kind: str, constant_ok: bool = False) -> dict:
+        if not isinstance(d, dict):
+            raise UserError(self.path, key, "{column: NAME, unit: UNIT}", d)
+        unit = _canon(d.get("unit")) if kind != "bool" else "bool"
+        allowed = UNITS[kind]
+        if unit is None:
+            raise UserError(self.path, f"{key}.unit", f"a declared unit, one of {', '.join(allowed)} -- the CSV's "
+                            "units must be stated in the map, they are never guessed", "not declared")
+        if unit not in allowed:
+            raise UserError(self.path, f"{key}.unit", f"a {kind.replace('_', ' ')} unit: {', '.join(allowed)}",
+                            d.get("unit"))
+        e = {"kind": kind, "unit": unit}
+        if "column" in d:
+            e["column"] = str(d["column"])
+        elif constant_ok and "value" in d:
+            e["value"] = d["value"]
+        else:
+            raise UserError(self.path, key, "a `column:` (CSV header)" + (" or a constant `value:`" if constant_ok
+                                                                          else ""), "neither")
+        return e
+
+
+def _read_csv(path: Path, cmap: ColumnMap) -> tuple[list[str], list[list[str]]]:
+    if not path.is_file():
+        raise UserError(path, "(file)", "an existing CSV bench log; check the path")
+    text = path.read_text(encoding="utf-8-sig", errors="replace")
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    if len(lines) < 2:
+        raise UserError(path, "(content)", "a header row and at least one data row", f"{len(lines)} line(s)")
+    delim = cmap.delimiter
+    if not delim:
+        try:
+            delim = csv.Sniffer().sniff(lines[0], delimiters=",;\t|").delimiter
+        except csv.Error:
+            delim = ","
+    rows = list(csv.reader(lines, delimiter=delim))
+    header = [h.strip() for h in rows[0]]
+    return header, rows[1:]
+
+
+def _column(path: Path, header: list[str], rows: list[list[str]], e: dict, key: str, cmap: ColumnMap):
+    """(values as float with NaN for unreadable cells, count of unreadable) of one mapped column."""
+    col = e["column"]
+    if col not in header:
+        near = [h for h in header if h.lower().startswith(col.lower()[:3])][:3]
+        raise UserError(path, f"column {col!r}", f"a column of the CSV (map {cmap.path.name}: {key}); the header "
+                        f"has {len(header)} columns" + (f", e.g. {near}" if near else ""), "not found")
+    m = HEADER_UNIT.search(col)
+    if m and e["kind"] != "bool":
+        hu = _canon(m.group(1))
+        if hu in UNITS[e["kind"]] and hu != e["unit"]:
+            raise UserError(path, f"column {col!r}", f"the unit the map declares ({key}.unit: {e['unit']}); the "
+                            f"header says {hu} -- fix the map or the header", hu)
+    j = header.index(col)
+    vals = np.full(len(rows), np.nan)
+    bad = 0
+    for i, r in enumerate(rows):
+        cell = r[j].strip() if j < len(r) else ""
+        if not cell:                       # empty cell: the logger had no value (a dropout, not text)
+            continue
+        if e["kind"] == "bool":
+            c = cell.lower()
+            if c in TRUE:
+                vals[i] = 1.0
+                continue
+            if c in FALSE:
+                vals[i] = 0.0
+                continue
+        if cmap.decimal != ".":
+            cell = cell.replace(cmap.decimal, ".")
+        try:
+            vals[i] = float(cell)
+        except ValueError:
+            bad += 1
+    return vals, bad
+
+
+def _times(path: Path, header, rows, cmap: ColumnMap) -> tuple[np.ndarray, int]:
+    """Row times in s from the first row, and the start stamp in ns."""
+    e = cmap.time
+    start_ns = START_NS
+    if cmap.start_time:
+        start_ns = _iso_ns(cmap.path, "start_time", str(cmap.start_time))
+    if e["unit"] == "iso8601":
+        col = e["column"]
+        if col not in header:
+            raise UserError(path, f"column {col!r}", f"the time column of the map ({cmap.path.name}: time)",
+                            "not found")
+        j = header.index(col)
+        ns = np.array([_iso_ns(path, f"row {i + 2} {col!r}", r[j] if j < len(r) else "") for i, r in enumerate(rows)],
+                      dtype=np.int64)
+        start_ns = int(ns[0])
+        t = (ns - ns[0]) / 1e9
+    else:
+        t, bad = _column(path, header, rows, e, "time", cmap)
+        if bad or not np.isfinite(t).all():
+            i = int(np.argmax(~np.isfinite(t)))
+            raise UserError(path, f"column {e['column']!r}", "a number in every row of the time column",
+                            f"row {i + 2}: {rows[i][header.index(e['column'])]!r}")
+        t = (t - t[0]) * UNITS["time"][e["unit"]][0]
+    d = np.diff(t)
+    if (d <= 0).any():
+        i = int(np.argmax(d <= 0))
+        raise UserError(path, f"column {e['column']!r}", "time increasing from row to row; the log mixes runs or the "
+                        f"clock jumped -- split the file", f"row {i + 3}: {t[i + 1]:.3f} s after {t[i]:.3f} s")
+    return t, start_ns
+
+
+def _iso_ns(src, key: str, text: str) -> int:
+    try:
+        dt = datetime.fromisoformat(text.strip().replace("Z", "+00:00"))
+    except ValueError:
+        raise UserError(src, key, "an ISO 8601 time such as 2024-05-03T10:15:00.1Z", text) from None
+    if dt.tzinfo is None:
+        dt = dt.replace(tzinfo=timezone.utc)
+    return int(round(dt.timestamp() * 1e6)) * 1000
+
+
+def _resample(t: np.ndarray, x: np.ndarray, grid: np.ndarray, hold: bool) -> np.ndarray:
+    """Values on the 10 Hz grid; NaN where the log has a hole (> GAP_S) or an invalid sample nearby."""
+    ok = np.isfinite(x)
+    if ok.sum() == 0:
+        return np.full(len(grid), np.nan)
+    tt, xx = t[ok], x[ok]
+    k = np.clip(np.searchsorted(tt, grid, side="right") - 1, 0, len(tt) - 1)
+    if hold:
+        out = xx[k]
+        out[grid < tt[0] - 1e-9] = np.nan
+        return out
+    out = np.interp(grid, tt, xx)
+    nxt = np.clip(k + 1, 0, len(tt) - 1)
+    span = tt[nxt] - tt[k]
+    exact = np.abs(tt[k] - grid) < 1e-6
+    out[(span > GAP_S + 1e-9) & ~exact] = np.nan
+    out[(grid < tt[0] - 1e-6) | (grid > tt[-1] + 1e-6)] = np.nan
+    return out
+
+
+def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
+               cfg: EngineConfig | None = None) -> dict:
+    """Convert a CSV bench log into a bag at ``out_dir``; returns the import summary (JSON-ready)."""
+    cfg = cfg if cfg is not None else load_config()
+    con = load_contract()
+    csv_path = Path(csv_path)
+    cmap = ColumnMap(columns)
+    header, rows = _read_csv(csv_path, cmap)
+    t, start_ns = _times(csv_path, header, rows, cmap)
+    fs = cfg["sensors.sample_rate_hz"]
+    dt = 1.0 / fs
+    med = float(np.median(np.diff(t))) if len(t) > 1 else dt
+    on_grid = abs(med - dt) < 0.01 * dt and np.all(np.abs(t / dt - np.rint(t / dt)) < 0.25)
+    n = int(round(t[-1] / dt)) + 1
+    grid = np.arange(n) * dt
+    idx = np.rint(t / dt).astype(np.int64)
+    if on_grid and len(np.unique(idx)) != len(idx):
+        i = int(np.argmax(np.diff(idx) == 0))
+        raise UserError(csv_path, f"column {cmap.time['column']!r}", "one row per 0.1 s sample",
+                        f"rows {i + 2} and {i + 3} fall on the same sample")
+
+    def to_grid(x: np.ndarray, hold: bool) -> np.ndarray:
+        if on_grid:
+            g = np.full(n, np.nan)
+            g[idx] = x
+            if hold:
+                good = np.flatnonzero(np.isfinite(g))
+                if len(good):
+                    pos = np.clip(np.searchsorted(good, np.arange(n), side="right") - 1, 0, None)
+                    g = g[good][pos]
+            return g
+        return _resample(t, x, grid, hold)
+
+    measured: dict[str, np.ndarray] = {}
+    summary_sig: dict[str, dict] = {}
+    for name, e in cmap.signals.items():
+        raw, unreadable = _column(csv_path, header, rows, e, f"signals.{name}", cmap)
+        scale, off = UNITS[e["kind"]][e["unit"]]
+        si = raw * scale + off
+        lo, hi = RANGE_OVERRIDE.get(name, RANGES[e["kind"]])
+        finite = np.isfinite(si)
+        empty = int((~finite).sum()) - unreadable
+        implausible = finite & ((si < lo) | (si > hi))
+        n_bad = int(implausible.sum()) + unreadable
+        if finite.sum() == 0 or n_bad > MOSTLY_BAD * len(si):
+            shown = raw[np.isfinite(raw)]
+            got = f"{np.min(shown):.4g}..{np.max(shown):.4g} {e['unit']}" if len(shown) else "no number"
+            raise UserError(csv_path, f"column {e['column']!r}", f"{name} values in "
+                            f"{_pretty_range(e['kind'], e['unit'], (lo, hi))} (plausible for the MICRO-10); "
+                            f"check the unit in {cmap.path.name} ({'signals.' + name}.unit: {e['unit']})", got)
+        if name in MAX_AT_LEAST and np.nanmax(si) < MAX_AT_LEAST[name]:
+            raise UserError(csv_path, f"column {e['column']!r}", f"{name} reaching at least "
+                            f"{(MAX_AT_LEAST[name] - off) / scale:.4g} {e['unit']} somewhere in the run; check the "
+                            f"unit in {cmap.path.name} "
+                            f"(signals.{name}.unit: {e['unit']})", f"max {np.nanmax(raw):.4g} {e['unit']}")
+        si[implausible] = np.nan
+        g = to_grid(si, hold=False)
+        measured[name] = g
+        summary_sig[name] = {"column": e["column"], "unit": e["unit"], "implausible": int(implausible.sum()),
+                             "unreadable": unreadable, "empty": empty, "samples_left_out": int((~np.isfinite(g)).sum())}
+    commands: dict[str, np.ndarray] = {}
+    key_out = {"n_ref": "n_ref_rpm", "tot_ref": "tot_ref_k", "fuel_mode": "fuel_closed_loop",
+               "fuel_open_loop": "fuel_open_loop_kg_s"}
+    for name, e in cmap.commands.items():
+        scale, off = UNITS[e["kind"]][e["unit"]]
+        if "value" in e:
+            v = e["value"]
+            if e["kind"] == "bool":
+                sv = str(v).strip().lower()
+                if sv not in TRUE | FALSE:
+                    raise UserError(cmap.path, f"commands.{name}.value", "true or false", v)
+                x = np.full(len(t), 1.0 if sv in TRUE else 0.0)
+            else:
+                try:
+                    x = np.full(len(t), float(v))
+                except (TypeError, ValueError):
+                    raise UserError(cmap.path, f"commands.{name}.value", "a number", v) from None
+        else:
+            x, unreadable = _column(csv_path, header, rows, e, f"commands.{name}", cmap)
+            if unreadable > MOSTLY_BAD * len(x):
+                raise UserError(csv_path, f"column {e['column']!r}", f"numbers for the {name} command", "mostly text")
+        si = x * scale + off
+        if e["kind"] != "bool":
+            lo, hi = RANGES[e["kind"]]
+            fin = si[np.isfinite(si)]
+            too_small = name in MAX_AT_LEAST and len(fin) and fin.max() < MAX_AT_LEAST[name]
+            if len(fin) and (((fin < lo) | (fin > hi)).mean() > MOSTLY_BAD or too_small):
+                lim = (MAX_AT_LEAST[name], hi) if too_small else (lo, hi)
+                raise UserError(csv_path if "column" in e else cmap.path, f"commands.{name}",
+                                f"values in {_pretty_range(e['kind'], e['unit'], lim)}; check the unit "
+                                f"({e['unit']})", f"{(fin.min() - off) / scale:.4g}..{(fin.max() - off) / scale:.4g} "
+                                f"{e['unit']}")
+        g = to_grid(si, hold=True)
+        if not np.isfinite(g).all():
+            first = g[np.isfinite(g)]
+            if not len(first):
+                raise UserError(csv_path, f"commands.{name}", "at least one readable value", "none")
+            g[~np.isfinite(g)] = first[0]          # before the first logged set point: hold it backwards
+        if name == "n_ref":
+            g = g / (2.0 * math.pi / 60.0)          # write_bag takes rpm
+        commands[key_out[name]] = g
+    src = csv_path.read_bytes()
+    meta = {"generator": "mgt_twin.io.csv_import.import_csv", "source_csv": csv_path.name,
+            "source_sha256": hashlib.sha256(src).hexdigest(), "columns_map": cmap.path.name,
+            "rows": len(rows), "resampled_from_hz": None if on_grid else round(1.0 / med, 4)}
+    out = write_bag(out_dir, cfg, measured, commands, start_ns=start_ns, metadata=meta, omit_nan=True,
+                    contract=con)
+    return {"bag": str(out), "rows": len(rows), "samples": n, "duration_s": round(float(grid[-1]), 3),
+            "resampled_from_hz": meta["resampled_from_hz"], "signals": summary_sig,
+            "samples_left_out": int(sum(v["samples_left_out"] for v in summary_sig.values()))}
+
+
+def cli_import_csv(args) -> int:
+    """``mgt-twin import-csv FILE --columns MAP.yaml --out DIR``: prints the import summary as JSON."""
+    cfg = load_config(getattr(args, "config", None))
+    out = Path(args.out)
+    if out.suffix == ".mcap":
+        raise UserError("--out", "path", "a bag directory name (rosbag2 layout), not a .mcap file", str(out))
+    res = import_csv(args.file, args.columns, out, cfg)
+    print(json.dumps(res, indent=2))
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m mgt_twin.io.csv_import FILE --columns MAP --out DIR`` (same as ``mgt-twin import-csv``)."""
+    import argparse
+    import sys
+    ap = argparse.ArgumentParser(prog="mgt-twin import-csv", description=__doc__.splitlines()[0])
+    ap.add_argument("file", help="CSV bench log")
+    ap.add_argument("--columns", required=True, help="column map YAML (see config/csv_columns_example.yaml)")
+    ap.add_argument("--out", required=True, help="bag directory to create")
+    ap.add_argument("--config", default=None, help="engine config YAML (default config/micro10.yaml)")
+    args = ap.parse_args(argv)
+    try:
+        return cli_import_csv(args)
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

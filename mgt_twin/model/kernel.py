@@ -1,0 +1,278 @@
+"""The compiled plant kernel: component matching and one time step of the MICRO-10.
+
+Components live in ``components/`` (one per file, each with its paper equations); this
+module only connects them in the order of the cycle and integrates the states.
+
+Component matching (the paper's "Component matching" block, Fig. 4) -- method chosen:
+**1-D Newton iteration on the compressor beta**, warm-started from the previous step.
+For a trial beta the compressor map (Eq. 4) gives pressure ratio and air flow; the cold
+side losses (Eqs. 17, 21) and the combustor drop give the turbine inlet pressure; the
+hot-side losses walked back from the discharge pressure give the turbine outlet
+pressure; the turbine map (Eq. 9) then gives the flow the turbine swallows.  The residual
+m_turbine - (m_air + m_fuel) rises monotonically with beta (higher pressure ratio, less
+air), so Newton with a bracket on [0, 1] converges in 2-4 steps and an operating point
+beyond the surge (beta > 1) or choke (beta < 0) line is reported, not extrapolated.
+Why not a plenum volume: a volume small enough to be physical makes the pressure state
+stiff (time constant ~ 1 ms) and forces a step far below the IRB's 10 ms; the quasi-
+steady matching is what the paper does and keeps the step explicit and cheap.
+
+Time integration: explicit Euler at the IRB period (10 ms).  The fastest thermal state
+(the compressor casing) has a time constant of seconds, the shaft under the IRB loop a
+few tenths of a second, so the step is well inside the stability limit.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ..components import combustor, compressor, recuperator, shaft, turbine
+from ..components.map_lookup import BETA_HIGH, BETA_LOW, SPEED_HIGH, SPEED_LOW
+from ..components.pipe import inlet_pressure, outlet_pressure
+from ..control import fuel as fuel_ctl
+from ..control import irb as irb_ctl
+from .layout import NY, P, S, U, X, Y
+from ..thermo.nasa7 import h_scalar, t_from_h_scalar
+
+_NEWTON_MAX = 30
+_FD_BETA = 1e-5
+
+
+@njit(cache=True)
+def _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta):
+    """Matching residual at compressor ``beta``: (residual, pr_c, m_a, eta_c, nc, st_c,
+    p2, p3, p4, p5, p6, pr_t, m_t, eta_t, beta_t, nt, st_t)."""
+    t_ref = p[P.T_REF]
+    p_ref = p[P.P_REF]
+    dps = p[P.FX_DP_SCALE]
+    pr_c, m_a, eta_c, nc, st_c = compressor.operating_point(
+        ctab, cax, omega, p[P.OMEGA_NOM], t1, p1, beta, t_ref, p_ref, p[P.C_FLOW_SCALE] * p[P.FX_FLOW_C])
+    m_g = m_a + m_f
+    p2 = p1 * pr_c
+    p2a = outlet_pressure(p2, t2, m_a, dps * p[P.PIPE_CR_A], dps * p[P.PIPE_CR_B], t_ref, p_ref)
+    p3 = recuperator.cold_outlet_pressure(p2a, m_a, dps * p[P.DP_COLD])
+    p3a = outlet_pressure(p3, t3, m_a, dps * p[P.PIPE_RC_A], dps * p[P.PIPE_RC_B], t_ref, p_ref)
+    p4 = outlet_pressure(p3a, t4, m_g, dps * p[P.CC_A], dps * p[P.CC_B], t_ref, p_ref)
+    p6 = inlet_pressure(p_amb, t6, m_g, dps * p[P.PIPE_EX_A], dps * p[P.PIPE_EX_B], t_ref, p_ref)
+    p5a = recuperator.hot_inlet_pressure(p6, m_g, dps * p[P.DP_HOT_A], dps * p[P.DP_HOT_B])
+    p5 = inlet_pressure(p5a, t5, m_g, dps * p[P.PIPE_TR_A], dps * p[P.PIPE_TR_B], t_ref, p_ref)
+    pr_t = p4 / p5
+    m_t, eta_t, beta_t, nt, st_t = turbine.operating_point(
+        ttab, tax, omega, p[P.OMEGA_NOM], p[P.T_TIT_DESIGN], t4, p4, pr_t, t_ref, p_ref,
+        p[P.T_FLOW_SCALE] * p[P.FX_FLOW_T])
+    return ((m_t - m_g) / max(m_g, 1e-6), pr_c, m_a, eta_c, nc, st_c, p2, p3, p4, p5, p6,
+            pr_t, m_t, eta_t, beta_t, nt, st_t)
+
+
+@njit(cache=True)
+def match_beta(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta0):
+    """Newton on compressor beta with a [0, 1] bracket: (beta, converged, edge_status)."""
+    tol = p[P.MATCH_TOL]
+    beta = min(max(beta0, 0.0), 1.0)
+    lo, hi = 0.0, 1.0
+    for _ in range(_NEWTON_MAX):
+        r = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta)[0]
+        if abs(r) < tol:
+            return beta, True, 0
+        if r > 0.0:
+            hi = beta
+        else:
+            lo = beta
+        bp = beta + _FD_BETA if beta + _FD_BETA <= 1.0 else beta - _FD_BETA
+        rp = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, bp)[0]
+        slope = (rp - r) / (bp - beta)
+        nb = beta - r / slope if slope > 0.0 else 0.5 * (lo + hi)
+        if nb <= lo or nb >= hi:                      # keep inside the bracket (bisection)
+            nb = 0.5 * (lo + hi)
+        if hi - lo < 1e-12:
+            break
+        beta = nb
+    # no root inside the map: the operating point is past an edge
+    r0 = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, 0.0)[0]
+    if r0 > 0.0:
+        return 0.0, False, S.C_CHOKE
+    r1 = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, 1.0)[0]
+    if r1 < 0.0:
+        return 1.0, False, S.C_SURGE
+    return beta, False, S.MATCH_FAILED
+
+
+@njit(cache=True)
+def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_amb, p_el, m_f, y, c_gas, dtw):
+    """Advance one engine by dt with commands (p_el, m_f); write its outputs into ``y``.
+
+    ``y`` receives the algebraic outputs at the *start* of the step (time t_k) and the
+    state derivatives; ``x`` is advanced to t_k + dt.  ``c_gas`` (2, 7) and ``dtw``
+    (MAX_CELLS,) are scratch arrays so the step allocates nothing.  Returns status bits.
+    """
+    dt = p[P.DT]
+    omega = x[X.OMEGA]
+    t2 = x[X.T_C_OUT]
+    t4 = x[X.T_CC_OUT]
+    t5 = x[X.T_T_OUT]
+    t3 = x[X.T_REC_C_OUT]
+    t6 = x[X.T_REC_H_OUT]
+    method = int(p[P.ISEN_METHOD])
+    scale = p[P.THERMAL_SCALE]
+    status = 0
+
+    # effect channel: turbine heat reaching the compressor inlet flow (diabatic compression)
+    q_inlet = p[P.FX_G_INLET] * (t5 - t1)
+    m_prev = max(x[X.M_AIR], 1e-3)
+    t1e = t_from_h_scalar(c_air, h_scalar(c_air, t1) + q_inlet / m_prev, t1) if q_inlet != 0.0 else t1
+
+    beta, ok, edge = match_beta(p, ctab, cax, ttab, tax, omega, t1e, p1, p_amb, t2, t3, t4, t5, t6, m_f,
+                                x[X.BETA_C])
+    status |= edge
+    (res, pr_c, m_a, eta_c, nc, st_c, p2, p3, p4, p5, p6, pr_t, m_t, eta_t, beta_t, nt,
+     st_t) = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1e, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta)
+    if st_c & SPEED_LOW:
+        status |= S.C_SPEED_LOW
+    if st_c & SPEED_HIGH:
+        status |= S.C_SPEED_HIGH
+    if st_t & SPEED_LOW:
+        status |= S.T_SPEED_LOW
+    if st_t & SPEED_HIGH:
+        status |= S.T_SPEED_HIGH
+    if st_t & BETA_HIGH:
+        status |= S.T_BETA_HIGH
+    if st_t & BETA_LOW:
+        status |= S.T_BETA_LOW
+    eta_c *= p[P.FX_ETA_C]
+    eta_t *= p[P.FX_ETA_T]
+    m_g = m_a + m_f
+    far = m_f / m_a
+    combustor.products_coeffs(c_air, c_nu, far, c_gas)
+    r_gas = (r_air + far * r_nu) / (1.0 + far)
+
+    # compressor, Eqs. (5)-(8)
+    _, h2ss, w_c = compressor.outlet(c_air, r_air, t1e, pr_c, eta_c, method)
+    p_c = m_a * w_c
+    q_tc = p[P.G_TC] * (t5 - t2) + p[P.FX_Q_C]
+    dt2 = compressor.casing_rate(c_air, m_a, h2ss, t2, q_tc, scale * p[P.C_CASING])
+
+    # recuperator, Eqs. (12)-(17)
+    t3n, t6n, q_c, q_h, q_rl, crossed = recuperator.step(
+        int(p[P.REC_MODEL]), c_air, m_a, t2, c_gas, m_g, t5, x[X.T_W0:], int(p[P.N_CELLS]), p[P.UA],
+        p[P.FX_G_REC_LOSS], p[P.T_AMB], scale * p[P.C_WALL], dtw)
+    if crossed:
+        status |= S.REC_SECOND_LAW
+
+    # combustor, Eq. (19)
+    dt4 = combustor.outlet_rate(c_air, c_gas, m_a, t3n, m_f, p[P.H_FUEL], p[P.LHV], p[P.ETA_CC], t4,
+                                scale * p[P.C_CC])
+
+    # turbine, Eqs. (9)-(11); Q_t,loss = ambient loss + conduction to the compressor + inlet heat
+    _, h5ss, w_t = turbine.outlet(c_gas, r_gas, t4, pr_t, eta_t, method)
+    p_t = m_g * w_t
+    q_amb = p[P.G_T_LOSS] * (t5 - p[P.T_AMB])
+    q_tloss = q_amb + p[P.G_TC] * (t5 - t2) + q_inlet
+    dt5 = turbine.casing_rate(c_gas, m_g, h5ss, t5, q_tloss, scale * p[P.T_CASING])
+
+    # shaft, Eq. (20)
+    p_b = shaft.bearing_loss(omega, p[P.OMEGA_NOM], p[P.P_BEARING_NOM], p[P.BEARING_EXP])
+    if p[P.SPEED_HELD] != 0.0:
+        p_el = shaft.balancing_power(p_t, p_c, p_b, p[P.ETA_GEN], p[P.ETA_PE])
+    p_pe = shaft.conversion_loss(p_el, p[P.ETA_GEN], p[P.ETA_PE])
+    domega = shaft.speed_rate(omega, p[P.INERTIA], p_t, p_c, p_b, p_pe, p_el)
+
+    # outputs at t_k
+    y[Y.OMEGA] = omega
+    y[Y.SPEED_RPM] = omega * 60.0 / (2.0 * math.pi)
+    y[Y.T1] = t1; y[Y.P1] = p1; y[Y.T2] = t2; y[Y.P2] = p2; y[Y.T3] = t3n; y[Y.P3] = p3
+    y[Y.T4] = t4; y[Y.P4] = p4; y[Y.T5] = t5; y[Y.P5] = p5; y[Y.T6] = t6n; y[Y.P6] = p6
+    y[Y.M_AIR] = m_a; y[Y.M_GAS] = m_g; y[Y.M_F] = m_f; y[Y.FAR] = far
+    y[Y.PR_C] = pr_c; y[Y.BETA_C] = beta; y[Y.NC_NORM] = nc; y[Y.ETA_C] = eta_c
+    y[Y.PR_T] = pr_t; y[Y.BETA_T] = beta_t; y[Y.NT_NORM] = nt; y[Y.ETA_T] = eta_t
+    y[Y.P_C] = p_c; y[Y.P_T] = p_t; y[Y.P_B] = p_b; y[Y.P_PE] = p_pe; y[Y.P_EL] = p_el
+    y[Y.Q_TC] = q_tc; y[Y.Q_T_LOSS] = q_amb; y[Y.Q_REC] = q_c
+    y[Y.EPS_REC] = (t3n - t2) / (t5 - t2) if abs(t5 - t2) > 1e-9 else 0.0
+    y[Y.T_WALL] = x[X.T_W0]
+    y[Y.MATCH_RESIDUAL] = res; y[Y.Q_INLET] = q_inlet; y[Y.Q_REC_LOSS] = q_rl
+    y[Y.DT2] = dt2; y[Y.DT4] = dt4; y[Y.DT5] = dt5; y[Y.DOMEGA] = domega
+    y[Y.DTW] = dtw[0]
+
+    # integrate (explicit Euler) and keep the memories of this step
+    if p[P.SPEED_HELD] == 0.0:
+        x[X.OMEGA] = max(omega + dt * domega, 1.0)
+    x[X.T_C_OUT] = t2 + dt * dt2
+    x[X.T_CC_OUT] = t4 + dt * dt4
+    x[X.T_T_OUT] = t5 + dt * dt5
+    if p[P.WALL_FROZEN] == 0.0:
+        n = int(p[P.N_CELLS]) if int(p[P.REC_MODEL]) == recuperator.BOUNDED else 1
+        for k in range(n):
+            x[X.T_W0 + k] += dt * dtw[k]
+    x[X.BETA_C] = beta
+    x[X.T_REC_C_OUT] = t3n
+    x[X.T_REC_H_OUT] = t6n
+    x[X.M_AIR] = m_a
+    return status
+
+
+@njit(cache=True)
+def control_tick(x, p, u_row, tot_true: float, sample: bool):
+    """Controllers and the TOT thermocouple for one plant step: returns (p_el, m_f, status).
+
+    The IRB runs every step (100 Hz) on shaft speed; the thermocouple lag and the fuel
+    controller run at the sample instants (10 Hz) on the measured TOT, as on the bench.
+    """
+    status = 0
+    if sample:
+        a = 1.0 - math.exp(-p[P.SAMPLE_DT] / p[P.TC_TAU]) if p[P.TC_TAU] > 0.0 else 1.0
+        x[X.TOT_MEAS] += a * (tot_true - x[X.TOT_MEAS])
+        tot_meas = x[X.TOT_MEAS] + u_row[U.TOT_NOISE]
+        m_f, x[X.FUEL_INT], lim = fuel_ctl.update(
+            x[X.FUEL_INT], tot_meas, u_row[U.TOT_REF], int(u_row[U.FUEL_MODE]), u_row[U.M_F_OPEN],
+            p[P.FUEL_KP], p[P.FUEL_KI], p[P.FUEL_MIN], p[P.FUEL_MAX], p[P.SAMPLE_DT])
+        x[X.M_F] = m_f
+        if lim:
+            status |= S.FUEL_LIMIT
+    p_el, x[X.IRB_INT], x[X.IRB_REF], lim = irb_ctl.update(
+        x[X.IRB_INT], x[X.IRB_REF], x[X.OMEGA], u_row[U.N_REF_RPM], p[P.IRB_KP], p[P.IRB_KI],
+        p[P.IRB_RAMP], p[P.IRB_PMAX], p[P.IRB_PMOTOR], p[P.DT], p[P.IRB_JFF])
+    x[X.P_EL] = p_el
+    if lim:
+        status |= S.IRB_LIMIT
+    return p_el, x[X.M_F], status
+
+
+@njit(cache=True, parallel=True)
+def run(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u, steps_per_sample, t0, out):
+    """Closed-loop simulation of an ensemble over the input rows ``u`` (one per sample).
+
+    ``x`` (n, NX) and ``p`` (n, NP) have the ensemble axis first; ``out`` (n, len(u), NY)
+    receives the outputs at each sample instant.  Same code path for n = 1 and n = 256.
+    Returns the OR of all status bits per engine.  Engines are independent, so they are
+    spread over the CPU cores (``prange``); each has its own scratch arrays.
+    """
+    n = x.shape[0]
+    n_samples = u.shape[0]
+    status_all = np.zeros(n, dtype=np.int64)
+    for e in prange(n):
+        c_gas = np.empty((2, 7))
+        dtw = np.empty(x.shape[1])
+        y = np.empty(NY)
+        xe = x[e]
+        pe = p[e]
+        dt = pe[P.DT]
+        st_all = 0
+        for j in range(n_samples):
+            st = 0
+            for k in range(steps_per_sample):
+                p_el, m_f, st_ctl = control_tick(xe, pe, u[j], xe[X.T_T_OUT], k == 0)
+                st |= st_ctl
+                if k == 0:
+                    st |= plant_step(xe, pe, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u[j, U.T_IN],
+                                     u[j, U.P_IN], u[j, U.P_AMB], p_el, m_f, out[e, j], c_gas, dtw)
+                    out[e, j, Y.TIME] = t0 + j * steps_per_sample * dt
+                    out[e, j, Y.TOT_MEAS] = xe[X.TOT_MEAS] + u[j, U.TOT_NOISE]
+                    out[e, j, Y.N_REF_RPM] = u[j, U.N_REF_RPM]
+                    out[e, j, Y.TOT_REF] = u[j, U.TOT_REF]
+                else:
+                    st |= plant_step(xe, pe, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u[j, U.T_IN],
+                                     u[j, U.P_IN], u[j, U.P_AMB], p_el, m_f, y, c_gas, dtw)
+            out[e, j, Y.STATUS] = st
+            st_all |= st
+        status_all[e] = st_all
+    return status_all

@@ -1,0 +1,91 @@
+"""Sensor-noise emulator: true plant signals -> what the bench instruments log (Table 2).
+
+Each contract signal gets (1) a first-order lag if it is a thermocouple (time constant
+``sensors.thermocouple_tau_s``, discretised exactly at the 10 Hz sample rate, the same
+law the plant kernel applies to the TOT the fuel controller sees) and (2) Gaussian noise
+with sigma = ``sensors.sigma_per_accuracy`` x the instrument accuracy of the reading
+(Table 2; thermocouple classes: the larger of the relative and the absolute figure).
+
+The random streams are seeded per signal (``numpy.random.SeedSequence(seed).spawn``) so
+the batch path (:meth:`SensorEmulator.measure_batch`) and the streaming path used by the
+ROS node (:meth:`SensorEmulator.measure`) draw the same numbers in the same order.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.signal import lfilter
+
+from ..io.config import EngineConfig
+from ..io.contract import Contract, Signal, load_contract
+
+
+@dataclass
+class _Channel:
+    signal: Signal
+    alpha: float                    # lag update factor 1 - exp(-Ts/tau) (1 = no lag)
+    rng: np.random.Generator
+    state: float | None = None      # lag state (SI)
+    enabled: bool = True
+
+
+@dataclass
+class SensorEmulator:
+    """Lag + noise for every measured signal of the contract."""
+
+    cfg: EngineConfig
+    seed: int = 0
+    noise: bool = True
+    contract: Contract = field(default_factory=load_contract)
+
+    def __post_init__(self) -> None:
+        ts = 1.0 / self.cfg["sensors.sample_rate_hz"]
+        tau = self.cfg["sensors.thermocouple_tau_s"]
+        streams = np.random.SeedSequence(self.seed).spawn(len(self.contract.signals))
+        self.channels: dict[str, _Channel] = {}
+        for ss, (name, sig) in zip(streams, self.contract.signals.items()):
+            alpha = 1.0 - math.exp(-ts / tau) if (sig.lag and tau > 0) else 1.0
+            self.channels[name] = _Channel(sig, alpha, np.random.default_rng(ss))
+
+    def sigma(self, name: str, value_si):
+        """Noise standard deviation (SI) of a reading."""
+        ch = self.channels[name]
+        return self.cfg["sensors.sigma_per_accuracy"] * ch.signal.accuracy(self.cfg, value_si)
+
+    def standard_normals(self, name: str, n: int) -> np.ndarray:
+        """Draw the next ``n`` standard normals of a signal's stream (noise off: zeros)."""
+        ch = self.channels[name]
+        return ch.rng.standard_normal(n) if (self.noise and ch.enabled) else np.zeros(n)
+
+    def lag_batch(self, name: str, true_si: np.ndarray) -> np.ndarray:
+        """Thermocouple lag over a whole record, starting settled at the first value."""
+        ch = self.channels[name]
+        if ch.alpha >= 1.0:
+            return np.asarray(true_si, dtype=float).copy()
+        a = ch.alpha
+        x0 = true_si[0] if ch.state is None else ch.state
+        out, _ = lfilter([a], [1.0, -(1.0 - a)], true_si, zi=[(1.0 - a) * x0])
+        return out
+
+    def measure_batch(self, y: np.ndarray, eps: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
+        """Measured values (SI) of every signal from plant outputs ``y`` (n_samples, NY).
+
+        ``eps`` may give pre-drawn standard normals for some signals (the TOT noise the
+        kernel's fuel controller already saw), so the logged value is the same reading.
+        """
+        out = {}
+        for name, ch in self.channels.items():
+            true = y[:, ch.signal.column]
+            lagged = self.lag_batch(name, true)
+            e = eps[name] if eps and name in eps else self.standard_normals(name, len(true))
+            out[name] = lagged + e * self.sigma(name, lagged)
+        return out
+
+    def measure(self, name: str, true_si: float) -> float:
+        """Streaming: one sample of one signal (ROS sensor node)."""
+        ch = self.channels[name]
+        ch.state = true_si if ch.state is None else ch.state + ch.alpha * (true_si - ch.state)
+        e = self.standard_normals(name, 1)[0]
+        return float(ch.state + e * self.sigma(name, ch.state))

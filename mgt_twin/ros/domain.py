@@ -1,0 +1,62 @@
+"""Where a graph runs: localhost discovery and a ROS_DOMAIN_ID of its own.
+
+Every process that starts rclpy gets :func:`ros_env` (``ROS_AUTOMATIC_DISCOVERY_RANGE=
+LOCALHOST``, so no traffic leaves this host); tests, benchmarks and replays take a
+:class:`DomainLease`, so two graphs on one host never see each other's topics.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+
+def ros_env(domain_id: int | None = None, base: dict | None = None) -> dict:
+    """Environment for a process that starts rclpy: localhost discovery, own domain id."""
+    env = dict(os.environ if base is None else base)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    if domain_id is not None:
+        env["ROS_DOMAIN_ID"] = str(int(domain_id))
+    return env
+
+
+class DomainLease:
+    """A ROS_DOMAIN_ID no other process on this host holds (``flock`` on a lock file).
+
+    Tests and benchmarks that start a graph take one (``with DomainLease() as dom:``), so
+    two runs at once -- pytest workers, another checkout's tests, a benchmark -- never
+    share a domain and see each other's topics.  A pid-derived id can collide; a lease
+    cannot (among processes that use it).  The lock is released when the lease is
+    closed or the process dies.
+    """
+
+    LO, HI = 1, 100                 # Fast DDS port ranges are safe for 0..101 on Linux
+
+    def __init__(self, lock_dir: str | None = None):
+        import fcntl
+        import random
+        import tempfile
+        d = Path(lock_dir or os.path.join(tempfile.gettempdir(), "mgt_twin_ros_domains"))
+        d.mkdir(parents=True, exist_ok=True)
+        ids = list(range(self.LO, self.HI + 1))
+        random.Random(os.getpid() ^ int.from_bytes(os.urandom(4), "little")).shuffle(ids)
+        for i in ids:
+            fh = open(d / f"{i}.lock", "a+")
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                fh.close()
+                continue
+            self.domain_id, self._fh = i, fh
+            return
+        raise RuntimeError(f"no free ROS_DOMAIN_ID in {self.LO}..{self.HI} (locks in {d})")
+
+    def close(self) -> None:
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+
+    def __enter__(self) -> int:
+        return self.domain_id
+
+    def __exit__(self, *exc) -> None:
+        self.close()

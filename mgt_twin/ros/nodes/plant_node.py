@@ -1,0 +1,631 @@
+"""Plant node: :class:`mgt_twin.model.plant.Plant` on the ROS graph.
+
+Subscribes  control/generator_power (IRB), control/fuel_flow (fuel controller).
+Publishes   control/shaft_speed (JointState ['shaft'], velocity rad/s) every 10 ms step,
+            for the IRB (which reads speed directly, like the real one);
+            truth/<name> of every contract signal at the 10 Hz sample instants, in the
+            contract's type and unit (Temperature degC, variance 0; FluidPressure Pa;
+            Float64); /diagnostics (DiagnosticArray, status ``mgt_twin/plant``) at once
+            on every change of level or fault state and every ``diagnostics_period_s``
+            (wall s) besides: plant status bits (describe_status) -> WARN (map edges,
+            limits) / ERROR (surge, choke, matching failed); lost or stale command
+            input -> ERROR (see *Faults*); waiting for the graph -> WARN.
+
+Time.  One fixed plant step (``simulation.dt_s`` = 10 ms) per tick.  Every stamp is the
+plant's simulated time t_k = k dt of the step the value belongs to (integer ns), so
+stamps identify steps exactly.
+
+Free-running mode (lockstep false): a timer of period dt on the node clock -- wall time,
+or ``/clock`` with ``use_sim_time`` (e.g. from :mod:`mgt_twin.ros.nodes.clock_node`) -- steps
+with the latest commands (zero-order hold, one step of transport delay, like a real
+bench).  Steps are keyed to the clock: step k runs in the timer slot k after the start,
+so a slot the executor missed is caught up in the next tick (at most
+``max_catch_up_steps``) and the simulated time tracks the clock.  The plant starts
+stepping once its command inputs have publishers and the sensor / fuel loop is
+connected (as in lockstep), or after ``start_wait_s`` anyway.  Tick timing is counted
+for ``mgt-twin bench`` (diagnostics values ``ticks``, ``late_ticks`` = ticks that started
+more than ``late_tick_ms`` after their slot, missed slots included, ``max_late_ms``).
+
+Lockstep mode (lockstep true), the order of the batch kernel (mgt_twin.model.kernel.run):
+for step k the plant publishes control/shaft_speed(t_k) and, at a sample instant, the true
+TOT (the state x[T_T_OUT], which *is* the output y[T5] of that step) first; then waits for
+the IRB command of step k and, at a sample instant, the fuel command of that sample
+(IRB <- speed; sensor -> measured TOT -> fuel controller); then steps and publishes the
+other truth signals of t_k.  No timer: the graph runs as fast as it answers.  The
+command topics are std_msgs/Float64 (no stamp) in the contract, so commands are matched
+to steps by order: reliable QoS with a deep queue, the controllers answer each input
+exactly once, and the plant only starts once every loop endpoint is matched.  If the
+contract's command type has a header (e.g. JointState), commands are matched by stamp
+instead (stale or duplicate ones dropped) -- no node code change needed.  When
+``duration_s`` is reached the plant reports ``lockstep_wall_s`` and ``lockstep_speedup``
+(simulated / wall seconds from the first step, start-up excluded) on /diagnostics.
+
+Faults (free-running; all times simulated seconds, i.e. plant steps x dt).
+  * Fuel command lost: no control/fuel_flow for ``fuel_timeout_s`` (default 0.4 s = 4
+    missed 10 Hz samples) -> /diagnostics ERROR at once ("fuel command lost").  Safe
+    action: **hold** the last fuel command for ``fuel_hold_s`` more, then **ramp** the
+    fuel flow down at ``fuel_ramp_kg_s2`` to ``fuel_min_kg_s`` (0 = the fuel
+    controller's lower limit ``fuel_controller.mf_min_kg_s``) and stay there (the
+    combustor stays lit; the IRB keeps holding speed, drawing on the stored heat).
+    The ``fuel`` diagnostics value says ``ok`` / ``hold`` / ``ramp`` / ``min``.  The
+    first fuel command after the loss ends the fault: the plant applies it and reports
+    OK again (a restarted fuel controller starts bumpless from the measured fuel flow).
+  * Generator-power command stale for ``stale_timeout_s``: ERROR, the last command is
+    held (the IRB is the speed loop; the plant cannot stand in for it).
+  * The plant never stalls on a silent controller in free-running mode: the timer
+    steps regardless.  In lockstep the plant by definition waits; after
+    ``stale_timeout_s`` (wall) of waiting it reports ERROR ("lockstep: no command"),
+    with the simulated time standing still.
+  * Lockstep fuel loss: waiting at a sample with the IRB's answer in and the fuel
+    controller's not for ``lockstep_fuel_timeout_s`` (wall) -> the same safe action as
+    free-running (hold ``fuel_hold_s``, then ramp down), timed in simulated steps from
+    that sample; the plant steps on with the IRB alone.  Float64 commands can no longer
+    be paired with samples by order after a loss, so from then on (``fuel_pairing`` =
+    latest) each fuel command is applied as it arrives, and once one is back the plant
+    waits at each sample, up to the same timeout, for one that arrived since the
+    previous sample (a restarted fuel controller answers the newest TOT sample bumpless,
+    see the fuel node).  A lost IRB stops a lockstep graph (ERROR): the plant cannot
+    hold the speed loop for it.
+  * Observers: the truth writers keep ``truth_history_depth`` samples, which is how far
+    behind a reliable subscriber (a recorder on a loaded host) may fall and still get
+    every sample resent; a recorder that must miss nothing of a long lockstep run at any
+    lag sets it to the run's step count (e.g. ``mgt-twin launch -p
+    plant:truth_history_depth:=40100`` for the 400 s hot_start).
+"""
+from __future__ import annotations
+
+import collections
+import time
+
+from ..messages import Encoder, decode, loop_qos, msg_class, step_of
+from ..params import SHARED, Param, declare, engine_config
+from ..runtime import run_node
+from ...model.start import initial_state
+
+NODE_NAME = "plant"
+PARAMS = SHARED + (
+    Param("t_in_k", 288.15, "compressor inlet temperature boundary condition, K (no scenario)", 200.0, 350.0),
+    Param("p_in_pa", 101325.0, "compressor inlet pressure boundary condition, Pa (no scenario)", 5.0e4, 1.2e5),
+    Param("p_amb_pa", 101325.0, "exhaust discharge pressure, Pa (no scenario)", 5.0e4, 1.2e5),
+    Param("stale_timeout_s", 0.25, "generator-power command older than this (simulated s; lockstep: waiting this "
+                                   "long, wall s) -> diagnostics ERROR, last command held", 0.02, 60.0),
+    Param("fuel_timeout_s", 0.4, "no fuel command for this long (simulated s) -> diagnostics ERROR and the "
+                                 "fuel-loss safe action (free-running)", 0.05, 60.0),
+    Param("fuel_hold_s", 1.0, "fuel loss: hold the last fuel command this long after fuel_timeout_s "
+                              "(simulated s), then ramp down", 0.0, 600.0),
+    Param("fuel_ramp_kg_s2", 1.0e-4, "fuel loss: ramp-down rate of the fuel flow, kg/s per s", 1.0e-8, 1.0),
+    Param("fuel_min_kg_s", 0.0, "fuel loss: fuel flow the ramp ends at, kg/s (0: the fuel controller's lower "
+                                "limit fuel_controller.mf_min_kg_s)", 0.0, 0.01),
+    Param("diagnostics_period_s", 0.5, "periodic /diagnostics, wall s (changes are published at once)", 0.02, 60.0),
+    Param("duration_s", 0.0, "stop stepping after this simulated time, s (0: run forever)", 0.0, 1.0e7),
+    Param("wait_subscribers", 1, "matched subscribers each truth topic needs before the first step "
+                                 "(1 = the sensor node; more when recorders listen)", 0, 100),
+    Param("start_wait_s", 30.0, "free-running: start stepping after this long (wall s) even if the graph "
+                                "is not connected yet", 0.0, 3600.0),
+    Param("max_catch_up_steps", 10, "free-running: most steps one tick runs to catch up missed clock slots "
+                                    "(beyond: the plant falls behind the clock and re-anchors)", 1, 1000),
+    Param("sim_answer_wait_s", 0.5, "free-running under use_sim_time: wait up to this long (wall s) for the "
+                                     "answers to a step's speed (and TOT) before stepping on an older command "
+                                     "(0: never wait)", 0.0, 10.0),
+    Param("lockstep_fuel_timeout_s", 2.0, "lockstep: waiting this long (wall s) at a sample for the fuel command, "
+                                          "the IRB's being in -> fuel command lost: step on without it (the "
+                                          "fuel-loss safe action) and from then on apply fuel commands as they "
+                                          "arrive", 0.05, 600.0),
+    Param("truth_history_depth", 10000, "history of every truth writer (reliable, KEEP_LAST): how far behind, in "
+                                        "samples, a subscriber can fall and still have every lost sample resent "
+                                        "(DDS repairs on heartbeats, ~3 s wall apart with Fast DDS: at lockstep "
+                                        "speed ~1500 speed samples), so no recorder on a loaded host loses any",
+          10, 1000000),
+    Param("late_tick_ms", 2.0, "free-running: a tick starting later than this after its slot counts as late", 0.0,
+          1000.0),
+)
+
+WARN_BITS = 4 | 8 | 16 | 32 | 64 | 128 | 256 | 1024 | 2048
+ERROR_BITS = 1 | 2 | 512
+FUEL_OK, FUEL_HOLD, FUEL_RAMP, FUEL_MIN = 0, 1, 2, 3
+FUEL_STATE = ("ok", "hold", "ramp", "min")
+
+
+class PlantNode:
+    """Factory wrapper so the module imports without rclpy initialised."""
+
+    def __new__(cls, **kwargs):
+        return _make()(**kwargs)
+
+
+def _make():
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from rclpy.clock import Clock, ClockType
+    from rclpy.node import Node
+
+    from ...io.contract import load_contract
+    from ...model.layout import P, U, X, Y, describe_status
+    from ...model.plant import Plant
+
+    class _PlantNode(Node):
+        def __init__(self, **kwargs):
+            super().__init__(NODE_NAME, **kwargs)
+            self.prm = prm = declare(self, PARAMS)
+            self.cfg = engine_config(prm["engine_config"])
+            self.contract = c = load_contract()
+            self.start = initial_state(self.cfg, prm["scenario"], prm["initial_speed_frac"])
+            self.plant = Plant(self.cfg, n=1)
+            self.plant.x[0] = self.start.x
+            # load the compiled step now, not in the first tick (~0.1 s: ten missed slots)
+            self.plant.step(float(self.start.x[X.P_EL]), float(self.start.x[X.M_F]), *self._boundary0())
+            self.plant.x[0] = self.start.x
+            self.dt = float(self.plant.p[0, P.DT])
+            self.dt_ns = int(round(self.dt * 1e9))
+            self.sps = self.plant.steps_per_sample
+            self.lockstep = prm["lockstep"]
+            self.sim_time = bool(self.get_parameter("use_sim_time").value)
+            self.defer_s = prm["sim_answer_wait_s"] if (self.sim_time and not self.lockstep) else 0.0
+            self.k = 0
+            self.p_el = float(self.start.x[X.P_EL])
+            self.m_f = float(self.start.x[X.M_F])      # fuel flow applied
+            self.m_f_cmd = self.m_f                    # last fuel command received
+            self.fuel_min = prm["fuel_min_kg_s"] or float(self.cfg["fuel_controller.mf_min_kg_s"])
+            self.fuel_state = FUEL_OK
+            self.irb_stale = False
+            self.fuel_unpaired = False                 # lockstep after a fuel loss: latest command applied
+            self.fuel_arrivals = self.fuel_seen = 0    # unpaired: commands received, and by the last sample
+            self.finished = False
+            self.done = False                          # never set: the node keeps answering
+            self.status_acc = 0
+            self.last_status = 0
+            self.started = False
+            self.t_created = time.monotonic()
+            # the step at which each command last arrived (simulated-time staleness)
+            self.cmd_step = {"generator_power": 0, "fuel_command": 0}
+            self.cmd_count = {"generator_power": 0, "fuel_command": 0}
+            self.cmd_expected = {"generator_power": 0, "fuel_command": 0}   # inputs published for them
+            self.late_commands = 0
+            self.late_split = [0, 0]             # steps with the IRB / the fuel answer late
+            self.late_steps = collections.deque(maxlen=100)   # the last of them, "k:g", "k:f", "k:gf"
+            self.waiting_since = None
+            self.queues = {"generator_power": collections.deque(), "fuel_command": collections.deque()}
+            self.stamped = {"generator_power": {}, "fuel_command": {}}
+            # free-running timing
+            self.grid0 = None          # clock ns of slot 0
+            self.slot_last = -1
+            self.k_anchor = 0
+            self.ticks = 0
+            self.late_ticks = 0
+            self.max_late_ns = 0
+            self.late_ns = int(prm["late_tick_ms"] * 1e6)
+            self.target = 0
+            self.slot_now = 0
+            self.deferred_since = None
+            self.probe_t = None
+            self.lock_t0 = self.lock_t1 = None
+            qos = loop_qos(prm["truth_history_depth"], latched=True)
+            sub_qos = loop_qos(latched=self.lockstep)
+            # publishers: the 100 Hz speed for the IRB; every truth topic at the sample instants
+            sp = c.internal["shaft_speed_irb"]
+            self.speed_topic = sp
+            self.speed_pub = self.create_publisher(msg_class(sp.msg_type), sp.topic, qos)
+            self.speed_enc = Encoder(sp.msg_type, sp.field)
+            self.truth = {}
+            for name, sig in c.signals.items():
+                topic = c.truth_topic(name)
+                self.truth[name] = (sig, self.create_publisher(msg_class(sig.msg_type), topic, qos),
+                                    Encoder(sig.msg_type, sig.field, variance=0.0))
+            self.tot_name = next(n for n, s in c.signals.items() if s.column == Y.T5)
+            self.tail = [(sig.column, sig.unit == "degC", pub, enc) for name, (sig, pub, enc) in self.truth.items()
+                         if name != self.tot_name]
+            self.subs = {}
+            for key in ("generator_power", "fuel_command"):
+                t = c.internal[key]
+                self.subs[key] = self.create_subscription(msg_class(t.msg_type), t.topic,
+                                                          lambda m, key=key: self._on_cmd(key, m), sub_qos)
+            d = c.internal["diagnostics"]
+            self.diag_pub = self.create_publisher(DiagnosticArray, d.topic, 10)
+            self.diag_key = None
+            self.diag_bits_step = -1
+            # periodic diagnostics on the steady (wall) clock: reported even while /clock stands still
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self.create_timer(prm["diagnostics_period_s"], self._diagnostics, clock=steady)
+            self._ready_since = None
+            if self.lockstep:
+                self._start_timer = self.create_timer(0.05, self._try_start)
+                self.create_timer(0.05, self._lockstep_watch, clock=steady)
+            else:
+                self.timer = self.create_timer(self.dt, self._tick)
+                if self.defer_s > 0:             # ends a deferral whose answers never come
+                    self.create_timer(0.02, self._catch_up, clock=steady)
+            self._publish_diag()
+
+        # -- inputs ----------------------------------------------------------------------
+        def _boundary0(self):
+            row = self.start.row(0)
+            if row is None:
+                return self.prm["t_in_k"], self.prm["p_in_pa"], self.prm["p_amb_pa"]
+            return float(row[U.T_IN]), float(row[U.P_IN]), float(row[U.P_AMB])
+
+        def _boundary(self, k):
+            row = self.start.row(k)
+            if row is None:
+                return self.prm["t_in_k"], self.prm["p_in_pa"], self.prm["p_amb_pa"]
+            return float(row[U.T_IN]), float(row[U.P_IN]), float(row[U.P_AMB])
+
+        def _on_cmd(self, key, msg):
+            t = self.contract.internal[key]
+            value, stamp = decode(msg, t.field)
+            self.cmd_step[key] = self.k
+            self.cmd_count[key] += 1
+            if not self.lockstep or (key == "fuel_command" and self.fuel_unpaired):
+                if key == "generator_power":
+                    self.p_el = float(value)
+                    if self.irb_stale:
+                        self.irb_stale = False
+                        self.cmd_count[key] = self.cmd_expected[key]       # a restarted IRB: count afresh
+                        self._publish_diag()
+                else:
+                    self.m_f_cmd = self.m_f = float(value)
+                    if self.fuel_state != FUEL_OK:
+                        self.fuel_state = FUEL_OK
+                        self.cmd_count[key] = self.cmd_expected[key]
+                        self.get_logger().info("fuel command back: normal operation")
+                        self._publish_diag()
+                if self.deferred_since is not None:
+                    self._catch_up()
+                if not self.lockstep:
+                    return
+            if key == "fuel_command" and self.fuel_unpaired:
+                self.fuel_arrivals += 1              # applied above
+            elif stamp is None:
+                self.queues[key].append(float(value))
+            else:
+                self.stamped[key][step_of(stamp, self.dt)] = float(value)
+            self._try_step()
+
+        def _take(self, key, k):
+            st = self.stamped[key]
+            if st:
+                for old in [i for i in st if i < k]:
+                    del st[old]
+                if k in st:
+                    return st.pop(k)
+            q = self.queues[key]
+            return q.popleft() if q else None
+
+        def _have(self, key, k):
+            return (k in self.stamped[key]) or bool(self.queues[key])
+
+        # -- outputs ---------------------------------------------------------------------
+        def _publish_head(self, k, count=True):
+            """Values of step k known before stepping: shaft speed; the true TOT at samples.
+            ``count``: the controllers owe an answer to it (free-running bookkeeping)."""
+            ns = k * self.dt_ns
+            x = self.plant.x[0]
+            self.speed_pub.publish(self.speed_enc.fill(x[X.OMEGA], ns))
+            sample = k % self.sps == 0
+            if sample:
+                sig, pub, enc = self.truth[self.tot_name]
+                pub.publish(enc.fill(sig.from_si(x[X.T_T_OUT]), ns))
+            if count:
+                self.cmd_expected["generator_power"] += 1
+                self.cmd_expected["fuel_command"] += sample
+
+        def _publish_tail(self, k, y):
+            if k % self.sps:
+                return
+            ns = k * self.dt_ns
+            for col, degc, pub, enc in self.tail:
+                v = y[col]
+                pub.publish(enc.fill(v - 273.15 if degc else v, ns))
+
+        def _advance(self, p_el, m_f):
+            k = self.k
+            t_in, p_in, p_amb = self._boundary(k)
+            y = self.plant.step(p_el, m_f, t_in, p_in, p_amb)
+            st = int(y[Y.STATUS])
+            self.status_acc |= st
+            self.last_status = st
+            self._publish_tail(k, y)
+            self.k = k + 1
+            dur = self.prm["duration_s"]
+            if dur > 0 and self.k * self.dt > dur + 0.5 * self.dt:
+                self.finished = True
+                if self.lockstep and self.lock_t0 is not None:
+                    self.lock_t1 = time.monotonic()
+                self._publish_diag()
+            elif self.k - self.diag_bits_step >= self.sps:     # level from the status bits: <= 10 Hz
+                self._check_diag()
+
+        # -- graph readiness -----------------------------------------------------------
+        def _ready(self) -> bool:
+            c = self.contract
+            need = self.prm["wait_subscribers"]
+            tot_meas = c.signals[self.tot_name].topic
+            return (self.speed_pub.get_subscription_count() >= 1
+                    and all(pub.get_subscription_count() >= need for _, pub, _ in self.truth.values())
+                    and all(s.get_publisher_count() >= 1 for s in self.subs.values())
+                    and self.count_subscribers(tot_meas) >= 1 and self.count_publishers(tot_meas) >= 1)
+
+        def _settled_ready(self) -> bool:
+            """Ready, and for 0.3 s: let discovery settle on the far side too."""
+            if not self._ready():
+                self._ready_since = None
+                return False
+            if self._ready_since is None:
+                self._ready_since = time.monotonic()
+            return time.monotonic() - self._ready_since >= 0.3
+
+        # -- free-running ----------------------------------------------------------------
+        def _tick(self):
+            now = self.get_clock().now().nanoseconds
+            ttnc = self.timer.time_until_next_call()
+            sched = now if ttnc is None else now + ttnc - self.dt_ns      # this tick's slot on the clock
+            if not self.started:
+                self._start_free()
+                return
+            if self.grid0 is None:               # the first tick after the start: slot 0
+                self.grid0, self.slot_last, self.k_anchor = sched, -1, self.k
+                self.cmd_step = {k: self.k for k in self.cmd_step}
+            slot = (sched - self.grid0 + self.dt_ns // 2) // self.dt_ns
+            if slot < self.slot_last:            # the clock went backwards (sim restart): re-anchor
+                self.grid0, self.slot_last, self.k_anchor = sched, -1, self.k
+                slot = 0
+            if not self.sim_time:                # tick timing means something on the wall clock only
+                missed = max(0, slot - self.slot_last - 1)
+                late = now - sched
+                self.ticks += 1 + missed
+                self.late_ticks += missed + (late > self.late_ns)
+                if late > self.max_late_ns:
+                    self.max_late_ns = late
+            self.slot_last = slot
+            self.target = self.k_anchor + slot + 1
+            self.slot_now = slot
+            self._catch_up()
+
+        def _start_free(self) -> bool:
+            """Start handshake: once the graph is connected, publish the head of step 0 (speed,
+            true TOT) and start the clock grid when both answers are in -- the whole loop
+            plant -> IRB -> plant and plant -> sensor -> fuel -> plant has then carried a
+            message, so no later sample is lost to a discovery match still under way.  The
+            head is re-sent every 0.25 s (the IRB, sensor and fuel nodes answer a repeated
+            stamp by repeating their answer).  After ``start_wait_s`` start anyway.  The
+            grid starts at the next tick, so nothing slow here (the first log line costs
+            ~0.1 s) can make the first steps late."""
+            mono = time.monotonic()
+            give_up = mono - self.t_created > self.prm["start_wait_s"]
+            if self.probe_t is None:
+                if not (self._settled_ready() or give_up):
+                    return False
+                self.probe_t = mono
+                self._publish_head(self.k)
+                return False
+            if not (self._answered(self.k) or give_up):
+                if mono - self.probe_t > 0.25:
+                    self.probe_t = mono
+                    self._publish_head(self.k, count=False)
+                return False
+            self.started = True
+            for key in self.cmd_count:           # repeated answers counted once
+                self.cmd_count[key] = min(self.cmd_count[key], self.cmd_expected[key])
+            self.grid0 = None
+            self.get_logger().info("free-running: starting" + ("" if self._answered(self.k) else
+                                                               " (the loop has not answered)"))
+            self._publish_diag()
+            return True
+
+        def _answered(self, k) -> bool:
+            """The answers to step k's speed (and, at a sample, its TOT) are in."""
+            cnt, exp = self.cmd_count, self.cmd_expected
+            return cnt["generator_power"] >= exp["generator_power"] and \
+                (k % self.sps != 0 or cnt["fuel_command"] >= exp["fuel_command"])
+
+        def _catch_up(self):
+            """Step until the plant is at the clock's slot (at most max_catch_up_steps now).
+
+            Under use_sim_time a step whose answers are not in yet is deferred (up to
+            sim_answer_wait_s wall) and run when they arrive (see clock_node)."""
+            n = 0
+            while self.k < self.target and not self.finished:
+                if n == self.prm["max_catch_up_steps"]:
+                    self.k_anchor = self.k - self.slot_now - 1    # fall behind the clock, keep stepping from here
+                    self.target = self.k
+                    break
+                if self.defer_s > 0 and not self._answered(self.k):
+                    now = time.monotonic()
+                    if self.deferred_since is None:
+                        self.deferred_since = now
+                    if now - self.deferred_since < self.defer_s:
+                        return
+                self.deferred_since = None
+                self._free_step()
+                n += 1
+
+        def _free_step(self):
+            """Step k on the latest commands -- the answers to step k's head, published at
+            the end of the previous tick, when the graph kept up (then the step is the batch
+            kernel's); an older command (zero-order hold) when not, counted in
+            ``late_commands`` -- then publish the head of step k+1."""
+            k = self.k
+            if not self._answered(k):
+                self.late_commands += 1
+                g = self.cmd_count["generator_power"] < self.cmd_expected["generator_power"]
+                f = self.cmd_count["fuel_command"] < self.cmd_expected["fuel_command"]
+                self.late_split[0] += g
+                self.late_split[1] += f
+                self.late_steps.append(f"{k}:{'g' if g else ''}{'f' if f else ''}")
+            self._faults(k)
+            self._advance(self.p_el, self.m_f)
+            if not self.finished:
+                self._publish_head(self.k)
+
+        def _faults(self, k):
+            """Staleness of the command inputs in simulated time, and the fuel-loss safe action."""
+            age_f = (k - self.cmd_step["fuel_command"]) * self.dt
+            prm = self.prm
+            state = self.fuel_state
+            if age_f > prm["fuel_timeout_s"]:
+                if age_f <= prm["fuel_timeout_s"] + prm["fuel_hold_s"]:
+                    state = FUEL_HOLD
+                    self.m_f = self.m_f_cmd
+                else:
+                    self.m_f = max(self.fuel_min, min(self.m_f, self.m_f_cmd) - prm["fuel_ramp_kg_s2"] * self.dt)
+                    state = FUEL_MIN if self.m_f <= self.fuel_min else FUEL_RAMP
+            irb_stale = (k - self.cmd_step["generator_power"]) * self.dt > prm["stale_timeout_s"]
+            if state != self.fuel_state or irb_stale != self.irb_stale:
+                if state != self.fuel_state and state == FUEL_HOLD:
+                    self.get_logger().error(f"fuel command lost for {age_f:.2f} s: holding "
+                                            f"{self.m_f_cmd:.3e} kg/s for {prm['fuel_hold_s']:g} s, then "
+                                            f"ramping down to {self.fuel_min:.3e} kg/s")
+                self.fuel_state, self.irb_stale = state, irb_stale
+                self._publish_diag()
+
+        # -- lockstep --------------------------------------------------------------------
+        def _try_start(self):
+            if not self._settled_ready():
+                return
+            self._start_timer.cancel()
+            self.get_logger().info("lockstep: loop endpoints matched, starting")
+            self.started = True
+            self.lock_t0 = time.monotonic()
+            self._publish_diag()
+            self._begin()
+
+        def _begin(self):
+            if self.finished:
+                return
+            self.waiting_since = time.monotonic()
+            self._publish_head(self.k)
+
+        def _try_step(self):
+            if self.waiting_since is None or self.finished:
+                return
+            k = self.k
+            sample = k % self.sps == 0
+            if not self._have("generator_power", k) or (sample and not self._fuel_in(k)):
+                return
+            self.p_el = self._take("generator_power", k)
+            if self.fuel_unpaired:
+                self._faults(k)                      # hold / ramp while the fuel command is lost
+                if sample:
+                    self.fuel_seen = self.fuel_arrivals
+            elif sample:
+                self.m_f = self.m_f_cmd = self._take("fuel_command", k)
+            self.waiting_since = None
+            self._advance(self.p_el, self.m_f)
+            self._begin()
+
+        def _fuel_in(self, k) -> bool:
+            """The fuel answer for sample step k is in.  Paired: the next queued (or the
+            stamped) command.  Unpaired (after a loss): a command arrived since the last
+            sample -- or none is awaited, while the fuel command is lost."""
+            if not self.fuel_unpaired:
+                return self._have("fuel_command", k)
+            return self.fuel_state != FUEL_OK or self.fuel_arrivals > self.fuel_seen
+
+        def _lockstep_watch(self):
+            """Lockstep fuel loss: at a sample the IRB has answered and the fuel controller
+            has not for ``lockstep_fuel_timeout_s`` (wall) -> the fuel command is lost.  The
+            plant steps on without it: the free-running safe action (hold for
+            ``fuel_hold_s``, then ramp down), timed in simulated steps from this one as if
+            ``fuel_timeout_s`` had just run out; it no longer waits for fuel answers.
+            Commands can no longer be paired with samples by order, so from then on every
+            fuel command is applied as it arrives (``fuel_pairing`` = latest); once one
+            has come back the plant again waits at each sample, up to the same timeout,
+            for one that arrived since the previous sample."""
+            if self.waiting_since is None or self.finished:
+                return
+            k = self.k
+            waited = time.monotonic() - self.waiting_since
+            if k % self.sps or not self._have("generator_power", k) or self._fuel_in(k) \
+                    or waited < self.prm["lockstep_fuel_timeout_s"]:
+                return
+            self.fuel_unpaired = True
+            self.queues["fuel_command"].clear()
+            self.stamped["fuel_command"].clear()
+            self.cmd_step["fuel_command"] = k - int(self.prm["fuel_timeout_s"] / self.dt) - 1
+            self.get_logger().error(f"lockstep: no fuel command for step {k} for {waited:.1f} s (wall); "
+                                    "stepping on without it (fuel-loss safe action), fuel commands applied as "
+                                    "they arrive")
+            self._faults(k)                          # -> hold
+            self._try_step()
+
+        # -- diagnostics -----------------------------------------------------------------
+        def _level(self, bits):
+            stale = []
+            if not self.started:
+                return DiagnosticStatus.WARN, ["waiting for the graph (command publishers, sensor loop)"]
+            if not self.finished:
+                topics = self.contract.internal
+                if self.lockstep:
+                    now = time.monotonic()
+                    if self.waiting_since is not None and now - self.waiting_since > self.prm["stale_timeout_s"]:
+                        stale.append(f"lockstep: no command for step {self.k} for {now - self.waiting_since:.1f} s")
+                if self.fuel_state != FUEL_OK:
+                    act = {FUEL_HOLD: f"holding {self.m_f:.3e} kg/s",
+                           FUEL_RAMP: f"ramping fuel down, {self.m_f:.3e} kg/s",
+                           FUEL_MIN: f"fuel at minimum {self.m_f:.3e} kg/s"}[self.fuel_state]
+                    age = (self.k - self.cmd_step["fuel_command"]) * self.dt
+                    stale.append(f"fuel command lost ({topics['fuel_command'].topic} silent {age:.2f} s): {act}")
+                if not self.lockstep:
+                    if self.irb_stale:
+                        age = (self.k - self.cmd_step["generator_power"]) * self.dt
+                        stale.append(f"stale command input {topics['generator_power'].topic} ({age:.2f} s): "
+                                     f"holding {self.p_el:.0f} W")
+            level = DiagnosticStatus.OK
+            if bits & WARN_BITS:
+                level = DiagnosticStatus.WARN
+            if bits & ERROR_BITS or stale:
+                level = DiagnosticStatus.ERROR
+            return level, stale
+
+        def _check_diag(self):
+            """Publish at once if the level derived from the current state changed."""
+            self.diag_bits_step = self.k
+            level, _ = self._level(self.last_status)
+            if (level, self.fuel_state, self.irb_stale, self.started, self.finished) != self.diag_key:
+                self._publish_diag(self.last_status)
+
+        def _diagnostics(self):
+            self._publish_diag()
+
+        def _publish_diag(self, bits=None):
+            bits = self.status_acc if bits is None else bits
+            self.status_acc = 0
+            level, stale = self._level(bits)
+            self.diag_key = (level, self.fuel_state, self.irb_stale, self.started, self.finished)
+            st = DiagnosticStatus(name="mgt_twin/plant", hardware_id="MICRO-10")
+            st.level = level
+            st.message = "; ".join(stale + describe_status(bits)) or ("finished" if self.finished else "OK")
+            vals = {"step": str(self.k), "sim_time_s": f"{self.k * self.dt:.3f}", "status_bits": str(bits),
+                    "lockstep": str(self.lockstep).lower(), "use_sim_time": str(self.sim_time).lower(),
+                    "started": str(self.started).lower(),
+                    "finished": str(self.finished).lower(), "fuel": FUEL_STATE[self.fuel_state],
+                    "fuel_flow_kg_s": f"{self.m_f:.6e}", "generator_power_w": f"{self.p_el:.1f}",
+                    "fuel_cmd_age_s": f"{(self.k - self.cmd_step['fuel_command']) * self.dt:.3f}",
+                    "fuel_cmd_count": str(self.cmd_count["fuel_command"]),
+                    "generator_cmd_count": str(self.cmd_count["generator_power"])}
+            if self.lockstep:
+                vals["fuel_pairing"] = "latest" if self.fuel_unpaired else "sample"
+            else:
+                vals["late_commands"] = str(self.late_commands)
+                vals["late_generator_commands"], vals["late_fuel_commands"] = map(str, self.late_split)
+                vals["late_steps"] = ",".join(self.late_steps)
+            if not self.lockstep and not self.sim_time:
+                vals.update(ticks=str(self.ticks), late_ticks=str(self.late_ticks),
+                            max_late_ms=f"{self.max_late_ns * 1e-6:.3f}")
+            elif self.lock_t0 is not None:
+                wall = (self.lock_t1 or time.monotonic()) - self.lock_t0
+                vals.update(lockstep_wall_s=f"{wall:.4f}",
+                            lockstep_speedup=f"{self.k * self.dt / wall:.3f}" if wall > 0 else "0")
+            st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
+            arr = DiagnosticArray()
+            arr.header.stamp = self.get_clock().now().to_msg()
+            arr.status = [st]
+            self.diag_pub.publish(arr)
+
+    return _PlantNode
+
+
+def main(argv=None) -> int:
+    return run_node(lambda: PlantNode(), NODE_NAME, PARAMS, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

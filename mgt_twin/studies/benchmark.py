@@ -1,0 +1,75 @@
+"""Benchmarks (``mgt-twin bench --json``): speed goals live here, never in timed tests.
+
+Figures are medians over repeats, and ratios where a ratio is what matters, because the
+machines are shared and noisy.
+"""
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+
+from ..io.config import EngineConfig, load_config
+from ..model.plant import Plant
+from ..model.scenario import build_inputs, initialise, load_scenario
+
+REPEATS = 5
+ENSEMBLE_N = 256
+
+
+def _median_time(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def bench(cfg: EngineConfig | None = None, repeats: int = REPEATS, ensemble_n: int = ENSEMBLE_N,
+          live: bool = True) -> dict:
+    """realtime_factor (hot_start, one engine, model + controllers, no ROS),
+    ensemble_sim_seconds_per_second (``ensemble_n`` engines at once) and, with ``live``,
+    the live-graph figures of :mod:`mgt_twin.ros.live_benchmark` (live_late_tick_fraction,
+    lockstep_speedup)."""
+    cfg = cfg if cfg is not None else load_config()
+    sc = load_scenario("hot_start")
+    u = build_inputs(sc, cfg)
+    one = Plant(cfg, n=1)
+    initialise(one, sc, u[0])
+    x0 = one.x.copy()
+
+    def run_one():
+        one.x[:] = x0
+        one.simulate(u)
+
+    run_one()  # compile / load the cache outside the timing
+    t1 = _median_time(run_one, repeats)
+    many = Plant(cfg, n=ensemble_n)
+    many.x[:] = x0
+    xs = many.x.copy()
+
+    def run_many():
+        many.x[:] = xs
+        many.simulate(u)
+
+    tn = _median_time(run_many, max(1, repeats // 2))
+    out = {
+        "scenario": "hot_start",
+        "simulated_seconds": sc.duration_s,
+        "dt_s": cfg["simulation.dt_s"],
+        "realtime_factor": round(sc.duration_s / t1, 1),
+        "wall_seconds_median": round(t1, 4),
+        "ensemble_n": ensemble_n,
+        "ensemble_sim_seconds_per_second": round(sc.duration_s * ensemble_n / tn, 1),
+        "ensemble_wall_seconds_median": round(tn, 3),
+        "repeats": repeats,
+    }
+    if live:
+        try:
+            from ..ros.live_benchmark import bench_live
+            out.update(bench_live())
+        except Exception as exc:  # noqa: BLE001 - no ROS runtime here: say so, keep the core figures
+            out["live_error"] = f"{type(exc).__name__}: {exc}"
+    return out
