@@ -10,14 +10,14 @@ VENV ?= .venv
 VPY := $(VENV)/bin/python
 PIP := $(VPY) -m pip
 PIP_QUIET ?= -q
-PYTEST_ARGS ?= -q -n 2
+PYTEST_ARGS ?= -q -n 2 -rs
 TESTS ?= test
 
 # Every process that starts rclpy must stay on this host (each test also picks its own
 # ROS_DOMAIN_ID).
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: venv install test demo bench clean distclean
+.PHONY: venv install lint test demo bench clean distclean
 
 venv: $(VENV)/.stamp
 
@@ -49,6 +49,9 @@ install: $(VENV)/.installed
 $(VENV)/.installed: $(VENV)/.stamp setup.py setup.cfg package.xml
 	$(PIP) install $(PIP_QUIET) --no-deps -e .
 	@touch $@
+
+lint: install
+	$(VENV)/bin/ruff check .
 
 test: install
 	$(VPY) -m pytest $(PYTEST_ARGS) $(TESTS)

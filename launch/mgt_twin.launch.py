@@ -15,12 +15,13 @@ project; set them in the environment before launching.
 import os
 
 from ament_index_python.packages import get_package_share_directory
-from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
 from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
+
+from launch import LaunchDescription
 
 PACKAGE = 'mgt_twin'
 # executable -> node name (the section of the parameter file; mgt_twin.ros.launcher.NODE_NAMES)

@@ -1,6 +1,7 @@
 """Shared fixtures: the shipped config, a cached nominal steady point and scenario runs."""
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -14,7 +15,7 @@ if str(ROOT) not in sys.path:
 
 @pytest.fixture(scope="session")
 def cfg():
-    from mgt_twin.io.config import load_config
+    from mgt_twin.model.config import load_config
     return load_config(ROOT / "config" / "micro10.yaml")
 
 
@@ -40,3 +41,31 @@ def run_cli(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
     """Run ``mgt-twin`` as a user would (a fresh interpreter)."""
     return subprocess.run([sys.executable, "-m", "mgt_twin.cli.main", *args], cwd=ROOT, capture_output=True,
                           text=True, timeout=timeout)
+
+
+# -- no silent skips ------------------------------------------------------------------------
+# The ROS suites skip (importorskip) where rclpy is missing, which is right on a laptop
+# without ROS but would hide a broken install in CI.  With MGT_TWIN_NO_SKIPS=1 (set by
+# .ci/run) every skip is reported as a failure instead, naming its reason.
+NO_SKIPS = os.environ.get("MGT_TWIN_NO_SKIPS", "") not in ("", "0")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    rep = outcome.get_result()
+    if NO_SKIPS and rep.skipped and not hasattr(rep, "wasxfail"):
+        reason = rep.longrepr[2] if isinstance(rep.longrepr, tuple) else str(rep.longrepr)
+        rep.outcome = "failed"
+        rep.longrepr = f"skipped test is a failure under MGT_TWIN_NO_SKIPS=1 (CI): {reason}"
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_make_collect_report(collector):
+    """A module that skips at import (``importorskip`` at the top) fails the run too."""
+    outcome = yield
+    report = outcome.get_result()
+    if NO_SKIPS and report.skipped:
+        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        report.outcome = "failed"
+        report.longrepr = f"skipped module is a failure under MGT_TWIN_NO_SKIPS=1 (CI): {reason}"

@@ -5,10 +5,10 @@ import shutil
 import numpy as np
 import pytest
 
-from mgt_twin.io import bag as bagio
-from mgt_twin.io.config import load_config
-from mgt_twin.io.contract import load_contract
 from mgt_twin.errors import UserError
+from mgt_twin.io import bag as bagio
+from mgt_twin.model.config import load_config
+from mgt_twin.model.contract import load_contract
 
 N = 60          # 6 s at 10 Hz
 
@@ -272,6 +272,7 @@ def test_compare_cli_bad_bag_exit_2_one_line(case, bag, tmp_path, cfg):
     no report directory left behind."""
     import subprocess
     import sys
+
     from conftest import ROOT
     if case == "missing":
         path = tmp_path / "nope"

@@ -8,7 +8,6 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from conftest import ROOT, run_cli
 
 PAPER = {"compressor": {"1": 0.36, "5": 1.92, "10": 4.15}, "turbine": {"1": 0.58, "5": 3.01, "10": 6.24}}
@@ -58,7 +57,7 @@ def test_bad_parameter_value(tmp_path, value, expected):
 
 def test_missing_parameter(tmp_path):
     cfg = _config_copy(tmp_path)
-    text = "\n".join(l for l in cfg.read_text().splitlines() if not l.strip().startswith("eta_cc:"))
+    text = "\n".join(ln for ln in cfg.read_text().splitlines() if not ln.strip().startswith("eta_cc:"))
     cfg.write_text(text)
     _assert_one_line_error(run_cli("steady", "--config", str(cfg)), "micro10.yaml", "combustor.eta_cc", "missing")
 

@@ -15,12 +15,11 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import ROOT, run_cli
 
-from mgt_twin.effects import REGISTRY, parse_effect
 from mgt_twin.diagnosis import search
 from mgt_twin.diagnosis.search import Candidate, Evaluation, diagnose, fit, objective
-
-from conftest import ROOT, run_cli
+from mgt_twin.effects import REGISTRY, parse_effect
 
 
 def hidden_effect(bag: str) -> tuple[str, str, float]:
@@ -184,8 +183,8 @@ def test_two_missing_effects_are_found_in_two_rounds(tmp_path, cfg):
     turbine 5 % below its map.  The first search finds the stronger one but J stays
     above 1 ("partial", and it says to search again on top of it); the second, with that
     effect given, finds the other; with both the twin is back inside every band."""
-    from mgt_twin.io.synthetic_bench import bench_record
     from mgt_twin.effects import parse_effects
+    from mgt_twin.io.synthetic_bench import bench_record
     truth = parse_effects(["turbine_compressor_heat:conductance_w_k=2.0", "efficiency_scale:turbine=0.95"])
     bag = bench_record("hot_start", tmp_path / "two", truth, seed=11, cfg=cfg)
     names = ["turbine_compressor_heat", "efficiency_scale"]

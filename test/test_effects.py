@@ -2,10 +2,9 @@
 import numpy as np
 import pytest
 
-from mgt_twin.io.config import load_config
-from mgt_twin.effects import (EfficiencyScale, RecuperatorHeatLoss, TurbineToCompressorHeat, available,
-                              parse_effect)
+from mgt_twin.effects import EfficiencyScale, RecuperatorHeatLoss, TurbineToCompressorHeat, available, parse_effect
 from mgt_twin.errors import UserError
+from mgt_twin.model.config import load_config
 from mgt_twin.model.layout import NP, P, Y
 from mgt_twin.model.simulate import run_scenario
 

@@ -6,11 +6,11 @@ import sys
 import numpy as np
 import pytest
 import yaml
-
 from conftest import ROOT
+
+from mgt_twin.errors import UserError
 from mgt_twin.io import csv_import as importcsv
 from mgt_twin.io.bag import BenchRecord, read_bag
-from mgt_twin.errors import UserError
 from mgt_twin.validation import compare
 
 MAP = ROOT / "config" / "csv_columns_example.yaml"
@@ -65,7 +65,7 @@ def write_csv(path, rec, cmap_path=MAP, *, every=1, edit=None):
 
 
 def _wire_unit(name):
-    from mgt_twin.io.contract import load_contract
+    from mgt_twin.model.contract import load_contract
     return load_contract().signals[name].unit
 
 
@@ -208,7 +208,7 @@ def test_cli_exit_2_one_line(source, tmp_path):
     bad = _map_with(tmp_path, lambda d: d["signals"]["shaft_speed"].pop("unit"))
     for argv in ([str(log), "--columns", str(bad), "--out", str(tmp_path / "b")],
                  [str(tmp_path / "nope.csv"), "--columns", str(MAP), "--out", str(tmp_path / "b")]):
-        proc = subprocess.run([sys.executable, "-m", "mgt_twin.io.csv_import", *argv], cwd=ROOT, capture_output=True,
+        proc = subprocess.run([sys.executable, "-m", "mgt_twin.cli", "import-csv", *argv], cwd=ROOT, capture_output=True,
                               text=True, timeout=120)
         assert proc.returncode == 2, proc.stderr
         err = proc.stderr.strip()

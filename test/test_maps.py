@@ -17,8 +17,20 @@ if str(REPO_ROOT) not in sys.path:  # allow plain `pytest` from any directory
     sys.path.insert(0, str(REPO_ROOT))
 
 from mgt_twin.components.maps import (  # noqa: E402
-    MAP_CHOKE, MAP_OK, MAP_SPEED_HIGH, MAP_SPEED_LOW, MAP_SURGE, MapError, MapTable, RawMap,
-    beta_from_pr, build_table, load_map, lookup, resample_normalised)
+    MAP_CHOKE,
+    MAP_OK,
+    MAP_SPEED_HIGH,
+    MAP_SPEED_LOW,
+    MAP_SURGE,
+    MapError,
+    MapTable,
+    RawMap,
+    beta_from_pr,
+    build_table,
+    load_map,
+    lookup,
+    resample_normalised,
+)
 
 MAP_DIR = REPO_ROOT / "config" / "maps"
 COMPRESSOR = MAP_DIR / "compressor.yaml"

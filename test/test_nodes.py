@@ -30,7 +30,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 rclpy = pytest.importorskip("rclpy")
 
-from mgt_twin.io.contract import load_contract  # noqa: E402
+from mgt_twin.model.contract import load_contract  # noqa: E402
 from mgt_twin.ros.domain import DomainLease, ros_env
 from mgt_twin.ros.messages import decode, msg_class
 from mgt_twin.ros.runtime import make_executor  # noqa: E402
@@ -214,7 +214,8 @@ def test_processes_lockstep_matches_batch(cfg, dom):
     that far behind only gets what the *writer* still holds (measured here: a reader
     that takes nothing for 12 s receives the writer's history plus a few thousand), so
     the plant's truth writers hold the whole run (``truth_history_depth``) and the
-    recorder's reader caches too -- what a bag recorder that must miss nothing needs.  Robust against load: the graph's start-up is
+    recorder's reader caches too -- what a bag recorder that must miss nothing needs.  Robust
+    against load: the graph's start-up is
     a condition (the plant starts once every loop endpoint is matched, and transient-local
     loop topics make a late match lose nothing), the wait is bounded but generous, and a
     failure says where it stood."""
@@ -372,7 +373,7 @@ def test_clock_matches_wall(cfg, dom):
     # most of them.  What must hold is that every step that got its answers in time agrees.
     assert keep, f"every wall sample followed a late step: {dw['late_steps']}"
     worst = {}
-    for name, sig in wall.c.signals.items():
+    for name in wall.c.signals:
         a = np.array([wall.truth[name][j] for j in keep])
         b = np.array([fast.truth[name][j] for j in keep])
         worst[name] = float(np.max(np.abs(a - b)) / max(np.max(np.abs(a)), 1e-12))
@@ -389,8 +390,8 @@ def test_docs_and_params_file_current():
     """docs/nodes.md's generated reference and config/nodes.yaml match the code."""
     import yaml
 
-    from mgt_twin.ros.nodes import clock_node, fuel_node, irb_node, plant_node, sensor_node
     from mgt_twin.ros.docs import BEGIN, END, render
+    from mgt_twin.ros.nodes import clock_node, fuel_node, irb_node, plant_node, sensor_node
     text = (ROOT / "docs" / "nodes.md").read_text()
     generated = text.split(BEGIN, 1)[1].split(END, 1)[0].strip()
     assert generated == render().strip(), "docs/nodes.md is stale: python -m mgt_twin.ros.docs --write docs/nodes.md"

@@ -140,6 +140,7 @@ def test_launch_file_starts_the_nodes_by_their_parameter_sections(monkeypatch):
     ``clock_rate`` > 0 adds the clock node and sim time for the four, like
     ``mgt-twin launch --clock-rate``."""
     import importlib.util
+
     import yaml
 
     from mgt_twin.ros.launcher import NODE_NAMES, NODES

@@ -3,13 +3,13 @@ import argparse
 import json
 
 import pytest
-
 from conftest import ROOT
-from mgt_twin.io.bag import read_bag
+
+from mgt_twin.cli import compare as compare_cmd
 from mgt_twin.effects import parse_effects
+from mgt_twin.io.bag import read_bag
 from mgt_twin.validation import compare, report
-from mgt_twin.validation.compare import cli_compare
-from mgt_twin.progress import Progress
+from mgt_twin.validation.progress import Progress
 
 HEAT = ROOT / "bags" / "hot_start_heat"
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -22,11 +22,11 @@ def rec(cfg):
 
 @pytest.fixture(scope="module")
 def cli_report(tmp_path_factory):
-    """``mgt-twin compare bags/hot_start_heat --report DIR --out res.json`` through cli_compare."""
+    """``mgt-twin compare bags/hot_start_heat --report DIR --out res.json`` through the command module."""
     d = tmp_path_factory.mktemp("rep")
     args = argparse.Namespace(config=None, bag=str(HEAT), effect=None, out=str(d / "res.json"), json=False,
                               allow_nan=False, report=str(d / "report"))
-    assert cli_compare(args) == 0
+    assert compare_cmd.run(args) == 0
     return d
 
 

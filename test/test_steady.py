@@ -4,9 +4,7 @@ from __future__ import annotations
 import json
 
 import cantera as ct
-import numpy as np
 import pytest
-
 from conftest import run_cli
 
 STATIONS = ("compressor_inlet", "compressor_outlet", "recuperator_cold_outlet", "turbine_inlet",

@@ -13,11 +13,11 @@ import json
 
 import numpy as np
 import pytest
-
 from conftest import ROOT, run_cli
+
+from mgt_twin.effects import TurbineToCompressorHeat, parse_effects
 from mgt_twin.io.bag import read_bag
 from mgt_twin.io.synthetic_bench import simulate_bench
-from mgt_twin.effects import TurbineToCompressorHeat, parse_effects
 from mgt_twin.validation import compare
 
 BAGS = ROOT / "bags"

@@ -13,11 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-OK = 0
-BETA_HIGH = 1     # compressor: surge side; turbine: pressure ratio above the map
-BETA_LOW = 2      # compressor: choke side; turbine: pressure ratio below the map
-SPEED_LOW = 4
-SPEED_HIGH = 8
+from .map_status import BETA_HIGH, BETA_LOW, OK, SPEED_HIGH, SPEED_LOW  # noqa: F401 - the one coding
 
 
 def pack(speed: np.ndarray, beta: np.ndarray, pr: np.ndarray, wc: np.ndarray, eta: np.ndarray):

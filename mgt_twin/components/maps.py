@@ -28,16 +28,20 @@ import numpy as np
 import yaml
 from scipy.interpolate import PchipInterpolator
 
+from ..errors import MapError
+from . import map_status
+
 # Reference state of the corrected quantities (paper Eq. 4 and 9), SI units.
 T_REF_K = 288.15
 P_REF_PA = 101325.0
 
-# Status codes returned by lookup / beta_from_pr (speed codes take priority).
-MAP_OK = 0
-MAP_SURGE = 1  # beta above 1 (compressor: surge side; turbine: PR above map)
-MAP_CHOKE = 2  # beta below 0 (compressor: choke side; turbine: PR below map)
-MAP_SPEED_LOW = 3  # corrected speed below the lowest speed line
-MAP_SPEED_HIGH = 4  # corrected speed above the highest speed line
+# Status codes returned by lookup / beta_from_pr: the flags of map_status (the same coding
+# as the compiled lookups); here a speed flag takes priority over a beta flag.
+MAP_OK = map_status.OK
+MAP_SURGE = map_status.BETA_HIGH        # beta above 1 (compressor: surge side; turbine: PR above map)
+MAP_CHOKE = map_status.BETA_LOW         # beta below 0 (compressor: choke side; turbine: PR below map)
+MAP_SPEED_LOW = map_status.SPEED_LOW    # corrected speed below the lowest speed line
+MAP_SPEED_HIGH = map_status.SPEED_HIGH  # corrected speed above the highest speed line
 
 KINDS = ("compressor", "turbine")
 REQUIRED_KEYS = ("provenance", "kind", "design_point", "speed", "beta",
@@ -53,10 +57,6 @@ MIN_NODES = 2
 # Default fine-grid resolution of build_table (speed x beta).
 DEFAULT_N_SPEED = 61
 DEFAULT_N_BETA = 121
-
-
-class MapError(ValueError):
-    """Invalid map file or data; one-line message naming file, key and expectation."""
 
 
 @dataclass(frozen=True)

@@ -16,12 +16,11 @@ overshoot, a plain PI shows at the end of a ramp.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from numba import njit
 
-RPM_TO_RAD_S = 2.0 * math.pi / 60.0
+from ..units import RPM_TO_RAD_S  # noqa: F401 - re-exported for the IRB node
 
 
 @njit(cache=True)

@@ -2,6 +2,6 @@
 and rank them (``mgt-twin diagnose BAG``; see :mod:`mgt_twin.diagnosis.search`)."""
 from __future__ import annotations
 
-from .search import cli_diagnose, diagnose, noise_floor, objective, render_table
+from .search import diagnose, noise_floor, objective, render_table
 
-__all__ = ["diagnose", "cli_diagnose", "objective", "noise_floor", "render_table"]
+__all__ = ["diagnose", "objective", "noise_floor", "render_table"]

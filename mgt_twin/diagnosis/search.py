@@ -51,9 +51,7 @@ the effect just found (two hidden effects are recovered in two rounds in
 """
 from __future__ import annotations
 
-import json
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -62,13 +60,14 @@ from typing import Callable
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from ..io.bag import BenchRecord, read_bag
-from ..io.config import EngineConfig, load_config
 from ..effects import REGISTRY, Effect
 from ..errors import UserError
+from ..io.bag import BenchRecord, read_bag
+from ..model.config import EngineConfig, load_config
 from ..model.steady import SteadyError
 from ..validation.compare import compare
-from ..progress import Progress
+from ..validation.progress import Progress
+from ..validation.scoring import band_ratio
 
 GRID_POINTS = 5            # coarse grid over the search range (ends included)
 XTOL_FRAC = 0.005          # refinement tolerance and value grid: 0.5 % of the search range
@@ -114,7 +113,7 @@ def objective(result: dict) -> Evaluation:
     sig = {k: v for k, v in result["signals"].items() if v["mean_rel_error_pct"] is not None}
     if not sig:
         raise UserError(result["overall"]["bag"], "signals", "at least one scored output signal")
-    ratios = [v["mean_rel_error_pct"] / max(v["uncertainty_pct"], 1e-12) for v in sig.values()]
+    ratios = [band_ratio(v) for v in sig.values()]
     j = float(np.mean(ratios))
     within = sum(bool(v["within_uncertainty"]) for v in sig.values())
     return Evaluation(None, j if math.isfinite(j) else math.inf, within, len(sig), sig)
@@ -332,35 +331,3 @@ def render_table(res: dict) -> str:
     if res["next_command"]:
         lines.append("next: " + res["next_command"])
     return "\n".join(lines)
-
-
-def cli_diagnose(args) -> int:
-    """``mgt-twin diagnose BAG [--effects A,B] [--json] [--out FILE.json] [--closed-loop]``.
-
-    The JSON result goes to stdout (only the verdict part when ``--out`` is given, the
-    full result then in the file, written atomically); the table and the suggested next
-    command go to stderr, so stdout stays clean JSON.
-    """
-    from ..model.simulate import _atomic
-    names = parse_names(getattr(args, "effects", None))
-    out = Path(args.out) if args.out else None
-    if out is not None and out.is_dir():
-        raise UserError(str(out), "--out", "a JSON file name (it is an existing directory)", str(out))
-    if not Path(args.bag).exists():
-        raise UserError(str(args.bag), "BAG", "an existing bag directory or .mcap file")
-    cfg = load_config(args.config)
-    from ..effects import parse_effects
-    given = parse_effects(getattr(args, "effect", None) or [])
-    with Progress(stages=progress_stages(names, {e.name for e in given})) as prog:
-        res = diagnose(args.bag, cfg, names, closed_loop=bool(args.closed_loop), progress=prog, given=given)
-    text = json.dumps(res, indent=2)
-    if out is not None:
-        tmp = _atomic(out)
-        tmp.write_text(text)
-        tmp.replace(out)
-        keys = ("bag", "baseline", "verdict", "suggestion", "next_command", "message")
-        print(json.dumps({k: res[k] for k in keys} | {"out": str(out)}, indent=2))
-    else:
-        print(text)
-    print(render_table(res), file=sys.stderr)
-    return 0

@@ -28,17 +28,16 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import shutil
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .config import EngineConfig
-from .contract import Contract, load_contract
+from ..atomic import atomic_dir
 from ..errors import UserError
+from ..model.config import EngineConfig
+from ..model.contract import Contract, load_contract
+from ..units import c_to_k, k_to_c
 
 START_NS = 1_704_067_200 * 10**9     # 2024-01-01T00:00:00Z: fixed, so recordings are reproducible
 GAP_S = 1.0                          # a hole in a topic longer than this is a dropout (masked, reported)
@@ -110,7 +109,7 @@ def _message(ts, msg_type: str, value: float, ns: int, variance: float = 0.0, na
 
 def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.ndarray],
               commands: dict[str, np.ndarray], *, start_ns: int = START_NS, metadata: dict | None = None,
-              contract: Contract | None = None, overwrite: bool = True, compress: bool = True,
+              contract: Contract | None = None, overwrite: bool = False, compress: bool = True,
               omit_nan: bool = False) -> Path:
     """Write a rosbag2 MCAP bag directory at ``path`` (atomically).
 
@@ -134,15 +133,10 @@ def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.nda
     ts_ns = int(round(1e9 / cfg["sensors.sample_rate_hz"]))
     sigma_k = cfg["sensors.sigma_per_accuracy"]
     cmd_vals = {"n_ref": np.asarray(commands["n_ref_rpm"], float),
-                "tot_ref": np.asarray(commands["tot_ref_k"], float) - 273.15,
+                "tot_ref": k_to_c(np.asarray(commands["tot_ref_k"], float)),
                 "fuel_mode": np.asarray(commands["fuel_closed_loop"], float),
                 "fuel_open_loop": np.asarray(commands["fuel_open_loop_kg_s"], float)}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if path.exists() and not overwrite:
-        raise UserError(path, "(output)", "a path that does not exist yet (or overwrite)", str(path))
-    tmp_parent = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}."))
-    tmp = tmp_parent / path.name
-    try:
+    with atomic_dir(path, overwrite=overwrite, create=False) as tmp:
         writer = Writer(tmp, version=9, storage_plugin=StoragePlugin.MCAP)
         if compress:
             writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
@@ -171,12 +165,6 @@ def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.nda
                     writer.write(conn, t, bytes(ts.serialize_cdr(msg, mtype)))
         finally:
             writer.close()
-        if path.exists():
-            old = tmp_parent / (path.name + ".old")
-            path.replace(old) if path.is_file() else os.replace(path, old)
-        os.replace(tmp, path)
-    finally:
-        shutil.rmtree(tmp_parent, ignore_errors=True)
     return path
 
 
@@ -341,7 +329,7 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
             vs.append(_value(msg, fld))
     if progress:
         progress(1.0)
-    for topic, (key, mtype, _) in wanted.items():
+    for topic, (_key, mtype, _) in wanted.items():
         if topic not in raw or not raw[topic][0]:
             raise UserError(path, topic, f"a recorded topic of type {mtype} (required by the topic contract); "
                             "record it (all measured/ and cmd/ topics)", "missing")
@@ -355,7 +343,7 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
     mask: dict[str, np.ndarray] = {}
     commands: dict[str, np.ndarray] = {}
     gaps: list[dict] = []
-    for topic, (key, mtype, _) in wanted.items():
+    for topic, (key, _mtype, _) in wanted.items():
         tl, vl = raw[topic]
         idx = np.rint((np.asarray(tl) - t0) / sample_ns).astype(np.int64)
         vals = np.asarray(vl, float)
@@ -384,7 +372,7 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
             c = key[4:]
             name = {"n_ref": "n_ref_rpm", "tot_ref": "tot_ref_k", "fuel_mode": "fuel_closed_loop",
                     "fuel_open_loop": "fuel_open_loop_kg_s"}[c]
-            commands[name] = held + 273.15 if c == "tot_ref" else held
+            commands[name] = c_to_k(held) if c == "tot_ref" else held
         else:
             sig = con.signals[key]
             signals[key] = sig.to_si(arr)

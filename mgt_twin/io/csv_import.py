@@ -28,8 +28,6 @@ from __future__ import annotations
 
 import csv
 import hashlib
-import json
-import math
 import re
 from datetime import datetime, timezone
 from pathlib import Path
@@ -37,18 +35,19 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .bag import GAP_S, START_NS, write_bag
-from .config import EngineConfig, load_config
-from .contract import load_contract
 from ..errors import UserError
+from ..model.config import EngineConfig, load_config
+from ..model.contract import load_contract
+from ..units import RPM_TO_RAD_S, ZERO_CELSIUS_K
+from .bag import GAP_S, START_NS, write_bag
 
 SCHEMA = "mgt_twin/csv-columns/1"
 
 # quantity -> {unit: (scale, offset)} with SI = value * scale + offset
 UNITS: dict[str, dict[str, tuple[float, float]]] = {
-    "temperature": {"degC": (1.0, 273.15), "K": (1.0, 0.0)},
+    "temperature": {"degC": (1.0, ZERO_CELSIUS_K), "K": (1.0, 0.0)},
     "pressure": {"Pa": (1.0, 0.0), "kPa": (1e3, 0.0), "bar": (1e5, 0.0), "mbar": (1e2, 0.0), "hPa": (1e2, 0.0)},
-    "speed": {"rpm": (2.0 * math.pi / 60.0, 0.0), "krpm": (2.0 * math.pi / 60.0 * 1e3, 0.0), "rad/s": (1.0, 0.0)},
+    "speed": {"rpm": (RPM_TO_RAD_S, 0.0), "krpm": (RPM_TO_RAD_S * 1e3, 0.0), "rad/s": (1.0, 0.0)},
     "mass_flow": {"kg/s": (1.0, 0.0), "g/s": (1e-3, 0.0), "kg/h": (1.0 / 3600.0, 0.0)},
     "power": {"W": (1.0, 0.0), "kW": (1e3, 0.0)},
     "bool": {"bool": (1.0, 0.0)},
@@ -102,7 +101,7 @@ class ColumnMap:
             doc = yaml.safe_load(self.path.read_text()) or {}
         except yaml.YAMLError as exc:
             line = getattr(getattr(exc, "problem_mark", None), "line", None)
-            raise UserError(self.path, "(yaml)", "valid YAML" + (f" (line {line + 1})" if line is not None else ""))
+            raise UserError(self.path, "(yaml)", "valid YAML" + (f" (line {line + 1})" if line is not None else "")) from None
         if not isinstance(doc, dict):
             raise UserError(self.path, "(top level)", "a mapping with time, signals and commands")
         if doc.get("schema", SCHEMA) != SCHEMA:
@@ -243,7 +242,7 @@ def _times(path: Path, header, rows, cmap: ColumnMap) -> tuple[np.ndarray, int]:
     if (d <= 0).any():
         i = int(np.argmax(d <= 0))
         raise UserError(path, f"column {e['column']!r}", "time increasing from row to row; the log mixes runs or the "
-                        f"clock jumped -- split the file", f"row {i + 3}: {t[i + 1]:.3f} s after {t[i]:.3f} s")
+                        "clock jumped -- split the file", f"row {i + 3}: {t[i + 1]:.3f} s after {t[i]:.3f} s")
     return t, start_ns
 
 
@@ -278,7 +277,7 @@ def _resample(t: np.ndarray, x: np.ndarray, grid: np.ndarray, hold: bool) -> np.
 
 
 def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
-               cfg: EngineConfig | None = None) -> dict:
+               cfg: EngineConfig | None = None, *, overwrite: bool = False) -> dict:
     """Convert a CSV bench log into a bag at ``out_dir``; returns the import summary (JSON-ready)."""
     cfg = cfg if cfg is not None else load_config()
     con = load_contract()
@@ -376,46 +375,14 @@ def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
                 raise UserError(csv_path, f"commands.{name}", "at least one readable value", "none")
             g[~np.isfinite(g)] = first[0]          # before the first logged set point: hold it backwards
         if name == "n_ref":
-            g = g / (2.0 * math.pi / 60.0)          # write_bag takes rpm
+            g = g / RPM_TO_RAD_S          # write_bag takes rpm
         commands[key_out[name]] = g
     src = csv_path.read_bytes()
     meta = {"generator": "mgt_twin.io.csv_import.import_csv", "source_csv": csv_path.name,
             "source_sha256": hashlib.sha256(src).hexdigest(), "columns_map": cmap.path.name,
             "rows": len(rows), "resampled_from_hz": None if on_grid else round(1.0 / med, 4)}
-    out = write_bag(out_dir, cfg, measured, commands, start_ns=start_ns, metadata=meta, omit_nan=True,
+    out = write_bag(out_dir, cfg, measured, commands, start_ns=start_ns, metadata=meta, omit_nan=True, overwrite=overwrite,
                     contract=con)
     return {"bag": str(out), "rows": len(rows), "samples": n, "duration_s": round(float(grid[-1]), 3),
             "resampled_from_hz": meta["resampled_from_hz"], "signals": summary_sig,
             "samples_left_out": int(sum(v["samples_left_out"] for v in summary_sig.values()))}
-
-
-def cli_import_csv(args) -> int:
-    """``mgt-twin import-csv FILE --columns MAP.yaml --out DIR``: prints the import summary as JSON."""
-    cfg = load_config(getattr(args, "config", None))
-    out = Path(args.out)
-    if out.suffix == ".mcap":
-        raise UserError("--out", "path", "a bag directory name (rosbag2 layout), not a .mcap file", str(out))
-    res = import_csv(args.file, args.columns, out, cfg)
-    print(json.dumps(res, indent=2))
-    return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m mgt_twin.io.csv_import FILE --columns MAP --out DIR`` (same as ``mgt-twin import-csv``)."""
-    import argparse
-    import sys
-    ap = argparse.ArgumentParser(prog="mgt-twin import-csv", description=__doc__.splitlines()[0])
-    ap.add_argument("file", help="CSV bench log")
-    ap.add_argument("--columns", required=True, help="column map YAML (see config/csv_columns_example.yaml)")
-    ap.add_argument("--out", required=True, help="bag directory to create")
-    ap.add_argument("--config", default=None, help="engine config YAML (default config/micro10.yaml)")
-    args = ap.parse_args(argv)
-    try:
-        return cli_import_csv(args)
-    except UserError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return exc.exit_code
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

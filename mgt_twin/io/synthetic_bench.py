@@ -16,15 +16,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
-from .bag import START_NS, write_bag
-from .config import EngineConfig, load_config
-from ..errors import UserError
-from ..model.layout import U, Y
+from ..model.config import EngineConfig, load_config
+from ..model.layout import U
 from ..model.plant import Plant
 from ..model.scenario import Scenario, build_inputs, initialise, load_scenario
 from ..model.sensors import SensorEmulator
+from .bag import START_NS, write_bag
 
 TOT_SIGNAL = "turbine_outlet_temperature"
 # the files that decide what bench_record writes (the ROS nodes and the launcher do not)
@@ -78,7 +75,8 @@ def simulate_bench(sc: Scenario | str, cfg: EngineConfig, effects=(), seed: int 
 
 
 def bench_record(scenario: Scenario | str, out_dir: str | Path, effects=(), seed: int = 0,
-                 cfg: EngineConfig | None = None, *, start_ns: int = START_NS, noise: bool = True) -> Path:
+                 cfg: EngineConfig | None = None, *, start_ns: int = START_NS, noise: bool = True,
+                 overwrite: bool = False) -> Path:
     """Record a synthetic bench run of ``scenario`` as a rosbag2 MCAP bag at ``out_dir``."""
     cfg = cfg if cfg is not None else load_config()
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
@@ -89,19 +87,4 @@ def bench_record(scenario: Scenario | str, out_dir: str | Path, effects=(), seed
     meta = {"scenario": sc.name, "seed": int(seed), "noise": bool(noise),
             "effects": [e.spec() if hasattr(e, "spec") else repr(e) for e in effects],
             "generator": "mgt_twin.io.synthetic_bench.bench_record", **provenance(cfg)}
-    return write_bag(out_dir, cfg, measured, commands, start_ns=start_ns, metadata=meta)
-
-
-def cli_bench_record(args) -> int:
-    """``mgt-twin bench-record --scenario S --out DIR [--effect E ...] [--seed N] [--no-noise]``."""
-    import json
-    from ..effects import parse_effects
-    cfg = load_config(args.config)
-    effects = parse_effects(args.effect)
-    out = Path(args.out)
-    if out.suffix == ".mcap":
-        raise UserError("--out", "path", "a bag directory name (rosbag2 layout), not a .mcap file", str(out))
-    path = bench_record(args.scenario, out, effects=effects, seed=args.seed, cfg=cfg, noise=not args.no_noise)
-    print(json.dumps({"bag": str(path), "scenario": args.scenario, "seed": args.seed,
-                      "effects": [e.spec() for e in effects]}))
-    return 0
+    return write_bag(out_dir, cfg, measured, commands, start_ns=start_ns, metadata=meta, overwrite=overwrite)

@@ -32,8 +32,8 @@ from ..components.map_lookup import BETA_HIGH, BETA_LOW, SPEED_HIGH, SPEED_LOW
 from ..components.pipe import inlet_pressure, outlet_pressure
 from ..control import fuel as fuel_ctl
 from ..control import irb as irb_ctl
-from .layout import NY, P, S, U, X, Y
 from ..thermo.nasa7 import h_scalar, t_from_h_scalar
+from .layout import NY, P, S, U, X, Y
 
 _NEWTON_MAX = 30
 _FD_BETA = 1e-5

@@ -11,24 +11,24 @@ Extra physics (``mgt_twin.effects``) plugs in through the ``P.FX_*`` channels.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 import numpy as np
 
-from . import kernel
 from ..components import recuperator
 from ..components.map_lookup import pack
 from ..components.maps import build_table, load_map
-from ..io.config import EngineConfig, load_config
 from ..errors import ConfigError
-from .layout import MAX_CELLS, NP, NU, NX, NY, P, U, X, Y
 from ..thermo import isentropic
 from ..thermo.gas import GasModel
 from ..thermo.nasa7 import h as h_np
+from ..units import RPM_TO_RAD_S
+from . import kernel
+from .config import EngineConfig, load_config
+from .layout import MAX_CELLS, NP, NU, NX, NY, P, U, X, Y
 
-RPM = 2.0 * math.pi / 60.0
+RPM = RPM_TO_RAD_S        # rad/s per rpm (kept as the short name callers use)
 
 
 def gas_model(cfg: EngineConfig) -> GasModel:

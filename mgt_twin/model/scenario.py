@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ..paths import share_dir
-from ..io.config import EngineConfig
 from ..errors import ConfigError
+from ..paths import share_dir
+from .config import EngineConfig
 from .layout import P, U
 from .plant import Plant, inputs
 

@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.signal import lfilter
 
-from ..io.config import EngineConfig
-from ..io.contract import Contract, Signal, load_contract
+from .config import EngineConfig
+from .contract import Contract, Signal, load_contract
 
 
 @dataclass

@@ -2,13 +2,11 @@
 from __future__ import annotations
 
 import csv
-import os
-import tempfile
 from pathlib import Path
 
-import numpy as np
-
-from ..io.config import EngineConfig
+from ..atomic import atomic_file
+from ..units import ZERO_CELSIUS_K
+from .config import EngineConfig
 from .layout import Y
 from .plant import Plant, SimResult
 from .scenario import Scenario, build_inputs, initialise, load_scenario
@@ -17,12 +15,12 @@ from .scenario import Scenario, build_inputs, initialise, load_scenario
 CSV_COLUMNS = (
     ("time_s", Y.TIME, 1.0, 0.0), ("speed_rpm", Y.SPEED_RPM, 1.0, 0.0), ("n_ref_rpm", Y.N_REF_RPM, 1.0, 0.0),
     ("p_el_w", Y.P_EL, 1.0, 0.0), ("fuel_kg_s", Y.M_F, 1.0, 0.0), ("air_kg_s", Y.M_AIR, 1.0, 0.0),
-    ("t_compressor_in_c", Y.T1, 1.0, -273.15), ("p_compressor_in_pa", Y.P1, 1.0, 0.0),
-    ("t_compressor_out_c", Y.T2, 1.0, -273.15), ("p_compressor_out_pa", Y.P2, 1.0, 0.0),
-    ("t_recuperator_cold_out_c", Y.T3, 1.0, -273.15), ("p_recuperator_cold_out_pa", Y.P3, 1.0, 0.0),
-    ("tit_c", Y.T4, 1.0, -273.15), ("p_turbine_in_pa", Y.P4, 1.0, 0.0),
-    ("tot_c", Y.T5, 1.0, -273.15), ("tot_ref_c", Y.TOT_REF, 1.0, -273.15), ("p_turbine_out_pa", Y.P5, 1.0, 0.0),
-    ("t_recuperator_hot_out_c", Y.T6, 1.0, -273.15), ("p_recuperator_hot_out_pa", Y.P6, 1.0, 0.0),
+    ("t_compressor_in_c", Y.T1, 1.0, -ZERO_CELSIUS_K), ("p_compressor_in_pa", Y.P1, 1.0, 0.0),
+    ("t_compressor_out_c", Y.T2, 1.0, -ZERO_CELSIUS_K), ("p_compressor_out_pa", Y.P2, 1.0, 0.0),
+    ("t_recuperator_cold_out_c", Y.T3, 1.0, -ZERO_CELSIUS_K), ("p_recuperator_cold_out_pa", Y.P3, 1.0, 0.0),
+    ("tit_c", Y.T4, 1.0, -ZERO_CELSIUS_K), ("p_turbine_in_pa", Y.P4, 1.0, 0.0),
+    ("tot_c", Y.T5, 1.0, -ZERO_CELSIUS_K), ("tot_ref_c", Y.TOT_REF, 1.0, -ZERO_CELSIUS_K), ("p_turbine_out_pa", Y.P5, 1.0, 0.0),
+    ("t_recuperator_hot_out_c", Y.T6, 1.0, -ZERO_CELSIUS_K), ("p_recuperator_hot_out_pa", Y.P6, 1.0, 0.0),
     ("pressure_ratio", Y.PR_C, 1.0, 0.0), ("compressor_beta", Y.BETA_C, 1.0, 0.0),
     ("recuperator_effectiveness", Y.EPS_REC, 1.0, 0.0), ("status_bits", Y.STATUS, 1.0, 0.0),
 )
@@ -37,28 +35,14 @@ def run_scenario(sc: Scenario | str, cfg: EngineConfig, effects=()) -> SimResult
     return plant.simulate(u)
 
 
-def _atomic(path: Path):
-    """A temporary file beside ``path`` (renamed onto it when complete), with the
-    permissions a plain ``open`` would give (mkstemp's are owner-only)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
-    return Path(tmp)
-
-
 def write_csv(res: SimResult, path: Path) -> None:
     """CSV of the main signals at 10 Hz, written atomically (no half-written file)."""
-    tmp = _atomic(path)
     y = res.y[0]
-    with tmp.open("w", newline="") as fh:
+    with atomic_file(path) as tmp, tmp.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow([c[0] for c in CSV_COLUMNS])
         for row in y:
             w.writerow([f"{row[col] * s + o:.6g}" for _, col, s, o in CSV_COLUMNS])
-    tmp.replace(path)
 
 
 def plot(res: SimResult, path: Path, title: str) -> None:
@@ -72,10 +56,10 @@ def plot(res: SimResult, path: Path, title: str) -> None:
     ax[0].plot(t, y[:, Y.N_REF_RPM] / 1e3, "k--", label="N_ref")
     ax[0].plot(t, y[:, Y.SPEED_RPM] / 1e3, label="N")
     ax[0].set_ylabel("speed, krpm")
-    ax[1].plot(t, y[:, Y.TOT_REF] - 273.15, "k--", label="TOT_ref")
+    ax[1].plot(t, y[:, Y.TOT_REF] - ZERO_CELSIUS_K, "k--", label="TOT_ref")
     for col, lab in ((Y.T5, "TOT"), (Y.T4, "TIT"), (Y.T3, "recuperator cold out"), (Y.T2, "compressor out"),
                      (Y.T6, "recuperator hot out")):
-        ax[1].plot(t, y[:, col] - 273.15, label=lab)
+        ax[1].plot(t, y[:, col] - ZERO_CELSIUS_K, label=lab)
     ax[1].set_ylabel("temperature, degC")
     ax[2].plot(t, y[:, Y.P_EL] / 1e3, label="P_el, kW")
     ax[2].plot(t, y[:, Y.M_F] * 1e4, label="fuel, 0.1 g/s")
@@ -90,7 +74,8 @@ def plot(res: SimResult, path: Path, title: str) -> None:
         a.legend(fontsize=7, loc="best")
     ax[0].set_title(title)
     fig.tight_layout()
-    tmp = _atomic(path.with_suffix(".png"))
-    fig.savefig(tmp, dpi=90, format="png")
-    plt.close(fig)
-    tmp.replace(path)
+    try:
+        with atomic_file(path) as tmp:
+            fig.savefig(tmp, dpi=90, format="png")
+    finally:
+        plt.close(fig)

@@ -15,10 +15,12 @@ from typing import Iterable
 import numpy as np
 from scipy.optimize import brentq
 
-from ..io.config import EngineConfig, load_config
+from ..errors import SteadyError  # noqa: F401 - raised here, imported from here by callers
+from ..thermo.nasa7 import h as h_np
+from ..units import k_to_c
+from .config import EngineConfig, load_config
 from .layout import P, X, Y, describe_status
 from .plant import Plant, inputs
-from ..thermo.nasa7 import h as h_np
 
 STEADY_THERMAL_SCALE = 0.02   # heat capacities x 0.02: thermal time constants below ~1 s
 SETTLE_S = 60.0               # simulated seconds per settling run (>> 20 time constants)
@@ -29,10 +31,6 @@ STATIONS = ("compressor_inlet", "compressor_outlet", "recuperator_cold_outlet", 
             "turbine_outlet", "recuperator_hot_outlet")
 _STATION_COLS = ((Y.T1, Y.P1, Y.M_AIR), (Y.T2, Y.P2, Y.M_AIR), (Y.T3, Y.P3, Y.M_AIR),
                  (Y.T4, Y.P4, Y.M_GAS), (Y.T5, Y.P5, Y.M_GAS), (Y.T6, Y.P6, Y.M_GAS))
-
-
-class SteadyError(RuntimeError):
-    """No steady state could be found (e.g. the TOT target needs more fuel than allowed)."""
 
 
 @dataclass
@@ -66,7 +64,7 @@ class SteadyPoint:
         y, p = self.y, self.plant.p[0]
         fuel_power = y[Y.M_F] * p[P.LHV]
         stations = {
-            name: {"t_c": float(y[t] - 273.15), "p_pa": float(y[pp]), "mass_flow_kg_s": float(y[m])}
+            name: {"t_c": float(k_to_c(y[t])), "p_pa": float(y[pp]), "mass_flow_kg_s": float(y[m])}
             for name, (t, pp, m) in zip(STATIONS, _STATION_COLS)
         }
         # recuperator core alone (Eq. 17), without the connecting pipes of Eq. (21)
@@ -86,8 +84,8 @@ class SteadyPoint:
             "compressor_beta": float(y[Y.BETA_C]),
             "compressor_efficiency": float(y[Y.ETA_C]),
             "turbine_efficiency": float(y[Y.ETA_T]),
-            "tit_c": float(y[Y.T4] - 273.15),
-            "tot_c": float(y[Y.T5] - 273.15),
+            "tit_c": float(k_to_c(y[Y.T4])),
+            "tot_c": float(k_to_c(y[Y.T5])),
             "recuperator_effectiveness": float(y[Y.EPS_REC]),
             "recuperator_dp_cold_frac": float(dp_cold),
             "recuperator_dp_hot_frac": float(dp_hot),

@@ -39,7 +39,7 @@ class _Probe:
     def __init__(self, domain_id: int):
         from diagnostic_msgs.msg import DiagnosticArray
 
-        from ..io.contract import load_contract
+        from ..model.contract import load_contract
         from .runtime import LocalNode
         self.local = LocalNode("mgt_twin_bench_probe", domain_id)
         self.node, self.ex = self.local.node, self.local.ex

@@ -1,7 +1,7 @@
 """Messages of the topic contract: classes, header stamps, reusable encoders, decoding, QoS.
 
 Topic names, message types, fields and units all come from the topic contract
-(``msg_defs/topics.yaml`` via :func:`mgt_twin.io.contract.load_contract`).
+(``msg_defs/topics.yaml`` via :func:`mgt_twin.model.contract.load_contract`).
 :class:`Encoder` / :func:`decode` fill / read the contract field of any of the standard
 types used; a header stamp, when the type has one, carries the plant's simulated time of
 the step (step index k -> k * dt exactly, in integer nanoseconds, :func:`step_of`).
@@ -79,7 +79,7 @@ def loop_qos(depth: int = 1000, latched: bool = False):
     history, so no sample is lost however slowly discovery completes.  Free-running
     subscribers stay volatile, so a restarted node does not replay old samples.
     """
-    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, DurabilityPolicy
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 

@@ -32,8 +32,6 @@
 """
 from __future__ import annotations
 
-import importlib
-import json
 import math
 import os
 import subprocess
@@ -45,12 +43,13 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ..io.bag import BenchRecord, read_bag, write_bag
-from ..io.config import EngineConfig, load_config
-from ..io.contract import load_contract
 from ..errors import UserError
+from ..io.bag import BenchRecord, read_bag, write_bag
+from ..model.config import EngineConfig, load_config
+from ..model.contract import load_contract
 from ..model.layout import NY, U, Y
-cmp = importlib.import_module("mgt_twin.validation.compare")   # the module (the package exports the function)
+from ..validation.compare import initial_plant, twin_inputs
+from ..validation.scoring import json_safe, score_signal, summarise
 
 WAIT_PER_SIM_S = 2.0      # give up when the graph is slower than 1 simulated s per this many wall s ...
 WAIT_BASE_S = 90.0        # ... plus start-up
@@ -74,8 +73,8 @@ def scenario_doc(rec: BenchRecord, cfg: EngineConfig) -> tuple[dict, dict, np.nd
     """The scenario that gives the live graph compare's inputs and initial state.
 
     Returns (scenario dict, initial-state info, input table u, valid-input mask)."""
-    u, in_ok = cmp.twin_inputs(rec, cfg)
-    _, info = cmp.initial_plant(rec, cfg, u)
+    u, in_ok = twin_inputs(rec, cfg)
+    _, info = initial_plant(rec, cfg, u)
     t = [float(x) for x in np.round(rec.time, 6)]
     design, nominal = cfg["design.speed_rpm"], cfg["fuel_controller.fuel_nominal_kg_s"]
     tot_design = cfg["fuel_controller.tot_ref_design_k"]
@@ -112,12 +111,12 @@ def score(rec: BenchRecord, cfg: EngineConfig, y: np.ndarray, u: np.ndarray, in_
         meas_si = rec.signals[name]
         twin_si = lag.lag_batch(name, y[:, sig.column])
         ok = rec.mask[name] & in_ok & np.isfinite(meas_si)
-        entry, _ = cmp.score_signal(sig, cfg, meas_si, twin_si, ok, t)
+        entry, _ = score_signal(sig, cfg, meas_si, twin_si, ok, t)
         signals[name] = entry
     overall = {
-        "bag": str(rec.source), **cmp.summarise(signals, rec, in_ok),
+        "bag": str(rec.source), **summarise(signals, rec, in_ok),
         "gaps": rec.gaps, "effects": [], "fuel": "measured (open loop)",
-        "initial_state": cmp._json_safe(info), "bag_metadata": rec.metadata, "twin_status_bits": int(status),
+        "initial_state": json_safe(info), "bag_metadata": rec.metadata, "twin_status_bits": int(status),
     }
     return {"signals": signals, "overall": overall}
 
@@ -129,8 +128,8 @@ class _Driver:
         from diagnostic_msgs.msg import DiagnosticArray
 
         from .messages import Encoder, loop_qos, msg_class
-        from .runtime import LocalNode
         from .nodes.residual_monitor_node import bench_topic
+        from .runtime import LocalNode
         self.c = c = load_contract()
         self.rec = rec
         self.local = LocalNode("replay_driver", dom)
@@ -197,11 +196,11 @@ class _Driver:
 
 
 def replay(bag, rate: float = 10.0, cfg: EngineConfig | None = None, out=None, duration: float | None = None,
-           timeout_s: float | None = None) -> dict:
+           timeout_s: float | None = None, overwrite: bool = False) -> dict:
     """Replay ``bag`` (path or :class:`BenchRecord`) through the live graph at ``rate`` x real
     time; the JSON of :func:`~mgt_twin.validation.compare.compare` plus ``overall["replay"]``."""
-    from .launcher import Launch
     from .domain import DomainLease, ros_env
+    from .launcher import Launch
     cfg = cfg if cfg is not None else load_config()
     rec = bag if isinstance(bag, BenchRecord) else read_bag(bag, cfg)
     rec = head(rec, duration)
@@ -270,18 +269,10 @@ def replay(bag, rate: float = 10.0, cfg: EngineConfig | None = None, out=None, d
                 "fuel_closed_loop": np.zeros(n), "fuel_open_loop_kg_s": u[:, U.M_F_OPEN]}
         meta = {"replay_of": str(rec.source), "values": "twin true outputs (no sensor lag, no noise)",
                 "rate": float(rate), "duration_s": float(rec.time[-1])}
-        rep["result_bag"] = str(write_bag(out, cfg, measured, cmds, start_ns=rec.start_ns, metadata=meta))
+        rep["result_bag"] = str(write_bag(out, cfg, measured, cmds, start_ns=rec.start_ns, metadata=meta,
+                                                 overwrite=overwrite))
     res["overall"]["replay"] = rep
     return res
 
 
 NODE_MON = "residual_monitor_node"
-
-
-def cli_replay(args) -> int:
-    """``mgt-twin replay BAG [--rate R] [--out DIR] [--duration S]``: prints the JSON."""
-    cfg = load_config(getattr(args, "config", None))
-    res = replay(args.bag, rate=args.rate, cfg=cfg, out=getattr(args, "out", None),
-                 duration=getattr(args, "duration", None))
-    print(json.dumps(res, indent=2))
-    return 0

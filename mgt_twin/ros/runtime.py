@@ -12,7 +12,7 @@ import os
 import sys
 from typing import Sequence
 
-from ..errors import ConfigError, UserError
+from ..errors import ConfigError, MgtTwinError
 from .params import Param, check_params_file, params_files
 
 EXECUTOR_ENV = "MGT_TWIN_EXECUTOR"
@@ -109,7 +109,7 @@ def run_node(factory, node_name: str, specs: Sequence[Param], argv: Sequence[str
         ex = make_executor()
         ex.add_node(node)
         spin(ex, node, stop)
-    except UserError as exc:
+    except MgtTwinError as exc:
         print(f"error: {exc}", file=sys.stderr, flush=True)
         return exc.exit_code
     except (KeyboardInterrupt, ExternalShutdownException):

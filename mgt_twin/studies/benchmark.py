@@ -8,9 +8,7 @@ from __future__ import annotations
 import statistics
 import time
 
-import numpy as np
-
-from ..io.config import EngineConfig, load_config
+from ..model.config import EngineConfig, load_config
 from ..model.plant import Plant
 from ..model.scenario import build_inputs, initialise, load_scenario
 
@@ -27,12 +25,11 @@ def _median_time(fn, repeats: int) -> float:
     return statistics.median(times)
 
 
-def bench(cfg: EngineConfig | None = None, repeats: int = REPEATS, ensemble_n: int = ENSEMBLE_N,
-          live: bool = True) -> dict:
+def bench(cfg: EngineConfig | None = None, repeats: int = REPEATS, ensemble_n: int = ENSEMBLE_N) -> dict:
     """realtime_factor (hot_start, one engine, model + controllers, no ROS),
-    ensemble_sim_seconds_per_second (``ensemble_n`` engines at once) and, with ``live``,
-    the live-graph figures of :mod:`mgt_twin.ros.live_benchmark` (live_late_tick_fraction,
-    lockstep_speedup)."""
+    ensemble_sim_seconds_per_second (``ensemble_n`` engines at once).  The live-graph
+    figures (:mod:`mgt_twin.ros.live_benchmark`) and the start-up time are added by the
+    command (``mgt_twin.cli.bench``): the core does not import ROS."""
     cfg = cfg if cfg is not None else load_config()
     sc = load_scenario("hot_start")
     u = build_inputs(sc, cfg)
@@ -66,10 +63,4 @@ def bench(cfg: EngineConfig | None = None, repeats: int = REPEATS, ensemble_n: i
         "ensemble_wall_seconds_median": round(tn, 3),
         "repeats": repeats,
     }
-    if live:
-        try:
-            from ..ros.live_benchmark import bench_live
-            out.update(bench_live())
-        except Exception as exc:  # noqa: BLE001 - no ROS runtime here: say so, keep the core figures
-            out["live_error"] = f"{type(exc).__name__}: {exc}"
     return out

@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import brentq, least_squares
 
-from ..io.config import EngineConfig, load_config
+from ..errors import ConfigError
+from ..model.config import EngineConfig, load_config
 from ..model.layout import Y
 from ..model.plant import gas_model
 from ..model.steady import steady_state
@@ -77,7 +78,7 @@ def write(path: Path, values: dict[str, float]) -> None:
     for key, v in values.items():
         section, name = key.split(".")
         pat = re.compile(rf"(^{section}:\n(?:(?:  .*|\s*)\n)*?  {name}:\s*\{{value:\s*)([^,]+)(,)", re.M)
-        text, n = pat.subn(lambda m: f"{m.group(1)}{v:.6g}{m.group(3)}", text, count=1)
+        text, n = pat.subn(lambda m, v=v: f"{m.group(1)}{v:.6g}{m.group(3)}", text, count=1)
         if n != 1:
-            raise KeyError(f"{path}: {key} not found for calibration write-back")
+            raise ConfigError(path, key, "an entry `{value: ...}` to write the calibrated value into")
     Path(path).write_text(text)

@@ -6,7 +6,7 @@ done at 100 krpm and the design TOT reference with the steady solver.
 """
 from __future__ import annotations
 
-from ..io.config import EngineConfig, load_config
+from ..model.config import EngineConfig, load_config
 from ..model.steady import steady_state
 
 PAPER_POINTS = {"compressor": {"1": 0.36, "5": 1.92, "10": 4.15},

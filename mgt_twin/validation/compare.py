@@ -49,22 +49,19 @@ largest reading, and the band uses the same denominator.
 """
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from ..io.bag import BenchRecord, read_bag
-from ..io.config import EngineConfig, load_config
-from ..io.contract import load_contract
-from ..errors import UserError
+from ..model.config import EngineConfig, load_config
+from ..model.contract import load_contract
 from ..model.layout import NU, U, Y
 from ..model.plant import RPM, Plant
 from ..model.scenario import Scenario, initialise
 from ..model.sensors import SensorEmulator
+from .scoring import json_safe, score_signal, summarise
 
-FAIL_WINDOW_S = 2.0
-REL_FLOOR = 0.02
 SMOOTH_S = {"fuel_mass_flow": 1.0, "compressor_inlet_temperature": 5.0, "compressor_inlet_pressure": 5.0}
 TOT_NOISE_HP_S = 5.0      # closed loop: TOT reading noise = reading - its 5 s centred mean
 INIT_FIT_S = 3.0          # t = 0 values: intercept of a line fitted to the first 3 s
@@ -194,87 +191,7 @@ def initial_plant(rec: BenchRecord, cfg: EngineConfig, u: np.ndarray, effects=()
     return pl, info
 
 
-def _windows(fail: np.ndarray, t: np.ndarray, min_s: float) -> list[list[float]]:
-    out = []
-    if not fail.any():
-        return out
-    dt = t[1] - t[0]
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], fail.astype(np.int8), [0]])))
-    for a, b in zip(edges[::2], edges[1::2]):
-        if (b - 1 - a) * dt >= min_s - 1e-9:       # span from the first to the last failing sample
-            out.append([round(float(t[a]), 3), round(float(t[b - 1]), 3)])
-    return out
-
-
 SIM_CHUNK_S = 20.0        # the twin is simulated in chunks of 20 s (progress; same result as one call)
-
-
-def _json_safe(d: dict) -> dict:
-    return {k: (float(v) if isinstance(v, (np.floating, float)) and not isinstance(v, bool) else v)
-            for k, v in d.items()}
-
-
-def score_signal(sig, cfg: EngineConfig, meas_si: np.ndarray, twin_si: np.ndarray, ok: np.ndarray,
-                 t: np.ndarray) -> tuple[dict, dict | None]:
-    """Scores of one signal (see the module docstring) and its series for the report.
-
-    Shared by :func:`compare` and :func:`mgt_twin.ros.replay.score`, so the batch and the live
-    comparison are the same arithmetic.
-    """
-    mw = sig.from_si(meas_si)
-    tw = sig.from_si(twin_si)
-    used = int(ok.sum())
-    entry: dict = {"unit": sig.unit, "samples_used": used, "samples_masked": int(len(ok) - used)}
-    if used == 0:
-        entry.update({"mean_rel_error_pct": None, "max_rel_error_pct": None, "bias": None, "bias_pct": None,
-                      "nrmse": None, "uncertainty_pct": None, "within_uncertainty": False,
-                      "failing_windows": [], "failing_time_s": 0.0})
-        return entry, None
-    floor = REL_FLOOR * np.nanmax(np.abs(mw[ok]))
-    den = np.maximum(np.abs(mw), floor)
-    den = np.where(ok, den, 1.0)
-    diff = np.where(ok, tw - mw, 0.0)
-    err = 100.0 * diff / den
-    band_abs = np.where(ok, sig.accuracy(cfg, np.where(ok, meas_si, twin_si)), 0.0)
-    band = 100.0 * band_abs / den
-    rng = float(np.ptp(mw[ok])) or float(np.abs(mw[ok]).mean()) or 1.0
-    fail = ok & (np.abs(err) > band)
-    mean_err = float(np.abs(err[ok]).mean())
-    unc = float(band[ok].mean())
-    wins = _windows(fail, t, FAIL_WINDOW_S)
-    entry.update({
-        "mean_rel_error_pct": mean_err,
-        "max_rel_error_pct": float(np.abs(err[ok]).max()),
-        "bias": float(diff[ok].mean()),
-        "bias_pct": float(err[ok].mean()),
-        "nrmse": float(np.sqrt(np.mean(diff[ok] ** 2)) / rng),
-        "uncertainty_pct": unc,
-        "within_uncertainty": bool(mean_err <= unc),
-        "failing_windows": wins,
-        "failing_time_s": round(float(sum(b - a for a, b in wins)), 3),
-    })
-    series = {"meas": np.where(ok, mw, np.nan), "twin": tw, "err_pct": np.where(ok, err, np.nan),
-              "band_pct": band, "band": band_abs, "fail": fail, "ok": ok, "unit": sig.unit}
-    return entry, series
-
-
-def summarise(signals: dict[str, dict], rec: BenchRecord, in_ok: np.ndarray) -> dict:
-    """The signal-independent part of ``overall`` (counts, worst signal, masking)."""
-    scored = [v for v in signals.values() if v["mean_rel_error_pct"] is not None]
-    worst = max(signals, key=lambda k: (signals[k]["mean_rel_error_pct"] or 0)
-                / max(signals[k]["uncertainty_pct"] or 1e-9, 1e-9))
-    t = rec.time
-    return {
-        "samples": int(rec.n),
-        "duration_s": float(t[-1]) if rec.n else 0.0,
-        "signals_scored": len(scored),
-        "signals_within_uncertainty": int(sum(v["within_uncertainty"] for v in scored)),
-        "all_within_uncertainty": bool(all(v["within_uncertainty"] for v in scored)),
-        "mean_rel_error_pct": float(np.mean([v["mean_rel_error_pct"] for v in scored])) if scored else None,
-        "worst_signal": worst,
-        "failing_windows": int(sum(len(v["failing_windows"]) for v in signals.values())),
-        "samples_masked": int((~in_ok).sum()),
-    }
 
 
 def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effects=(), *,
@@ -286,11 +203,11 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
     (to compare one recording with several twins without reading it again).
     ``return_series``: add ``"_series"`` (numpy arrays per signal, for
     :func:`mgt_twin.validation.report.write_report`; not JSON).  ``progress``: a
-    :class:`~mgt_twin.progress.Progress` (stderr bar) or None.
+    :class:`~mgt_twin.validation.progress.Progress` (stderr bar) or None.
     ``closed_loop``: fuel from the twin's own TOT controller where the bag says closed
     loop (see :func:`twin_inputs`); the fuel mass flow is then scored as an output too.
     """
-    from ..progress import Progress
+    from .progress import Progress
     prog = progress if progress is not None else Progress(enabled=False)
     cfg = cfg if cfg is not None else load_config()
     effects = list(effects)
@@ -337,7 +254,7 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
         "effects": [e.spec() if hasattr(e, "spec") else repr(e) for e in effects],
         "fuel": ("closed loop on cmd/tot_ref where cmd/fuel_closed_loop, measured elsewhere" if closed_loop
                  else "measured (open loop)"),
-        "initial_state": _json_safe(info),
+        "initial_state": json_safe(info),
         "bag_metadata": rec.metadata,
         "twin_status_bits": int(status),
     }
@@ -345,36 +262,3 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
     if return_series:
         out["_series"] = {"time": t, **series}
     return out
-
-
-def cli_compare(args) -> int:
-    """``mgt-twin compare BAG [--effect E ...] [--out result.json] [--report DIR] [--allow-nan] [--closed-loop]``.
-
-    Prints the JSON result (only its ``overall`` part when ``--out`` is given); with
-    ``--report DIR`` also writes the report for people (see
-    :mod:`mgt_twin.validation.report`).  A progress bar runs on stderr (when stderr is a
-    terminal, or with ``MGT_TWIN_PROGRESS=1``).
-    """
-    from ..effects import parse_effects
-    from ..model.simulate import _atomic
-    from ..progress import Progress
-    cfg = load_config(args.config)
-    effects = parse_effects(args.effect)
-    report_dir = getattr(args, "report", None)
-    if report_dir and Path(report_dir).exists() and not Path(report_dir).is_dir():
-        raise UserError(report_dir, "--report", "a directory for the report (it is an existing file)", report_dir)
-    with Progress() as prog:
-        res = compare(args.bag, cfg, effects, allow_nan=args.allow_nan, return_series=bool(report_dir),
-                      progress=prog, closed_loop=bool(getattr(args, "closed_loop", False)))
-        if report_dir:
-            from .report import write_report
-            res["overall"]["report"] = str(write_report(res, report_dir, progress=prog.stage("report")))
-    res.pop("_series", None)
-    text = json.dumps(res, indent=2)
-    if args.out:
-        out = Path(args.out)
-        tmp = _atomic(out)
-        tmp.write_text(text)
-        tmp.replace(out)
-    print(text if not args.out else json.dumps(res["overall"], indent=2))
-    return 0

@@ -27,14 +27,14 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import UserError
+from ..atomic import atomic_dir
+from ..errors import OutputError
+from ..units import k_to_c
+from .scoring import band_ratio
 
 # display units for people: wire unit -> (label, factor)
 DISPLAY = {"Pa": ("bar", 1e-5), "rad/s": ("krpm", 60.0 / (2.0 * math.pi) / 1000.0), "W": ("kW", 1e-3),
@@ -93,9 +93,7 @@ def _fmt_windows(wins: list, duration: float, total: float) -> str:
 
 # ----------------------------------------------------------------------------- analysis
 def _severity(v: dict) -> float:
-    if v.get("mean_rel_error_pct") is None:
-        return 0.0
-    return v["mean_rel_error_pct"] / max(v["uncertainty_pct"] or 1e-9, 1e-9)
+    return band_ratio(v)
 
 
 def _failing(sig: dict, name: str) -> bool:
@@ -442,7 +440,7 @@ def render_index(result: dict, title: str | None = None) -> str:
         lines.append(f"Initial state: hot start at {ini['speed_rpm']:.0f} rpm, fuel {1e3 * ini['fuel_kg_s']:.4f} g/s, "
                      f"recuperator wall {ini['recuperator_wall_k']:.1f} K (from the first 3 s of the bag).")
     elif ini.get("kind") == "steady":
-        lines.append(f"Initial state: steady state at {ini['speed_rpm']:.0f} rpm and TOT {ini['tot_k'] - 273.15:.1f} °C "
+        lines.append(f"Initial state: steady state at {ini['speed_rpm']:.0f} rpm and TOT {k_to_c(ini['tot_k']):.1f} °C "
                      "(the bag starts settled).")
     lines += ["", "## Verdict", "", verdict(result), ""]
     fs = findings(result)
@@ -501,16 +499,22 @@ def _jsonable(result: dict) -> dict:
     return {k: v for k, v in result.items() if not k.startswith("_")}
 
 
+def is_report(folder: Path) -> bool:
+    """True for a folder an earlier ``write_report`` made (it may be replaced by a new report)."""
+    return (folder / "index.md").is_file() and (folder / "result.json").is_file()
+
+
 def write_report(result: dict, out_dir: str | Path, *, title: str | None = None, progress=None) -> Path:
     """Write the report of a ``compare(..., return_series=True)`` result into ``out_dir`` atomically."""
     if "_series" not in result:
         raise ValueError("write_report needs compare(..., return_series=True)")
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise UserError(out, "--report", "a directory for the report (it is an existing file)", str(out))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp"))
-    try:
+        raise OutputError(out, "--report", "a directory for the report (it is an existing file)", str(out))
+    if out.is_dir() and any(out.iterdir()) and not is_report(out):
+        raise OutputError(out, "--report", "a new folder, or an earlier report to replace (this folder holds "
+                          "other files)", str(out))
+    with atomic_dir(out, overwrite=True) as tmp:
         names = [n for n, v in result["signals"].items() if v.get("mean_rel_error_pct") is not None]
         steps = len(names) + 2
         plot_errors(result, tmp / "errors.png")
@@ -522,17 +526,6 @@ def write_report(result: dict, out_dir: str | Path, *, title: str | None = None,
                 progress((i + 2) / steps)
         (tmp / "result.json").write_text(json.dumps(_jsonable(result), indent=2))
         (tmp / "index.md").write_text(render_index(result, title))
-        os.chmod(tmp, 0o755)
-        old = None
-        if out.exists():
-            old = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".old"))
-            os.replace(out, old / out.name)
-        os.replace(tmp, out)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-        if progress:
-            progress(1.0)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
+    if progress:
+        progress(1.0)
     return out

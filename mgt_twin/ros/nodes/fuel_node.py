@@ -32,13 +32,14 @@ from __future__ import annotations
 
 from rclpy.node import Node
 
-from ...io.contract import load_contract
 from ...control.fuel import CLOSED_LOOP, OPEN_LOOP, FuelController
+from ...model.contract import load_contract
 from ...model.layout import U, X, Y
+from ...model.start import initial_state
+from ...units import c_to_k
 from ..messages import Encoder, decode, loop_qos, msg_class, step_of
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
-from ...model.start import initial_state
 
 NODE_NAME = "fuel_controller"
 PARAMS = SHARED + (
@@ -86,7 +87,7 @@ class FuelNode(Node):
         self.enc = Encoder(self.out.msg_type, self.out.field, joint="fuel")
         self.create_subscription(msg_class(self.tot.msg_type), self.tot.topic, self._on_tot, sub_qos)
         self.create_subscription(msg_class(self.flow.msg_type), self.flow.topic, self._on_flow, sub_qos)
-        for key, name, conv in (("tot_ref", "tot_ref", lambda v: v + 273.15),
+        for key, name, conv in (("tot_ref", "tot_ref", c_to_k),
                                 ("mode", "fuel_mode", lambda v: int(bool(v))),
                                 ("m_open", "fuel_open_loop", float)):
             t = c.commands[name]

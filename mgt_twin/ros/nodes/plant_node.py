@@ -77,10 +77,11 @@ from __future__ import annotations
 import collections
 import time
 
+from ...model.start import initial_state
+from ...units import k_to_c
 from ..messages import Encoder, decode, loop_qos, msg_class, step_of
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
-from ...model.start import initial_state
 
 NODE_NAME = "plant"
 PARAMS = SHARED + (
@@ -138,7 +139,7 @@ def _make():
     from rclpy.clock import Clock, ClockType
     from rclpy.node import Node
 
-    from ...io.contract import load_contract
+    from ...model.contract import load_contract
     from ...model.layout import P, U, X, Y, describe_status
     from ...model.plant import Plant
 
@@ -313,7 +314,7 @@ def _make():
             ns = k * self.dt_ns
             for col, degc, pub, enc in self.tail:
                 v = y[col]
-                pub.publish(enc.fill(v - 273.15 if degc else v, ns))
+                pub.publish(enc.fill(k_to_c(v) if degc else v, ns))
 
         def _advance(self, p_el, m_f):
             k = self.k

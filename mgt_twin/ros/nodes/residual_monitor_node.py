@@ -6,7 +6,7 @@ Subscribes  measured/<name> (the twin's sensor node; run it with noise off) and
             (role ``output``, the signals :func:`mgt_twin.validation.compare.compare` scores).
 Publishes   /diagnostics (DiagnosticArray), one status ``mgt_twin/residual/<name>`` per
             signal: OK while |twin - bench| is inside the reading's sensor band (Table 2
-            accuracy, :meth:`mgt_twin.io.contract.Signal.accuracy` of the bench reading), WARN
+            accuracy, :meth:`mgt_twin.model.contract.Signal.accuracy` of the bench reading), WARN
             outside it, ERROR once outside for ``error_after_s`` (2 s, simulated) or more
             without a break.  Published on every change of a level and every
             ``publish_every`` samples of the TOT signal besides.
@@ -101,7 +101,7 @@ def _make():
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     from rclpy.node import Node
 
-    from ...io.contract import load_contract
+    from ...model.contract import load_contract
     from ...model.layout import Y
 
     class _ResidualMonitorNode(Node):

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from rclpy.node import Node
 
-from ...io.contract import load_contract
+from ...model.contract import load_contract
 from ...model.sensors import SensorEmulator
 from ..messages import Encoder, decode, loop_qos, msg_class, step_of
 from ..params import Param, declare, engine_config

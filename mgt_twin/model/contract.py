@@ -11,10 +11,11 @@ from pathlib import Path
 
 import yaml
 
-from ..paths import share_dir
-from .config import EngineConfig
 from ..errors import ConfigError
-from ..model.layout import Y
+from ..paths import share_dir
+from ..units import c_to_k, k_to_c
+from .config import EngineConfig
+from .layout import Y
 
 CONTRACT_FILE = "msg_defs/topics.yaml"
 ROLES = ("boundary", "input", "output")
@@ -38,11 +39,11 @@ class Signal:
 
     def to_si(self, value):
         """Wire unit -> SI (degC -> K)."""
-        return value + 273.15 if self.unit == "degC" else value
+        return c_to_k(value) if self.unit == "degC" else value
 
     def from_si(self, value):
         """SI -> wire unit (K -> degC)."""
-        return value - 273.15 if self.unit == "degC" else value
+        return k_to_c(value) if self.unit == "degC" else value
 
     def accuracy(self, cfg: EngineConfig, value_si):
         """Absolute accuracy in SI units of a reading (Table 2; class floors for thermocouples)."""

@@ -12,8 +12,8 @@ from typing import Any
 
 import yaml
 
-from ..paths import default_config
 from ..errors import ConfigError
+from ..paths import default_config
 
 SOURCES = ("paper", "assumed", "calibrated")
 

@@ -1,0 +1,175 @@
+"""The layout rule, checked on the source: folders are layers, and the core knows no ROS.
+
+* The physics core (``thermo``, ``components``, ``control``, ``effects``, ``model``,
+  ``studies``) never imports ``mgt_twin.ros``, ``mgt_twin.cli`` or rclpy (nor any ROS
+  message package), not even lazily inside a function.
+* There is no import cycle between the package's subpackages.
+* The package root holds at most five modules; everything else sits in a layer folder.
+
+The imports are read with :mod:`ast` (static: a lazy import inside a function counts),
+so the rule cannot be dodged by importing late.  Each check is also run on a synthetic
+module, to show that it fails on a violation.
+"""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PKG = Path(__file__).resolve().parents[1] / "mgt_twin"
+CORE = ("thermo", "components", "control", "effects", "model", "studies")
+ROS_ROOTS = {"rclpy", "rosidl_runtime_py", "rcl_interfaces", "builtin_interfaces", "std_msgs", "sensor_msgs",
+             "diagnostic_msgs", "rosgraph_msgs", "ament_index_python", "launch", "launch_ros"}
+MAX_ROOT_MODULES = 5
+
+
+def module_name(path: Path, root: Path = PKG) -> str:
+    rel = path.relative_to(root.parent).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def imports_of(source: str, module: str, is_package: bool) -> set[str]:
+    """Absolute names of every module ``source`` imports (relative imports resolved)."""
+    tree = ast.parse(source)
+    pkg = module if is_package else module.rpartition(".")[0]
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = pkg.split(".")
+                base = base[:len(base) - (node.level - 1)] if node.level > 1 else base
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            out.add(target)
+            # "from pkg import submodule" imports the submodule too
+            out.update(f"{target}.{a.name}" for a in node.names)
+    return out
+
+
+def package_imports(root: Path = PKG) -> dict[str, set[str]]:
+    return {module_name(p, root): imports_of(p.read_text(), module_name(p, root), p.name == "__init__.py")
+            for p in sorted(root.rglob("*.py"))}
+
+
+def core_violations(graph: dict[str, set[str]], pkg: str = "mgt_twin") -> list[str]:
+    bad = []
+    for mod, deps in graph.items():
+        parts = mod.split(".")
+        if len(parts) < 2 or parts[1] not in CORE:
+            continue
+        for d in deps:
+            top = d.split(".")[0]
+            if d.startswith(f"{pkg}.ros") or d.startswith(f"{pkg}.cli") or top in ROS_ROOTS:
+                bad.append(f"{mod} imports {d}")
+    return sorted(bad)
+
+
+def layer_graph(graph: dict[str, set[str]], pkg: str = "mgt_twin") -> dict[str, set[str]]:
+    """Subpackage -> subpackages it imports (root modules count as their own layer)."""
+    names = set(graph)
+
+    def layer(m: str) -> str | None:
+        parts = m.split(".")
+        if parts[0] != pkg or len(parts) < 2:
+            return None
+        return parts[1]
+
+    out: dict[str, set[str]] = {}
+    for mod, deps in graph.items():
+        a = layer(mod)
+        if a is None:
+            continue
+        for d in deps:
+            while d and d not in names:        # "mgt_twin.model.config.load_config" -> the module
+                d = d.rpartition(".")[0]
+            b = layer(d) if d else None
+            if b is not None and b != a:
+                out.setdefault(a, set()).add(b)
+    return out
+
+
+def find_cycle(edges: dict[str, set[str]]) -> list[str] | None:
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(n: str) -> list[str] | None:
+        state[n] = 1
+        stack.append(n)
+        for m in sorted(edges.get(n, ())):
+            if state.get(m) == 1:
+                return stack[stack.index(m):] + [m]
+            if m not in state:
+                c = visit(m)
+                if c:
+                    return c
+        stack.pop()
+        state[n] = 2
+        return None
+
+    for n in sorted(edges):
+        if n not in state:
+            c = visit(n)
+            if c:
+                return c
+    return None
+
+
+def test_core_imports_no_ros_no_cli():
+    assert core_violations(package_imports()) == []
+
+
+def test_core_rule_fails_on_a_violation(tmp_path):
+    """A synthetic core module importing rclpy (lazily, inside a function) is caught."""
+    pkg = tmp_path / "mgt_twin"
+    (pkg / "model").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "model" / "__init__.py").write_text("")
+    (pkg / "model" / "bad.py").write_text("def f():\n    import rclpy\n    from ..ros import launcher\n")
+    (pkg / "model" / "good.py").write_text("from ..io import config\n")
+    bad = core_violations(package_imports(pkg))
+    assert bad == ["mgt_twin.model.bad imports mgt_twin.ros", "mgt_twin.model.bad imports mgt_twin.ros.launcher",
+                   "mgt_twin.model.bad imports rclpy"]
+
+
+def test_no_import_cycle_between_subpackages():
+    edges = layer_graph(package_imports())
+    assert find_cycle(edges) is None, f"import cycle between subpackages: {' -> '.join(find_cycle(edges))}"
+    # the layering the README describes: the core sits below io/validation/diagnosis, which sit below ros/cli
+    for low in CORE:
+        assert not edges.get(low, set()) & {"validation", "diagnosis", "ros", "cli"}, (low, edges.get(low))
+    assert "cli" not in edges.get("ros", set())
+
+
+def test_cycle_check_fails_on_a_cycle(tmp_path):
+    pkg = tmp_path / "mgt_twin"
+    for sub in ("validation", "diagnosis"):
+        (pkg / sub).mkdir(parents=True)
+        (pkg / sub / "__init__.py").write_text("")
+    (pkg / "__init__.py").write_text("")
+    (pkg / "validation" / "a.py").write_text("def f():\n    from ..diagnosis import b\n")
+    (pkg / "diagnosis" / "b.py").write_text("from ..validation import a\n")
+    assert find_cycle(layer_graph(package_imports(pkg))) in (["diagnosis", "validation", "diagnosis"],
+                                                               ["validation", "diagnosis", "validation"])
+
+
+def test_package_root_holds_few_modules():
+    root = sorted(p.name for p in PKG.glob("*.py"))
+    assert len(root) <= MAX_ROOT_MODULES, root
+    folders = sorted(p.name for p in PKG.iterdir() if p.is_dir() and (p / "__init__.py").is_file())
+    assert set(CORE) | {"io", "validation", "diagnosis", "ros", "cli"} <= set(folders), folders
+
+
+@pytest.mark.parametrize("name", ["ZERO_CELSIUS_K", "RPM_TO_RAD_S"])
+def test_unit_constants_defined_once(name):
+    """273.15 and the rpm factor live in mgt_twin/units.py only."""
+    literal = {"ZERO_CELSIUS_K": "273.15", "RPM_TO_RAD_S": "2.0 * math.pi / 60.0"}[name]
+    hits = [str(p.relative_to(PKG)) for p in PKG.rglob("*.py")
+            if p.name != "units.py" and literal in p.read_text()]
+    assert hits == [], f"{literal} outside mgt_twin/units.py: {hits}"
