@@ -17,7 +17,7 @@ import yaml
 from ..errors import ConfigError
 from ..paths import share_dir
 from .config import EngineConfig
-from .layout import P, U
+from .layout import P, U, X
 from .plant import Plant, inputs
 
 PROFILE_KEYS = ("n_ref_frac", "fuel_frac", "tot_ref_frac", "t_in_k", "p_in_pa")
@@ -156,4 +156,4 @@ def initialise(plant: Plant, sc: Scenario, u0: np.ndarray) -> None:
     u[:, U.M_F_OPEN] = m_f
     plant.simulate(u)
     plant.p[:, [P.WALL_FROZEN, P.THERMAL_SCALE]] = saved
-    plant.x[:, 9] = plant.x[:, 3]      # thermocouple starts at the true TOT (X.TOT_MEAS <- X.T_T_OUT)
+    plant.x[:, X.TOT_MEAS] = plant.x[:, X.T_T_OUT]      # the thermocouple starts at the true TOT
