@@ -105,8 +105,38 @@ class Maps:
     tax: np.ndarray
 
 
+_MAPS_CACHE: dict[tuple, Maps] = {}
+_MAPS_CACHE_MAX = 64
+
+
 def load_maps(cfg: EngineConfig) -> Maps:
-    """Load, validate, scale (Eq. 4 / 9 design values from the config) and pack both maps."""
+    """Load, validate, scale (Eq. 4 / 9 design values from the config) and pack both maps.
+
+    The scaled tables are kept per (map files with their mtime and size, design values):
+    resampling them is ~7 ms, ten times a direct steady solve.  Plants share the arrays;
+    nothing writes into them (they stay writeable so numba keeps one kernel signature).
+    """
+    key = []
+    for comp in ("compressor", "turbine"):
+        f = cfg.file(f"{comp}.map_file")
+        try:
+            st = f.stat()
+        except OSError:
+            key = None                   # missing: load_map reports it
+            break
+        key += [str(f), st.st_mtime_ns, st.st_size, cfg[f"{comp}.pr_design"], cfg[f"{comp}.flow_design_kg_s"],
+                cfg[f"{comp}.eta_design"]]
+    if key is not None and tuple(key) in _MAPS_CACHE:
+        return _MAPS_CACHE[tuple(key)]
+    maps = _load_maps(cfg)
+    if key is not None:
+        if len(_MAPS_CACHE) >= _MAPS_CACHE_MAX:
+            _MAPS_CACHE.pop(next(iter(_MAPS_CACHE)))
+        _MAPS_CACHE[tuple(key)] = maps
+    return maps
+
+
+def _load_maps(cfg: EngineConfig) -> Maps:
     cm = build_table(load_map(cfg.file("compressor.map_file")), cfg["compressor.pr_design"],
                      cfg["compressor.flow_design_kg_s"], cfg["compressor.eta_design"])
     tm = build_table(load_map(cfg.file("turbine.map_file")), cfg["turbine.pr_design"],

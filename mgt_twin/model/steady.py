@@ -1,24 +1,35 @@
 """Steady operating points of the MICRO-10 (Table 1 calibration, sensitivity study).
 
-A steady point is found with the dynamic model itself, so there is no second set of
-equations to keep in step: the shaft speed is held (the IRB does that at steady state,
-and Eq. 20 then fixes P_el), the heat capacities are scaled down so the thermal states
-settle in seconds instead of minutes (steady values do not depend on capacities), and
-the fuel flow is found by Brent's method so that TOT meets its reference, as the fuel
-controller does.  Convergence is checked on the state derivatives.
+A steady point is solved directly: damped Newton on "every state derivative is zero"
+(Eqs. 8, 11, 16, 19 and 20 at rest), with the kernel's own :func:`plant_step` as the
+residual, so there is no second set of equations to keep in step with the dynamic
+model.  The shaft speed is held (the IRB does that at steady state, and Eq. 20 then
+fixes P_el); the fuel controller's set point is a constraint: either the TOT is given
+and the fuel flow is an unknown, or the fuel flow is given and the TOT is free.  The
+step's memories (recuperator outlets and air flow of the previous step, used by the
+pipes' corrected flows and the effects) must equal their own outputs.  The solve is
+compiled (numba) and takes about a millisecond; no time marching is involved.
+
+The dynamic settle the solver replaced (:func:`steady_state_settled`: heat capacities
+scaled down, Brent's method on the fuel) is kept as an independent cross-check
+(``test/test_steady.py``): both must agree to 1e-6 on every station.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Iterable
 
 import numpy as np
+from numba import njit
 from scipy.optimize import brentq
 
+from ..errors import UserError
 from ..io.config import EngineConfig, load_config
-from .layout import P, X, Y, describe_status
-from .plant import Plant, inputs
-from ..thermo.nasa7 import h as h_np
+from . import kernel
+from .layout import NY, P, X, Y, describe_status
+from .plant import RPM, Plant, inputs
+from ..thermo.nasa7 import T_SOLVE_MAX, h as h_np
 
 STEADY_THERMAL_SCALE = 0.02   # heat capacities x 0.02: thermal time constants below ~1 s
 SETTLE_S = 60.0               # simulated seconds per settling run (>> 20 time constants)
@@ -141,12 +152,15 @@ def _converged(y: np.ndarray) -> bool:
     return max(abs(y[Y.DT2]), abs(y[Y.DT4]), abs(y[Y.DT5]), abs(y[Y.DTW])) / STEADY_THERMAL_SCALE < DERIVATIVE_TOL_K_S
 
 
-def steady_state(cfg: EngineConfig | None = None, *, speed_rpm: float | None = None,
-                 tot_ref_k: float | None = None, m_f: float | None = None, t_in: float | None = None,
-                 p_in: float | None = None, effects: Iterable = (), plant: Plant | None = None) -> SteadyPoint:
-    """Steady point at ``speed_rpm`` with TOT = ``tot_ref_k`` (or a given fuel flow ``m_f``).
+def steady_state_settled(cfg: EngineConfig | None = None, *, speed_rpm: float | None = None,
+                         tot_ref_k: float | None = None, m_f: float | None = None, t_in: float | None = None,
+                         p_in: float | None = None, effects: Iterable = (), plant: Plant | None = None
+                         ) -> SteadyPoint:
+    """The dynamic cross-check of :func:`steady_state`: march the model to rest.
 
-    Defaults: design speed, design TOT reference, ISO ambient from the config.
+    Heat capacities scaled by STEADY_THERMAL_SCALE, the speed held, Brent's method on the
+    fuel flow for the TOT; 20-60 settling runs, seconds per point.  Kept for the test
+    that the direct solve and the dynamic model agree.
     """
     cfg = cfg if cfg is not None else load_config()
     speed = cfg["design.speed_rpm"] if speed_rpm is None else speed_rpm
@@ -195,6 +209,128 @@ def steady_state(cfg: EngineConfig | None = None, *, speed_rpm: float | None = N
     return SteadyPoint(y.copy(), pl, pl._last_status)
 
 
+def _check_set_point(cfg: EngineConfig, speed: float, tot_ref_k: float | None, m_f: float | None,
+                     t_in: float, p_in: float) -> None:
+    """Refuse a set point no engine can have before any work (UserError, one line)."""
+    def finite(v) -> bool:
+        return isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool) and math.isfinite(v)
+
+    from ..components.maps import load_map
+    lines = load_map(cfg.file("compressor.map_file")).speed
+    lo, hi = float(np.min(lines)) * cfg["design.speed_rpm"], float(np.max(lines)) * cfg["design.speed_rpm"]
+    if not finite(speed) or not lo <= speed <= hi:
+        raise UserError("steady set point", "speed_rpm",
+                        f"a finite speed inside the compressor map, {lo:.0f}..{hi:.0f} rpm", speed)
+    if not finite(t_in) or not 0.0 < t_in < T_SOLVE_MAX:
+        raise UserError("steady set point", "t_in_k", f"a finite temperature in (0, {T_SOLVE_MAX:.0f}) K", t_in)
+    if not finite(p_in) or not p_in > 0.0:
+        raise UserError("steady set point", "p_in_pa", "a finite pressure > 0 Pa", p_in)
+    if tot_ref_k is not None and (not finite(tot_ref_k) or not t_in < tot_ref_k < T_SOLVE_MAX):
+        raise UserError("steady set point", "tot_ref",
+                        f"a finite TOT above the inlet ({t_in - 273.15:.1f} C) and below "
+                        f"{T_SOLVE_MAX - 273.15:.0f} C", None if tot_ref_k is None else tot_ref_k - 273.15)
+    if m_f is not None:
+        lo_f, hi_f = cfg["fuel_controller.mf_min_kg_s"], cfg["fuel_controller.mf_max_kg_s"]
+        if not finite(m_f) or not lo_f <= m_f <= hi_f:
+            raise UserError("steady set point", "m_f", f"a fuel flow in [{lo_f}, {hi_f}] kg/s", m_f)
+
+
+def _guess(cfg: EngineConfig, pl: Plant, speed: float, tot: float, t_in: float, n_w: int) -> np.ndarray:
+    """A physical first guess: isentropic-ish compressor outlet, TOT-based recuperator
+    profile at the design effectiveness (the Newton solve does not depend on it)."""
+    frac = speed / cfg["design.speed_rpm"]
+    t2 = t_in * (1.0 + 1.6 * frac ** 2) ** 0.2857 + 10.0
+    eps = cfg["design.recuperator_effectiveness"]
+    t3 = t2 + eps * (tot - t2)
+    t6 = tot - eps * (tot - t2)
+    z = np.empty(6 + n_w)
+    z[_Z_T2], z[_Z_T4], z[_Z_T3], z[_Z_T6] = t2, tot + 150.0, t3, t6
+    z[_Z_MA] = cfg["design.exhaust_flow_kg_s"] * frac
+    for k in range(n_w):                      # cell 0 at the cold inlet / hot outlet
+        f = (k + 0.5) / n_w
+        z[_Z_W0 + k] = 0.5 * ((t2 + f * (t3 - t2)) + (t6 + f * (tot - t6)))
+    return z
+
+
+def steady_state(cfg: EngineConfig | None = None, *, speed_rpm: float | None = None,
+                 tot_ref_k: float | None = None, m_f: float | None = None, t_in: float | None = None,
+                 p_in: float | None = None, effects: Iterable = (), plant: Plant | None = None,
+                 guess: "SteadyPoint | None" = None) -> SteadyPoint:
+    """Steady point at ``speed_rpm`` with TOT = ``tot_ref_k`` (or a given fuel flow ``m_f``).
+
+    Defaults: design speed, design TOT reference, ISO ambient from the config.  Solved
+    directly (see the module docstring); ``guess`` (a previous point) warm-starts it.
+    A set point no engine can have raises :class:`UserError`; a valid one that has no
+    steady state inside the fuel limits raises :class:`SteadyError`.
+    """
+    cfg = cfg if cfg is not None else load_config()
+    speed = cfg["design.speed_rpm"] if speed_rpm is None else speed_rpm
+    t_in = cfg["ambient.t_k"] if t_in is None else t_in
+    p_in = cfg["ambient.p_pa"] if p_in is None else p_in
+    if m_f is None and tot_ref_k is None:
+        tot_ref_k = cfg["fuel_controller.tot_ref_design_k"]
+    _check_set_point(cfg, speed, tot_ref_k if m_f is None else None, m_f, t_in, p_in)
+    p_amb = cfg["ambient.p_pa"]
+    pl = plant if plant is not None else Plant(cfg, n=1, effects=effects)
+    pr = pl.p[0].copy()
+    pr[P.SPEED_HELD] = 1.0
+    pr[P.THERMAL_SCALE] = 1.0
+    pr[P.WALL_FROZEN] = 0.0
+    pr[P.MATCH_TOL] = min(pr[P.MATCH_TOL], MATCH_TOL_STEADY)
+    n_w = int(pr[P.N_CELLS])
+    mode = MODE_FUEL if m_f is not None else MODE_TOT
+    target = float(m_f) if m_f is not None else float(tot_ref_k)
+    lo_f, hi_f = cfg["fuel_controller.mf_min_kg_s"], cfg["fuel_controller.mf_max_kg_s"]
+    x0 = np.zeros(pl.x.shape[1])
+    x0[X.OMEGA] = speed * RPM
+    x0[X.BETA_C] = 0.5
+    if guess is not None and int(guess.plant.p[0, P.N_CELLS]) == n_w:
+        gx = guess.plant.x[0]
+        z = np.empty(6 + n_w)
+        z[_Z_T2], z[_Z_T4], z[_Z_T3], z[_Z_T6], z[_Z_MA] = (gx[X.T_C_OUT], gx[X.T_CC_OUT], gx[X.T_REC_C_OUT],
+                                                          gx[X.T_REC_H_OUT], gx[X.M_AIR])
+        z[_Z_V5] = gx[X.M_F] if mode == MODE_TOT else gx[X.T_T_OUT]
+        z[_Z_W0:] = gx[X.T_W0:X.T_W0 + n_w]
+        x0[X.BETA_C] = gx[X.BETA_C]
+    else:
+        tot0 = tot_ref_k if mode == MODE_TOT else cfg["fuel_controller.tot_ref_design_k"]
+        z = _guess(cfg, pl, speed, tot0, t_in, n_w)
+        z[_Z_V5] = (cfg["fuel_controller.fuel_nominal_kg_s"] * (speed / cfg["design.speed_rpm"]) ** 2
+                    if mode == MODE_TOT else tot0)
+    z_lo = np.full(z.shape, Z_T_MIN)
+    z_hi = np.full(z.shape, Z_T_MAX)
+    z_lo[_Z_MA], z_hi[_Z_MA] = 1e-4, 100.0
+    if mode == MODE_TOT:
+        z_lo[_Z_V5], z_hi[_Z_V5] = 0.5 * lo_f, hi_f * 1.5
+    m = pl.maps
+    its, ok, st = newton(z, mode, target, x0, pr, pl.c_air, pl.c_nu, pl.r_air, pl.r_nu, m.ctab, m.cax, m.ttab,
+                         m.tax, t_in, p_in, p_amb, n_w, z_lo, z_hi)
+    where = f"{speed:.0f} rpm, " + (f"TOT {target - 273.15:.1f} C" if mode == MODE_TOT else f"fuel {target:.6g} kg/s")
+    if not ok:
+        raise SteadyError(f"no steady state found at {where} (Newton: {its} iterations)")
+    if mode == MODE_TOT and not lo_f <= z[_Z_V5] <= hi_f:
+        raise SteadyError(f"no fuel flow in [{lo_f}, {hi_f}] kg/s gives TOT = {target:.1f} K at {speed:.0f} rpm "
+                          f"(needs {z[_Z_V5]:.6g} kg/s)")
+    # the converged state and its output row, through the kernel once more
+    xs = np.empty(pl.x.shape[1])
+    m_f_sol = _load_state(z, mode, target, x0, xs, n_w)
+    y = np.zeros(NY)
+    dtw = np.empty(pl.x.shape[1])
+    st = kernel.plant_step(xs, pr, pl.c_air, pl.c_nu, pl.r_air, pl.r_nu, m.ctab, m.cax, m.ttab, m.tax, t_in, p_in,
+                           p_amb, 0.0, m_f_sol, y, np.empty((2, 7)), dtw)
+    _load_state(z, mode, target, x0, xs, n_w)
+    xs[X.BETA_C] = y[Y.BETA_C]
+    xs[X.M_F] = m_f_sol
+    pl.x[:] = xs
+    y[Y.TIME] = 0.0
+    y[Y.TOT_MEAS] = y[Y.T5]
+    y[Y.N_REF_RPM] = speed
+    y[Y.STATUS] = st
+    _hold_controllers(pl, y)
+    pl.steady_iterations = its
+    return SteadyPoint(y, pl, int(st))
+
+
 def _hold_controllers(pl: Plant, y: np.ndarray) -> None:
     """Controller and sensor states consistent with the steady point (bumpless start)."""
     pl.x[:, X.IRB_INT] = y[Y.P_EL]
@@ -203,3 +339,120 @@ def _hold_controllers(pl: Plant, y: np.ndarray) -> None:
     pl.x[:, X.FUEL_INT] = y[Y.M_F]
     pl.x[:, X.M_F] = y[Y.M_F]
     pl.x[:, X.TOT_MEAS] = y[Y.T5]
+
+
+# --- direct solver ------------------------------------------------------------------------
+# Unknowns z (all in SI): [T2, T4, T5 or m_f, T3 memory, T6 memory, m_air memory, T_w cells...]
+_Z_T2, _Z_T4, _Z_V5, _Z_T3, _Z_T6, _Z_MA, _Z_W0 = 0, 1, 2, 3, 4, 5, 6
+MODE_FUEL = 0        # fuel flow given, TOT free
+MODE_TOT = 1         # TOT given, fuel flow free (the fuel controller's set point)
+NEWTON_MAX = 40
+NEWTON_STEP_TOL = 1e-11      # converged when every relative Newton step is below this
+FD_REL = 1e-6                # relative finite-difference step of the Jacobian columns
+MATCH_TOL_STEADY = 1e-13     # matching tolerance inside the solve (noise-free Jacobian)
+Z_T_MIN, Z_T_MAX = 150.0, 3500.0   # K: the thermo data's range bounds every temperature trial
+
+
+@njit(cache=True)
+def _load_state(z, mode, target, x0, xs, n_w):
+    xs[:] = x0
+    xs[X.T_C_OUT] = z[_Z_T2]
+    xs[X.T_CC_OUT] = z[_Z_T4]
+    if mode == MODE_TOT:
+        xs[X.T_T_OUT] = target
+        m_f = z[_Z_V5]
+    else:
+        xs[X.T_T_OUT] = z[_Z_V5]
+        m_f = target
+    xs[X.T_REC_C_OUT] = z[_Z_T3]
+    xs[X.T_REC_H_OUT] = z[_Z_T6]
+    xs[X.M_AIR] = z[_Z_MA]
+    for k in range(n_w):
+        xs[X.T_W0 + k] = z[_Z_W0 + k]
+    return m_f
+
+
+@njit(cache=True)
+def _residual(z, mode, target, x0, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_amb,
+              n_w, xs, y, c_gas, dtw, r):
+    """Steady residuals at z: heat balances in W (Eqs. 8, 11, 16, 19; every derivative times
+    its capacity) and the memories' mismatch (K, kg/s x 1e3).  Returns the status bits."""
+    m_f = _load_state(z, mode, target, x0, xs, n_w)
+    st = kernel.plant_step(xs, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_amb, 0.0, m_f,
+                           y, c_gas, dtw)
+    x0[X.BETA_C] = y[Y.BETA_C]           # warm start of the next matching
+    r[_Z_T2] = y[Y.DT2] * p[P.C_CASING]
+    r[_Z_T4] = y[Y.DT4] * p[P.C_CC]
+    r[_Z_V5] = y[Y.DT5] * p[P.T_CASING]
+    r[_Z_T3] = y[Y.T3] - z[_Z_T3]
+    r[_Z_T6] = y[Y.T6] - z[_Z_T6]
+    r[_Z_MA] = 1e3 * (y[Y.M_AIR] - z[_Z_MA])
+    cap = p[P.C_WALL] / n_w
+    for k in range(n_w):
+        r[_Z_W0 + k] = dtw[k] * cap
+    return st
+
+
+@njit(cache=True)
+def _norm(r, w):
+    s = 0.0
+    for i in range(r.shape[0]):
+        s += (r[i] * w[i]) ** 2
+    return math.sqrt(s)
+
+
+@njit(cache=True)
+def newton(z, mode, target, x0, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_amb,
+           n_w, z_lo, z_hi):
+    """Damped Newton on every steady residual (forward-difference Jacobian, one LU per
+    iteration).  ``z`` is refined in place.  Returns (iterations, converged, status)."""
+    nz = z.shape[0]
+    xs = np.empty(x0.shape[0])
+    y = np.empty(NY)
+    c_gas = np.empty((2, 7))
+    dtw = np.empty(x0.shape[0])
+    r = np.empty(nz)
+    r2 = np.empty(nz)
+    jac = np.empty((nz, nz))
+    zt = np.empty(nz)
+    # weights: heat residuals over an m c_p of ~100 W/K, memories as they are
+    w = np.ones(nz)
+    w[_Z_T2] = w[_Z_T4] = w[_Z_V5] = 1e-2
+    for k in range(n_w):
+        w[_Z_W0 + k] = 1e-2
+    st = _residual(z, mode, target, x0, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_amb,
+                   n_w, xs, y, c_gas, dtw, r)
+    f0 = _norm(r, w)
+    for it in range(NEWTON_MAX):
+        for j in range(nz):
+            zt[:] = z
+            hj = FD_REL * abs(z[j]) + 1e-12
+            zt[j] = z[j] + hj
+            _residual(zt, mode, target, x0, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_amb,
+                      n_w, xs, y, c_gas, dtw, r2)
+            for i in range(nz):
+                jac[i, j] = (r2[i] - r[i]) / hj
+        dz = np.linalg.solve(jac, -r)
+        step_rel = 0.0
+        for i in range(nz):
+            step_rel = max(step_rel, abs(dz[i]) / (abs(z[i]) + 1e-12))
+        lam = 1.0
+        accepted = False
+        for _ in range(12):                       # backtracking line search on |W r|
+            for i in range(nz):
+                zt[i] = min(max(z[i] + lam * dz[i], z_lo[i]), z_hi[i])
+            st = _residual(zt, mode, target, x0, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1,
+                           p_amb, n_w, xs, y, c_gas, dtw, r2)
+            f1 = _norm(r2, w)
+            if f1 < f0 or f1 == 0.0 or lam * step_rel < NEWTON_STEP_TOL:
+                accepted = True
+                break
+            lam *= 0.5
+        z[:] = zt
+        r[:] = r2
+        f0 = f1
+        if step_rel < NEWTON_STEP_TOL or (accepted and f0 == 0.0):
+            return it + 1, True, st
+        if not accepted:
+            return it + 1, False, st
+    return NEWTON_MAX, False, st

@@ -13,6 +13,7 @@ import numpy as np
 from ..io.config import EngineConfig, load_config
 from ..model.plant import Plant
 from ..model.scenario import build_inputs, initialise, load_scenario
+from ..model.steady import steady_state
 
 REPEATS = 5
 ENSEMBLE_N = 256
@@ -29,11 +30,17 @@ def _median_time(fn, repeats: int) -> float:
 
 def bench(cfg: EngineConfig | None = None, repeats: int = REPEATS, ensemble_n: int = ENSEMBLE_N,
           live: bool = True) -> dict:
-    """realtime_factor (hot_start, one engine, model + controllers, no ROS),
+    """steady_point_ms (one direct steady solve), realtime_factor (hot_start, one engine,
+    model + controllers, no ROS),
     ensemble_sim_seconds_per_second (``ensemble_n`` engines at once) and, with ``live``,
     the live-graph figures of :mod:`mgt_twin.ros.live_benchmark` (live_late_tick_fraction,
     lockstep_speedup)."""
     cfg = cfg if cfg is not None else load_config()
+    steady_state(cfg)  # compile / load the cache outside the timing
+    # a full `steady_state` call (plant built, direct Newton solve) at the design point and
+    # at 80 % speed, each from the cold first guess (no warm start)
+    t_steady = _median_time(lambda: (steady_state(cfg), steady_state(cfg, speed_rpm=0.8 * cfg["design.speed_rpm"])),
+                            4 * repeats) / 2.0
     sc = load_scenario("hot_start")
     u = build_inputs(sc, cfg)
     one = Plant(cfg, n=1)
@@ -65,6 +72,7 @@ def bench(cfg: EngineConfig | None = None, repeats: int = REPEATS, ensemble_n: i
         "ensemble_sim_seconds_per_second": round(sc.duration_s * ensemble_n / tn, 1),
         "ensemble_wall_seconds_median": round(tn, 3),
         "repeats": repeats,
+        "steady_point_ms": round(1e3 * t_steady, 3),
     }
     if live:
         try:
