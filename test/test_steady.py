@@ -117,3 +117,52 @@ def test_paper_recuperator_form_meets_table1_and_reports_second_law(cfg):
     assert s["recuperator_effectiveness"] == pytest.approx(0.90, abs=0.005)
     assert s["power_el_kw"] == pytest.approx(10.0, rel=0.01)
     assert "recuperator (paper form) outlet crossed the wall temperature" in s["events"]
+
+
+_CMP_COLS = ("T1", "P1", "T2", "P2", "T3", "P3", "T4", "P4", "T5", "P5", "T6", "P6", "M_AIR", "M_GAS", "M_F",
+             "P_EL", "P_C", "P_T", "BETA_C", "T_WALL")
+
+
+@pytest.mark.parametrize("case", ["tot_nominal", "tot_80", "fuel_given", "paper_recuperator"])
+def test_direct_solve_equals_dynamic_settle(cfg, case):
+    """The direct Newton solve and the dynamic model marched to rest (the old solver, an
+    independent path: time integration and Brent on the fuel) agree to 1e-6 relative on
+    every station, flow and power."""
+    from mgt_twin.model.layout import Y
+    from mgt_twin.model.steady import steady_state, steady_state_settled
+    kw = {"tot_nominal": {}, "tot_80": {"speed_rpm": 0.8 * cfg["design.speed_rpm"]},
+          "fuel_given": {"m_f": 0.85 * cfg["fuel_controller.fuel_nominal_kg_s"]},
+          "paper_recuperator": {}}[case]
+    c = cfg.replace(recuperator__model="paper") if case == "paper_recuperator" else cfg
+    direct = steady_state(c, **kw).y
+    marched = steady_state_settled(c, **kw).y
+    for name in _CMP_COLS:
+        col = getattr(Y, name)
+        assert direct[col] == pytest.approx(marched[col], rel=1e-6), name
+    # and the direct point is at rest: one dynamic step moves nothing
+    assert max(abs(direct[Y.DT2]), abs(direct[Y.DT4]), abs(direct[Y.DT5]), abs(direct[Y.DTW])) < 1e-9
+
+
+def test_steady_point_starts_a_run_at_rest(cfg):
+    """A free-running simulation (IRB and fuel controller in the loop) started from the
+    direct steady point stays there: after 20 s every station moves less than 1e-6."""
+    from mgt_twin.model.layout import Y
+    from mgt_twin.model.plant import inputs
+    from mgt_twin.model.steady import steady_state
+    pt = steady_state(cfg, speed_rpm=0.9 * cfg["design.speed_rpm"])
+    u = inputs(200, n_ref_rpm=pt.y[Y.SPEED_RPM], tot_ref=pt.y[Y.T5], fuel_mode=1, t_in=pt.y[Y.T1],
+               p_in=pt.y[Y.P1], p_amb=cfg["ambient.p_pa"])
+    res = pt.plant.simulate(u)
+    for name in ("T2", "T3", "T4", "T5", "T6", "P2", "M_AIR", "P_EL", "SPEED_RPM"):
+        col = getattr(Y, name)
+        assert res.y[0, -1, col] == pytest.approx(pt.y[col], rel=1e-6), name
+
+
+@pytest.mark.parametrize("opt", [("--speed-rpm", "0"), ("--speed-rpm", "-100"), ("--speed-rpm", "nan"),
+                                 ("--speed-rpm", "1e9"), ("--tot-c", "nan"), ("--tot-c", "-300")])
+def test_bad_set_point_is_one_line_exit_2(opt):
+    proc = run_cli("steady", *opt)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stdout == ""
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:") and "Traceback" not in proc.stderr, proc.stderr
