@@ -57,17 +57,39 @@ def paper_stream(c: np.ndarray, m: float, t_in: float, t_w: float, ua: float):
     return t_out, q, crossed
 
 
+_WALL_ITER = 4         # fixed-point passes of the mean c_p in the exponential law (error ~1e-10 K)
+
+
 @njit(cache=True)
-def wall_stream(c: np.ndarray, m: float, t_in: float, t_w: float, ua: float):
-    """A stream past an isothermal wall, exact exponential solution: (T_out, Q gained)."""
+def wall_stream_h(c: np.ndarray, m: float, t_in: float, h_in: float, t_w: float, ua: float):
+    """A stream past an isothermal wall, exact exponential solution: (T_out, h_out).
+
+    T_out = T_w + (T_in - T_w) exp(-UA / (m c_p,mean)), with the mean c_p between inlet
+    and outlet iterated (each pass cuts the error ~1000x; four give ~1e-10 K).  The inlet
+    enthalpy is passed in, and the outlet's is returned, because in a chain of cells one
+    cell's outlet is the next one's inlet: each enthalpy is evaluated once.
+    """
     if m < _M_MIN:
-        return t_w, 0.0
+        return t_w, h_scalar(c, t_w)
     cp = cp_scalar(c, t_in)
     t_out = t_in
-    for _ in range(4):
+    h_out = h_in
+    for it in range(_WALL_ITER):
         t_out = t_w + (t_in - t_w) * np.exp(-ua / (m * cp))
-        cp = _mean_cp(c, t_in, t_out)
-    return t_out, m * (h_scalar(c, t_out) - h_scalar(c, t_in))
+        h_out = h_scalar(c, t_out)
+        if it < _WALL_ITER - 1:
+            cp = (h_out - h_in) / (t_out - t_in) if abs(t_out - t_in) >= 1e-6 else cp_scalar(c, t_in)
+    return t_out, h_out
+
+
+@njit(cache=True)
+def wall_stream(c: np.ndarray, m: float, t_in: float, t_w: float, ua: float):
+    """:func:`wall_stream_h` from a temperature alone: (T_out, Q gained)."""
+    h_in = h_scalar(c, t_in)
+    t_out, h_out = wall_stream_h(c, m, t_in, h_in, t_w, ua)
+    if m < _M_MIN:
+        return t_out, 0.0
+    return t_out, m * (h_out - h_in)
 
 
 @njit(cache=True)
@@ -96,14 +118,20 @@ def step(model: int, c_cold: np.ndarray, m_c: float, t_c_in: float, c_hot: np.nd
     for k in range(n_cells):
         dtw[k] = 0.0
     t = t_c_in
+    hh = h_scalar(c_cold, t)
     for k in range(n_cells):                   # cold stream: cell 0 -> n-1
-        t, q = wall_stream(c_cold, m_c, t, t_w[k], ua_cell)
+        t, h_next = wall_stream_h(c_cold, m_c, t, hh, t_w[k], ua_cell)
+        q = m_c * (h_next - hh) if m_c >= _M_MIN else 0.0
+        hh = h_next
         q_c += q
         dtw[k] -= q / cap_cell
     t_c_out = t
     t = t_h_in
+    hh = h_scalar(c_hot, t)
     for k in range(n_cells - 1, -1, -1):       # hot stream: cell n-1 -> 0 (counterflow)
-        t, q = wall_stream(c_hot, m_h, t, t_w[k], ua_cell)
+        t, h_next = wall_stream_h(c_hot, m_h, t, hh, t_w[k], ua_cell)
+        q = m_h * (h_next - hh) if m_h >= _M_MIN else 0.0
+        hh = h_next
         q_h -= q
         ql = g_loss / n_cells * (t_w[k] - t_amb)
         q_loss += ql

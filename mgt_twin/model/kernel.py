@@ -66,15 +66,20 @@ def _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t
 
 
 @njit(cache=True)
-def match_beta(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta0):
-    """Newton on compressor beta with a [0, 1] bracket: (beta, converged, edge_status)."""
+def match(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta0):
+    """Newton on compressor beta with a [0, 1] bracket: (beta, converged, edge_status, cycle).
+
+    ``cycle`` is the :func:`_cycle_residual` tuple at the returned beta, so the step does
+    not evaluate the cycle once more after the matching.
+    """
     tol = p[P.MATCH_TOL]
     beta = min(max(beta0, 0.0), 1.0)
     lo, hi = 0.0, 1.0
     for _ in range(_NEWTON_MAX):
-        r = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta)[0]
+        cyc = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta)
+        r = cyc[0]
         if abs(r) < tol:
-            return beta, True, 0
+            return beta, True, 0, cyc
         if r > 0.0:
             hi = beta
         else:
@@ -89,13 +94,21 @@ def match_beta(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6
             break
         beta = nb
     # no root inside the map: the operating point is past an edge
-    r0 = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, 0.0)[0]
-    if r0 > 0.0:
-        return 0.0, False, S.C_CHOKE
-    r1 = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, 1.0)[0]
-    if r1 < 0.0:
-        return 1.0, False, S.C_SURGE
-    return beta, False, S.MATCH_FAILED
+    c0 = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, 0.0)
+    if c0[0] > 0.0:
+        return 0.0, False, S.C_CHOKE, c0
+    c1 = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, 1.0)
+    if c1[0] < 0.0:
+        return 1.0, False, S.C_SURGE, c1
+    return beta, False, S.MATCH_FAILED, _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3,
+                                                        t4, t5, t6, m_f, beta)
+
+
+@njit(cache=True)
+def match_beta(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta0):
+    """:func:`match` without the cycle tuple: (beta, converged, edge_status)."""
+    beta, ok, edge, _ = match(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta0)
+    return beta, ok, edge
 
 
 @njit(cache=True)
@@ -122,11 +135,10 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
     m_prev = max(x[X.M_AIR], 1e-3)
     t1e = t_from_h_scalar(c_air, h_scalar(c_air, t1) + q_inlet / m_prev, t1) if q_inlet != 0.0 else t1
 
-    beta, ok, edge = match_beta(p, ctab, cax, ttab, tax, omega, t1e, p1, p_amb, t2, t3, t4, t5, t6, m_f,
+    beta, ok, edge, cyc = match(p, ctab, cax, ttab, tax, omega, t1e, p1, p_amb, t2, t3, t4, t5, t6, m_f,
                                 x[X.BETA_C])
     status |= edge
-    (res, pr_c, m_a, eta_c, nc, st_c, p2, p3, p4, p5, p6, pr_t, m_t, eta_t, beta_t, nt,
-     st_t) = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1e, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta)
+    (res, pr_c, m_a, eta_c, nc, st_c, p2, p3, p4, p5, p6, pr_t, m_t, eta_t, beta_t, nt, st_t) = cyc
     if st_c & SPEED_LOW:
         status |= S.C_SPEED_LOW
     if st_c & SPEED_HIGH:
