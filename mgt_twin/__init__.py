@@ -14,3 +14,7 @@ The folders are the layers:
 A test (``test/test_architecture.py``) keeps the core free of ``ros``, ``cli`` and rclpy.
 """
 __version__ = "0.1.0"
+
+from . import jitcache as _jitcache
+
+_jitcache.configure()      # numba's cache keyed by the core's sources (no numba import here)

@@ -17,6 +17,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from .. import jitcache
 from . import kernel
 from ..components import recuperator
 from ..components.map_lookup import pack
@@ -197,14 +198,17 @@ class Plant:
             raise ValueError(f"inputs must have shape (n_samples, {NU})")
         out = np.zeros((self.n, u.shape[0], NY))
         m = self.maps
+        jitcache.notice_if_cold("kernel.run")      # one line on stderr before a cold compile, not silence
         status = kernel.run(self.x, self.p, self.c_air, self.c_nu, self.r_air, self.r_nu, m.ctab, m.cax,
                             m.ttab, m.tax, u, self.steps_per_sample, t0, out)
+        jitcache.compiled()
         return SimResult(out, status, float(self.p[0, P.SAMPLE_DT]))
 
     # --- live path (one engine, external commands) -------------------------------------
     def step(self, p_el: float, m_f: float, t_in: float, p_in: float, p_amb: float, engine: int = 0) -> np.ndarray:
         """Advance one engine by one step with external commands; returns a copy of its outputs."""
         m = self.maps
+        jitcache.notice_if_cold("kernel.plant_step")
         st = kernel.plant_step(self.x[engine], self.p[engine], self.c_air, self.c_nu, self.r_air, self.r_nu,
                                m.ctab, m.cax, m.ttab, m.tax, t_in, p_in, p_amb, p_el, m_f, self._y,
                                self._c_gas, self._dtw)

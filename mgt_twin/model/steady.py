@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 from scipy.optimize import brentq
 
+from .. import jitcache
 from ..errors import UserError
 from ..io.config import EngineConfig, load_config
 from . import kernel
@@ -303,6 +304,7 @@ def steady_state(cfg: EngineConfig | None = None, *, speed_rpm: float | None = N
     if mode == MODE_TOT:
         z_lo[_Z_V5], z_hi[_Z_V5] = 0.5 * lo_f, hi_f * 1.5
     m = pl.maps
+    jitcache.notice_if_cold("steady.newton")
     its, ok, st = newton(z, mode, target, x0, pr, pl.c_air, pl.c_nu, pl.r_air, pl.r_nu, m.ctab, m.cax, m.ttab,
                          m.tax, t_in, p_in, p_amb, n_w, z_lo, z_hi)
     where = f"{speed:.0f} rpm, " + (f"TOT {target - 273.15:.1f} C" if mode == MODE_TOT else f"fuel {target:.6g} kg/s")
@@ -328,6 +330,7 @@ def steady_state(cfg: EngineConfig | None = None, *, speed_rpm: float | None = N
     y[Y.STATUS] = st
     _hold_controllers(pl, y)
     pl.steady_iterations = its
+    jitcache.compiled()
     return SteadyPoint(y, pl, int(st))
 
 
