@@ -42,7 +42,7 @@ compressor:
 turbine:
   map_file: {value: maps/turbine.yaml, unit: path, source: assumed, note: "mean-line radial turbine map (see file provenance)"}
   pr_design:   {value: 2.4, unit: "-", source: assumed, note: "expansion ratio at the map design point (compressor PR less the cycle losses)"}
-  flow_design_kg_s: {value: 0.122944, unit: kg/s, source: calibrated, note: "corrected gas flow m sqrt(T/Tref)/(p/pref) at the map design point"}
+  flow_design_kg_s: {value: 0.122832, unit: kg/s, source: calibrated, note: "corrected gas flow m sqrt(T/Tref)/(p/pref) at the map design point"}
   eta_design:  {value: 0.83, unit: "-", source: assumed, note: "isentropic efficiency at the map design point, small uncooled radial turbine"}
   tit_design_k: {value: 1050.0, unit: K, source: assumed, note: "inlet temperature at which the map's corrected speed is 1.0"}
   casing_heat_capacity_j_k: {value: 4000.0, unit: J/K, source: assumed, note: "m_t c_t of Eq. 11: ~8 kg of steel volute and shroud"}
@@ -50,8 +50,8 @@ turbine:
 
 recuperator:
   model: {value: bounded, unit: "paper|bounded", source: assumed, note: "bounded = counterflow cells, second-law safe (default); paper = Eqs. 12-13 as written, violations flagged"}
-  ua_w_k: {value: 2699.73, unit: W/K, source: calibrated, note: "UA of Eqs. 12-13 (each side), effectiveness 0.90 at nominal"}
-  ua_bounded_w_k: {value: 3258.78, unit: W/K, source: calibrated, note: "UA per side of the bounded form, effectiveness 0.90 at nominal"}
+  ua_w_k: {value: 2699.93, unit: W/K, source: calibrated, note: "UA of Eqs. 12-13 (each side), effectiveness 0.90 at nominal"}
+  ua_bounded_w_k: {value: 3259.39, unit: W/K, source: calibrated, note: "UA per side of the bounded form, effectiveness 0.90 at nominal"}
   bounded_cells: {value: 12, unit: "-", source: assumed, note: "number of counterflow cells of the bounded form"}
   wall_heat_capacity_j_k: {value: 20000.0, unit: J/K, source: assumed, note: "m_rec c_rec of Eq. 16: ~40 kg of stainless microchannel core"}
   dp_cold_pa_per_kg_s: {value: 55000.0, unit: Pa/(kg/s), source: assumed, note: "Eq. 17 linear cold-side drop, ~2.9 % at nominal (MITIS target < 4 %)"}
@@ -78,7 +78,7 @@ pipes:
 
 shaft:
   inertia_kg_m2: {value: 2.0e-4, unit: kg m^2, source: assumed, note: "I of Eq. 20: compressor, turbine and PMSG rotor on one shaft"}
-  bearing_loss_nominal_w: {value: 502.565, unit: W, source: calibrated, note: "P_b of Eq. 20 at nominal speed (foil bearings and windage)"}
+  bearing_loss_nominal_w: {value: 521.031, unit: W, source: calibrated, note: "P_b of Eq. 20 at nominal speed (foil bearings and windage)"}
   bearing_loss_exponent: {value: 2.0, unit: "-", source: assumed, note: "P_b = P_b,nom (N/N_nom)^n, windage-like"}
   eta_generator: {value: 0.99, unit: "-", source: paper, note: "PMSG efficiency"}
   eta_power_electronics: {value: 0.95, unit: "-", source: paper, note: "IRB / inverter conversion efficiency"}
@@ -98,7 +98,7 @@ fuel_controller:
   ki_kg_s2_per_k: {value: 7.0e-7, unit: kg/s^2/K, source: calibrated, note: "TOT PI integral gain, same grid search"}
   mf_min_kg_s: {value: 2.0e-5, unit: kg/s, source: assumed, note: "lean blow-out guard (~2.5 % of nominal, idle)"}
   mf_max_kg_s: {value: 1.2e-3, unit: kg/s, source: assumed, note: "fuel valve limit (~150 % of nominal)"}
-  tot_ref_design_k: {value: 848.753, unit: K, source: calibrated, note: "TOT reference at the nominal point"}
+  tot_ref_design_k: {value: 846.492, unit: K, source: calibrated, note: "TOT reference at the nominal point"}
   fuel_nominal_kg_s: {value: 0.00082058, unit: kg/s, source: calibrated, note: "fuel flow of the nominal steady state (scenario fuel is in % of this)"}
 
 sensors:
@@ -118,5 +118,5 @@ sensors:
 
 simulation:
   dt_s: {value: 0.01, unit: s, source: paper, note: "plant step = IRB period (100 Hz)"}
-  isentropic_method: {value: paper, unit: "paper|entropy", source: paper, note: "Eqs. 5-6 mean kappa; 'entropy' = exact"}
+  isentropic_method: {value: entropy, unit: "paper|entropy", source: paper, note: "exact, from s0(T) (default: the mean-kappa Eqs. 5-6 under-count compressor and turbine power by 0.2 % and 0.4 %); paper = Eqs. 5-6"}
   matching_tolerance: {value: 1.0e-9, unit: "-", source: assumed, note: "relative mass-flow residual of the compressor-turbine matching"}
