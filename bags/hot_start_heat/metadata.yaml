@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    mgt_twin: '{"config": "config/micro10.yaml", "config_sha256": "af17ac00fe51654229259b1c731e7712f4a55e3dbe1804441c71e6202bf87079",
-      "effects": ["turbine_compressor_heat:conductance_w_k=2.5"], "generator": "mgt_twin.benchdata.bench_record",
-      "git_commit": "d8b3169c4068474c5cc51328a848b82a2a970c13", "mgt_twin_version":
+    mgt_twin: '{"config": "config/micro10.yaml", "config_sha256": "58f5e83826467f4b5e0b5fcff91582c380f3fbc47fa1e143a83cc9c27e45392f",
+      "effects": ["turbine_compressor_heat:conductance_w_k=2.5"], "generator": "mgt_twin.io.synthetic_bench.bench_record",
+      "git_commit": "d578d33a779917a967f1ba7d476ce740c7514c4d", "mgt_twin_version":
       "0.1.0", "noise": true, "scenario": "hot_start", "seed": 1}'
   duration:
     nanoseconds: 400000000000
