@@ -24,7 +24,7 @@ from ..thermo import isentropic
 from ..thermo.gas import GasModel
 from ..thermo.nasa7 import h as h_np
 from ..units import RPM_TO_RAD_S
-from . import kernel
+from . import jitcache, kernel
 from .config import EngineConfig, load_config
 from .layout import MAX_CELLS, NP, NU, NX, NY, P, U, X, Y
 
@@ -105,8 +105,38 @@ class Maps:
     tax: np.ndarray
 
 
+_MAPS_CACHE: dict[tuple, Maps] = {}
+_MAPS_CACHE_MAX = 64
+
+
 def load_maps(cfg: EngineConfig) -> Maps:
-    """Load, validate, scale (Eq. 4 / 9 design values from the config) and pack both maps."""
+    """Load, validate, scale (Eq. 4 / 9 design values from the config) and pack both maps.
+
+    The scaled tables are kept per (map files with their mtime and size, design values):
+    resampling them is ~7 ms, ten times a direct steady solve.  Plants share the arrays;
+    nothing writes into them (they stay writeable so numba keeps one kernel signature).
+    """
+    key = []
+    for comp in ("compressor", "turbine"):
+        f = cfg.file(f"{comp}.map_file")
+        try:
+            st = f.stat()
+        except OSError:
+            key = None                   # missing: load_map reports it
+            break
+        key += [str(f), st.st_mtime_ns, st.st_size, cfg[f"{comp}.pr_design"], cfg[f"{comp}.flow_design_kg_s"],
+                cfg[f"{comp}.eta_design"]]
+    if key is not None and tuple(key) in _MAPS_CACHE:
+        return _MAPS_CACHE[tuple(key)]
+    maps = _load_maps(cfg)
+    if key is not None:
+        if len(_MAPS_CACHE) >= _MAPS_CACHE_MAX:
+            _MAPS_CACHE.pop(next(iter(_MAPS_CACHE)))
+        _MAPS_CACHE[tuple(key)] = maps
+    return maps
+
+
+def _load_maps(cfg: EngineConfig) -> Maps:
     cm = build_table(load_map(cfg.file("compressor.map_file")), cfg["compressor.pr_design"],
                      cfg["compressor.flow_design_kg_s"], cfg["compressor.eta_design"])
     tm = build_table(load_map(cfg.file("turbine.map_file")), cfg["turbine.pr_design"],
@@ -167,14 +197,17 @@ class Plant:
             raise ValueError(f"inputs must have shape (n_samples, {NU})")
         out = np.zeros((self.n, u.shape[0], NY))
         m = self.maps
+        jitcache.notice_if_cold("kernel.run")      # one line on stderr before a cold compile, not silence
         status = kernel.run(self.x, self.p, self.c_air, self.c_nu, self.r_air, self.r_nu, m.ctab, m.cax,
                             m.ttab, m.tax, u, self.steps_per_sample, t0, out)
+        jitcache.compiled()
         return SimResult(out, status, float(self.p[0, P.SAMPLE_DT]))
 
     # --- live path (one engine, external commands) -------------------------------------
     def step(self, p_el: float, m_f: float, t_in: float, p_in: float, p_amb: float, engine: int = 0) -> np.ndarray:
         """Advance one engine by one step with external commands; returns a copy of its outputs."""
         m = self.maps
+        jitcache.notice_if_cold("kernel.plant_step")
         st = kernel.plant_step(self.x[engine], self.p[engine], self.c_air, self.c_nu, self.r_air, self.r_nu,
                                m.ctab, m.cax, m.ttab, m.tax, t_in, p_in, p_amb, p_el, m_f, self._y,
                                self._c_gas, self._dtw)
