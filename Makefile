@@ -48,6 +48,10 @@ install: $(VENV)/.installed
 # Editable install; dependencies were installed (and pinned) by the venv step.
 $(VENV)/.installed: $(VENV)/.stamp setup.py setup.cfg package.xml
 	$(PIP) install $(PIP_QUIET) --no-deps -e .
+	@echo "make install: warming the compiled-kernel cache (steady solver, batch kernel; first time only)"
+	$(VENV)/bin/mgt-twin steady --json > /dev/null
+	$(VENV)/bin/mgt-twin simulate --scenario speed_steps --out $(VENV)/.warm.csv > /dev/null
+	@rm -f $(VENV)/.warm.csv
 	@touch $@
 
 lint: install
