@@ -25,7 +25,10 @@ def _data(n=None):
     meas = {}
     for i, (name, sig) in enumerate(con.signals.items()):
         base = 300.0 + 10 * i if sig.unit == "degC" else (1.0e5 + 1e3 * i if sig.unit == "Pa" else 1.0 + i)
-        meas[name] = base + rng.normal(0, 0.1, n)
+        scale = 1.0
+        if sig.plausible and not sig.plausible[0] <= sig.from_si(base) <= sig.plausible[1]:   # flows: kg/s
+            scale = 0.5 * sig.plausible[1] / base
+        meas[name] = scale * (base + rng.normal(0, 0.1, n))
     cmds = {"n_ref_rpm": np.linspace(30000, 40000, n), "tot_ref_k": np.full(n, 900.0),
             "fuel_closed_loop": (np.arange(n) > n // 2).astype(float), "fuel_open_loop_kg_s": np.full(n, 1e-3)}
     return meas, cmds
@@ -239,7 +242,7 @@ def test_corrupt_chunk(bag, tmp_path, cfg):
     mid = len(data) // 2
     data[mid:mid + 64] = bytes(64)          # zero 64 bytes inside the compressed chunk
     f.write_bytes(bytes(data))
-    _err(d, cfg, "bag.mcap", "truncated or corrupt")
+    _err(d, cfg, "bag.mcap", "corrupt")
 
 
 SHIPPED = bagio.Path(__file__).resolve().parents[1] / "bags"

@@ -13,16 +13,20 @@ Foxglove, PlotJuggler and the ``mcap`` library read it) -- a 400 s run is ~2.3 M
 instead of 6.6 MB.  The bag is written into a temporary sibling directory and
 renamed into place, so a crash never leaves a half-written bag under the final name.
 
-Reading (:func:`read_bag`): a bag directory (``metadata.yaml`` + ``*.mcap``) or a bare
-``.mcap`` file -> :class:`BenchRecord` (time base, every signal in SI, commands).  The
-MCAP records are streamed in file order (so timestamps that go backwards are seen as
-written), decoded with the rosbags typestore.  Problems end in a one-line
-:class:`~mgt_twin.errors.UserError` naming file, topic, what is wrong and what to do:
-missing path, truncated MCAP, missing required topic, wrong message type, NaN samples,
-timestamps going backwards.  A dropout (samples missing on the time base for longer
-than ``GAP_S``) is partly usable data: the missing samples are masked (NaN in the
-signal, False in ``mask``), counted and listed in ``BenchRecord.gaps``, never dropped
-silently.
+Integrity: the MCAP is rewritten through the ``mcap`` package's ``Writer`` with chunk,
+data-section and summary CRCs (:func:`add_crcs`; rosbags writes them as 0), keeping the
+rosbag2 layout (``metadata.yaml``, the ``rosbag2`` metadata record, QoS on channels).
+
+Reading (:func:`read_bag`): a bag directory (``metadata.yaml`` + ``*.mcap``, or a sqlite3
+rosbag2 bag), or a bare ``.mcap`` file -> :class:`BenchRecord` (time base, every signal in
+SI, commands).  The MCAP is parsed and every CRC checked before a message is decoded;
+records are taken in file order (so timestamps that go backwards are seen as written)
+and decoded with the rosbags typestore.  Messages are put on the sample grid as an
+averaging instrument would (see :func:`read_bag`), every merged or dropped message
+counted.  Problems end in a one-line :class:`~mgt_twin.errors.BagError` naming file,
+topic, what is wrong and what to do.  A dropout (no message for longer than ``GAP_S``)
+is partly usable data: the missing samples are masked (NaN in the signal, False in
+``mask``), counted and listed in ``BenchRecord.gaps``, never dropped silently.
 """
 from __future__ import annotations
 
@@ -33,8 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import atomic_dir
-from ..errors import UserError
+from ..atomic import atomic_dir, atomic_file
+from ..errors import BagError
 from ..model.config import EngineConfig
 from ..model.contract import Contract, load_contract
 from ..units import c_to_k, k_to_c
@@ -58,7 +62,10 @@ class BenchRecord:
     measured contract signal (NaN where masked); ``mask[name]`` True where the sample is
     valid; ``commands`` n_ref_rpm, tot_ref_k, fuel_closed_loop (bool as float),
     fuel_open_loop_kg_s; ``gaps`` list of {topic, t_start, t_end, samples};
-    ``metadata`` the writer's custom data (scenario, seed, effects) if present.
+    ``metadata`` the writer's custom data (scenario, seed, effects) if present;
+    ``resampling`` how the messages were put on the grid (per topic: messages,
+    samples_merged, duplicates_dropped, stamp_minus_log_time_s; and totals);
+    ``integrity`` per file: chunks, chunk_crcs checked, data_crc / summary_crc checked.
     """
 
     source: str
@@ -69,6 +76,8 @@ class BenchRecord:
     gaps: list[dict] = field(default_factory=list)
     metadata: dict = field(default_factory=dict)
     start_ns: int = START_NS
+    resampling: dict = field(default_factory=dict)
+    integrity: dict = field(default_factory=dict)
 
     @property
     def n(self) -> int:
@@ -165,38 +174,134 @@ def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.nda
                     writer.write(conn, t, bytes(ts.serialize_cdr(msg, mtype)))
         finally:
             writer.close()
+        for f in tmp.glob("*.mcap"):
+            add_crcs(f, compress=compress)
     return path
 
 
+def add_crcs(file: str | Path, *, compress: bool | None = None) -> Path:
+    """Rewrite an MCAP file with its chunk, data-section and summary CRCs set (in place, atomically).
+
+    rosbags' MCAP storage writes every CRC as 0 ("not computed"), so a flipped byte in a
+    chunk or a record header went unnoticed.  The records are streamed through the
+    ``mcap`` package's ``Writer`` with ``enable_crcs`` (chunk ``uncompressed_crc`` and the
+    footer's summary CRC) and ``enable_data_crcs`` (``DataEnd.data_section_crc``); header
+    profile, schemas, channels (with their ``offered_qos_profiles`` metadata), messages
+    (log time, publish time, sequence, bytes) and the ``rosbag2`` metadata record are copied
+    unchanged, so ``metadata.yaml`` stays valid and rosbag2, rosbags and mcap-ros2-support
+    read the file as before.  ``compress``: zstd chunks (None: as the source was written).
+    """
+    import io
+
+    from mcap.records import Channel, Chunk, Header, Message, Metadata, Schema
+    from mcap.stream_reader import StreamReader
+    from mcap.writer import CompressionType
+    from mcap.writer import Writer as McapWriter
+
+    file = Path(file)
+    data = file.read_bytes()
+    if compress is None:
+        compress = any(isinstance(r, Chunk) and r.compression for r in
+                       StreamReader(io.BytesIO(data), emit_chunks=True).records)
+    with atomic_file(file) as tmp, tmp.open("wb") as fh:
+        w = McapWriter(fh, chunk_size=1 << 20,
+                       compression=CompressionType.ZSTD if compress else CompressionType.NONE,
+                       enable_crcs=True, enable_data_crcs=True)
+        schema_ids: dict[int, int] = {}
+        channel_ids: dict[int, int] = {}
+        started = False
+        for rec in StreamReader(io.BytesIO(data), validate_crcs=True).records:
+            if isinstance(rec, Header):
+                w.start(profile=rec.profile, library=rec.library)
+                started = True
+            elif isinstance(rec, Schema) and rec.id not in schema_ids:
+                schema_ids[rec.id] = w.register_schema(rec.name, rec.encoding, rec.data)
+            elif isinstance(rec, Channel) and rec.id not in channel_ids:
+                channel_ids[rec.id] = w.register_channel(rec.topic, rec.message_encoding,
+                                                         schema_ids.get(rec.schema_id, 0), dict(rec.metadata))
+            elif isinstance(rec, Message):
+                w.add_message(channel_ids[rec.channel_id], rec.log_time, rec.data, rec.publish_time,
+                              rec.sequence)
+            elif isinstance(rec, Metadata):
+                w.add_metadata(rec.name, dict(rec.metadata))
+        if not started:
+            raise ValueError(f"add_crcs: {file} has no MCAP header")
+        w.finish()
+    return file
+
+
 # ----------------------------------------------------------------------------- reading
-def _mcap_files(path: Path) -> list[Path]:
+MIN_SAMPLES = 10                 # a record shorter than 1 s at 10 Hz cannot set an initial state
+MAX_DURATION_S = 7 * 86400.0     # a bag longer than a week is a clock error (stamps from 0, mixed epochs)
+MAX_STAMP_SKEW_S = 10.0          # header stamp vs log time: more than this is an unset or foreign clock
+SLOW_FACTOR = 1.5                # a topic whose median period exceeds 1.5 sample periods is slower than the grid
+UNSUPPORTED = {".zstd": "zstd -d", ".zst": "zstd -d", ".lz4": "lz4 -d", ".gz": "gunzip", ".bz2": "bunzip2",
+               ".xz": "unxz"}
+RESAMPLING = ("signals: mean of the samples inside each sample period (centred on the grid point); commands: "
+              "the last value in the period; identical duplicates dropped; every merged or dropped sample counted")
+
+
+@dataclass
+class _Source:
+    kind: str            # "mcap" | "sqlite3"
+    path: Path           # the .mcap file, or the bag directory for sqlite3
+
+
+def _compressed_hint(p: Path) -> str | None:
+    tool = UNSUPPORTED.get(p.suffix.lower())
+    return f"{tool} {p}" if tool else None
+
+
+def _unsupported(p: Path, what: str):
+    raise BagError(p, "(file)", f"an uncompressed bag: {what} is not supported -- decompress it with "
+                   f"`{_compressed_hint(p)}` and read the result", p.suffix)
+
+
+def _sources(path: Path) -> list[_Source]:
     if not path.exists():
-        raise UserError(path, "(path)", "an existing rosbag2 directory or .mcap file; check the path "
-                        "(record one with `mgt-twin bench-record`)")
+        raise BagError(path, "(path)", "an existing rosbag2 directory or .mcap file; check the path "
+                       "(record one with `mgt-twin bench-record`)")
     if path.is_file():
+        if _compressed_hint(path):
+            _unsupported(path, f"a {path.suffix} compressed file")
+        if path.suffix == ".db3":
+            raise BagError(path, "(file)", "the rosbag2 directory of this sqlite3 file (metadata.yaml + .db3); "
+                           "give the folder, not the .db3", path.name)
         if path.suffix != ".mcap":
-            raise UserError(path, "(file)", "a .mcap file or a rosbag2 directory", path.suffix or "no suffix")
-        return [path]
+            raise BagError(path, "(file)", "a .mcap file or a rosbag2 directory", path.suffix or "no suffix")
+        return [_Source("mcap", path)]
     meta = path / "metadata.yaml"
-    files: list[Path] = []
+    doc: dict = {}
     if meta.is_file():
         import yaml
         try:
-            doc = yaml.safe_load(meta.read_text()) or {}
-            rel = doc.get("rosbag2_bagfile_information", {}).get("relative_file_paths") or []
-        except Exception:
-            rel = []
-        files = [path / r for r in rel]
-        for f in files:
-            if not f.is_file():
-                raise UserError(meta, "relative_file_paths", "files that exist in the bag directory; the bag is "
-                                "incomplete, copy it again", f.name)
+            doc = (yaml.safe_load(meta.read_text(errors="replace")) or {}).get("rosbag2_bagfile_information") or {}
+            if not isinstance(doc, dict):
+                doc = {}
+        except Exception:      # noqa: BLE001 - an unreadable metadata.yaml: fall back to the files present
+            doc = {}
+    rel = doc.get("relative_file_paths") or []
+    rel = [r for r in rel if isinstance(r, str)] if isinstance(rel, list) else []
+    storage = str(doc.get("storage_identifier", ""))
+    if doc.get("compression_mode") or any(_compressed_hint(Path(r)) for r in rel):
+        bad = next((Path(r) for r in rel if _compressed_hint(Path(r))), Path(rel[0]) if rel else meta)
+        _unsupported(path / bad, f"rosbag2 file compression ({doc.get('compression_format') or bad.suffix})")
+    files = [path / r for r in rel]
+    for f in files:
+        if not f.is_file():
+            raise BagError(meta, "relative_file_paths", "files that exist in the bag directory; the bag is "
+                           "incomplete, copy it again", f.name)
+    if storage == "sqlite3" or (files and all(f.suffix == ".db3" for f in files)) or (
+            not files and list(path.glob("*.db3")) and meta.is_file()):
+        return [_Source("sqlite3", path)]
+    files = [f for f in files if f.suffix == ".mcap"] or sorted(path.glob("*.mcap"))
     if not files:
-        files = sorted(path.glob("*.mcap"))
-    if not files:
-        raise UserError(path, "(directory)", "a rosbag2 bag with .mcap storage (metadata.yaml + *.mcap)",
-                        "no .mcap file")
-    return files
+        packed = sorted(p for p in path.iterdir() if _compressed_hint(p))
+        if packed:
+            _unsupported(packed[0], f"a {packed[0].suffix} compressed file")
+        raise BagError(path, "(directory)", "a rosbag2 bag with .mcap or sqlite3 storage (metadata.yaml + "
+                       "*.mcap or *.db3)", "no .mcap file")
+    return [_Source("mcap", f) for f in files]
 
 
 def _custom_data(path: Path) -> dict:
@@ -207,53 +312,106 @@ def _custom_data(path: Path) -> dict:
     try:
         doc = yaml.safe_load(meta.read_text()) or {}
         raw = (doc.get("rosbag2_bagfile_information", {}).get("custom_data") or {}).get("mgt_twin")
-        return json.loads(raw) if raw else {}
-    except Exception:
+        out = json.loads(raw) if raw else {}
+        return out if isinstance(out, dict) else {}
+    except Exception:      # noqa: BLE001 - provenance only; a damaged one is left out
         return {}
 
 
-def _codec_errors() -> tuple:
-    """Exceptions of the chunk decompressors (corrupt zstd / lz4 data)."""
-    errs: list = []
+def _parse_errors() -> tuple:
+    """Everything a damaged MCAP can make the ``mcap`` library or a decompressor raise.
+
+    Byte flips in record lengths and fields end in ``McapError``, ``EOFError``,
+    ``struct.error``, ``ValueError`` / ``UnicodeDecodeError`` (names), ``KeyError`` (ids),
+    ``OverflowError`` (a flipped length or time beyond 64 bits), ``MemoryError`` (a flipped
+    size asked for), ``IndexError``; corrupt zstd / lz4 data in ``ZstdError`` / ``RuntimeError``.
+    """
+    import struct
+
+    from mcap.exceptions import McapError
+    errs: list = [McapError, EOFError, ValueError, KeyError, OSError, struct.error, OverflowError, MemoryError,
+                  IndexError, TypeError, RuntimeError]
     try:
         import zstandard
         errs.append(zstandard.ZstdError)
     except ImportError:
         pass
-    errs.append(RuntimeError)          # lz4.frame raises RuntimeError on corrupt frames
     return tuple(errs)
 
 
-def _stream(file: Path):
-    """Yield (topic, schema_name, stamp_ns, decoded message) in file order; detect truncation."""
-    import struct
+def _mcap_records(file: Path) -> tuple[list[tuple[str, str, int, bytes]], dict]:
+    """(topic, schema name, log time ns, CDR bytes) of every message, in file order, after every CRC is checked.
 
-    from mcap.exceptions import McapError
-    from mcap.records import Channel, DataEnd, Footer, Message, Schema
-    from mcap.stream_reader import StreamReader
-    ts = typestore()
+    The whole file is parsed (and its CRCs checked) before any message is decoded, so a
+    damaged file is refused quickly.  Checked: chunk ``uncompressed_crc``, the data
+    section CRC of ``DataEnd``, and the footer's summary CRC (the ``mcap`` reader skips the
+    last); a CRC of 0 means "not written" (older recordings) and is reported as such.
+    """
+    import io
+    import zlib
+
+    from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Schema
+    from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
+    try:
+        data = file.read_bytes()
+    except OSError as exc:
+        raise BagError(file, "(file)", "a readable file", type(exc).__name__) from None
     schemas: dict[int, str] = {}
     channels: dict[int, tuple[str, str]] = {}
-    complete = False
+    out: list[tuple[str, str, int, bytes]] = []
+    integ = {"chunks": 0, "chunk_crcs": 0, "data_crc": False, "summary_crc": False}
+    footer = None
     try:
-        with file.open("rb") as fh:
-            for rec in StreamReader(fh, skip_magic=False, validate_crcs=True).records:
-                if isinstance(rec, Schema):
-                    schemas[rec.id] = rec.name
-                elif isinstance(rec, Channel):
-                    channels[rec.id] = (rec.topic, schemas.get(rec.schema_id, ""))
-                elif isinstance(rec, Message):
-                    topic, sname = channels[rec.channel_id]
-                    yield topic, sname, rec.log_time, rec.data
-                elif isinstance(rec, (DataEnd, Footer)):
-                    complete = True
-    except (McapError, EOFError, ValueError, KeyError, OSError, struct.error, *_codec_errors()) as exc:
-        raise UserError(file, "(mcap)", "a complete MCAP file; it is truncated or corrupt "
-                        f"({type(exc).__name__}) -- re-record it or try `mcap recover`") from None
-    if not complete:
-        raise UserError(file, "(mcap)", "a complete MCAP file; it ends without its footer (truncated "
-                        "recording) -- re-record it or try `mcap recover`")
-    del ts
+        reader = StreamReader(io.BytesIO(data), emit_chunks=True, validate_crcs=True, record_size_limit=len(data))
+        for rec in reader.records:
+            recs = [rec]
+            if isinstance(rec, Chunk):
+                integ["chunks"] += 1
+                integ["chunk_crcs"] += rec.uncompressed_crc != 0
+                recs = breakup_chunk(rec, validate_crc=True)
+            for r in recs:
+                if isinstance(r, Schema):
+                    schemas[r.id] = r.name
+                elif isinstance(r, Channel):
+                    channels[r.id] = (r.topic, schemas.get(r.schema_id, ""))
+                elif isinstance(r, Message):
+                    topic, sname = channels[r.channel_id]
+                    out.append((topic, sname, r.log_time, r.data))
+                elif isinstance(r, DataEnd):
+                    integ["data_crc"] = r.data_section_crc != 0
+                elif isinstance(r, Footer):
+                    footer = r
+    except CRCValidationError as exc:
+        where = {"Chunk": "chunk", "DataEnd": "data section"}.get(type(getattr(exc, "record", None)).__name__,
+                                                                   "record")
+        raise BagError(file, "(mcap)", f"matching CRCs; the {where} CRC does not match, the file is corrupt "
+                       "-- copy it again or re-record it") from None
+    except _parse_errors() as exc:
+        raise BagError(file, "(mcap)", "a complete MCAP file; it is truncated or corrupt "
+                       f"({type(exc).__name__}) -- re-record it or try `mcap recover`") from None
+    if footer is None:
+        raise BagError(file, "(mcap)", "a complete MCAP file; it ends without its footer (truncated "
+                       "recording) -- re-record it or try `mcap recover`")
+    if footer.summary_crc:
+        foot_at = len(data) - 8 - 29         # footer record: opcode, length, two offsets, CRC; then the magic
+        start = footer.summary_start or foot_at
+        if not 0 < start <= foot_at or zlib.crc32(data[start:len(data) - 8 - 4]) != footer.summary_crc:
+            raise BagError(file, "(mcap)", "matching CRCs; the summary section CRC does not match, the file is "
+                           "corrupt -- copy it again or re-record it")
+        integ["summary_crc"] = True
+    return out, integ
+
+
+def _sqlite_records(path: Path) -> tuple[list[tuple[str, str, int, bytes]], dict]:
+    """Messages of a rosbag2 sqlite3 bag (read with rosbags; sqlite has no CRCs), in storage order."""
+    from rosbags.rosbag2 import Reader
+    try:
+        with Reader(path) as r:
+            out = [(c.topic, c.msgtype, int(t), bytes(raw)) for c, t, raw in r.messages()]
+    except Exception as exc:   # noqa: BLE001 - rosbags raises its own and sqlite3 errors on a damaged bag
+        raise BagError(path, "(sqlite3)", f"a readable rosbag2 sqlite3 bag ({type(exc).__name__}: "
+                       f"{str(exc).splitlines()[0][:80] if str(exc) else ''}) -- re-record or copy it again") from None
+    return out, {"storage": "sqlite3"}
 
 
 def _value(msg, field: str) -> float:
@@ -270,94 +428,170 @@ def _stamp_ns(msg, log_ns: int) -> int:
     return int(h.stamp.sec) * 10**9 + int(h.stamp.nanosec)
 
 
-def _message_count(path: Path, files: list[Path]) -> int | None:
-    """Messages in the bag according to metadata.yaml (None if unknown) -- for progress only."""
-    if not path.is_dir():
-        return None
-    import yaml
-    try:
-        doc = yaml.safe_load((path / "metadata.yaml").read_text()) or {}
-        return int(doc["rosbag2_bagfile_information"]["message_count"]) or None
-    except Exception:
-        return None
+def _resample(stamps: np.ndarray, vals: np.ndarray, t0: int, sample_ns: int, n: int, hold: bool):
+    """(grid values, samples per period) of one topic: mean per period (``hold``: last value)."""
+    idx = (stamps - t0 + sample_ns // 2) // sample_ns
+    cnt = np.bincount(idx, minlength=n)[:n]
+    if hold:
+        arr = np.full(n, np.nan)
+        arr[idx] = vals                   # stamps are sorted: the last value of each period wins
+        return arr, cnt
+    ok = np.isfinite(vals)
+    s = np.bincount(idx[ok], weights=vals[ok], minlength=n)[:n]
+    c = np.bincount(idx[ok], minlength=n)[:n]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        arr = np.where(c > 0, s / np.maximum(c, 1), np.nan)
+    return arr, cnt
 
 
 def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
              contract: Contract | None = None, progress=None) -> BenchRecord:
-    """Read a bench bag (directory or bare .mcap) onto its 10 Hz time base.
+    """Read a bench bag (directory or bare .mcap, or a sqlite3 rosbag2 directory) onto its sample grid.
 
-    ``progress``: optional callable getting the fraction of messages read (0..1).
+    The grid is ``sensors.sample_rate_hz`` (10 Hz).  Each topic is put on it as an
+    instrument averaging over its period would be: a signal's value at grid point k is the
+    mean of its samples stamped within half a period of k (a 50 Hz bag: 5 samples each; a
+    10 Hz bag with the config at 5 Hz: 2 each); a command's is its last value in the period
+    (a set point, held).  A topic slower than the grid (median period over 1.5 sample
+    periods) is refused: up-sampling would invent readings.  Identical duplicates (same
+    stamp, same value) are dropped; two different values at one stamp are refused (no
+    copy is more right than the other).  Every merged and dropped message is counted in
+    ``BenchRecord.resampling`` (per topic and in total), never lost silently.
+
+    Refused with a one-line :class:`BagError`: a path that is not a bag, a compressed file
+    (decompress it), a CRC mismatch or a damaged record, a missing topic or wrong type,
+    timestamps that go backwards (with the time since the bag's start), header stamps more
+    than ``MAX_STAMP_SKEW_S`` from the log time, a record shorter than ``MIN_SAMPLES`` or
+    longer than ``MAX_DURATION_S``, non-finite samples (unless ``allow_nan``), a sample
+    outside the contract's plausible range (``msg_defs/topics.yaml`` ``range``).
+    ``progress``: optional callable getting the fraction of messages decoded (0..1).
     """
     con = contract or load_contract()
     ts = typestore()
     path = Path(path)
-    files = _mcap_files(path)
-    total = _message_count(path, files) if progress else None
-    seen = 0
-    wanted: dict[str, tuple[str, str, str]] = {}       # topic -> (key, expected type, field)
+    wanted: dict[str, tuple[str, str, str, tuple | None]] = {}   # topic -> (key, type, field, range)
     for name, sig in con.signals.items():
-        wanted[sig.topic] = (name, sig.msg_type, sig.field)
+        wanted[sig.topic] = (name, sig.msg_type, sig.field, sig.plausible)
     for key in COMMANDS:
         top = con.commands[key]
-        wanted[top.topic] = ("cmd:" + key, top.msg_type, top.field)
-    raw: dict[str, tuple[list[int], list[float]]] = {}
+        wanted[top.topic] = ("cmd:" + key, top.msg_type, top.field, top.plausible)
+    raw: dict[str, tuple[list[int], list[float], list[int]]] = {}   # topic -> (stamps, values, log times)
     last: dict[str, int] = {}
-    for f in files:
-        for topic, sname, log_ns, data in _stream(f):
-            seen += 1
-            if progress and total and seen % 2000 == 0:
-                progress(seen / total)
+    first_ns: int | None = None
+    integrity: dict = {}
+    for src in _sources(path):
+        records, integ = _mcap_records(src.path) if src.kind == "mcap" else _sqlite_records(src.path)
+        integrity.setdefault("files", []).append({"file": src.path.name, **integ})
+        f = src.path
+        total = len(records)
+        for i, (topic, sname, log_ns, data) in enumerate(records):
+            if progress and i % 4000 == 0:
+                progress(i / max(total, 1))
             if topic not in wanted:
                 continue
-            key, mtype, fld = wanted[topic]
+            key, mtype, fld, _rng = wanted[topic]
             if sname != mtype:
-                raise UserError(f, topic, f"messages of type {mtype} (topic contract msg_defs/topics.yaml); "
-                                "fix the recorder's publisher type", sname)
+                raise BagError(f, topic, f"messages of type {mtype} (topic contract msg_defs/topics.yaml); "
+                               "fix the recorder's publisher type", sname)
             try:
                 msg = ts.deserialize_cdr(data, mtype)
+                t = _stamp_ns(msg, log_ns)
+                v = _value(msg, fld)
             except Exception as exc:   # noqa: BLE001 - any decoder failure is a corrupt record
-                raise UserError(f, topic, f"decodable CDR messages of type {mtype}; the file is corrupt "
-                                f"({type(exc).__name__}) -- re-record it or try `mcap recover`") from None
-            t = _stamp_ns(msg, log_ns)
+                raise BagError(f, topic, f"decodable CDR messages of type {mtype}; the file is corrupt "
+                               f"({type(exc).__name__}) -- re-record it or try `mcap recover`") from None
+            if first_ns is None:
+                first_ns = t
             if topic in last and t < last[topic]:
-                raise UserError(f, topic, "time stamps that never go backwards; the recording mixes runs or the "
-                                f"clock jumped at t={(t - min(last.values())) / 1e9:.3f} s -- split or re-record the bag",
-                                f"{(t - last[topic]) / 1e9:+.3f} s step")
+                raise BagError(f, topic, "time stamps that never go backwards; the recording mixes runs or the "
+                               f"clock jumped at t={(last[topic] - first_ns) / 1e9:.3f} s after the bag's first "
+                               "stamp -- split or re-record the bag", f"{(t - last[topic]) / 1e9:+.3f} s step")
             last[topic] = t
-            ts_l, vs = raw.setdefault(topic, ([], []))
-            ts_l.append(t)
-            vs.append(_value(msg, fld))
+            st, vs, lg = raw.setdefault(topic, ([], [], []))
+            st.append(t)
+            vs.append(v)
+            lg.append(int(log_ns))
     if progress:
         progress(1.0)
-    for topic, (_key, mtype, _) in wanted.items():
+    for topic, (_key, mtype, _, _) in wanted.items():
         if topic not in raw or not raw[topic][0]:
-            raise UserError(path, topic, f"a recorded topic of type {mtype} (required by the topic contract); "
-                            "record it (all measured/ and cmd/ topics)", "missing")
-    sample_ns = int(round(1e9 / cfg["sensors.sample_rate_hz"]))
-    t0 = min(v[0][0] for v in raw.values())
-    t1 = max(v[0][-1] for v in raw.values())
-    n = int(round((t1 - t0) / sample_ns)) + 1
+            raise BagError(path, topic, f"a recorded topic of type {mtype} (required by the topic contract); "
+                           "record it (all measured/ and cmd/ topics)", "missing")
+    fs = cfg["sensors.sample_rate_hz"]
+    sample_ns = int(round(1e9 / fs))
+    arrays: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    resampling: dict = {"method": RESAMPLING, "sample_rate_hz": fs, "topics": {}}
+    for topic, (st, vs, lg) in raw.items():
+        key, _mtype, _, rng = wanted[topic]
+        stamps = np.asarray(st, np.int64)
+        vals = np.asarray(vs, float)
+        skew = float(np.median(stamps - np.asarray(lg, np.int64))) / 1e9
+        if abs(skew) > MAX_STAMP_SKEW_S:
+            raise BagError(path, topic, f"header stamps within {MAX_STAMP_SKEW_S:g} s of the log time (the "
+                           "publisher's clock is unset or foreign, e.g. stamps counted from 0) -- fix the stamps",
+                           f"{skew:+.6g} s")
+        # identical duplicates are dropped (counted); conflicting ones refused
+        same = np.flatnonzero(np.diff(stamps) == 0)
+        dup_drop = np.zeros(len(stamps), bool)
+        for j in same:
+            a, b = vals[j], vals[j + 1]
+            if a == b or (math.isnan(a) and math.isnan(b)):
+                dup_drop[j] = True
+            else:
+                raise BagError(path, topic, "one value per time stamp; two messages share the stamp "
+                               f"t={(stamps[j] - first_ns) / 1e9:.3f} s with different values -- the recorder "
+                               "logged the topic twice or the stamps are wrong", f"{a:.6g} and {b:.6g}")
+        stamps, vals = stamps[~dup_drop], vals[~dup_drop]
+        bad = ~np.isfinite(vals)
+        if bad.any() and not allow_nan:
+            k = int(np.argmax(bad))
+            raise BagError(path, topic, "finite samples; mask them with allow_nan (CLI --allow-nan) or fix "
+                           f"the logger ({int(bad.sum())} non-finite, first at "
+                           f"t={(stamps[k] - first_ns) / 1e9:.1f} s)", "NaN")
+        if rng is not None:
+            out = np.isfinite(vals) & ((vals < rng[0]) | (vals > rng[1]))
+            if out.any():
+                k = int(np.argmax(out))
+                unit = con.signals[key].unit if key in con.signals else con.commands[key[4:]].unit
+                raise BagError(path, topic, f"plausible MICRO-10 readings in {rng[0]:.6g}..{rng[1]:.6g} {unit} "
+                               f"(msg_defs/topics.yaml range); {int(out.sum())} sample(s) outside, first at "
+                               f"t={(stamps[k] - first_ns) / 1e9:.1f} s -- a wrong unit or a bad sensor",
+                               float(f"{vals[k]:.6g}"))
+        if len(stamps) > 1:
+            period = float(np.median(np.diff(stamps)))
+            if period > SLOW_FACTOR * sample_ns:
+                raise BagError(path, topic, f"samples at least every {1e3 / fs:g} ms (sensors.sample_rate_hz: "
+                               f"{fs:g} in the engine config); up-sampling would invent readings -- set "
+                               f"sensors.sample_rate_hz to the bag's rate in a config copy (--config)",
+                               f"{1e9 / period:.4g} Hz")
+        arrays[topic] = (stamps, vals)
+        resampling["topics"][topic] = {"messages": len(st), "duplicates_dropped": int(dup_drop.sum()),
+                                       "stamp_minus_log_time_s": round(skew, 9)}
+    t0 = min(v[0][0] for v in arrays.values())
+    t1 = max(v[0][-1] for v in arrays.values())
+    if (t1 - t0) / 1e9 > MAX_DURATION_S:
+        far = max(arrays, key=lambda k: abs(int(arrays[k][0][0]) - int(np.median([a[0][0] for a in arrays.values()]))))
+        raise BagError(path, far, f"a record shorter than {MAX_DURATION_S / 86400:g} days; its stamps span "
+                       f"{(t1 - t0) / 86400e9:.4g} days (topics on different clocks, or stamps from 0)",
+                       f"first stamp {arrays[far][0][0] / 1e9:.6g} s")
+    n = int((t1 - t0 + sample_ns // 2) // sample_ns) + 1
+    if n < MIN_SAMPLES:
+        raise BagError(path, "(duration)", f"at least {MIN_SAMPLES} samples ({MIN_SAMPLES / fs:g} s at "
+                       f"{fs:g} Hz) to set the twin's initial state and score it", f"{n} sample(s)")
     time = np.arange(n) * (sample_ns / 1e9)
     gap_samples = int(round(GAP_S * 1e9 / sample_ns))
     signals: dict[str, np.ndarray] = {}
     mask: dict[str, np.ndarray] = {}
     commands: dict[str, np.ndarray] = {}
     gaps: list[dict] = []
-    for topic, (key, _mtype, _) in wanted.items():
-        tl, vl = raw[topic]
-        idx = np.rint((np.asarray(tl) - t0) / sample_ns).astype(np.int64)
-        vals = np.asarray(vl, float)
-        bad = ~np.isfinite(vals)
-        if bad.any() and not allow_nan:
-            k = int(np.argmax(bad))
-            raise UserError(path, topic, "finite samples; mask them with allow_nan (CLI --allow-nan) or fix "
-                            f"the logger ({int(bad.sum())} non-finite, first at t={time[idx[k]]:.1f} s)", "NaN")
-        arr = np.full(n, np.nan)
-        arr[idx] = vals
+    for topic, (key, _mtype, _, _) in wanted.items():
+        stamps, vals = arrays[topic]
+        arr, cnt = _resample(stamps, vals, t0, sample_ns, n, hold=key.startswith("cmd:"))
+        info = resampling["topics"][topic]
+        info["samples_merged"] = int(np.maximum(cnt - 1, 0).sum())
         ok = np.isfinite(arr)
-        # dropouts: runs of missing samples longer than GAP_S
-        miss = ~np.zeros(n, bool)
-        miss[idx] = False
+        # dropouts: runs of periods without any message longer than GAP_S
+        miss = cnt == 0
         if miss.any():
             edges = np.flatnonzero(np.diff(np.concatenate([[0], miss.astype(np.int8), [0]])))
             for a, b in zip(edges[::2], edges[1::2]):
@@ -367,6 +601,8 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
         if key.startswith("cmd:"):
             # commands are set points: held between messages (zero-order hold)
             good = np.flatnonzero(ok)
+            if not len(good):
+                raise BagError(path, topic, "at least one finite set point", "none")
             pos = np.clip(np.searchsorted(good, np.arange(n), side="right") - 1, 0, None)
             held = arr[good][pos]
             c = key[4:]
@@ -377,4 +613,8 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
             sig = con.signals[key]
             signals[key] = sig.to_si(arr)
             mask[key] = ok
-    return BenchRecord(str(path), time, signals, mask, commands, gaps, _custom_data(path), int(t0))
+    tops = resampling["topics"].values()
+    resampling["samples_merged"] = int(sum(v["samples_merged"] for v in tops))
+    resampling["duplicates_dropped"] = int(sum(v["duplicates_dropped"] for v in tops))
+    return BenchRecord(str(path), time, signals, mask, commands, gaps, _custom_data(path), int(t0),
+                       resampling=resampling, integrity=integrity)

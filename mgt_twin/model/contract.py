@@ -36,6 +36,7 @@ class Signal:
     accuracy_abs_key: str | None
     lag: bool
     role: str
+    plausible: tuple[float, float] | None = None   # plausible wire-unit range of a reading (``range``)
 
     def to_si(self, value):
         """Wire unit -> SI (degC -> K)."""
@@ -64,6 +65,7 @@ class Topic:
     field: str
     unit: str
     rate_hz: float
+    plausible: tuple[float, float] | None = None   # plausible wire-unit range (``range``)
 
 
 @dataclass(frozen=True)
@@ -76,6 +78,18 @@ class Contract:
 
     def truth_topic(self, name: str) -> str:
         return f"{self.namespace}/{self.internal['truth_prefix'].topic}/{name}"
+
+
+def _range(p: Path, key: str, d: dict) -> tuple[float, float] | None:
+    """The ``range: [lo, hi]`` of a contract entry (wire unit), checked."""
+    r = d.get("range")
+    if r is None:
+        return None
+    ok = isinstance(r, list) and len(r) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                     for v in r)
+    if not ok or not float(r[0]) < float(r[1]):
+        raise ConfigError(p, f"{key}.range", "[low, high] with low < high (wire unit)", r)
+    return float(r[0]), float(r[1])
 
 
 def _full(ns: str, topic: str) -> str:
@@ -101,13 +115,14 @@ def load_contract(path: str | None = None) -> Contract:
             raise ConfigError(p, f"measured.{name}.role", "|".join(ROLES), d["role"])
         sigs[name] = Signal(name, _full(ns, d["topic"]), d["type"], d["field"], d["unit"], float(d["rate_hz"]),
                             int(Y[d["column"]]), d["accuracy"], d.get("accuracy_abs"), bool(d.get("lag", False)),
-                            d["role"])
+                            d["role"], _range(p, f"measured.{name}", d))
 
     def topics(section: str) -> dict[str, Topic]:
         out = {}
         for name, d in (doc.get(section) or {}).items():
             out[name] = Topic(name, _full(ns, d["topic"]) if name != "truth_prefix" else d["topic"],
-                              d.get("type", ""), d.get("field", ""), d.get("unit", ""), float(d.get("rate_hz", 0)))
+                              d.get("type", ""), d.get("field", ""), d.get("unit", ""), float(d.get("rate_hz", 0)),
+                              _range(p, f"{section}.{name}", d))
         return out
 
     return Contract(ns, sigs, topics("commands"), topics("internal"), str(p))

@@ -41,7 +41,10 @@ same thermocouple lag as the instrument (no noise):
 * ``failing_windows``: [t_start, t_end] (first and last failing sample) where |error|
   exceeds the sample's accuracy at every sample and t_end - t_start >= ``FAIL_WINDOW_S``
   (2 s); ``failing_time_s`` the sum of t_end - t_start;
-* ``samples_used`` / ``samples_masked``.
+* ``samples_used`` / ``samples_masked``;
+* ``samples_merged`` / ``duplicates_dropped``: bag messages averaged into one sample
+  period, identical copies left out (:func:`mgt_twin.io.bag.read_bag`); ``overall.resampling``
+  has the totals and the method, ``overall.bag_integrity`` the CRCs checked.
 
 Readings near zero (electrical power while the IRB motors the shaft at light-off) make
 Eq. 22 meaningless; the denominator is floored at ``REL_FLOOR`` (2 %) of the signal's
@@ -243,6 +246,9 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
         twin_si = lag.lag_batch(name, y[:, sig.column])
         ok = rec.mask[name] & in_ok & np.isfinite(meas_si)
         entry, ser = score_signal(sig, cfg, meas_si, twin_si, ok, t)
+        rs = rec.resampling.get("topics", {}).get(sig.topic, {})
+        entry["samples_merged"] = int(rs.get("samples_merged", 0))          # messages averaged into a period
+        entry["duplicates_dropped"] = int(rs.get("duplicates_dropped", 0))  # identical copies left out
         signals[name] = entry
         if return_series and ser is not None:
             series[name] = ser
@@ -251,6 +257,8 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
         "bag": str(bag_path),
         **summarise(signals, rec, in_ok),
         "gaps": rec.gaps,
+        "resampling": {k: v for k, v in rec.resampling.items() if k != "topics"},
+        "bag_integrity": rec.integrity,
         "effects": [e.spec() if hasattr(e, "spec") else repr(e) for e in effects],
         "fuel": ("closed loop on cmd/tot_ref where cmd/fuel_closed_loop, measured elsewhere" if closed_loop
                  else "measured (open loop)"),
