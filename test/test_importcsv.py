@@ -186,7 +186,7 @@ BAD_LOGS = [
     ("speed in krpm declared rpm", _bare("N [krpm]"), _declare("shaft_speed", "N [krpm]", "rpm"),
      ("'N'", "shaft_speed reaching at least 9549 rpm", "check the unit")),
     ("inlet temperature in degC declared K", _bare("T1 [degC]"), _declare("compressor_inlet_temperature", "T1 [degC]", "K"),
-     ("'T1'", "compressor_inlet_temperature values in 230..330 K", "check the unit")),
+     ("'T1'", "compressor_inlet_temperature values in 223.1..333.1 K", "check the unit")),
     ("column missing", _rename, None, ("N [krpm]", "not found")),
     ("time backwards", _backwards, None, ("time [s]", "increasing", "row 53")),
 ]

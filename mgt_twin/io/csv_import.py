@@ -14,7 +14,10 @@ column or map key, what is wrong and what to do:
   unit is a guess), the unit is one this quantity can have, and a unit written in the
   column header (``"T2 [K]"``, ``"p2 (bar)"``) agrees with the declared one;
 * every mapped column exists in the CSV and holds numbers; the time column increases;
-* values are physically plausible for the quantity (``RANGES``, SI).  A column whose
+* unknown keys in the map (``fuel_mod``, ``colum``) are refused with the nearest valid one;
+* the time column gives a sample rate of 1 Hz .. 1 kHz and a run under 7 days (a time in
+  ms declared as s reads 0.01 Hz);
+* values are physically plausible for the quantity (the contract's ``range``).  A column whose
   samples are mostly implausible has the wrong unit -- error, with the range it would
   have in the declared unit.  A few implausible or empty/non-numeric cells are dropouts:
   those samples are left out of the bag (the reader masks and counts them in
@@ -36,10 +39,10 @@ import numpy as np
 import yaml
 
 from ..errors import UserError
-from ..model.config import EngineConfig, load_config
+from ..model.config import EngineConfig, load_config, refuse_unknown
 from ..model.contract import load_contract
-from ..units import RPM_TO_RAD_S, ZERO_CELSIUS_K
-from .bag import GAP_S, START_NS, write_bag
+from ..units import RPM_TO_RAD_S, ZERO_CELSIUS_K, c_to_k
+from .bag import GAP_S, MAX_DURATION_S, START_NS, write_bag
 
 SCHEMA = "mgt_twin/csv-columns/1"
 
@@ -59,15 +62,12 @@ ALIASES = {"°C": "degC", "degc": "degC", "c": "degC", "celsius": "degC", "k": "
            "ms": "ms", "min": "min", "bool": "bool", "iso8601": "iso8601"}
 # quantity of each contract wire unit (the SI form the bag stores, before from_si)
 KIND_OF_WIRE = {"degC": "temperature", "Pa": "pressure", "rad/s": "speed", "kg/s": "mass_flow", "W": "power"}
-# plausible SI ranges of a MICRO-10 bench reading (a wrong unit lands outside by orders of magnitude)
-RANGES = {"temperature": (200.0, 1500.0), "pressure": (5.0e4, 1.0e6), "speed": (0.0, 16000.0),
-          "mass_flow": (0.0, 0.5), "power": (-20e3, 30e3), "bool": (0.0, 1.0)}
-# tighter, per signal (SI): they catch degC <-> K swaps on the cooler stations
-RANGE_OVERRIDE = {"fuel_mass_flow": (0.0, 0.01),                       # kg/s, at most 10 g/s
-                  "compressor_inlet_temperature": (230.0, 330.0),
-                  "compressor_inlet_pressure": (7.0e4, 1.1e5),
-                  "compressor_outlet_temperature": (230.0, 650.0),
-                  "recuperator_hot_outlet_temperature": (230.0, 900.0)}
+# plausible ranges of a MICRO-10 bench reading: the contract's ``range`` (msg_defs/topics.yaml,
+# wire unit; the bag reader checks the same), in SI here -- a wrong unit lands outside by
+# orders of magnitude, a degC <-> K swap on the cooler stations by 273 K
+TOP_KEYS = ("schema", "delimiter", "decimal", "start_time", "time", "signals", "commands")
+# a bench log is sampled between 1 Hz and 1 kHz: a time column in ms declared as s reads 0.01 Hz
+RATE_HZ = (1.0, 1000.0)
 # a run's largest reading must reach this (SI), else the unit is too small by a factor (rpm for krpm, g/s for kg/s)
 MAX_AT_LEAST = {"shaft_speed": 1000.0, "air_mass_flow": 0.01, "n_ref": 1000.0}
 COMMAND_KIND = {"n_ref": "speed", "tot_ref": "temperature", "fuel_mode": "bool", "fuel_open_loop": "mass_flow"}
@@ -82,6 +82,16 @@ def _canon(unit) -> str | None:
         return None
     u = str(unit).strip()
     return ALIASES.get(u.lower(), ALIASES.get(u, u))
+
+
+def _si_range(top, name: str) -> tuple[float, float]:
+    """The contract's plausible range of a signal or command, in SI (K, Pa, rad/s, kg/s, W)."""
+    lo, hi = top.plausible
+    if top.unit == "degC":
+        return float(c_to_k(lo)), float(c_to_k(hi))
+    if top.unit == "rpm":
+        return lo * RPM_TO_RAD_S, hi * RPM_TO_RAD_S
+    return lo, hi
 
 
 def _pretty_range(kind: str, unit: str, rng: tuple[float, float]) -> str:
@@ -104,6 +114,7 @@ class ColumnMap:
             raise UserError(self.path, "(yaml)", "valid YAML" + (f" (line {line + 1})" if line is not None else "")) from None
         if not isinstance(doc, dict):
             raise UserError(self.path, "(top level)", "a mapping with time, signals and commands")
+        refuse_unknown(self.path, "", doc, TOP_KEYS)
         if doc.get("schema", SCHEMA) != SCHEMA:
             raise UserError(self.path, "schema", SCHEMA, doc.get("schema"))
         self.delimiter = doc.get("delimiter")
@@ -118,13 +129,8 @@ class ColumnMap:
         cmds = doc.get("commands") or {}
         if not isinstance(sigs, dict) or not isinstance(cmds, dict):
             raise UserError(self.path, "signals/commands", "mappings of contract name -> {column, unit}")
-        for k in sigs:
-            if k not in con.signals:
-                raise UserError(self.path, f"signals.{k}", "a measured signal of msg_defs/topics.yaml: "
-                                + ", ".join(con.signals), k)
-        for k in cmds:
-            if k not in con.commands:
-                raise UserError(self.path, f"commands.{k}", "one of " + ", ".join(con.commands), k)
+        refuse_unknown(self.path, "signals.", sigs, con.signals)
+        refuse_unknown(self.path, "commands.", cmds, con.commands)
         self.signals: dict[str, dict] = {}
         for name, sig in con.signals.items():
             if name not in sigs:
@@ -141,6 +147,7 @@ class ColumnMap:
     def _entry(self, key: str, d, kind: str, constant_ok: bool = False) -> dict:
         if not isinstance(d, dict):
             raise UserError(self.path, key, "{column: NAME, unit: UNIT}", d)
+        refuse_unknown(self.path, f"{key}.", d, ("column", "unit", "value") if constant_ok else ("column", "unit"))
         unit = _canon(d.get("unit")) if kind != "bool" else "bool"
         allowed = UNITS[kind]
         if unit is None:
@@ -288,6 +295,14 @@ def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
     fs = cfg["sensors.sample_rate_hz"]
     dt = 1.0 / fs
     med = float(np.median(np.diff(t))) if len(t) > 1 else dt
+    tcol = f"column {cmap.time.get('column')!r}"
+    if not RATE_HZ[0] <= 1.0 / med <= RATE_HZ[1]:
+        raise UserError(csv_path, tcol, f"a bench log sampled at {RATE_HZ[0]:g}..{RATE_HZ[1]:g} Hz; check the time "
+                        f"unit in {cmap.path.name} (time.unit: {cmap.time['unit']})",
+                        f"one row every {med:.4g} s ({1.0 / med:.4g} Hz)")
+    if t[-1] > MAX_DURATION_S:
+        raise UserError(csv_path, tcol, f"a run shorter than {MAX_DURATION_S / 86400:g} days; check the time unit "
+                        f"in {cmap.path.name} (time.unit: {cmap.time['unit']})", f"{t[-1]:.4g} s")
     on_grid = abs(med - dt) < 0.01 * dt and np.all(np.abs(t / dt - np.rint(t / dt)) < 0.25)
     n = int(round(t[-1] / dt)) + 1
     grid = np.arange(n) * dt
@@ -315,7 +330,7 @@ def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
         raw, unreadable = _column(csv_path, header, rows, e, f"signals.{name}", cmap)
         scale, off = UNITS[e["kind"]][e["unit"]]
         si = raw * scale + off
-        lo, hi = RANGE_OVERRIDE.get(name, RANGES[e["kind"]])
+        lo, hi = _si_range(con.signals[name], name)
         finite = np.isfinite(si)
         empty = int((~finite).sum()) - unreadable
         implausible = finite & ((si < lo) | (si > hi))
@@ -359,7 +374,7 @@ def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
                 raise UserError(csv_path, f"column {e['column']!r}", f"numbers for the {name} command", "mostly text")
         si = x * scale + off
         if e["kind"] != "bool":
-            lo, hi = RANGES[e["kind"]]
+            lo, hi = _si_range(con.commands[name], name)
             fin = si[np.isfinite(si)]
             too_small = name in MAX_AT_LEAST and len(fin) and fin.max() < MAX_AT_LEAST[name]
             if len(fin) and (((fin < lo) | (fin > hi)).mean() > MOSTLY_BAD or too_small):

@@ -2,6 +2,9 @@
 
 Every engine number lives in the YAML with a one-line provenance; this module only knows
 which keys must exist and what form each takes (the schema below), never their values.
+A key the schema does not know (a section ``recuperatr``, a key ``eta_desing``, an entry
+field ``vlaue``) is refused with the nearest valid key suggested: ignored, it would leave
+the shipped value in use without a word.
 """
 from __future__ import annotations
 
@@ -16,6 +19,8 @@ from ..errors import ConfigError
 from ..paths import default_config
 
 SOURCES = ("paper", "assumed", "calibrated")
+TOP_LEVEL = ("schema",)                                 # keys besides the sections
+ENTRY_KEYS = ("value", "unit", "source", "note")        # fields of one parameter
 
 # key -> expected form.  pos: > 0; nonneg: >= 0; frac: in (0, 1]; unit: in [0, 1];
 # int: positive integer; choice:a|b; path: a file relative to the config file.
@@ -94,9 +99,31 @@ class EngineConfig:
         return EngineConfig(self.path, vals, dict(self.provenance))
 
 
+def nearest(word: object, valid) -> str:
+    """``"; did you mean 'x'?"`` for the closest of ``valid`` to a mistyped key (difflib), or ``""``."""
+    import difflib
+    near = difflib.get_close_matches(str(word), [str(v) for v in valid], n=1, cutoff=0.6)
+    return f"; did you mean {near[0]!r}?" if near else ""
+
+
+def refuse_unknown(source: object, where: str, keys, valid, cls: type | None = None) -> None:
+    """Raise ``cls`` (default :class:`ConfigError`) for the first key of ``keys`` not in ``valid``.
+
+    A typo key (``eta_desing``) would otherwise be ignored silently and its default used;
+    the message names the key, lists what is allowed and suggests the nearest valid one.
+    """
+    valid = list(valid)
+    for k in keys:
+        if k not in valid:
+            shown = ", ".join(map(str, valid)) if len(valid) <= 12 else ", ".join(map(str, valid[:12])) + ", ..."
+            raise (cls or ConfigError)(source, f"{where}{k}" if where else str(k),
+                                       f"a known key ({shown}){nearest(k, valid)}", "unknown key")
+
+
 def _check(path: Path, key: str, form: str, entry: Any) -> Any:
     if not isinstance(entry, dict) or "value" not in entry:
         raise ConfigError(path, key, "a mapping {value, unit, source, note}", entry)
+    refuse_unknown(path, f"{key}.", entry, ENTRY_KEYS)
     src = entry.get("source")
     if src not in SOURCES:
         raise ConfigError(path, f"{key}.source", "one of " + "|".join(SOURCES), src)
@@ -133,6 +160,12 @@ def load_config(path: str | Path | None = None) -> EngineConfig:
         raise ConfigError(path, where, "valid YAML") from None
     if not isinstance(doc, dict):
         raise ConfigError(path, "(top level)", "a mapping of sections")
+    # unknown sections and keys are typos (a misspelt key would leave the shipped value in use)
+    sections = dict.fromkeys(k.split(".")[0] for k in SCHEMA)
+    refuse_unknown(path, "", doc, [*sections, *TOP_LEVEL])
+    for sec in sections:
+        if isinstance(doc.get(sec), dict):
+            refuse_unknown(path, f"{sec}.", doc[sec], [k.split(".")[1] for k in SCHEMA if k.startswith(sec + ".")])
     values: dict[str, Any] = {}
     prov: dict[str, str] = {}
     for key, form in SCHEMA.items():

@@ -16,12 +16,14 @@ import yaml
 
 from ..errors import ConfigError
 from ..paths import share_dir
-from .config import EngineConfig
+from .config import EngineConfig, refuse_unknown
 from .layout import P, U
 from .plant import Plant, inputs
 
 PROFILE_KEYS = ("n_ref_frac", "fuel_frac", "tot_ref_frac", "t_in_k", "p_in_pa")
 INITIAL_KINDS = ("hot", "steady")
+TOP_KEYS = ("name", "description", "duration_s", "fuel_mode", "initial", "profiles")
+INITIAL_KEYS = {"hot": ("kind", "speed_frac", "fuel_frac", "recuperator_wall_k"), "steady": ("kind", "speed_frac")}
 HOT_SETTLE_S = 120.0          # simulated seconds to settle the fast states of a hot start
 HOT_SETTLE_SCALE = 0.05       # heat-capacity scale while settling (wall held)
 
@@ -82,6 +84,7 @@ def load_scenario(name_or_path: str) -> Scenario:
         raise ConfigError(src, "(file)", "valid YAML") from None
     if not isinstance(doc, dict):
         raise ConfigError(src, "(top level)", "a mapping")
+    refuse_unknown(src, "", doc, TOP_KEYS)
     for key in ("name", "duration_s", "fuel_mode", "initial", "profiles"):
         if key not in doc:
             raise ConfigError(src, key, "a value here (missing)")
@@ -93,6 +96,7 @@ def load_scenario(name_or_path: str) -> Scenario:
     init = doc["initial"]
     if not isinstance(init, dict) or init.get("kind") not in INITIAL_KINDS:
         raise ConfigError(src, "initial.kind", "one of " + "|".join(INITIAL_KINDS))
+    refuse_unknown(src, "initial.", init, INITIAL_KEYS[init["kind"]])
     sf = init.get("speed_frac")
     if isinstance(sf, bool) or not isinstance(sf, (int, float)) or not 0.2 <= sf <= 1.1:
         raise ConfigError(src, "initial.speed_frac", "a number in [0.2, 1.1]", sf)
@@ -104,9 +108,7 @@ def load_scenario(name_or_path: str) -> Scenario:
     prof = doc["profiles"]
     if not isinstance(prof, dict):
         raise ConfigError(src, "profiles", "a mapping of profiles")
-    unknown = set(prof) - set(PROFILE_KEYS)
-    if unknown:
-        raise ConfigError(src, f"profiles.{sorted(unknown)[0]}", "one of " + ", ".join(PROFILE_KEYS))
+    refuse_unknown(src, "profiles.", prof, PROFILE_KEYS)
     if "n_ref_frac" not in prof:
         raise ConfigError(src, "profiles.n_ref_frac", "a profile here (missing)")
     closed = doc["fuel_mode"] == "closed_loop"
