@@ -35,10 +35,22 @@ def test_paper_form_crosses_wall_when_ua_over_2mcp_and_is_flagged(gas, m):
     c_air, c_gas = gas
     t_w = 645.0
     (t_c, t_h, q_c, q_h, _, crossed), _, _ = _rec(recuperator.PAPER, c_air, c_gas, m, m * 1.005, t_w, 3000.0)
-    assert 3000.0 / 2 > m * 1050.0          # the case the brief describes
+    cp = h_np(c_air, 541.0) - h_np(c_air, 540.0)        # J/(kg K) of the model's air, mid-recuperator
+    assert 3000.0 > 2 * m * cp, (m, cp)     # the regime the case is about: UA above 2 m c_p
     assert t_c > t_w and t_h < t_w and crossed
     # energy bookkeeping of Eqs. 14-15 is exact even then
     assert q_c == pytest.approx(m * (h_np(c_air, t_c) - h_np(c_air, 440.0)), rel=1e-12)
+
+
+@pytest.mark.parametrize("f", [0.9, 1.1])
+def test_paper_form_crosses_the_wall_above_ntu_2(gas, f):
+    """Eqs. 12-13 with the outlet in the mean: T_out - T_w = (T_in - T_w)(1 - NTU/2)/(1 + NTU/2), so the
+    cold outlet crosses its wall exactly when NTU = UA/(m c_p) exceeds 2 -- checked 10 % either side."""
+    c_air, c_gas = gas
+    m, t_w = 0.05, 645.0
+    cp = h_np(c_air, 543.0) - h_np(c_air, 542.0)        # c_p at the stream's mean temperature
+    (t_c, _t_h, *_), _, _ = _rec(recuperator.PAPER, c_air, c_gas, m, m, t_w, f * 2 * m * cp)
+    assert (t_c > t_w) == (f > 1), (f, t_c)
 
 
 def test_paper_form_within_bounds_at_small_ua(gas):

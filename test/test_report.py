@@ -146,7 +146,15 @@ def test_demo_hook(cfg, tmp_path, capsys, monkeypatch):
     out = demo.demo_hook(cfg, tmp_path)
     lines = capsys.readouterr().out.strip().splitlines()
     assert len(lines) == 3, lines
-    assert lines[0].startswith("compare bags/hot_start_heat (baseline): inside 3/13")
+    base_sig = out["baseline"]["signals"]
+    inside = {k for k, v in base_sig.items() if v["within_uncertainty"]}
+    # Why these three (not the code's own output): heat into the compressor, the effect hidden in
+    # the bag, lowers p2 and with it every pressure up to the turbine inlet (paper, Fig. 7: "three
+    # pressure values present a relative error higher than 2 %", the worst at the compressor
+    # outlet) and heats the cycle; the speed is held by the IRB on the measured N_ref ("the
+    # lowest error"), and the two pressures after the turbine sit at ambient plus the exhaust loss
+    assert inside == {"shaft_speed", "turbine_outlet_pressure", "recuperator_hot_outlet_pressure"}, inside
+    assert lines[0].startswith(f"compare bags/hot_start_heat (baseline): inside {len(inside)}/{len(base_sig)}")
     assert "compressor_outlet_pressure 2." in lines[0] and "OUT" in lines[0] and "--effect turbine_compressor_heat" in lines[0]
     # the diagnosis finds the hidden effect by itself; the second compare uses its fit
     assert lines[1].startswith("diagnose bags/hot_start_heat: turbine_compressor_heat explains"), lines[1]

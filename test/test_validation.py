@@ -10,6 +10,7 @@
 * the shipped bags are what the current model records (else: re-record, bags/README.md).
 """
 import json
+import math
 
 import numpy as np
 import pytest
@@ -18,6 +19,7 @@ from conftest import ROOT, run_cli
 from mgt_twin.effects import TurbineToCompressorHeat, parse_effects
 from mgt_twin.io.bag import read_bag
 from mgt_twin.io.synthetic_bench import simulate_bench
+from mgt_twin.model.scenario import load_scenario
 from mgt_twin.validation import compare
 
 BAGS = ROOT / "bags"
@@ -76,19 +78,26 @@ def test_shipped_heat_bag_fails_on_compressor_outlet(heat_cli):
         assert not s[name]["within_uncertainty"], name
         assert len(s[name]["failing_windows"]) >= 1, name
     p2, t2 = s["compressor_outlet_pressure"], s["compressor_outlet_temperature"]
-    assert p2["mean_rel_error_pct"] > 2.0 > 10 * p2["uncertainty_pct"] - 0.01  # the paper's "> 2 %", band 0.2 %
+    assert p2["mean_rel_error_pct"] > 2.0                          # the paper's "higher than 2 %" (Fig. 7)
+    assert p2["uncertainty_pct"] == pytest.approx(0.2, rel=1e-9)    # the paper's Table 2 pressure class, 0.2 %
     assert p2["bias"] > 0 and t2["bias"] < 0       # bench p2 low AND T2 high: heat into the compressor
     assert s["shaft_speed"]["within_uncertainty"] and s["shaft_speed"]["failing_windows"] == []
 
 
-def test_shipped_clean_bag_within_uncertainty(clean):
+def test_shipped_clean_bag_within_uncertainty(clean, cfg):
     bad = {k: (v["mean_rel_error_pct"], v["uncertainty_pct"]) for k, v in clean["signals"].items()
            if not v["within_uncertainty"]}
     assert not bad
     assert clean["overall"]["all_within_uncertainty"]
-    # the noise floor: pressures ~0.09 % against 0.2 %, no window on any pressure or temperature
-    assert clean["signals"]["compressor_outlet_pressure"]["mean_rel_error_pct"] < 0.12
-    assert abs(clean["overall"]["initial_state"]["recuperator_wall_k"] - 700.0) < 1.5
+    # the noise floor: the bag's pressure noise has sigma = sigma_per_accuracy x 0.2 % (Table 2), the
+    # twin none, so the mean |error| of a twin without model error is E|N(0, sigma)| = sigma sqrt(2/pi);
+    # the smoothed inputs and the initial-state fit may add a little, never take any away
+    sigma_pct = 100 * cfg["sensors.sigma_per_accuracy"] * cfg["sensors.pressure_accuracy"]
+    floor = sigma_pct * math.sqrt(2 / math.pi)
+    assert 0.95 * floor < clean["signals"]["compressor_outlet_pressure"]["mean_rel_error_pct"] < 1.3 * floor
+    # the wall temperature the bag's truth plant started from is the scenario's (config/scenarios)
+    wall = load_scenario("hot_start").initial["recuperator_wall_k"]
+    assert abs(clean["overall"]["initial_state"]["recuperator_wall_k"] - wall) < 1.5
     for name, v in clean["signals"].items():
         if name != "electrical_power":        # power: short windows at its zero crossing (light-off)
             assert v["failing_windows"] == [], name
