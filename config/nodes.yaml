@@ -18,7 +18,8 @@ plant:
     t_in_k: 288.15             # compressor inlet temperature, K (no scenario)
     p_in_pa: 101325.0          # compressor inlet pressure, Pa (no scenario)
     p_amb_pa: 101325.0         # exhaust discharge pressure, Pa (no scenario)
-    stale_timeout_s: 0.25      # generator-power command age (simulated s; lockstep: wall s waiting) -> ERROR
+    stale_timeout_s: 0.25      # generator-power command age (simulated s; lockstep: wall s waiting) -> ERROR;
+                               # free-running: the plant's stand-in speed governor holds the speed
     # fuel-loss safe action (free-running): no control/fuel_flow for fuel_timeout_s -> ERROR on
     # /diagnostics and hold the last command for fuel_hold_s, then ramp the fuel down at
     # fuel_ramp_kg_s2 to fuel_min_kg_s (0: fuel_controller.mf_min_kg_s); the next command resumes
@@ -33,12 +34,15 @@ plant:
     max_catch_up_steps: 10     # free-running: steps one tick may run to catch up missed clock slots
     sim_answer_wait_s: 0.5     # under use_sim_time: wall s a step waits for its answers before holding
     lockstep_fuel_timeout_s: 2.0  # lockstep: wall s without the fuel answer at a sample -> fuel-loss safe action
+    lockstep_irb_timeout_s: 2.0   # lockstep: wall s without the IRB answer -> stand-in speed governor
     truth_history_depth: 10000 # samples each truth writer keeps for a subscriber that falls behind (recorders)
     late_tick_ms: 2.0          # free-running: a tick later than this after its slot counts as late
 
 irb:
   ros__parameters:
     n_ref_rpm: 0.0             # set point before any cmd/n_ref (0: initial speed)
+    restart_bumpless: true     # started into a running graph: start from the measured electrical power
+    restart_settle_s: 0.3      # lockstep restart: wall s for the replayed speed history, then the newest sample
 
 fuel_controller:
   ros__parameters:
@@ -47,11 +51,13 @@ fuel_controller:
     fuel_open_loop_kg_s: 0.0   # before any cmd/fuel_open_loop (0: initial fuel flow)
     restart_bumpless: true     # started into a running graph: start from the measured fuel flow
     restart_settle_s: 0.3      # lockstep restart: wall s for the replayed sensor history, then the newest sample
+    resume_gap_s: 0.4          # TOT samples missing this long (sensor loop down): re-engage bumpless
 
 sensors:
   ros__parameters:
     noise_enabled: true        # Gaussian instrument noise (Table 2 accuracies)
     seed: 0                    # seed of the per-signal noise streams
+    restart_settle_s: 0.3      # lockstep restart: wall s for the replayed truth history, then the newest sample
 
 clock:                         # only with --clock-rate (mgt_twin.ros.nodes.clock_node)
   ros__parameters:

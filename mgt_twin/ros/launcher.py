@@ -1,17 +1,46 @@
-"""Start the four mgt_twin nodes as separate processes and stop them cleanly.
+"""``mgt-twin launch``: start the four mgt_twin nodes as processes and supervise them.
 
-``launch(...)`` runs ``python -m mgt_twin.ros.nodes.<node> --ros-args --params-file <file>
+:class:`Launch` runs ``python -m mgt_twin.ros.nodes.<node> --ros-args --params-file <file>
 -p ...`` for the plant, IRB, fuel controller and sensor nodes (with ``clock_rate``, also
 the clock node driving /clock at that many times real time, and ``use_sim_time:=true``
-for the four), each with localhost
-discovery and the given ROS_DOMAIN_ID, forwards SIGINT/SIGTERM to them, and returns when
-they have all exited (0 if all ended cleanly, else the first non-zero code; a child that
-does not stop within ``grace_s`` after the signal is killed).  If one node dies the
-others are stopped too.  ``main(argv)`` is the command-line form (``mgt-twin launch``).
+for the four), each with localhost discovery and the given ROS_DOMAIN_ID.
+
+Children never outlive the launcher.  Each child is started with
+``prctl(PR_SET_PDEATHSIG, SIGKILL)`` (Linux; set in the child between fork and exec, so
+even a SIGKILL of the launcher, which runs no handler, kills them) and in a process group
+of its own that the launcher owns (all children in one group, not the terminal's: a
+Ctrl-C reaches the launcher only, which then stops the nodes in order).  A pytest process
+that starts a :class:`Launch` is their parent in the same way, so a killed test run
+leaves no node behind either.
+
+:func:`main` (the command line) supervises the graph, like ``ros2 launch`` with
+``respawn``:
+
+* a node that exits is reported at once as ERROR on /diagnostics, status
+  ``mgt_twin/launcher`` (message "<node> node lost (exit code)", e.g. "sensors node
+  lost", or "plant lost"; value ``lost`` = the lost nodes' names), published by the
+  launcher's own small rclpy node on every change and every 0.5 s.  The plant reads that
+  status, names the node in its own ERROR and applies the matching safe action (see
+  :mod:`mgt_twin.ros.nodes.plant_node`); the other nodes keep running;
+* ``--respawn`` restarts a lost node after ``--respawn-delay`` seconds; the status is OK
+  again once every node runs;
+* ``--duration N``: the plant stops stepping after N simulated seconds, and the launcher
+  then stops the graph and exits 0 (after ``--linger`` wall seconds for subscribers
+  still catching up);
+* a node that exits with code 2 (a user error: it printed one line) ends the launch with
+  exit code 2.  Everything the nodes would check -- parameter file, ``-p`` overrides,
+  engine config, scenario, numeric options -- is checked first, so a bad launch
+  configuration is one line and exit 2 before any node starts;
+* SIGINT / SIGTERM stop the nodes (SIGTERM, which every node handles like SIGINT once it
+  runs and which ends it silently before that: no KeyboardInterrupt tracebacks), and
+  a child that does not stop within ``grace_s`` is killed.
 """
 from __future__ import annotations
 
 import argparse
+import ctypes
+import math
+import os
 import signal
 import subprocess
 import sys
@@ -23,6 +52,40 @@ from .domain import ros_env
 NODES = ("plant_node", "irb_node", "fuel_node", "sensor_node")
 NODE_NAMES = {"plant_node": "plant", "irb_node": "irb", "fuel_node": "fuel_controller", "sensor_node": "sensors",
               "clock_node": "clock"}
+STATUS_NAME = "mgt_twin/launcher"
+STATUS_PERIOD_S = 0.5            # periodic launcher status, wall s (changes: at once)
+POLL_S = 0.02                    # how often the children are polled, wall s
+PR_SET_PDEATHSIG = 1             # <linux/prctl.h>
+
+try:                             # resolved once in the parent: the child only calls it
+    _PRCTL = ctypes.CDLL(None, use_errno=True).prctl
+    _PRCTL(ctypes.c_int(2), ctypes.byref(ctypes.c_int()), 0, 0, 0)     # PR_GET_PDEATHSIG: load the call
+except (OSError, AttributeError):  # pragma: no cover - not Linux
+    _PRCTL = None
+
+
+def _child_setup(parent_pid: int, pgid: int):
+    """preexec_fn of a child: die with the parent (PR_SET_PDEATHSIG), join group ``pgid``
+    (0: a new group led by the child).  Runs between fork and exec, so it only calls
+    what was resolved before the fork."""
+
+    def setup():
+        if _PRCTL is not None:
+            _PRCTL(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+            if os.getppid() != parent_pid:      # the parent died before the prctl
+                os._exit(1)
+        try:
+            os.setpgid(0, pgid)
+        except OSError:                          # that group is gone (every member died): a new one
+            os.setpgid(0, 0)
+
+    return setup
+
+
+def node_label(node: str) -> str:
+    """How a lost node is named: "plant lost", "sensors node lost"."""
+    name = NODE_NAMES[node]
+    return name if node == "plant_node" else f"{name} node"
 
 
 def default_params_file() -> Path:
@@ -31,7 +94,7 @@ def default_params_file() -> Path:
 
 
 class Launch:
-    """The running graph: ``start()``, ``wait()``, ``stop()``."""
+    """The running graph: ``start()``, ``poll()``, ``start_node()``, ``stop()``."""
 
     def __init__(self, config=None, params_file=None, lockstep=False, domain_id=None, scenario=None,
                  noise=None, duration_s=None, wait_subscribers=None, initial_speed_frac=None, grace_s=10.0,
@@ -65,9 +128,13 @@ class Launch:
         for node, kv in (extra or {}).items():       # {"plant_node": {"fuel_hold_s": "1.0"}, ...}
             self.overrides[node].update({k: str(v).lower() if isinstance(v, bool) else str(v) for k, v in kv.items()})
         self.env = ros_env(domain_id)
-        self.popen_kwargs = dict(popen_kwargs or {})
+        kw = dict(popen_kwargs or {})
+        for k in ("start_new_session", "process_group", "preexec_fn"):   # the launcher owns the group
+            kw.pop(k, None)
+        self.popen_kwargs = kw
         self.grace_s = grace_s
         self.procs: dict[str, subprocess.Popen] = {}
+        self.pgid = 0                  # the children's process group (0: none yet)
 
     def command(self, node: str) -> list[str]:
         cmd = [sys.executable, "-m", f"mgt_twin.ros.nodes.{node}", "--ros-args", "--params-file", str(self.params_file)]
@@ -82,12 +149,23 @@ class Launch:
         return self
 
     def start_node(self, node: str) -> subprocess.Popen:
-        """(Re)start one node (e.g. after it crashed); returns its process."""
+        """(Re)start one node (e.g. after it crashed); returns its process.  Call it from
+        the thread that will outlive the node (PR_SET_PDEATHSIG fires when the creating
+        thread ends): the main thread."""
         old = self.procs.get(node)
         if old is not None and old.poll() is None:
             raise RuntimeError(f"{node} is still running (pid {old.pid})")
-        self.procs[node] = subprocess.Popen(self.command(node), env=self.env, **self.popen_kwargs)
-        return self.procs[node]
+        p = subprocess.Popen(self.command(node), env=self.env, preexec_fn=_child_setup(os.getpid(), self.pgid),
+                             **self.popen_kwargs)
+        try:
+            self.pgid = os.getpgid(p.pid)
+        except ProcessLookupError:     # died at once; the next one starts a group
+            self.pgid = 0
+        self.procs[node] = p
+        return p
+
+    def pids(self) -> dict[str, int]:
+        return {n: p.pid for n, p in self.procs.items()}
 
     def poll(self):
         """Name and code of the first node that has exited, or None."""
@@ -96,10 +174,13 @@ class Launch:
                 return n, p.returncode
         return None
 
-    def stop(self, sig=signal.SIGINT) -> int:
+    def stop(self, sig=None) -> int:
+        """Stop every node: SIGTERM (``sig`` is accepted for compatibility; SIGTERM ends a
+        node cleanly once it runs and silently while it is still starting), SIGKILL after
+        ``grace_s``.  0 if all ended cleanly, else the first other exit code."""
         for p in self.procs.values():
             if p.poll() is None:
-                p.send_signal(sig)
+                p.send_signal(signal.SIGTERM)
         end = time.monotonic() + self.grace_s
         for p in self.procs.values():
             try:
@@ -107,35 +188,204 @@ class Launch:
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
+        if self.pgid:                  # anything a node left in the group
+            try:
+                os.killpg(self.pgid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
         codes = [p.returncode for p in self.procs.values()]
         # SIGINT / SIGTERM delivered by us count as a clean stop
         bad = [c for c in codes if c not in (0, -signal.SIGINT, -signal.SIGTERM)]
         return bad[0] if bad else 0
 
     def wait(self) -> int:
-        """Block until a signal arrives or a node exits; then stop all of them."""
-        got = []
+        """Block until a signal arrives; supervise meanwhile (see :class:`Supervisor`)."""
+        return Supervisor(self).run()
+
+
+class Supervisor:
+    """Watches the children of a started :class:`Launch` (module docstring): reports lost
+    nodes on /diagnostics, respawns them, ends on a signal, a user error or the end of
+    ``--duration``."""
+
+    def __init__(self, launch: Launch, respawn: bool = False, respawn_delay_s: float = 1.0,
+                 duration: bool = False, linger_s: float = 2.0, domain_id: int | None = None):
+        self.la, self.respawn, self.delay, self.duration, self.linger = launch, respawn, respawn_delay_s, duration, \
+            linger_s
+        self.domain_id = domain_id if domain_id is not None else int(launch.env.get("ROS_DOMAIN_ID", "0") or 0)
+        self.lost: dict[str, tuple[int, float]] = {}       # node -> (exit code, wall time lost)
+        self.respawns = {n: 0 for n in launch.nodes}
+        self.finished_at = None
+        self.local = None
+        self.last_pub = 0.0
+
+    # -- ROS side ----------------------------------------------------------------------
+    def _open(self):
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        from ..io.contract import load_contract
+        from .runtime import LocalNode
+        self.local = LocalNode("launcher", self.domain_id)
+        topic = load_contract().internal["diagnostics"].topic
+        self.pub = self.local.node.create_publisher(DiagnosticArray, topic, 10)
+        self.local.node.create_subscription(DiagnosticArray, topic, self._on_diag, 10)
+
+    def _on_diag(self, arr):
+        for st in arr.status:
+            if st.name == "mgt_twin/plant" and self.duration and self.finished_at is None:
+                if any(kv.key == "finished" and kv.value == "true" for kv in st.values):
+                    self.finished_at = time.monotonic()
+
+    def publish(self):
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+        st = DiagnosticStatus(name=STATUS_NAME, hardware_id="MICRO-10")
+        lost = [n for n in self.la.nodes if n in self.lost]
+        st.level = DiagnosticStatus.ERROR if lost else DiagnosticStatus.OK
+        parts = []
+        for n in lost:
+            code, _ = self.lost[n]
+            parts.append(f"{node_label(n)} lost (exit code {code})" + ("; respawning" if self.respawn else ""))
+        st.message = "; ".join(parts) or "all nodes running"
+        vals = {"lost": ",".join(NODE_NAMES[n] for n in lost), "respawn": str(self.respawn).lower()}
+        for n in self.la.nodes:
+            p = self.la.procs.get(n)
+            vals[NODE_NAMES[n]] = (f"lost (exit code {self.lost[n][0]})" if n in self.lost else
+                                   f"running (pid {p.pid})" if p is not None else "not started")
+            vals[f"{NODE_NAMES[n]}_respawns"] = str(self.respawns[n])
+        st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
+        arr = DiagnosticArray()
+        arr.header.stamp = self.local.node.get_clock().now().to_msg()
+        arr.status = [st]
+        self.pub.publish(arr)
+        self.last_pub = time.monotonic()
+
+    # -- the loop ----------------------------------------------------------------------
+    def run(self) -> int:
+        """Supervise until a signal, a node's user error (-> 2) or the end of the duration
+        (-> 0); then stop every node."""
+        got: list[int] = []
 
         def handler(signum, _frame):
             got.append(signum)
 
         old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+        result = 0
         try:
-            while not got and self.poll() is None:
-                time.sleep(0.05)
-            first = self.poll()
-            code = self.stop(got[0] if got else signal.SIGINT)
-            if first is not None and not got:
-                code = first[1] or code
-            return code
+            self._open()
+            self.publish()
+            while not got:
+                if self._poll_children():
+                    result = 2
+                    break
+                if self.finished_at is not None and time.monotonic() - self.finished_at >= self.linger:
+                    break
+                self.local.ex.spin_once(timeout_sec=POLL_S)
         finally:
             for s, h in old.items():
                 signal.signal(s, h)
+            self.la.stop()
+            if self.local is not None:
+                try:
+                    self.local.close()
+                except Exception:  # noqa: BLE001 - shutting down anyway
+                    pass
+        return result
+
+    def _poll_children(self) -> bool:
+        """Note lost nodes, respawn due ones, publish the status; True on a user error."""
+        changed = False
+        for n, p in list(self.la.procs.items()):
+            if n in self.lost or p.poll() is None:
+                continue
+            if p.returncode == 2:                # a user error, printed by the node in one line
+                return True
+            self.lost[n] = (p.returncode, time.monotonic())
+            print(f"mgt-twin launch: {node_label(n)} lost (exit code {p.returncode})"
+                  + (f", respawning in {self.delay:g} s" if self.respawn else ""), file=sys.stderr, flush=True)
+            changed = True
+        if changed:                              # report first, respawn later
+            self.publish()
+            changed = False
+        if self.respawn:
+            now = time.monotonic()
+            for n, (_, t) in list(self.lost.items()):
+                if now - t >= self.delay:
+                    self.la.start_node(n)
+                    self.respawns[n] += 1
+                    del self.lost[n]
+                    changed = True
+        if changed or time.monotonic() - self.last_pub >= STATUS_PERIOD_S:
+            self.publish()
+        return False
 
 
-def launch(config=None, params_file=None, lockstep=False, domain_id=None, **kwargs) -> int:
-    """Run the four nodes until SIGINT/SIGTERM (forwarded) or one exits; returns the exit code."""
-    return Launch(config, params_file, lockstep, domain_id, **kwargs).start().wait()
+def launch(config=None, params_file=None, lockstep=False, domain_id=None, respawn=False, respawn_delay_s=1.0,
+           linger_s=2.0, **kwargs) -> int:
+    """Run and supervise the nodes until SIGINT/SIGTERM, a user error or the end of the
+    duration; returns the exit code."""
+    la = Launch(config, params_file, lockstep, domain_id, **kwargs)
+    sup = Supervisor(la, respawn=respawn, respawn_delay_s=respawn_delay_s,
+                     duration=kwargs.get("duration_s") is not None, linger_s=linger_s, domain_id=domain_id)
+    la.start()
+    return sup.run()
+
+
+def _positive(opt: str, value, allow_zero: bool = False):
+    from ..errors import UserError
+    if value is None:
+        return None
+    ok = math.isfinite(value) and (value >= 0 if allow_zero else value > 0)
+    if not ok:
+        raise UserError("command line", opt, "a number >= 0" if allow_zero else "a number > 0", value)
+    return value
+
+
+def check(a, extra: dict) -> None:
+    """Everything the nodes would reject, checked before any starts (one-line UserError)."""
+    import yaml
+
+    from ..errors import UserError
+    from ..io.config import load_config
+    from ..paths import default_config
+    from .params import check_params_file
+    from .nodes import clock_node, fuel_node, irb_node, plant_node, sensor_node
+    _positive("--clock-rate", a.clock_rate)
+    _positive("--duration", a.duration)
+    _positive("--respawn-delay", a.respawn_delay, allow_zero=True)
+    _positive("--linger", a.linger, allow_zero=True)
+    specs = {"plant_node": plant_node, "irb_node": irb_node, "fuel_node": fuel_node, "sensor_node": sensor_node,
+             "clock_node": clock_node}
+    if a.clock_rate is not None:
+        spec = next(p for p in clock_node.PARAMS if p.name == "rate")
+        spec.check("command line", "--clock-rate: clock.", a.clock_rate)
+    if a.domain_id is not None and not 0 <= a.domain_id <= 232:
+        raise UserError("command line", "--domain-id", "a ROS_DOMAIN_ID in [0, 232]", a.domain_id)
+    if a.initial_speed_frac is not None:
+        spec = next(p for p in plant_node.PARAMS if p.name == "initial_speed_frac")
+        spec.check("command line", "--initial-speed-frac: ", a.initial_speed_frac)
+    if a.wait_subscribers is not None:
+        spec = next(p for p in plant_node.PARAMS if p.name == "wait_subscribers")
+        spec.check("command line", "--wait-subscribers: ", a.wait_subscribers)
+    pfile = a.params_file or str(default_params_file())
+    for mod in specs.values():
+        check_params_file(pfile, mod.NODE_NAME, mod.PARAMS)
+    for node, kv in extra.items():
+        by = {p.name: p for p in specs[node].PARAMS}
+        for name, text in kv.items():
+            spec = by.get(name)
+            where = f"--param {NODE_NAMES[node]}:{name}"
+            if spec is None and name != "use_sim_time":
+                raise UserError("command line", where, "a parameter of that node: " + ", ".join(sorted(by)), name)
+            try:
+                value = text if spec is None or spec.kind is str else yaml.safe_load(text)
+            except yaml.YAMLError:
+                value = text
+            if spec is not None:
+                spec.check("command line", f"--param {NODE_NAMES[node]}:", value)
+    cfg = load_config(a.config or default_config())
+    if a.scenario:
+        from ..model.scenario import build_inputs, load_scenario
+        build_inputs(load_scenario(a.scenario), cfg)
 
 
 def main(argv=None) -> int:
@@ -146,25 +396,33 @@ def main(argv=None) -> int:
     ap.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID for all nodes")
     ap.add_argument("--scenario", help="scenario name or YAML (initial state and profiles)")
     ap.add_argument("--no-noise", action="store_true", help="sensor noise off")
-    ap.add_argument("--duration", type=float, help="simulated seconds before the plant stops stepping")
+    ap.add_argument("--duration", type=float, help="simulated seconds the plant steps; then the launcher stops "
+                                                   "the graph and exits")
+    ap.add_argument("--linger", type=float, default=2.0, help="with --duration: wall seconds the graph stays up "
+                                                              "after the plant finished (subscribers catching up)")
     ap.add_argument("--wait-subscribers", type=int, help="lockstep: subscribers per truth topic before start")
     ap.add_argument("--initial-speed-frac", type=float, help="steady start speed fraction (no scenario)")
     ap.add_argument("--clock-rate", type=float, help="run on /clock at this many times real time (clock node, "
                                                     "use_sim_time for all)")
+    ap.add_argument("--respawn", action="store_true", help="restart a node that exits (like respawn in ros2 launch)")
+    ap.add_argument("--respawn-delay", type=float, default=1.0, help="wall seconds before a lost node is restarted")
     ap.add_argument("-p", "--param", action="append", default=[], metavar="NODE:NAME:=VALUE",
                     help="set one node parameter, e.g. plant:truth_history_depth:=50000 (repeatable; "
                          f"nodes: {', '.join(NODE_NAMES.values())})")
     a = ap.parse_args(argv)
-    return launch(a.config, a.params_file, a.lockstep, a.domain_id, scenario=a.scenario,
+    extra = parse_params(a.param)
+    check(a, extra)
+    return launch(a.config, a.params_file, a.lockstep, a.domain_id, respawn=a.respawn,
+                  respawn_delay_s=a.respawn_delay, linger_s=a.linger, scenario=a.scenario,
                   noise=False if a.no_noise else None, duration_s=a.duration, wait_subscribers=a.wait_subscribers,
-                  initial_speed_frac=a.initial_speed_frac, clock_rate=a.clock_rate, extra=parse_params(a.param))
+                  initial_speed_frac=a.initial_speed_frac, clock_rate=a.clock_rate, extra=extra)
 
 
 def parse_params(items) -> dict:
     """``["plant:duration_s:=10", ...]`` -> ``{"plant_node": {"duration_s": "10"}, ...}``.
 
     A malformed item or an unknown node is a :class:`mgt_twin.errors.UserError` naming it;
-    the parameter name and value are checked by the node itself (one-line error, exit 2)."""
+    the parameter name and value are checked against the node's specs by :func:`check`."""
     from ..errors import UserError
     by_name = {v: k for k, v in NODE_NAMES.items()}
     out: dict = {}
@@ -180,4 +438,9 @@ def parse_params(items) -> dict:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from ..errors import UserError
+    try:
+        raise SystemExit(main())
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        raise SystemExit(exc.exit_code) from None

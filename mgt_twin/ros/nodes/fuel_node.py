@@ -27,6 +27,13 @@ the TOT).  In lockstep the restarted node first receives the sensor topics' hist
 settle for ``restart_settle_s`` (wall), then answers only the newest TOT sample, bumpless
 from the newest measured flow, and every later one as usual (the plant, which declared
 the fuel command lost and stepped on, applies commands as they arrive by then).
+
+Gaps.  A TOT sample more than ``resume_gap_s`` after the last one answered means the
+sensor loop was down (the sensor node died and was restarted) and the plant has applied
+its fuel-loss safe action meanwhile: the controller re-engages exactly as after a restart,
+bumpless from the measured flow, instead of jumping back to its pre-loss command.  A TOT
+sample of step 0 after later ones is a restarted plant: the controller restarts from the
+run's initial state.
 """
 from __future__ import annotations
 
@@ -50,6 +57,9 @@ PARAMS = SHARED + (
     Param("restart_settle_s", 0.3, "lockstep, started into a running graph: let the replayed history of the "
                                    "sensor topics arrive this long (wall s), then answer the newest sample", 0.0,
           10.0),
+    Param("resume_gap_s", 0.4, "a TOT sample this long (simulated s) after the last one answered: re-engage "
+                               "bumpless from the measured flow (the plant held / ramped the fuel meanwhile)",
+          0.0, 3600.0),
 )
 
 
@@ -63,8 +73,9 @@ class FuelNode(Node):
         self.ctl = FuelController.from_config(self.cfg)
         t = float(self.start.x[X.T_T_OUT])
         self.ctl.step(t, t, CLOSED_LOOP, 0.0)                    # load the compiled law now, not at step 0
-        self.ctl.integ = float(self.start.x[X.FUEL_INT])
-        self.ctl.limited = False
+        self._initial()
+        rate = self.cfg["sensors.sample_rate_hz"]
+        self.gap_samples = max(1, int(round(self.prm["resume_gap_s"] * rate))) if self.prm["resume_gap_s"] else 0
         self.defaults = {
             "mode": CLOSED_LOOP if self.prm["fuel_closed_loop"] else OPEN_LOOP,
             "tot_ref": self.prm["tot_ref_k"] or self.cfg["fuel_controller.tot_ref_design_k"],
@@ -96,6 +107,11 @@ class FuelNode(Node):
                                      lambda m, key=key, t=t, conv=conv: self.cmd.__setitem__(
                                          key, conv(decode(m, t.field)[0])), 10)
 
+    def _initial(self):
+        """Controller state of the run's initial state (start, or a restarted plant)."""
+        self.ctl.integ = float(self.start.x[X.FUEL_INT])
+        self.ctl.limited = False
+
     def setpoint(self, key, k):
         if key in self.cmd:
             return self.cmd[key]
@@ -123,6 +139,14 @@ class FuelNode(Node):
                 return
             if 0 < j < self.j:                     # a replay of older samples: ignore
                 return
+            if j == 0 and self.j > 0:              # the plant restarted its run
+                self.get_logger().info("the plant restarted at step 0: the fuel controller restarts from the "
+                                       "initial state")
+                self._initial()
+            elif self.gap_samples and not self.first and j > self.j + self.gap_samples:
+                self.get_logger().warning(f"TOT samples {self.j + 1}..{j - 1} missing (sensor loop down): "
+                                          "re-engaging bumpless from the measured fuel flow")
+                self.first = True                  # as after a restart
         k = (self.j + 1) * self.start.steps_per_sample if k is None else k
         if self.first and k > 0 and self.prm["restart_bumpless"] and self.prm["lockstep"]:
             if self.burst is None or k >= self.burst[1]:

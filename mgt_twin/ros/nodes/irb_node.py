@@ -1,7 +1,7 @@
 """IRB node: :class:`mgt_twin.control.irb.IRBSpeedController` (100 Hz speed loop).
 
 Subscribes  control/shaft_speed (JointState, rad/s, every plant step; the IRB reads speed directly),
-            cmd/n_ref (Float64, rpm).
+            cmd/n_ref (Float64, rpm), measured/electrical_power (W; for a bumpless restart).
 Publishes   control/generator_power (contract type; W, > 0 generating): exactly one
             command per speed sample received (100 Hz, driven by the plant's steps), so the
             plant's lockstep can match commands to steps by order.  If the contract type has
@@ -10,6 +10,18 @@ Publishes   control/generator_power (contract type; W, > 0 generating): exactly 
 A speed sample with the stamp of the step just answered (the plant's start handshake
 re-sends step 0 until the loop answers) gets the same answer again, without stepping the
 controller; older stamps (a replay) are ignored, except step 0 (a restarted plant).
+
+Restarts.  A speed sample of step 0 after later ones is a restarted plant (the run starts
+again from its initial state): the controller restarts from that state too.  Started into a
+running graph (first speed sample later than step 0: a restart after a crash), with
+``restart_bumpless`` the IRB starts bumpless from the *measured* electrical power
+(measured/electrical_power, the power meter), as a converter reads its own output back:
+the reference starts at the measured speed and the integrator at the measured power, so
+the first command equals the power the plant's stand-in governor was drawing; until a
+power reading is in, speed samples go unanswered (the plant's governor still holds).  In
+lockstep the restarted node first receives the speed topic's history (transient local)
+in one burst: it lets the burst settle for ``restart_settle_s`` (wall), then answers only
+the newest speed sample, and every later one as usual.
 
 Set point N_ref: the last cmd/n_ref received; before any, the scenario's profile at the
 step's sample instant (``scenario`` parameter, as the batch input table), else ``n_ref_rpm``
@@ -22,7 +34,7 @@ from rclpy.node import Node
 
 from ...io.contract import load_contract
 from ...control.irb import RPM_TO_RAD_S, IRBSpeedController
-from ...model.layout import U, X
+from ...model.layout import U, X, Y
 from ..messages import Encoder, decode, loop_qos, msg_class, step_of
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
@@ -32,6 +44,9 @@ NODE_NAME = "irb"
 PARAMS = SHARED + (
     Param("n_ref_rpm", 0.0, "speed set point before any cmd/n_ref, rpm (0: initial speed; ignored with a "
                             "scenario)", 0.0, 130000.0),
+    Param("restart_bumpless", True, "started into a running graph: start from the measured electrical power"),
+    Param("restart_settle_s", 0.3, "lockstep, started into a running graph: let the replayed history of the "
+                                   "speed topic arrive this long (wall s), then answer the newest sample", 0.0, 10.0),
 )
 
 
@@ -44,8 +59,7 @@ class IRBNode(Node):
         self.start = initial_state(self.cfg, self.prm["scenario"], self.prm["initial_speed_frac"])
         self.ctl = IRBSpeedController.from_config(self.cfg)
         self.ctl.step(float(self.start.x[X.OMEGA]), 0.0)         # load the compiled law now, not at step 0
-        self.ctl.integ = float(self.start.x[X.IRB_INT])
-        self.ctl.ref = float(self.start.x[X.IRB_REF])
+        self._initial()
         self.n_ref_default = self.prm["n_ref_rpm"] or float(self.start.x[X.OMEGA]) / RPM_TO_RAD_S
         self.n_ref_cmd = None
         self.k = -1
@@ -58,6 +72,21 @@ class IRBNode(Node):
         self.create_subscription(msg_class(sp.msg_type), sp.topic, self._on_speed, sub_qos)
         n = c.commands["n_ref"]
         self.create_subscription(msg_class(n.msg_type), n.topic, lambda m: self._on_nref(decode(m, n.field)[0]), 10)
+        self.p_meas = None             # latest measured electrical power, W (restart)
+        self.restarting = False        # started into a running graph, not answered yet
+        self.burst = None              # lockstep restart: newest speed sample of the history burst
+        self.settle = None
+        pw = next(s for s in c.signals.values() if s.column == Y.P_EL)
+        self.create_subscription(msg_class(pw.msg_type), pw.topic,
+                                 lambda m: self._on_power(pw.to_si(float(decode(m, pw.field)[0]))), sub_qos)
+
+    def _initial(self):
+        """Controller state of the run's initial state (start, or a restarted plant)."""
+        self.ctl.integ = float(self.start.x[X.IRB_INT])
+        self.ctl.ref = float(self.start.x[X.IRB_REF])
+
+    def _on_power(self, p):
+        self.p_meas = float(p)
 
     def _on_nref(self, v):
         self.n_ref_cmd = float(v)
@@ -76,9 +105,45 @@ class IRBNode(Node):
             return
         if k is not None and 0 < k < self.k:       # older than the last step: a replay, ignore
             return
-        k = self.k + 1 if k is None else k
+        if k == 0 and self.k > 0:                  # the plant restarted its run
+            self.get_logger().info("the plant restarted at step 0: the IRB restarts from the initial state")
+            self._initial()
+        if self.k < 0 and k is not None and k > 0 and self.prm["restart_bumpless"]:
+            self.restarting = True                 # started into a running graph
+        if self.restarting:
+            if self.prm["lockstep"]:
+                if self.burst is None or k >= self.burst[1]:
+                    self.burst = (float(omega), k, stamp)
+                if self.settle is None:
+                    self.settle = self.create_timer(self.prm["restart_settle_s"], self._settled)
+                return
+            if self.p_meas is None:                # no power reading yet: the plant's governor holds
+                return
+            self._resume(float(omega), k, stamp)
+            return
+        self._answer(float(omega), self.k + 1 if k is None else k, stamp)
+
+    def _settled(self):
+        """Lockstep restart: the history burst is in; answer its newest sample."""
+        if self.p_meas is None and self.burst is not None:
+            return                                 # keep waiting for a power reading (timer repeats)
+        self.settle.cancel()
+        if self.burst is not None:
+            (omega, k, stamp), self.burst = self.burst, None
+            self._resume(omega, k, stamp)
+
+    def _resume(self, omega, k, stamp):
+        """First answer of a restarted IRB: bumpless from the measured speed and power."""
+        self.restarting = False
+        p = self.p_meas if self.p_meas is not None else 0.0
+        self.ctl.reset(omega, p)
+        self._answer(omega, k, stamp)
+        self.get_logger().info(f"started into a running graph at step {k}: bumpless from {p:.0f} W at "
+                               f"{omega / RPM_TO_RAD_S:.0f} rpm")
+
+    def _answer(self, omega, k, stamp):
         self.k = k
-        p_el = self.ctl.step(float(omega), self.n_ref(k))
+        p_el = self.ctl.step(omega, self.n_ref(k))
         self.pub.publish(self.enc.fill(p_el, stamp))
 
 

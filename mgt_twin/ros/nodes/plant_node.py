@@ -40,7 +40,9 @@ instead (stale or duplicate ones dropped) -- no node code change needed.  When
 ``duration_s`` is reached the plant reports ``lockstep_wall_s`` and ``lockstep_speedup``
 (simulated / wall seconds from the first step, start-up excluded) on /diagnostics.
 
-Faults (free-running; all times simulated seconds, i.e. plant steps x dt).
+Faults.  The safe actions are plain-Python state machines (:mod:`mgt_twin.ros.safe_action`,
+the lockstep pairing :mod:`mgt_twin.ros.lockstep`); all their times are simulated seconds
+(plant steps x dt) unless marked wall.
   * Fuel command lost: no control/fuel_flow for ``fuel_timeout_s`` (default 0.4 s = 4
     missed 10 Hz samples) -> /diagnostics ERROR at once ("fuel command lost").  Safe
     action: **hold** the last fuel command for ``fuel_hold_s`` more, then **ramp** the
@@ -50,22 +52,31 @@ Faults (free-running; all times simulated seconds, i.e. plant steps x dt).
     The ``fuel`` diagnostics value says ``ok`` / ``hold`` / ``ramp`` / ``min``.  The
     first fuel command after the loss ends the fault: the plant applies it and reports
     OK again (a restarted fuel controller starts bumpless from the measured fuel flow).
-  * Generator-power command stale for ``stale_timeout_s``: ERROR, the last command is
-    held (the IRB is the speed loop; the plant cannot stand in for it).
+  * Generator-power command lost (no control/generator_power for ``stale_timeout_s``):
+    ERROR, and the plant's **stand-in speed governor** (the IRB's law and limits from the
+    engine config, bumpless from the last applied power) holds the shaft at the speed it
+    had -- the generator is the rotor's only brake, so neither a fixed power nor no load
+    is safe (see :mod:`mgt_twin.ros.safe_action`).  ``irb`` = ``ok`` / ``hold``.  The
+    first IRB command ends it (a restarted IRB starts bumpless from the measured power).
+  * A node lost, as reported by ``mgt-twin launch`` (status ``mgt_twin/launcher`` on
+    /diagnostics, the moment the process exits): the plant names it in its ERROR and
+    starts the matching safe action at once instead of waiting for the timeout -- IRB:
+    the speed hold; fuel controller: the fuel hold/ramp; sensor node (the fuel
+    controller has no TOT left to act on): the same fuel hold/ramp, reported as "no
+    measured TOT".  ``lost_nodes`` lists them.
   * The plant never stalls on a silent controller in free-running mode: the timer
     steps regardless.  In lockstep the plant by definition waits; after
     ``stale_timeout_s`` (wall) of waiting it reports ERROR ("lockstep: no command"),
-    with the simulated time standing still.
-  * Lockstep fuel loss: waiting at a sample with the IRB's answer in and the fuel
-    controller's not for ``lockstep_fuel_timeout_s`` (wall) -> the same safe action as
-    free-running (hold ``fuel_hold_s``, then ramp down), timed in simulated steps from
-    that sample; the plant steps on with the IRB alone.  Float64 commands can no longer
-    be paired with samples by order after a loss, so from then on (``fuel_pairing`` =
-    latest) each fuel command is applied as it arrives, and once one is back the plant
-    waits at each sample, up to the same timeout, for one that arrived since the
-    previous sample (a restarted fuel controller answers the newest TOT sample bumpless,
-    see the fuel node).  A lost IRB stops a lockstep graph (ERROR): the plant cannot
-    hold the speed loop for it.
+    with the simulated time standing still; after ``lockstep_irb_timeout_s`` /
+    ``lockstep_fuel_timeout_s`` (wall) without that answer (or at once on the launcher's
+    report) the input is lost: the plant steps on with the safe action, timed in
+    simulated steps from there.  Float64 commands can no longer be paired with steps by
+    order after a loss, so from then on (``irb_pairing`` / ``fuel_pairing`` = latest)
+    each command is applied as it arrives, and once one is back the plant waits at each
+    due step, up to the same timeout, for one that arrived since the previous one (a
+    restarted controller answers the newest input bumpless, see the IRB and fuel nodes).
+  * A restarted plant starts the run again from its initial state (step 0); the IRB,
+    fuel and sensor nodes see step 0 again and restart with it.
   * Observers: the truth writers keep ``truth_history_depth`` samples, which is how far
     behind a reliable subscriber (a recorder on a loaded host) may fall and still get
     every sample resent; a recorder that must miss nothing of a long lockstep run at any
@@ -77,10 +88,19 @@ from __future__ import annotations
 import collections
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+
+from ...io.contract import load_contract
+from ...model.layout import P, S, U, X, Y, describe_status
+from ...model.plant import Plant
+from ...model.start import initial_state
+from ..lockstep import PAIRED, CommandChannel
 from ..messages import Encoder, decode, loop_qos, msg_class, step_of
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
-from ...model.start import initial_state
+from ..safe_action import FuelLoss, SpeedHold
 
 NODE_NAME = "plant"
 PARAMS = SHARED + (
@@ -88,7 +108,8 @@ PARAMS = SHARED + (
     Param("p_in_pa", 101325.0, "compressor inlet pressure boundary condition, Pa (no scenario)", 5.0e4, 1.2e5),
     Param("p_amb_pa", 101325.0, "exhaust discharge pressure, Pa (no scenario)", 5.0e4, 1.2e5),
     Param("stale_timeout_s", 0.25, "generator-power command older than this (simulated s; lockstep: waiting this "
-                                   "long, wall s) -> diagnostics ERROR, last command held", 0.02, 60.0),
+                                   "long, wall s) -> diagnostics ERROR; free-running: the plant's stand-in "
+                                   "speed governor holds the speed", 0.02, 60.0),
     Param("fuel_timeout_s", 0.4, "no fuel command for this long (simulated s) -> diagnostics ERROR and the "
                                  "fuel-loss safe action (free-running)", 0.05, 60.0),
     Param("fuel_hold_s", 1.0, "fuel loss: hold the last fuel command this long after fuel_timeout_s "
@@ -111,6 +132,9 @@ PARAMS = SHARED + (
                                           "the IRB's being in -> fuel command lost: step on without it (the "
                                           "fuel-loss safe action) and from then on apply fuel commands as they "
                                           "arrive", 0.05, 600.0),
+    Param("lockstep_irb_timeout_s", 2.0, "lockstep: waiting this long (wall s) for the IRB command -> generator "
+                                         "command lost: step on with the stand-in speed governor and from then "
+                                         "on apply IRB commands as they arrive", 0.05, 600.0),
     Param("truth_history_depth", 10000, "history of every truth writer (reliable, KEEP_LAST): how far behind, in "
                                         "samples, a subscriber can fall and still have every lost sample resent "
                                         "(DDS repairs on heartbeats, ~3 s wall apart with Fast DDS: at lockstep "
@@ -120,511 +144,510 @@ PARAMS = SHARED + (
           1000.0),
 )
 
-WARN_BITS = 4 | 8 | 16 | 32 | 64 | 128 | 256 | 1024 | 2048
-ERROR_BITS = 1 | 2 | 512
-FUEL_OK, FUEL_HOLD, FUEL_RAMP, FUEL_MIN = 0, 1, 2, 3
-FUEL_STATE = ("ok", "hold", "ramp", "min")
+WARN_BITS = (S.C_SPEED_LOW | S.C_SPEED_HIGH | S.T_BETA_HIGH | S.T_BETA_LOW | S.T_SPEED_LOW | S.T_SPEED_HIGH
+             | S.REC_SECOND_LAW | S.FUEL_LIMIT | S.IRB_LIMIT)
+ERROR_BITS = S.C_SURGE | S.C_CHOKE | S.MATCH_FAILED
+LAUNCHER_STATUS = "mgt_twin/launcher"        # mgt_twin.ros.launcher.STATUS_NAME
+# a node the launcher reports lost -> the command input it silences
+SILENCES = {"irb": "generator_power", "fuel_controller": "fuel_command", "sensors": "fuel_command"}
 
 
-class PlantNode:
-    """Factory wrapper so the module imports without rclpy initialised."""
+class PlantNode(Node):
+    """The plant on the graph (see the module docstring)."""
 
-    def __new__(cls, **kwargs):
-        return _make()(**kwargs)
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self.prm = prm = declare(self, PARAMS)
+        self.cfg = engine_config(prm["engine_config"])
+        self.contract = c = load_contract()
+        self.start = initial_state(self.cfg, prm["scenario"], prm["initial_speed_frac"])
+        self.plant = Plant(self.cfg, n=1)
+        self.plant.x[0] = self.start.x
+        # load the compiled step now, not in the first tick (~0.1 s: ten missed slots)
+        self.plant.step(float(self.start.x[X.P_EL]), float(self.start.x[X.M_F]), *self._boundary(0))
+        self.plant.x[0] = self.start.x
+        self.dt = float(self.plant.p[0, P.DT])
+        self.dt_ns = int(round(self.dt * 1e9))
+        self.sps = self.plant.steps_per_sample
+        self.lockstep = prm["lockstep"]
+        self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        self.defer_s = prm["sim_answer_wait_s"] if (self.sim_time and not self.lockstep) else 0.0
+        self.k = 0
+        self.p_el = float(self.start.x[X.P_EL])     # generator power applied
+        fuel_min = prm["fuel_min_kg_s"] or float(self.cfg["fuel_controller.mf_min_kg_s"])
+        self.fuel = FuelLoss(self.dt, prm["fuel_timeout_s"], prm["fuel_hold_s"], prm["fuel_ramp_kg_s2"], fuel_min,
+                             float(self.start.x[X.M_F]))
+        self.speed_hold = SpeedHold.from_config(self.cfg, self.dt, prm["stale_timeout_s"])
+        self.speed_hold.power(float(self.start.x[X.OMEGA]))     # compile the law now
+        self.chan = {"generator_power": CommandChannel(1), "fuel_command": CommandChannel(self.sps)}
+        self.lost_nodes: tuple = ()                # as last reported by the launcher
+        self.cause = {"generator_power": None, "fuel_command": None}    # node named for a loss
+        self.finished = False
+        self.done = False                          # never set: the node keeps answering
+        self.status_acc = 0
+        self.last_status = 0
+        self.started = False
+        self.t_created = time.monotonic()
+        self.cmd_count = {"generator_power": 0, "fuel_command": 0}
+        self.cmd_expected = {"generator_power": 0, "fuel_command": 0}   # inputs published for them
+        self.late_commands = 0
+        self.late_split = [0, 0]             # steps with the IRB / the fuel answer late
+        self.late_steps = collections.deque(maxlen=100)   # the last of them, "k:g", "k:f", "k:gf"
+        self.waiting_since = None
+        # free-running timing
+        self.grid0 = None          # clock ns of slot 0
+        self.slot_last = -1
+        self.k_anchor = 0
+        self.ticks = 0
+        self.late_ticks = 0
+        self.max_late_ns = 0
+        self.late_ns = int(prm["late_tick_ms"] * 1e6)
+        self.target = 0
+        self.slot_now = 0
+        self.deferred_since = None
+        self.probe_t = None
+        self.lock_t0 = self.lock_t1 = None
+        qos = loop_qos(prm["truth_history_depth"], latched=True)
+        sub_qos = loop_qos(latched=self.lockstep)
+        # publishers: the 100 Hz speed for the IRB; every truth topic at the sample instants
+        sp = c.internal["shaft_speed_irb"]
+        self.speed_pub = self.create_publisher(msg_class(sp.msg_type), sp.topic, qos)
+        self.speed_enc = Encoder(sp.msg_type, sp.field)
+        self.truth = {}
+        for name, sig in c.signals.items():
+            topic = c.truth_topic(name)
+            self.truth[name] = (sig, self.create_publisher(msg_class(sig.msg_type), topic, qos),
+                                Encoder(sig.msg_type, sig.field, variance=0.0))
+        self.tot_name = next(n for n, s in c.signals.items() if s.column == Y.T5)
+        self.tail = [(sig, pub, enc) for name, (sig, pub, enc) in self.truth.items() if name != self.tot_name]
+        self.subs = {}
+        for key in ("generator_power", "fuel_command"):
+            t = c.internal[key]
+            self.subs[key] = self.create_subscription(msg_class(t.msg_type), t.topic,
+                                                      lambda m, key=key: self._on_cmd(key, m), sub_qos)
+        d = c.internal["diagnostics"]
+        self.diag_pub = self.create_publisher(DiagnosticArray, d.topic, 10)
+        self.create_subscription(DiagnosticArray, d.topic, self._on_diagnostics, 10)
+        self.diag_key = None
+        self.diag_bits_step = -1
+        # periodic diagnostics on the steady (wall) clock: reported even while /clock stands still
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(prm["diagnostics_period_s"], self._publish_diag, clock=steady)
+        self._ready_since = None
+        if self.lockstep:
+            self._start_timer = self.create_timer(0.05, self._try_start)
+            self.create_timer(0.05, self._lockstep_watch, clock=steady)
+        else:
+            self.timer = self.create_timer(self.dt, self._tick)
+            if self.defer_s > 0:             # ends a deferral whose answers never come
+                self.create_timer(0.02, self._catch_up, clock=steady)
+        self._publish_diag()
 
+    # -- inputs ----------------------------------------------------------------------
+    def _boundary(self, k):
+        row = self.start.row(k)
+        if row is None:
+            return self.prm["t_in_k"], self.prm["p_in_pa"], self.prm["p_amb_pa"]
+        return float(row[U.T_IN]), float(row[U.P_IN]), float(row[U.P_AMB])
 
-def _make():
-    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-    from rclpy.clock import Clock, ClockType
-    from rclpy.node import Node
+    def _on_cmd(self, key, msg):
+        t = self.contract.internal[key]
+        value, stamp = decode(msg, t.field)
+        (self.speed_hold if key == "generator_power" else self.fuel).heard(self.k)
+        self.cmd_count[key] += 1
+        if not self.lockstep:
+            self._apply(key, float(value))
+            if self.deferred_since is not None:
+                self._catch_up()
+            return
+        if self.chan[key].put(float(value), step_of(stamp, self.dt)):
+            self._apply(key, float(value))       # not paired (after a loss): applied as it arrives
+        self._try_step()
 
-    from ...io.contract import load_contract
-    from ...model.layout import P, U, X, Y, describe_status
-    from ...model.plant import Plant
+    def _apply(self, key, value: float):
+        """Apply a command at once; a first command after a loss ends it (OK again)."""
+        if key == "generator_power":
+            self.p_el = value
+            if self.speed_hold.release():
+                self.get_logger().info("generator-power command back: the IRB holds the speed again")
+                self._recovered(key)
+        elif self.fuel.apply(value):
+            self.get_logger().info("fuel command back: normal operation")
+            self._recovered(key)
 
-    class _PlantNode(Node):
-        def __init__(self, **kwargs):
-            super().__init__(NODE_NAME, **kwargs)
-            self.prm = prm = declare(self, PARAMS)
-            self.cfg = engine_config(prm["engine_config"])
-            self.contract = c = load_contract()
-            self.start = initial_state(self.cfg, prm["scenario"], prm["initial_speed_frac"])
-            self.plant = Plant(self.cfg, n=1)
-            self.plant.x[0] = self.start.x
-            # load the compiled step now, not in the first tick (~0.1 s: ten missed slots)
-            self.plant.step(float(self.start.x[X.P_EL]), float(self.start.x[X.M_F]), *self._boundary0())
-            self.plant.x[0] = self.start.x
-            self.dt = float(self.plant.p[0, P.DT])
-            self.dt_ns = int(round(self.dt * 1e9))
-            self.sps = self.plant.steps_per_sample
-            self.lockstep = prm["lockstep"]
-            self.sim_time = bool(self.get_parameter("use_sim_time").value)
-            self.defer_s = prm["sim_answer_wait_s"] if (self.sim_time and not self.lockstep) else 0.0
-            self.k = 0
-            self.p_el = float(self.start.x[X.P_EL])
-            self.m_f = float(self.start.x[X.M_F])      # fuel flow applied
-            self.m_f_cmd = self.m_f                    # last fuel command received
-            self.fuel_min = prm["fuel_min_kg_s"] or float(self.cfg["fuel_controller.mf_min_kg_s"])
-            self.fuel_state = FUEL_OK
-            self.irb_stale = False
-            self.fuel_unpaired = False                 # lockstep after a fuel loss: latest command applied
-            self.fuel_arrivals = self.fuel_seen = 0    # unpaired: commands received, and by the last sample
-            self.finished = False
-            self.done = False                          # never set: the node keeps answering
-            self.status_acc = 0
-            self.last_status = 0
-            self.started = False
-            self.t_created = time.monotonic()
-            # the step at which each command last arrived (simulated-time staleness)
-            self.cmd_step = {"generator_power": 0, "fuel_command": 0}
-            self.cmd_count = {"generator_power": 0, "fuel_command": 0}
-            self.cmd_expected = {"generator_power": 0, "fuel_command": 0}   # inputs published for them
-            self.late_commands = 0
-            self.late_split = [0, 0]             # steps with the IRB / the fuel answer late
-            self.late_steps = collections.deque(maxlen=100)   # the last of them, "k:g", "k:f", "k:gf"
-            self.waiting_since = None
-            self.queues = {"generator_power": collections.deque(), "fuel_command": collections.deque()}
-            self.stamped = {"generator_power": {}, "fuel_command": {}}
-            # free-running timing
-            self.grid0 = None          # clock ns of slot 0
-            self.slot_last = -1
-            self.k_anchor = 0
-            self.ticks = 0
-            self.late_ticks = 0
-            self.max_late_ns = 0
-            self.late_ns = int(prm["late_tick_ms"] * 1e6)
-            self.target = 0
-            self.slot_now = 0
-            self.deferred_since = None
-            self.probe_t = None
-            self.lock_t0 = self.lock_t1 = None
-            qos = loop_qos(prm["truth_history_depth"], latched=True)
-            sub_qos = loop_qos(latched=self.lockstep)
-            # publishers: the 100 Hz speed for the IRB; every truth topic at the sample instants
-            sp = c.internal["shaft_speed_irb"]
-            self.speed_topic = sp
-            self.speed_pub = self.create_publisher(msg_class(sp.msg_type), sp.topic, qos)
-            self.speed_enc = Encoder(sp.msg_type, sp.field)
-            self.truth = {}
-            for name, sig in c.signals.items():
-                topic = c.truth_topic(name)
-                self.truth[name] = (sig, self.create_publisher(msg_class(sig.msg_type), topic, qos),
-                                    Encoder(sig.msg_type, sig.field, variance=0.0))
-            self.tot_name = next(n for n, s in c.signals.items() if s.column == Y.T5)
-            self.tail = [(sig.column, sig.unit == "degC", pub, enc) for name, (sig, pub, enc) in self.truth.items()
-                         if name != self.tot_name]
-            self.subs = {}
-            for key in ("generator_power", "fuel_command"):
-                t = c.internal[key]
-                self.subs[key] = self.create_subscription(msg_class(t.msg_type), t.topic,
-                                                          lambda m, key=key: self._on_cmd(key, m), sub_qos)
-            d = c.internal["diagnostics"]
-            self.diag_pub = self.create_publisher(DiagnosticArray, d.topic, 10)
-            self.diag_key = None
-            self.diag_bits_step = -1
-            # periodic diagnostics on the steady (wall) clock: reported even while /clock stands still
-            steady = Clock(clock_type=ClockType.STEADY_TIME)
-            self.create_timer(prm["diagnostics_period_s"], self._diagnostics, clock=steady)
-            self._ready_since = None
-            if self.lockstep:
-                self._start_timer = self.create_timer(0.05, self._try_start)
-                self.create_timer(0.05, self._lockstep_watch, clock=steady)
-            else:
-                self.timer = self.create_timer(self.dt, self._tick)
-                if self.defer_s > 0:             # ends a deferral whose answers never come
-                    self.create_timer(0.02, self._catch_up, clock=steady)
-            self._publish_diag()
+    def _recovered(self, key):
+        self.cause[key] = None
+        self.cmd_count[key] = self.cmd_expected[key]          # a restarted controller: count afresh
+        self._publish_diag()
 
-        # -- inputs ----------------------------------------------------------------------
-        def _boundary0(self):
-            row = self.start.row(0)
-            if row is None:
-                return self.prm["t_in_k"], self.prm["p_in_pa"], self.prm["p_amb_pa"]
-            return float(row[U.T_IN]), float(row[U.P_IN]), float(row[U.P_AMB])
+    def _on_diagnostics(self, arr):
+        """The launcher's report of lost nodes: name them, start the safe action at once."""
+        for st in arr.status:
+            if st.name != LAUNCHER_STATUS:
+                continue
+            vals = {kv.key: kv.value for kv in st.values}
+            lost = tuple(n for n in vals.get("lost", "").split(",") if n)
+            new = [n for n in lost if n not in self.lost_nodes and n in SILENCES]
+            changed = lost != self.lost_nodes
+            self.lost_nodes = lost
+            for n in new:
+                self._lose(SILENCES[n], f"{n} node lost (reported by the launcher)", cause=n)
+            if changed:
+                self._publish_diag()
 
-        def _boundary(self, k):
-            row = self.start.row(k)
-            if row is None:
-                return self.prm["t_in_k"], self.prm["p_in_pa"], self.prm["p_amb_pa"]
-            return float(row[U.T_IN]), float(row[U.P_IN]), float(row[U.P_AMB])
-
-        def _on_cmd(self, key, msg):
-            t = self.contract.internal[key]
-            value, stamp = decode(msg, t.field)
-            self.cmd_step[key] = self.k
-            self.cmd_count[key] += 1
-            if not self.lockstep or (key == "fuel_command" and self.fuel_unpaired):
-                if key == "generator_power":
-                    self.p_el = float(value)
-                    if self.irb_stale:
-                        self.irb_stale = False
-                        self.cmd_count[key] = self.cmd_expected[key]       # a restarted IRB: count afresh
-                        self._publish_diag()
-                else:
-                    self.m_f_cmd = self.m_f = float(value)
-                    if self.fuel_state != FUEL_OK:
-                        self.fuel_state = FUEL_OK
-                        self.cmd_count[key] = self.cmd_expected[key]
-                        self.get_logger().info("fuel command back: normal operation")
-                        self._publish_diag()
-                if self.deferred_since is not None:
-                    self._catch_up()
-                if not self.lockstep:
-                    return
-            if key == "fuel_command" and self.fuel_unpaired:
-                self.fuel_arrivals += 1              # applied above
-            elif stamp is None:
-                self.queues[key].append(float(value))
-            else:
-                self.stamped[key][step_of(stamp, self.dt)] = float(value)
+    def _lose(self, key, why: str, cause: str | None = None):
+        """Command input ``key`` is lost now: its safe action from this step on."""
+        k = self.k
+        if cause is not None:
+            self.cause[key] = cause
+        if not self.started or self.finished:
+            return
+        if self.lockstep:
+            if not self.chan[key].lose():
+                return
+        if key == "generator_power":
+            if self.speed_hold.active:
+                return
+            self.speed_hold.last_step = min(self.speed_hold.last_step, k - int(self.prm["stale_timeout_s"] / self.dt)
+                                            - 1)
+            self._engage_hold(why)
+        else:
+            if self.fuel.lost:
+                return
+            self.fuel.declare_lost(k)
+            self.get_logger().error(f"{why}: fuel-loss safe action")
+            self._safe_actions(k)
+        self._publish_diag()
+        if self.lockstep:
             self._try_step()
 
-        def _take(self, key, k):
-            st = self.stamped[key]
-            if st:
-                for old in [i for i in st if i < k]:
-                    del st[old]
-                if k in st:
-                    return st.pop(k)
-            q = self.queues[key]
-            return q.popleft() if q else None
+    def _engage_hold(self, why: str):
+        self.speed_hold.engage(float(self.plant.x[0, X.OMEGA]), self.p_el)
+        self.get_logger().error(f"{why}: {self.speed_hold.describe(self.p_el)}")
 
-        def _have(self, key, k):
-            return (k in self.stamped[key]) or bool(self.queues[key])
+    # -- outputs ---------------------------------------------------------------------
+    def _publish_head(self, k, count=True):
+        """Values of step k known before stepping: shaft speed; the true TOT at samples.
+        ``count``: the controllers owe an answer to it (free-running bookkeeping)."""
+        ns = k * self.dt_ns
+        x = self.plant.x[0]
+        self.speed_pub.publish(self.speed_enc.fill(x[X.OMEGA], ns))
+        sample = k % self.sps == 0
+        if sample:
+            sig, pub, enc = self.truth[self.tot_name]
+            pub.publish(enc.fill(sig.from_si(x[X.T_T_OUT]), ns))
+        if count:
+            self.cmd_expected["generator_power"] += 1
+            self.cmd_expected["fuel_command"] += sample
 
-        # -- outputs ---------------------------------------------------------------------
-        def _publish_head(self, k, count=True):
-            """Values of step k known before stepping: shaft speed; the true TOT at samples.
-            ``count``: the controllers owe an answer to it (free-running bookkeeping)."""
-            ns = k * self.dt_ns
-            x = self.plant.x[0]
-            self.speed_pub.publish(self.speed_enc.fill(x[X.OMEGA], ns))
-            sample = k % self.sps == 0
-            if sample:
-                sig, pub, enc = self.truth[self.tot_name]
-                pub.publish(enc.fill(sig.from_si(x[X.T_T_OUT]), ns))
-            if count:
-                self.cmd_expected["generator_power"] += 1
-                self.cmd_expected["fuel_command"] += sample
+    def _publish_tail(self, k, y):
+        if k % self.sps:
+            return
+        ns = k * self.dt_ns
+        for sig, pub, enc in self.tail:
+            pub.publish(enc.fill(sig.from_si(y[sig.column]), ns))
 
-        def _publish_tail(self, k, y):
-            if k % self.sps:
-                return
-            ns = k * self.dt_ns
-            for col, degc, pub, enc in self.tail:
-                v = y[col]
-                pub.publish(enc.fill(v - 273.15 if degc else v, ns))
+    def _advance(self):
+        """One plant step on the applied commands (the stand-in governor's power while it
+        holds the speed)."""
+        k = self.k
+        if self.speed_hold.active:
+            self.p_el = self.speed_hold.power(float(self.plant.x[0, X.OMEGA]))
+        t_in, p_in, p_amb = self._boundary(k)
+        y = self.plant.step(self.p_el, self.fuel.m_f, t_in, p_in, p_amb)
+        st = int(y[Y.STATUS])
+        self.status_acc |= st
+        self.last_status = st
+        self._publish_tail(k, y)
+        self.k = k + 1
+        dur = self.prm["duration_s"]
+        if dur > 0 and self.k * self.dt > dur + 0.5 * self.dt:
+            self.finished = True
+            if self.lockstep and self.lock_t0 is not None:
+                self.lock_t1 = time.monotonic()
+            self._publish_diag()
+        elif self.k - self.diag_bits_step >= self.sps:     # level from the status bits: <= 10 Hz
+            self._check_diag()
 
-        def _advance(self, p_el, m_f):
-            k = self.k
-            t_in, p_in, p_amb = self._boundary(k)
-            y = self.plant.step(p_el, m_f, t_in, p_in, p_amb)
-            st = int(y[Y.STATUS])
-            self.status_acc |= st
-            self.last_status = st
-            self._publish_tail(k, y)
-            self.k = k + 1
-            dur = self.prm["duration_s"]
-            if dur > 0 and self.k * self.dt > dur + 0.5 * self.dt:
-                self.finished = True
-                if self.lockstep and self.lock_t0 is not None:
-                    self.lock_t1 = time.monotonic()
-                self._publish_diag()
-            elif self.k - self.diag_bits_step >= self.sps:     # level from the status bits: <= 10 Hz
-                self._check_diag()
+    # -- graph readiness -----------------------------------------------------------
+    def _ready(self) -> bool:
+        c = self.contract
+        need = self.prm["wait_subscribers"]
+        tot_meas = c.signals[self.tot_name].topic
+        return (self.speed_pub.get_subscription_count() >= 1
+                and all(pub.get_subscription_count() >= need for _, pub, _ in self.truth.values())
+                and all(s.get_publisher_count() >= 1 for s in self.subs.values())
+                and self.count_subscribers(tot_meas) >= 1 and self.count_publishers(tot_meas) >= 1)
 
-        # -- graph readiness -----------------------------------------------------------
-        def _ready(self) -> bool:
-            c = self.contract
-            need = self.prm["wait_subscribers"]
-            tot_meas = c.signals[self.tot_name].topic
-            return (self.speed_pub.get_subscription_count() >= 1
-                    and all(pub.get_subscription_count() >= need for _, pub, _ in self.truth.values())
-                    and all(s.get_publisher_count() >= 1 for s in self.subs.values())
-                    and self.count_subscribers(tot_meas) >= 1 and self.count_publishers(tot_meas) >= 1)
+    def _settled_ready(self) -> bool:
+        """Ready, and for 0.3 s: let discovery settle on the far side too."""
+        if not self._ready():
+            self._ready_since = None
+            return False
+        if self._ready_since is None:
+            self._ready_since = time.monotonic()
+        return time.monotonic() - self._ready_since >= 0.3
 
-        def _settled_ready(self) -> bool:
-            """Ready, and for 0.3 s: let discovery settle on the far side too."""
-            if not self._ready():
-                self._ready_since = None
+    # -- free-running ----------------------------------------------------------------
+    def _tick(self):
+        now = self.get_clock().now().nanoseconds
+        ttnc = self.timer.time_until_next_call()
+        sched = now if ttnc is None else now + ttnc - self.dt_ns      # this tick's slot on the clock
+        if not self.started:
+            self._start_free()
+            return
+        if self.grid0 is None:               # the first tick after the start: slot 0
+            self.grid0, self.slot_last, self.k_anchor = sched, -1, self.k
+            self.fuel.heard(self.k)
+            self.speed_hold.heard(self.k)
+        slot = (sched - self.grid0 + self.dt_ns // 2) // self.dt_ns
+        if slot < self.slot_last:            # the clock went backwards (sim restart): re-anchor
+            self.grid0, self.slot_last, self.k_anchor = sched, -1, self.k
+            slot = 0
+        if not self.sim_time:                # tick timing means something on the wall clock only
+            missed = max(0, slot - self.slot_last - 1)
+            late = now - sched
+            self.ticks += 1 + missed
+            self.late_ticks += missed + (late > self.late_ns)
+            if late > self.max_late_ns:
+                self.max_late_ns = late
+        self.slot_last = slot
+        self.target = self.k_anchor + slot + 1
+        self.slot_now = slot
+        self._catch_up()
+
+    def _start_free(self) -> bool:
+        """Start handshake: once the graph is connected, publish the head of step 0 (speed,
+        true TOT) and start the clock grid when both answers are in -- the whole loop
+        plant -> IRB -> plant and plant -> sensor -> fuel -> plant has then carried a
+        message, so no later sample is lost to a discovery match still under way.  The
+        head is re-sent every 0.25 s (the IRB, sensor and fuel nodes answer a repeated
+        stamp by repeating their answer).  After ``start_wait_s`` start anyway.  The
+        grid starts at the next tick, so nothing slow here (the first log line costs
+        ~0.1 s) can make the first steps late."""
+        mono = time.monotonic()
+        give_up = mono - self.t_created > self.prm["start_wait_s"]
+        if self.probe_t is None:
+            if not (self._settled_ready() or give_up):
                 return False
-            if self._ready_since is None:
-                self._ready_since = time.monotonic()
-            return time.monotonic() - self._ready_since >= 0.3
-
-        # -- free-running ----------------------------------------------------------------
-        def _tick(self):
-            now = self.get_clock().now().nanoseconds
-            ttnc = self.timer.time_until_next_call()
-            sched = now if ttnc is None else now + ttnc - self.dt_ns      # this tick's slot on the clock
-            if not self.started:
-                self._start_free()
-                return
-            if self.grid0 is None:               # the first tick after the start: slot 0
-                self.grid0, self.slot_last, self.k_anchor = sched, -1, self.k
-                self.cmd_step = {k: self.k for k in self.cmd_step}
-            slot = (sched - self.grid0 + self.dt_ns // 2) // self.dt_ns
-            if slot < self.slot_last:            # the clock went backwards (sim restart): re-anchor
-                self.grid0, self.slot_last, self.k_anchor = sched, -1, self.k
-                slot = 0
-            if not self.sim_time:                # tick timing means something on the wall clock only
-                missed = max(0, slot - self.slot_last - 1)
-                late = now - sched
-                self.ticks += 1 + missed
-                self.late_ticks += missed + (late > self.late_ns)
-                if late > self.max_late_ns:
-                    self.max_late_ns = late
-            self.slot_last = slot
-            self.target = self.k_anchor + slot + 1
-            self.slot_now = slot
-            self._catch_up()
-
-        def _start_free(self) -> bool:
-            """Start handshake: once the graph is connected, publish the head of step 0 (speed,
-            true TOT) and start the clock grid when both answers are in -- the whole loop
-            plant -> IRB -> plant and plant -> sensor -> fuel -> plant has then carried a
-            message, so no later sample is lost to a discovery match still under way.  The
-            head is re-sent every 0.25 s (the IRB, sensor and fuel nodes answer a repeated
-            stamp by repeating their answer).  After ``start_wait_s`` start anyway.  The
-            grid starts at the next tick, so nothing slow here (the first log line costs
-            ~0.1 s) can make the first steps late."""
-            mono = time.monotonic()
-            give_up = mono - self.t_created > self.prm["start_wait_s"]
-            if self.probe_t is None:
-                if not (self._settled_ready() or give_up):
-                    return False
+            self.probe_t = mono
+            self._publish_head(self.k)
+            return False
+        if not (self._answered(self.k) or give_up):
+            if mono - self.probe_t > 0.25:
                 self.probe_t = mono
-                self._publish_head(self.k)
-                return False
-            if not (self._answered(self.k) or give_up):
-                if mono - self.probe_t > 0.25:
-                    self.probe_t = mono
-                    self._publish_head(self.k, count=False)
-                return False
-            self.started = True
-            for key in self.cmd_count:           # repeated answers counted once
-                self.cmd_count[key] = min(self.cmd_count[key], self.cmd_expected[key])
-            self.grid0 = None
-            self.get_logger().info("free-running: starting" + ("" if self._answered(self.k) else
-                                                               " (the loop has not answered)"))
-            self._publish_diag()
-            return True
+                self._publish_head(self.k, count=False)
+            return False
+        self.started = True
+        for key in self.cmd_count:           # repeated answers counted once
+            self.cmd_count[key] = min(self.cmd_count[key], self.cmd_expected[key])
+        self.grid0 = None
+        self.get_logger().info("free-running: starting" + ("" if self._answered(self.k) else
+                                                           " (the loop has not answered)"))
+        self._publish_diag()
+        return True
 
-        def _answered(self, k) -> bool:
-            """The answers to step k's speed (and, at a sample, its TOT) are in."""
-            cnt, exp = self.cmd_count, self.cmd_expected
-            return cnt["generator_power"] >= exp["generator_power"] and \
-                (k % self.sps != 0 or cnt["fuel_command"] >= exp["fuel_command"])
+    def _answered(self, k) -> bool:
+        """The answers to step k's speed (and, at a sample, its TOT) are in."""
+        cnt, exp = self.cmd_count, self.cmd_expected
+        return cnt["generator_power"] >= exp["generator_power"] and \
+            (k % self.sps != 0 or cnt["fuel_command"] >= exp["fuel_command"])
 
-        def _catch_up(self):
-            """Step until the plant is at the clock's slot (at most max_catch_up_steps now).
+    def _catch_up(self):
+        """Step until the plant is at the clock's slot (at most max_catch_up_steps now).
 
-            Under use_sim_time a step whose answers are not in yet is deferred (up to
-            sim_answer_wait_s wall) and run when they arrive (see clock_node)."""
-            n = 0
-            while self.k < self.target and not self.finished:
-                if n == self.prm["max_catch_up_steps"]:
-                    self.k_anchor = self.k - self.slot_now - 1    # fall behind the clock, keep stepping from here
-                    self.target = self.k
-                    break
-                if self.defer_s > 0 and not self._answered(self.k):
-                    now = time.monotonic()
-                    if self.deferred_since is None:
-                        self.deferred_since = now
-                    if now - self.deferred_since < self.defer_s:
-                        return
-                self.deferred_since = None
-                self._free_step()
-                n += 1
+        Under use_sim_time a step whose answers are not in yet is deferred (up to
+        sim_answer_wait_s wall) and run when they arrive (see clock_node)."""
+        n = 0
+        while self.k < self.target and not self.finished:
+            if n == self.prm["max_catch_up_steps"]:
+                self.k_anchor = self.k - self.slot_now - 1    # fall behind the clock, keep stepping from here
+                self.target = self.k
+                break
+            if self.defer_s > 0 and not self._answered(self.k):
+                now = time.monotonic()
+                if self.deferred_since is None:
+                    self.deferred_since = now
+                if now - self.deferred_since < self.defer_s:
+                    return
+            self.deferred_since = None
+            self._free_step()
+            n += 1
 
-        def _free_step(self):
-            """Step k on the latest commands -- the answers to step k's head, published at
-            the end of the previous tick, when the graph kept up (then the step is the batch
-            kernel's); an older command (zero-order hold) when not, counted in
-            ``late_commands`` -- then publish the head of step k+1."""
-            k = self.k
-            if not self._answered(k):
-                self.late_commands += 1
-                g = self.cmd_count["generator_power"] < self.cmd_expected["generator_power"]
-                f = self.cmd_count["fuel_command"] < self.cmd_expected["fuel_command"]
-                self.late_split[0] += g
-                self.late_split[1] += f
-                self.late_steps.append(f"{k}:{'g' if g else ''}{'f' if f else ''}")
-            self._faults(k)
-            self._advance(self.p_el, self.m_f)
-            if not self.finished:
-                self._publish_head(self.k)
-
-        def _faults(self, k):
-            """Staleness of the command inputs in simulated time, and the fuel-loss safe action."""
-            age_f = (k - self.cmd_step["fuel_command"]) * self.dt
-            prm = self.prm
-            state = self.fuel_state
-            if age_f > prm["fuel_timeout_s"]:
-                if age_f <= prm["fuel_timeout_s"] + prm["fuel_hold_s"]:
-                    state = FUEL_HOLD
-                    self.m_f = self.m_f_cmd
-                else:
-                    self.m_f = max(self.fuel_min, min(self.m_f, self.m_f_cmd) - prm["fuel_ramp_kg_s2"] * self.dt)
-                    state = FUEL_MIN if self.m_f <= self.fuel_min else FUEL_RAMP
-            irb_stale = (k - self.cmd_step["generator_power"]) * self.dt > prm["stale_timeout_s"]
-            if state != self.fuel_state or irb_stale != self.irb_stale:
-                if state != self.fuel_state and state == FUEL_HOLD:
-                    self.get_logger().error(f"fuel command lost for {age_f:.2f} s: holding "
-                                            f"{self.m_f_cmd:.3e} kg/s for {prm['fuel_hold_s']:g} s, then "
-                                            f"ramping down to {self.fuel_min:.3e} kg/s")
-                self.fuel_state, self.irb_stale = state, irb_stale
-                self._publish_diag()
-
-        # -- lockstep --------------------------------------------------------------------
-        def _try_start(self):
-            if not self._settled_ready():
-                return
-            self._start_timer.cancel()
-            self.get_logger().info("lockstep: loop endpoints matched, starting")
-            self.started = True
-            self.lock_t0 = time.monotonic()
-            self._publish_diag()
-            self._begin()
-
-        def _begin(self):
-            if self.finished:
-                return
-            self.waiting_since = time.monotonic()
+    def _free_step(self):
+        """Step k on the latest commands -- the answers to step k's head, published at
+        the end of the previous tick, when the graph kept up (then the step is the batch
+        kernel's); an older command (zero-order hold) when not, counted in
+        ``late_commands`` -- then publish the head of step k+1."""
+        k = self.k
+        if not self._answered(k):
+            self.late_commands += 1
+            g = self.cmd_count["generator_power"] < self.cmd_expected["generator_power"]
+            f = self.cmd_count["fuel_command"] < self.cmd_expected["fuel_command"]
+            self.late_split[0] += g
+            self.late_split[1] += f
+            self.late_steps.append(f"{k}:{'g' if g else ''}{'f' if f else ''}")
+        self._safe_actions(k)
+        self._advance()
+        if not self.finished:
             self._publish_head(self.k)
 
-        def _try_step(self):
-            if self.waiting_since is None or self.finished:
-                return
-            k = self.k
-            sample = k % self.sps == 0
-            if not self._have("generator_power", k) or (sample and not self._fuel_in(k)):
-                return
-            self.p_el = self._take("generator_power", k)
-            if self.fuel_unpaired:
-                self._faults(k)                      # hold / ramp while the fuel command is lost
-                if sample:
-                    self.fuel_seen = self.fuel_arrivals
-            elif sample:
-                self.m_f = self.m_f_cmd = self._take("fuel_command", k)
-            self.waiting_since = None
-            self._advance(self.p_el, self.m_f)
-            self._begin()
-
-        def _fuel_in(self, k) -> bool:
-            """The fuel answer for sample step k is in.  Paired: the next queued (or the
-            stamped) command.  Unpaired (after a loss): a command arrived since the last
-            sample -- or none is awaited, while the fuel command is lost."""
-            if not self.fuel_unpaired:
-                return self._have("fuel_command", k)
-            return self.fuel_state != FUEL_OK or self.fuel_arrivals > self.fuel_seen
-
-        def _lockstep_watch(self):
-            """Lockstep fuel loss: at a sample the IRB has answered and the fuel controller
-            has not for ``lockstep_fuel_timeout_s`` (wall) -> the fuel command is lost.  The
-            plant steps on without it: the free-running safe action (hold for
-            ``fuel_hold_s``, then ramp down), timed in simulated steps from this one as if
-            ``fuel_timeout_s`` had just run out; it no longer waits for fuel answers.
-            Commands can no longer be paired with samples by order, so from then on every
-            fuel command is applied as it arrives (``fuel_pairing`` = latest); once one
-            has come back the plant again waits at each sample, up to the same timeout,
-            for one that arrived since the previous sample."""
-            if self.waiting_since is None or self.finished:
-                return
-            k = self.k
-            waited = time.monotonic() - self.waiting_since
-            if k % self.sps or not self._have("generator_power", k) or self._fuel_in(k) \
-                    or waited < self.prm["lockstep_fuel_timeout_s"]:
-                return
-            self.fuel_unpaired = True
-            self.queues["fuel_command"].clear()
-            self.stamped["fuel_command"].clear()
-            self.cmd_step["fuel_command"] = k - int(self.prm["fuel_timeout_s"] / self.dt) - 1
-            self.get_logger().error(f"lockstep: no fuel command for step {k} for {waited:.1f} s (wall); "
-                                    "stepping on without it (fuel-loss safe action), fuel commands applied as "
-                                    "they arrive")
-            self._faults(k)                          # -> hold
-            self._try_step()
-
-        # -- diagnostics -----------------------------------------------------------------
-        def _level(self, bits):
-            stale = []
-            if not self.started:
-                return DiagnosticStatus.WARN, ["waiting for the graph (command publishers, sensor loop)"]
-            if not self.finished:
-                topics = self.contract.internal
-                if self.lockstep:
-                    now = time.monotonic()
-                    if self.waiting_since is not None and now - self.waiting_since > self.prm["stale_timeout_s"]:
-                        stale.append(f"lockstep: no command for step {self.k} for {now - self.waiting_since:.1f} s")
-                if self.fuel_state != FUEL_OK:
-                    act = {FUEL_HOLD: f"holding {self.m_f:.3e} kg/s",
-                           FUEL_RAMP: f"ramping fuel down, {self.m_f:.3e} kg/s",
-                           FUEL_MIN: f"fuel at minimum {self.m_f:.3e} kg/s"}[self.fuel_state]
-                    age = (self.k - self.cmd_step["fuel_command"]) * self.dt
-                    stale.append(f"fuel command lost ({topics['fuel_command'].topic} silent {age:.2f} s): {act}")
-                if not self.lockstep:
-                    if self.irb_stale:
-                        age = (self.k - self.cmd_step["generator_power"]) * self.dt
-                        stale.append(f"stale command input {topics['generator_power'].topic} ({age:.2f} s): "
-                                     f"holding {self.p_el:.0f} W")
-            level = DiagnosticStatus.OK
-            if bits & WARN_BITS:
-                level = DiagnosticStatus.WARN
-            if bits & ERROR_BITS or stale:
-                level = DiagnosticStatus.ERROR
-            return level, stale
-
-        def _check_diag(self):
-            """Publish at once if the level derived from the current state changed."""
-            self.diag_bits_step = self.k
-            level, _ = self._level(self.last_status)
-            if (level, self.fuel_state, self.irb_stale, self.started, self.finished) != self.diag_key:
-                self._publish_diag(self.last_status)
-
-        def _diagnostics(self):
+    def _safe_actions(self, k):
+        """Staleness of the command inputs in simulated time, and their safe actions
+        (:mod:`mgt_twin.ros.safe_action`).  In lockstep a paired input is never stale
+        (the plant waits for it); the lockstep watch declares it lost."""
+        changed = False
+        if not self.lockstep or self.chan["fuel_command"].mode != PAIRED:
+            was = self.fuel.state
+            if self.fuel.step(k):
+                changed = True
+                if was == 0 and self.cause["fuel_command"] is None:
+                    self.get_logger().error(f"fuel command lost for {self.fuel.age(k):.2f} s: holding "
+                                            f"{self.fuel.m_cmd:.3e} kg/s for {self.prm['fuel_hold_s']:g} s, then "
+                                            f"ramping down to {self.fuel.fuel_min:.3e} kg/s")
+        if not self.lockstep and not self.speed_hold.active and self.speed_hold.stale(k):
+            self._engage_hold(f"generator-power command lost for {self.speed_hold.age(k):.2f} s")
+            changed = True
+        if changed:
             self._publish_diag()
 
-        def _publish_diag(self, bits=None):
-            bits = self.status_acc if bits is None else bits
-            self.status_acc = 0
-            level, stale = self._level(bits)
-            self.diag_key = (level, self.fuel_state, self.irb_stale, self.started, self.finished)
-            st = DiagnosticStatus(name="mgt_twin/plant", hardware_id="MICRO-10")
-            st.level = level
-            st.message = "; ".join(stale + describe_status(bits)) or ("finished" if self.finished else "OK")
-            vals = {"step": str(self.k), "sim_time_s": f"{self.k * self.dt:.3f}", "status_bits": str(bits),
-                    "lockstep": str(self.lockstep).lower(), "use_sim_time": str(self.sim_time).lower(),
-                    "started": str(self.started).lower(),
-                    "finished": str(self.finished).lower(), "fuel": FUEL_STATE[self.fuel_state],
-                    "fuel_flow_kg_s": f"{self.m_f:.6e}", "generator_power_w": f"{self.p_el:.1f}",
-                    "fuel_cmd_age_s": f"{(self.k - self.cmd_step['fuel_command']) * self.dt:.3f}",
-                    "fuel_cmd_count": str(self.cmd_count["fuel_command"]),
-                    "generator_cmd_count": str(self.cmd_count["generator_power"])}
-            if self.lockstep:
-                vals["fuel_pairing"] = "latest" if self.fuel_unpaired else "sample"
-            else:
-                vals["late_commands"] = str(self.late_commands)
-                vals["late_generator_commands"], vals["late_fuel_commands"] = map(str, self.late_split)
-                vals["late_steps"] = ",".join(self.late_steps)
-            if not self.lockstep and not self.sim_time:
-                vals.update(ticks=str(self.ticks), late_ticks=str(self.late_ticks),
-                            max_late_ms=f"{self.max_late_ns * 1e-6:.3f}")
-            elif self.lock_t0 is not None:
-                wall = (self.lock_t1 or time.monotonic()) - self.lock_t0
-                vals.update(lockstep_wall_s=f"{wall:.4f}",
-                            lockstep_speedup=f"{self.k * self.dt / wall:.3f}" if wall > 0 else "0")
-            st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
-            arr = DiagnosticArray()
-            arr.header.stamp = self.get_clock().now().to_msg()
-            arr.status = [st]
-            self.diag_pub.publish(arr)
+    # -- lockstep --------------------------------------------------------------------
+    def _try_start(self):
+        if not self._settled_ready():
+            return
+        self._start_timer.cancel()
+        self.get_logger().info("lockstep: loop endpoints matched, starting")
+        for ch in self.chan.values():        # commands of an earlier run (a transient-local history)
+            ch.reset()
+        self.started = True
+        self.lock_t0 = time.monotonic()
+        self._publish_diag()
+        self._begin()
 
-    return _PlantNode
+    def _begin(self):
+        if self.finished:
+            return
+        self.waiting_since = time.monotonic()
+        self._publish_head(self.k)
+
+    def _try_step(self):
+        if self.waiting_since is None or self.finished:
+            return
+        k = self.k
+        g, f = self.chan["generator_power"], self.chan["fuel_command"]
+        if not (g.ready(k) and f.ready(k)):
+            return
+        v = g.take(k)
+        if v is not None:
+            self.p_el = v
+        if f.due(k):
+            v = f.take(k)
+            if v is not None:
+                self.fuel.apply(v)
+        self._safe_actions(k)
+        self.waiting_since = None
+        self._advance()
+        self._begin()
+
+    def _lockstep_watch(self):
+        """An answer awaited for too long (wall) -> that input is lost (see *Faults*):
+        the IRB's after ``lockstep_irb_timeout_s``; at a sample, the IRB's being in, the
+        fuel controller's after ``lockstep_fuel_timeout_s``."""
+        if self.waiting_since is None or self.finished:
+            return
+        k = self.k
+        waited = time.monotonic() - self.waiting_since
+        g, f = self.chan["generator_power"], self.chan["fuel_command"]
+        if not g.ready(k):
+            if waited >= self.prm["lockstep_irb_timeout_s"]:
+                self._lose("generator_power", f"lockstep: no IRB command for step {k} for {waited:.1f} s (wall); "
+                                              "stepping on without it, IRB commands applied as they arrive")
+            return
+        if f.ready(k) or waited < self.prm["lockstep_fuel_timeout_s"]:
+            return
+        self._lose("fuel_command", f"lockstep: no fuel command for step {k} for {waited:.1f} s (wall); "
+                                   "stepping on without it, fuel commands applied as they arrive")
+
+    # -- diagnostics -----------------------------------------------------------------
+    def _level(self, bits):
+        stale = []
+        if not self.started:
+            return DiagnosticStatus.WARN, ["waiting for the graph (command publishers, sensor loop)"]
+        named = [n for n in self.lost_nodes if n in SILENCES]
+        stale += [f"{n} node lost" for n in named]
+        if not self.finished:
+            topics = self.contract.internal
+            if self.lockstep:
+                now = time.monotonic()
+                if self.waiting_since is not None and now - self.waiting_since > self.prm["stale_timeout_s"]:
+                    stale.append(f"lockstep: no command for step {self.k} for {now - self.waiting_since:.1f} s")
+            if self.fuel.lost:
+                age = self.fuel.age(self.k)
+                no_tot = self.cause["fuel_command"] == "sensors" or "sensors" in self.lost_nodes
+                what = "no measured TOT for the fuel controller" if no_tot else "fuel command lost"
+                stale.append(f"{what} ({topics['fuel_command'].topic} silent {age:.2f} s): {self.fuel.describe()}")
+            if self.speed_hold.active:
+                age = self.speed_hold.age(self.k)
+                stale.append(f"generator-power command lost ({topics['generator_power'].topic} silent {age:.2f} s): "
+                             f"{self.speed_hold.describe(self.p_el)}")
+        level = DiagnosticStatus.OK
+        if bits & WARN_BITS:
+            level = DiagnosticStatus.WARN
+        if bits & ERROR_BITS or stale:
+            level = DiagnosticStatus.ERROR
+        return level, stale
+
+    def _state_key(self, level):
+        return (level, self.fuel.state, self.speed_hold.active, self.started, self.finished, self.lost_nodes)
+
+    def _check_diag(self):
+        """Publish at once if the level derived from the current state changed."""
+        self.diag_bits_step = self.k
+        level, _ = self._level(self.last_status)
+        if self._state_key(level) != self.diag_key:
+            self._publish_diag(self.last_status)
+
+    def _publish_diag(self, bits=None):
+        bits = self.status_acc if bits is None else bits
+        self.status_acc = 0
+        level, stale = self._level(bits)
+        self.diag_key = self._state_key(level)
+        st = DiagnosticStatus(name="mgt_twin/plant", hardware_id="MICRO-10")
+        st.level = level
+        st.message = "; ".join(stale + describe_status(bits)) or ("finished" if self.finished else "OK")
+        vals = {"step": str(self.k), "sim_time_s": f"{self.k * self.dt:.3f}", "status_bits": str(bits),
+                "lockstep": str(self.lockstep).lower(), "use_sim_time": str(self.sim_time).lower(),
+                "started": str(self.started).lower(),
+                "finished": str(self.finished).lower(), "fuel": self.fuel.name,
+                "irb": "hold" if self.speed_hold.active else "ok",
+                "lost_nodes": ",".join(self.lost_nodes),
+                "fuel_flow_kg_s": f"{self.fuel.m_f:.6e}", "generator_power_w": f"{self.p_el:.1f}",
+                "fuel_cmd_age_s": f"{self.fuel.age(self.k):.3f}",
+                "fuel_cmd_count": str(self.cmd_count["fuel_command"]),
+                "generator_cmd_count": str(self.cmd_count["generator_power"])}
+        if self.lockstep:
+            vals["fuel_pairing"] = self.chan["fuel_command"].mode
+            vals["irb_pairing"] = self.chan["generator_power"].mode
+        else:
+            vals["late_commands"] = str(self.late_commands)
+            vals["late_generator_commands"], vals["late_fuel_commands"] = map(str, self.late_split)
+            vals["late_steps"] = ",".join(self.late_steps)
+        if not self.lockstep and not self.sim_time:
+            vals.update(ticks=str(self.ticks), late_ticks=str(self.late_ticks),
+                        max_late_ms=f"{self.max_late_ns * 1e-6:.3f}")
+        elif self.lock_t0 is not None:
+            wall = (self.lock_t1 or time.monotonic()) - self.lock_t0
+            vals.update(lockstep_wall_s=f"{wall:.4f}",
+                        lockstep_speedup=f"{self.k * self.dt / wall:.3f}" if wall > 0 else "0")
+        st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [st]
+        self.diag_pub.publish(arr)
 
 
 def main(argv=None) -> int:
-    return run_node(lambda: PlantNode(), NODE_NAME, PARAMS, argv)
+    return run_node(PlantNode, NODE_NAME, PARAMS, argv)
 
 
 if __name__ == "__main__":

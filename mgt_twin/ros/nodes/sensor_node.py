@@ -7,7 +7,13 @@ Publishes   measured/<name> in the contract type and unit, same stamp as the tru
             (0 with noise_enabled false).  Thermocouples get the first-order lag.
 
 A truth sample with the stamp of the last one (the plant's start handshake re-sends step
-0) is answered with the same reading again (no new noise draw, no lag step).
+0) is answered with the same reading again (no new noise draw, no lag step).  A sample of
+step 0 after later ones is a restarted plant: that signal's lag starts afresh.
+
+Restart into a running lockstep graph (first sample later than step 0): the truth
+topics' history (transient local) arrives in one burst; the node lets it settle for
+``restart_settle_s`` (wall) and then measures only the newest sample of each signal, and
+every later one as usual, so the fuel controller is not fed a burst of stale readings.
 """
 from __future__ import annotations
 
@@ -25,7 +31,10 @@ PARAMS = (
     Param("noise_enabled", True, "add Gaussian instrument noise (Table 2 accuracies)"),
     Param("seed", 0, "seed of the per-signal noise streams", 0, 2**31 - 1),
     Param("lockstep", False, "the graph runs in lockstep: truth subscriptions are transient-local, so no "
-                             "sample is lost to a late discovery match (see common.loop_qos)"),
+                             "sample is lost to a late discovery match (see mgt_twin.ros.messages.loop_qos)"),
+    Param("restart_settle_s", 0.3, "lockstep, started into a running graph: let the replayed history of the "
+                                   "truth topics arrive this long (wall s), then measure the newest sample", 0.0,
+          10.0),
 )
 IGNORED_SHARED = ("scenario", "initial_speed_frac")
 
@@ -41,6 +50,8 @@ class SensorNode(Node):
         self.sps = int(round(1.0 / (self.cfg["sensors.sample_rate_hz"] * self.dt)))
         self.last = {}
         self.count = 0
+        self.burst = None              # lockstep restart: newest truth sample of each signal
+        self.settle = None
         qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.prm["lockstep"])
         self.pubs = {}
         for name, sig in c.signals.items():
@@ -62,7 +73,28 @@ class SensorNode(Node):
                 return
             if 0 < k < last:
                 return                       # a replay of older samples
+            if k == 0 and last > 0:          # a restarted plant: the lag starts afresh
+                self.emu.channels[name].state = None
+            if self.prm["lockstep"] and (self.burst is not None or (not self.last and k > 0)):
+                if self.burst is None:       # started into a running lockstep graph
+                    self.burst = {}
+                    self.settle = self.create_timer(self.prm["restart_settle_s"], self._settled)
+                if k >= self.burst.get(name, (None, -1, None))[1]:
+                    self.burst[name] = (v, k, stamp)
+                return
             self.last[name] = k
+        self._measure(name, v, stamp)
+
+    def _settled(self):
+        """Lockstep restart: the history burst is in; measure the newest sample of each signal."""
+        self.settle.cancel()
+        burst, self.burst = self.burst or {}, None
+        for name, (v, k, stamp) in burst.items():
+            self.last[name] = k
+            self._measure(name, v, stamp)
+
+    def _measure(self, name, v, stamp):
+        sig = self.contract.signals[name]
         meas = self.emu.measure(name, sig.to_si(float(v)))
         var = float(self.emu.sigma(name, meas)) ** 2 if self.emu.noise else 0.0
         pub, enc = self.pubs[name]
