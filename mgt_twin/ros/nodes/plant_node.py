@@ -232,7 +232,7 @@ class PlantNode(Node):
         self.diag_bits_step = -1
         # periodic diagnostics on the steady (wall) clock: reported even while /clock stands still
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(prm["diagnostics_period_s"], self._publish_diag, clock=steady)
+        self.create_timer(prm["diagnostics_period_s"], lambda: self._publish_diag(), clock=steady)
         self._ready_since = None
         if self.lockstep:
             self._start_timer = self.create_timer(0.05, self._try_start)
