@@ -96,7 +96,7 @@ from ...io.contract import load_contract
 from ...model.layout import P, S, U, X, Y, describe_status
 from ...model.plant import Plant
 from ...model.start import initial_state
-from ..lockstep import PAIRED, CommandChannel
+from ..lockstep import LOST, PAIRED, CommandChannel
 from ..messages import Encoder, decode, loop_qos, msg_class, step_of
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
@@ -147,6 +147,7 @@ PARAMS = SHARED + (
 WARN_BITS = (S.C_SPEED_LOW | S.C_SPEED_HIGH | S.T_BETA_HIGH | S.T_BETA_LOW | S.T_SPEED_LOW | S.T_SPEED_HIGH
              | S.REC_SECOND_LAW | S.FUEL_LIMIT | S.IRB_LIMIT)
 ERROR_BITS = S.C_SURGE | S.C_CHOKE | S.MATCH_FAILED
+DRIVE_PERIOD_S = 0.001          # lockstep, IRB lost: wall period of the timer that drives the steps
 LAUNCHER_STATUS = "mgt_twin/launcher"        # mgt_twin.ros.launcher.STATUS_NAME
 # a node the launcher reports lost -> the command input it silences
 SILENCES = {"irb": "generator_power", "fuel_controller": "fuel_command", "sensors": "fuel_command"}
@@ -234,6 +235,7 @@ class PlantNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(prm["diagnostics_period_s"], lambda: self._publish_diag(), clock=steady)
         self._ready_since = None
+        self._drive_timer = None
         if self.lockstep:
             self._start_timer = self.create_timer(0.05, self._try_start)
             self.create_timer(0.05, self._lockstep_watch, clock=steady)
@@ -311,6 +313,9 @@ class PlantNode(Node):
             self.speed_hold.last_step = min(self.speed_hold.last_step, k - int(self.prm["stale_timeout_s"] / self.dt)
                                             - 1)
             self._engage_hold(why)
+            if self.lockstep and self._drive_timer is None:
+                self._drive_timer = self.create_timer(DRIVE_PERIOD_S, self._drive,
+                                                      clock=Clock(clock_type=ClockType.STEADY_TIME))
         else:
             if self.fuel.lost:
                 return
@@ -531,23 +536,37 @@ class PlantNode(Node):
         self._publish_head(self.k)
 
     def _try_step(self):
-        if self.waiting_since is None or self.finished:
-            return
-        k = self.k
+        """Step while every input due has answered: one step per IRB answer normally; up
+        to a sample's worth of steps per call while the IRB is lost (nothing answers the
+        steps between samples then: the drive timer calls again)."""
         g, f = self.chan["generator_power"], self.chan["fuel_command"]
-        if not (g.ready(k) and f.ready(k)):
-            return
-        v = g.take(k)
-        if v is not None:
-            self.p_el = v
-        if f.due(k):
-            v = f.take(k)
+        for _ in range(self.sps):
+            if self.waiting_since is None or self.finished:
+                return
+            k = self.k
+            if not (g.ready(k) and f.ready(k)):
+                return
+            v = g.take(k)
             if v is not None:
-                self.fuel.apply(v)
-        self._safe_actions(k)
-        self.waiting_since = None
-        self._advance()
-        self._begin()
+                self.p_el = v
+            if f.due(k):
+                v = f.take(k)
+                if v is not None:
+                    self.fuel.apply(v)
+            self._safe_actions(k)
+            self.waiting_since = None
+            self._advance()
+            self._begin()
+            if g.mode != LOST:
+                return
+
+    def _drive(self):
+        """Lockstep with the IRB lost: no answer triggers the steps, this timer does."""
+        if self.chan["generator_power"].mode != LOST:
+            self._drive_timer.cancel()
+            self._drive_timer = None
+            return
+        self._try_step()
 
     def _lockstep_watch(self):
         """An answer awaited for too long (wall) -> that input is lost (see *Faults*):
