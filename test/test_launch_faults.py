@@ -1,0 +1,242 @@
+"""Fault acceptance under the real ``mgt-twin launch`` (issue 9): every node killed in turn.
+
+One ``python -m mgt_twin.cli.main launch --respawn`` per mode (free-running at wall speed,
+and lockstep), steady start at 80 % speed, noise off.  For the fuel controller, the sensor
+node, the IRB and the plant in turn the test sends SIGKILL and checks:
+
+* ERROR on /diagnostics naming the node within 0.5 s of simulated time.  The kill
+  instant is bounded from below by the stamp of the newest control/shaft_speed step the
+  test has seen before sending the signal (the plant publishes one every step), so the
+  check is, if anything, stricter.  For the IRB, fuel and sensor nodes it is the plant's
+  ERROR ("irb node lost", ...; for the sensor node not "fuel command lost": "no
+  measured TOT"); a lost plant is reported by the launcher ("plant lost") and its
+  simulated time stands still;
+* the graph keeps stepping with the safe action: the plant's simulated time advances
+  while the node is away, with ``fuel`` = hold / ramp / min (fuel controller, sensor
+  node) or ``irb`` = hold and the shaft speed held at its value (IRB); a lost plant
+  leaves the other three processes running;
+* ``--respawn`` brings the node back and both the launcher's and the plant's status
+  return to OK (safe action ended).
+
+At the end SIGKILL of the launcher must leave none of the processes it started (checked
+by pid, every respawned one included).  The launcher itself is started with
+PR_SET_PDEATHSIG, so a killed pytest run leaves nothing either.
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+rclpy = pytest.importorskip("rclpy")
+
+from mgt_twin.io.contract import load_contract  # noqa: E402
+from mgt_twin.ros.domain import DomainLease, ros_env  # noqa: E402
+from mgt_twin.ros.launcher import _child_setup  # noqa: E402
+from mgt_twin.ros.messages import decode, msg_class  # noqa: E402
+
+SPEED_FRAC = 0.8
+RESPAWN_DELAY_S = 2.0
+KILL_ORDER = ("fuel_controller", "sensors", "irb", "plant")
+
+
+def _level(st) -> int:
+    return st.level if isinstance(st.level, int) else ord(st.level)
+
+
+class Watcher:
+    """Plant and launcher diagnostics, the newest plant step, the measured speed."""
+
+    def __init__(self, dom: int):
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+        from mgt_twin.ros.runtime import LocalNode
+        self.local = LocalNode("launch_fault_watcher", dom)
+        c = load_contract()
+        self.plant, self.launcher = [], []          # (wall, level, message, values)
+        self.step_ns = None                         # newest control/shaft_speed stamp
+        self.speed = []                             # (sim s, rad/s) measured shaft speed
+        node = self.local.node
+        node.create_subscription(DiagnosticArray, c.internal["diagnostics"].topic, self._on_diag, 100)
+        sp = c.internal["shaft_speed_irb"]
+        newest = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+        node.create_subscription(msg_class(sp.msg_type), sp.topic,
+                                 lambda m: setattr(self, "step_ns", decode(m, sp.field)[1]), newest)
+        ms = c.signals["shaft_speed"]
+        node.create_subscription(msg_class(ms.msg_type), ms.topic,
+                                 lambda m: self.speed.append((decode(m, ms.field)[1] * 1e-9, decode(m, ms.field)[0])),
+                                 100)
+
+    def _on_diag(self, arr):
+        for st in arr.status:
+            rec = (time.monotonic(), _level(st), st.message, {kv.key: kv.value for kv in st.values})
+            if st.name == "mgt_twin/plant":
+                self.plant.append(rec)
+            elif st.name == "mgt_twin/launcher":
+                self.launcher.append(rec)
+
+    def spin(self, seconds: float = 0.0):
+        end = time.monotonic() + seconds
+        while True:
+            self.local.ex.spin_once(timeout_sec=0.01)
+            if time.monotonic() >= end:
+                return
+
+    def until(self, cond, timeout: float) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if cond():
+                return True
+            self.local.ex.spin_once(timeout_sec=0.02)
+        return bool(cond())
+
+    def first(self, store, pred, start=0):
+        return next((d for d in store[start:] if pred(d)), None)
+
+    def pids(self) -> dict[str, int]:
+        """Node name -> pid, from the launcher's newest status."""
+        if not self.launcher:
+            return {}
+        out = {}
+        for k, v in self.launcher[-1][3].items():
+            m = re.match(r"running \(pid (\d+)\)", v)
+            if m:
+                out[k] = int(m.group(1))
+        return out
+
+    def state(self) -> str:
+        p = self.plant[-1] if self.plant else None
+        la = self.launcher[-1] if self.launcher else None
+        return (f"plant: {p[1:3] if p else None} {p[3] if p else ''}\n"
+                f"launcher: {la[1:3] if la else None}")
+
+    def close(self):
+        self.local.close()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:                                         # a zombie is dead for our purpose
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def _ok(w: Watcher, i_plant: int, i_launch: int) -> bool:
+    p = w.first(w.plant, lambda d: d[1] == 0 and d[3].get("started") == "true" and d[3].get("fuel") == "ok"
+                and d[3].get("irb") == "ok" and not d[3].get("lost_nodes"), i_plant)
+    la = w.first(w.launcher, lambda d: d[1] == 0, i_launch)
+    return p is not None and la is not None and w.launcher[-1][1] == 0
+
+
+@pytest.mark.parametrize("mode", ["free_running", "lockstep"])
+def test_every_node_killed_and_respawned_under_mgt_twin_launch(mode, cfg, tmp_path):
+    lockstep = mode == "lockstep"
+    n_hold = SPEED_FRAC * cfg["design.speed_rpm"] * 2 * math.pi / 60
+    with DomainLease() as dom:
+        w = Watcher(dom)
+        args = [sys.executable, "-m", "mgt_twin.cli.main", "launch", "--domain-id", str(dom), "--initial-speed-frac",
+                str(SPEED_FRAC), "--no-noise", "--respawn", "--respawn-delay", str(RESPAWN_DELAY_S)]
+        if lockstep:
+            args.append("--lockstep")
+        log = open(tmp_path / "launch.log", "w+")             # a file: a full pipe would block the nodes
+        proc = subprocess.Popen(args, cwd=ROOT, env=ros_env(dom), stdout=log, stderr=subprocess.STDOUT, text=True,
+                                preexec_fn=_child_setup(os.getpid(), 0))
+
+        def output() -> str:
+            log.flush()
+            return (tmp_path / "launch.log").read_text()[-3000:]
+
+        seen: set[int] = set()
+        report = []
+        try:
+            assert w.until(lambda: _ok(w, 0, 0) and len(w.pids()) == 4 or proc.poll() is not None, 240.0), \
+                f"graph did not come up:\n{w.state()}"
+            assert proc.poll() is None, output()
+            for name in KILL_ORDER:
+                pids = w.pids()
+                seen.update(pids.values())
+                w.spin(0.05)
+                bound = w.step_ns * 1e-9                         # the plant is at or past this step
+                ip, il = len(w.plant), len(w.launcher)
+                os.kill(pids[name], signal.SIGKILL)
+                wall_kill = time.monotonic()
+                if name == "plant":
+                    def lost_err(il=il):
+                        return w.first(w.launcher, lambda r: r[1] == 2 and "plant lost" in r[2], il)
+
+                    assert w.until(lost_err, 10.0), w.state()
+                    err = lost_err()
+                    others = {n: p for n, p in pids.items() if n != "plant"}
+                    assert all(_alive(p) for p in others.values()), f"other nodes died with the plant: {others}"
+                    report.append(f"plant lost: launcher ERROR {err[0] - wall_kill:.2f} s (wall) after the kill")
+                    jp = len(w.plant)
+                else:
+                    label = f"{name} node lost"
+                    def named_err(ip=ip, label=label):
+                        return w.first(w.plant, lambda r: r[1] == 2 and label in r[2], ip)
+
+                    assert w.until(named_err, 10.0), w.state()
+                    err = named_err()
+                    jp = w.plant.index(err) + 1
+                    t_err = float(err[3]["sim_time_s"])
+                    assert t_err - bound <= 0.5, f"ERROR {t_err - bound:.2f} s (simulated) after the kill: {err}"
+                    if name == "sensors":
+                        assert "fuel command lost" not in err[2] and "no measured TOT" in err[2], err[2]
+                    # the safe action, with the plant still stepping
+                    key, act = ("irb", ("hold",)) if name == "irb" else ("fuel", ("hold", "ramp", "min"))
+
+                    def stepping(d, key=key, act=act, t_err=t_err):
+                        return d[3].get(key) in act and float(d[3]["sim_time_s"]) >= t_err + 0.5
+
+                    assert w.until(lambda ip=ip, stepping=stepping: w.first(w.plant, stepping, ip), 30.0), \
+                        f"no safe action with the plant stepping after the {name} kill:\n{w.state()}"
+                    assert all(d[1] == 2 for d in w.plant[w.plant.index(err):]
+                               if d[3].get(key) in act), "ERROR must persist during the safe action"
+                    if name == "irb":
+                        held = [v for t, v in w.speed if t >= t_err]
+                        assert held and all(abs(v - n_hold) < 0.01 * n_hold for v in held), held[-5:]
+                    report.append(f"{name}: ERROR at +{t_err - bound:.2f} s simulated, safe action "
+                                  f"{w.first(w.plant, stepping, ip)[3][key]}")
+                # --respawn: back to OK (launcher and plant, no safe action left)
+                jl = w.launcher.index(w.first(w.launcher, lambda d: d[1] == 2, il)) + 1
+                def back(jp=jp, jl=jl, name=name, old=pids[name]):
+                    return _ok(w, jp, jl) and name in w.pids() and w.pids()[name] != old
+
+                assert w.until(back, 180.0), \
+                    f"not OK again after the {name} respawn:\n{w.state()}"
+                report.append(f"  {name} respawned: OK again {time.monotonic() - wall_kill:.1f} s (wall) after "
+                              f"the kill")
+                assert proc.poll() is None, output()
+            seen.update(w.pids().values())
+            print(f"\n{mode}: " + "\n".join(report))
+        finally:
+            # SIGKILL of the launcher: nothing it started may survive
+            seen.update(w.pids().values())
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait(timeout=30)
+            out = output()
+            log.close()
+            w.close()
+        end = time.monotonic() + 10.0
+        while time.monotonic() < end and any(_alive(p) for p in seen):
+            time.sleep(0.1)
+        left = [p for p in seen if _alive(p)]
+        for p in left:                               # pragma: no cover - clean up, then fail
+            os.kill(p, signal.SIGKILL)
+        assert not left, f"processes left after SIGKILL of the launcher: {left}"
+        assert "Traceback" not in out, out[-3000:]
