@@ -35,12 +35,11 @@ ROOT = Path(__file__).resolve().parents[1]
 rclpy = pytest.importorskip("rclpy")
 
 from mgt_twin.io.contract import load_contract  # noqa: E402
-from mgt_twin.ros.launcher import Launch  # noqa: E402
 from mgt_twin.ros.domain import DomainLease
+from mgt_twin.ros.launcher import Launch  # noqa: E402
 from mgt_twin.ros.messages import decode, loop_qos, msg_class
-from mgt_twin.ros.runtime import make_executor  # noqa: E402
-
 from mgt_twin.ros.nodes.plant_node import PARAMS  # noqa: E402
+from mgt_twin.ros.runtime import make_executor  # noqa: E402
 
 # the shipped defaults (config/nodes.yaml repeats them): the test checks what users get
 HOLD_S = next(p.default for p in PARAMS if p.name == "fuel_hold_s")

@@ -389,8 +389,8 @@ def test_docs_and_params_file_current():
     """docs/nodes.md's generated reference and config/nodes.yaml match the code."""
     import yaml
 
-    from mgt_twin.ros.nodes import clock_node, fuel_node, irb_node, plant_node, sensor_node
     from mgt_twin.ros.docs import BEGIN, END, render
+    from mgt_twin.ros.nodes import clock_node, fuel_node, irb_node, plant_node, sensor_node
     text = (ROOT / "docs" / "nodes.md").read_text()
     generated = text.split(BEGIN, 1)[1].split(END, 1)[0].strip()
     assert generated == render().strip(), "docs/nodes.md is stale: python -m mgt_twin.ros.docs --write docs/nodes.md"

@@ -95,9 +95,9 @@ def _rows(ref: str, c, cfg) -> list[str]:
 
 def render() -> str:
     """The generated markdown (topics and parameters of every node)."""
-    from ..paths import default_config
     from ..io.config import load_config
     from ..io.contract import load_contract
+    from ..paths import default_config
     c = load_contract()
     cfg = load_config(default_config())
     out = []

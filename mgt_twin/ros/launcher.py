@@ -347,8 +347,8 @@ def check(a, extra: dict) -> None:
     from ..errors import UserError
     from ..io.config import load_config
     from ..paths import default_config
-    from .params import check_params_file
     from .nodes import clock_node, fuel_node, irb_node, plant_node, sensor_node
+    from .params import check_params_file
     _positive("--clock-rate", a.clock_rate)
     _positive("--duration", a.duration)
     _positive("--respawn-delay", a.respawn_delay, allow_zero=True)

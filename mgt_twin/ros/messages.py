@@ -79,7 +79,7 @@ def loop_qos(depth: int = 1000, latched: bool = False):
     history, so no sample is lost however slowly discovery completes.  Free-running
     subscribers stay volatile, so a restarted node does not replay old samples.
     """
-    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, DurabilityPolicy
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 

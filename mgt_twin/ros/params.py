@@ -132,6 +132,6 @@ def params_files(argv: Sequence[str]) -> list[str]:
 
 
 def engine_config(path: str):
-    from ..paths import default_config
     from ..io.config import load_config
+    from ..paths import default_config
     return load_config(path or default_config())

@@ -45,11 +45,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ..errors import UserError
 from ..io.bag import BenchRecord, read_bag, write_bag
 from ..io.config import EngineConfig, load_config
 from ..io.contract import load_contract
-from ..errors import UserError
 from ..model.layout import NY, U, Y
+
 cmp = importlib.import_module("mgt_twin.validation.compare")   # the module (the package exports the function)
 
 WAIT_PER_SIM_S = 2.0      # give up when the graph is slower than 1 simulated s per this many wall s ...
@@ -129,8 +130,8 @@ class _Driver:
         from diagnostic_msgs.msg import DiagnosticArray
 
         from .messages import Encoder, loop_qos, msg_class
-        from .runtime import LocalNode
         from .nodes.residual_monitor_node import bench_topic
+        from .runtime import LocalNode
         self.c = c = load_contract()
         self.rec = rec
         self.local = LocalNode("replay_driver", dom)
@@ -200,8 +201,8 @@ def replay(bag, rate: float = 10.0, cfg: EngineConfig | None = None, out=None, d
            timeout_s: float | None = None) -> dict:
     """Replay ``bag`` (path or :class:`BenchRecord`) through the live graph at ``rate`` x real
     time; the JSON of :func:`~mgt_twin.validation.compare.compare` plus ``overall["replay"]``."""
-    from .launcher import Launch
     from .domain import DomainLease, ros_env
+    from .launcher import Launch
     cfg = cfg if cfg is not None else load_config()
     rec = bag if isinstance(bag, BenchRecord) else read_bag(bag, cfg)
     rec = head(rec, duration)

@@ -48,7 +48,8 @@ PARAMS = (
 
 class ClockNode(Node):
     def __init__(self, **kwargs):
-        from rclpy.clock import Clock as RclClock, ClockType
+        from rclpy.clock import Clock as RclClock
+        from rclpy.clock import ClockType
         from rosgraph_msgs.msg import Clock
         super().__init__(NODE_NAME, **kwargs)
         self.prm = declare(self, PARAMS)
@@ -70,7 +71,7 @@ class ClockNode(Node):
         self.create_timer(min(self.period, 0.05), self._tick, clock=RclClock(clock_type=ClockType.STEADY_TIME))
         if self.prm["pace"]:
             from ...io.contract import load_contract
-            from ..messages import loop_qos, msg_class, step_of, decode
+            from ..messages import decode, loop_qos, msg_class, step_of
             c = load_contract()
             self.sps = int(round(1.0 / (cfg["sensors.sample_rate_hz"] * cfg["simulation.dt_s"])))
             self.dt = cfg["simulation.dt_s"]

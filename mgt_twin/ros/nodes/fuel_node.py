@@ -39,13 +39,13 @@ from __future__ import annotations
 
 from rclpy.node import Node
 
-from ...io.contract import load_contract
 from ...control.fuel import CLOSED_LOOP, OPEN_LOOP, FuelController
+from ...io.contract import load_contract
 from ...model.layout import U, X, Y
+from ...model.start import initial_state
 from ..messages import Encoder, decode, loop_qos, msg_class, step_of
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
-from ...model.start import initial_state
 
 NODE_NAME = "fuel_controller"
 PARAMS = SHARED + (

@@ -32,13 +32,13 @@ from __future__ import annotations
 
 from rclpy.node import Node
 
-from ...io.contract import load_contract
 from ...control.irb import RPM_TO_RAD_S, IRBSpeedController
+from ...io.contract import load_contract
 from ...model.layout import U, X, Y
+from ...model.start import initial_state
 from ..messages import Encoder, decode, loop_qos, msg_class, step_of
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
-from ...model.start import initial_state
 
 NODE_NAME = "irb"
 PARAMS = SHARED + (
