@@ -127,8 +127,7 @@ def graph(request):
     lease = DomainLease()
     la = Launch(domain_id=lease.domain_id, initial_speed_frac=0.8, noise=False, lockstep=request.param == "lockstep",
                 extra={"plant_node": {"diagnostics_period_s": 0.5}},
-                popen_kwargs=dict(stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT,
-                                  start_new_session=True))
+                popen_kwargs=dict(stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT))
     w = Watcher(lease.domain_id)
     la.start()
     try:
@@ -175,7 +174,7 @@ def test_fuel_controller_killed_and_restarted(graph, cfg):
     lost = first(lambda d: "fuel command lost" in d[2], i0)
     assert lost[3]["fuel"] == "hold" and lost[1] == 2, lost
     assert lost is err or (lockstep and "lockstep: no command" in err[2] and lost[3]["sim_time_s"] == err[3][
-        "sim_time_s"] and lost[3]["fuel_pairing"] == "latest"), (err, lost)
+        "sim_time_s"] and lost[3]["fuel_pairing"] in ("lost", "latest")), (err, lost)
     # two lower bounds of the kill instant in simulated time: the last TOT stamp the test saw
     # before the signal, and the plant's last fuel command (the dead node sent it earlier)
     t_last_cmd = t_err - float(err[3]["fuel_cmd_age_s"])
@@ -241,10 +240,12 @@ def test_fuel_controller_killed_and_restarted(graph, cfg):
 
 
 def test_lockstep_restart_answers_the_newest_replayed_sample(cfg):
-    """A fuel controller restarted into a lockstep graph receives the sensor topics' history
-    in a burst (transient local): TOT and flow samples interleaved, oldest first.  It must
-    answer once, for the newest TOT sample, bumpless from the newest measured flow -- and
-    keep running (a flow sample arriving during the burst once crashed it)."""
+    """A fuel controller restarted into a lockstep graph receives the TOT topic's history in
+    a burst (transient local), oldest first, and the flow readings live (volatile: the
+    replayed old ones once made its first command the pre-loss flow).  It must answer
+    once, for the newest TOT sample, bumpless from the live flow reading that follows it
+    -- not from an old one -- and keep running (a flow sample arriving during the burst
+    once crashed it)."""
     from rclpy.context import Context
     from rclpy.node import Node
     from rclpy.parameter import Parameter
@@ -281,17 +282,21 @@ def test_lockstep_restart_answers_the_newest_replayed_sample(cfg):
             ex.add_node(src)
             ex.add_node(fuel)
 
-
             def spin(cond, timeout):
                 end = time.monotonic() + timeout
                 while time.monotonic() < end and not cond():
                     ex.spin_once(timeout_sec=0.02)
 
+            spin(lambda: fuel.burst is not None and fuel.burst[1] == 59 * 10, 30.0)
+            spin(lambda: False, 0.6)              # past the settle time: no live flow reading yet
+            assert not got, f"answered before a live flow reading: {got}"
+            m_live = 2.0e-5                       # the flow the plant applies now (ramped down)
+            pub_f.publish(enc_f.fill(flow.from_si(m_live), 59 * 100_000_000))
             spin(lambda: got, 30.0)
             spin(lambda: False, 1.0)              # anything more the burst would cause
             assert len(got) == 1, f"{len(got)} answers to the replayed burst: {got}"
             assert fuel.j == 59, f"answered sample {fuel.j}, the newest is 59"
-            assert abs(got[0] - m_hist[-1]) <= 1e-9 + 1e-6 * m_hist[-1], (got[0], m_hist[-1])
+            assert abs(got[0] - m_live) <= 1e-9 + 1e-6 * m_live, (got[0], m_live, m_hist[-1])
             # the next live sample is answered as usual
             pub_t.publish(enc_t.fill(tot.from_si(850.0), 60 * 100_000_000))
             spin(lambda: len(got) >= 2, 10.0)

@@ -20,13 +20,16 @@ Start.  At the start of a run (first TOT sample at step 0) the controller starts
 graph's initial state, like the batch kernel.  Started into a running graph (first TOT
 sample later than step 0: a restart after a crash), with ``restart_bumpless`` it starts
 bumpless from the *measured* fuel flow of that sample, as a real ECU reads its valve
-back: the integrator is set so that the first command equals the measured flow.  In
+back: the integrator is set so that the first command equals the measured flow.  The
+flow subscription is volatile in every mode, so that reading is a live one.  In
 free-running mode the node waits for that sample's measured flow (it comes right after
-the TOT).  In lockstep the restarted node first receives the sensor topics' history
+the TOT).  In lockstep the restarted node first receives the TOT topic's history
 (transient local, up to the loop depth of old samples) in one burst: it lets that burst
 settle for ``restart_settle_s`` (wall), then answers only the newest TOT sample, bumpless
-from the newest measured flow, and every later one as usual (the plant, which declared
-the fuel command lost and stepped on, applies commands as they arrive by then).
+from a live flow reading that arrived after it, and every later one as usual (the plant,
+which declared the fuel command lost and stepped on, applies commands as they arrive by
+then).  Replayed old flow readings once made that first command the pre-loss flow (the
+TOT and flow bursts arrive on two topics, interleaved with the settle timer).
 
 Gaps.  A TOT sample more than ``resume_gap_s`` after the last one answered means the
 sensor loop was down (the sensor node died and was restarted) and the plant has applied
@@ -36,6 +39,8 @@ sample of step 0 after later ones is a restarted plant: the controller restarts 
 run's initial state.
 """
 from __future__ import annotations
+
+import time
 
 from rclpy.node import Node
 
@@ -48,6 +53,7 @@ from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
 
 NODE_NAME = "fuel_controller"
+RESTART_WAIT_PERIODS = 20      # lockstep restart: most settle periods to wait for a fresh flow reading
 PARAMS = SHARED + (
     Param("fuel_closed_loop", True, "closed loop on TOT_ref before any cmd/fuel_closed_loop (no scenario)"),
     Param("tot_ref_k", 0.0, "TOT set point before any cmd/tot_ref, K (0: config design value)", 0.0, 1300.0),
@@ -87,6 +93,8 @@ class FuelNode(Node):
         self.pending = None            # restart: a TOT sample waiting for its measured fuel flow
         self.settle = None             # lockstep restart: the one-shot timer ending the history burst
         self.burst = None              # lockstep restart: the newest TOT sample of that burst
+        self.settle_ticks = 0
+        self.t_tot = self.t_flow = 0.0  # arrival (monotonic) of the latest TOT and flow samples
         self.m_meas = None             # latest measured fuel flow (kg/s) and its step
         self.m_meas_k = None
         qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.prm["lockstep"])
@@ -96,7 +104,9 @@ class FuelNode(Node):
         self.pub = self.create_publisher(msg_class(self.out.msg_type), self.out.topic, qos)
         self.enc = Encoder(self.out.msg_type, self.out.field, joint="fuel")
         self.create_subscription(msg_class(self.tot.msg_type), self.tot.topic, self._on_tot, sub_qos)
-        self.create_subscription(msg_class(self.flow.msg_type), self.flow.topic, self._on_flow, sub_qos)
+        # the flow reading only serves a bumpless restart: always volatile, so it is a live
+        # reading, never a replayed old one (a lockstep restart's history burst)
+        self.create_subscription(msg_class(self.flow.msg_type), self.flow.topic, self._on_flow, loop_qos())
         for key, name, conv in (("tot_ref", "tot_ref", lambda v: v + 273.15),
                                 ("mode", "fuel_mode", lambda v: int(bool(v))),
                                 ("m_open", "fuel_open_loop", float)):
@@ -123,6 +133,7 @@ class FuelNode(Node):
 
     def _on_flow(self, msg):
         v, stamp = decode(msg, self.flow.field)
+        self.t_flow = time.monotonic()
         self.m_meas = self.flow.to_si(float(v))
         self.m_meas_k = step_of(stamp, self.start.dt)
         if self.pending is not None and (self.m_meas_k is None or self.m_meas_k >= self.pending[1]):
@@ -131,6 +142,7 @@ class FuelNode(Node):
 
     def _on_tot(self, msg):
         v, stamp = decode(msg, self.tot.field)
+        self.t_tot = time.monotonic()
         k = step_of(stamp, self.start.dt)
         if k is not None and self.j >= 0:
             j = k // self.start.steps_per_sample
@@ -148,7 +160,11 @@ class FuelNode(Node):
                                           "re-engaging bumpless from the measured fuel flow")
                 self.first = True                  # as after a restart
         k = (self.j + 1) * self.start.steps_per_sample if k is None else k
-        if self.first and k > 0 and self.prm["restart_bumpless"] and self.prm["lockstep"]:
+        # lockstep: a fresh node always lets a possible history burst settle first -- a
+        # burst from a run younger than the reader's depth starts at sample 0, which
+        # would otherwise pass for the start of the run (the node then answered every
+        # replayed sample in turn, from the initial state: the flaky first command)
+        if self.first and self.prm["lockstep"] and (self.j < 0 or (k > 0 and self.prm["restart_bumpless"])):
             if self.burst is None or k >= self.burst[1]:
                 self.burst = (float(v), k, stamp)      # the newest sample of the burst so far
             if self.settle is None:
@@ -161,8 +177,19 @@ class FuelNode(Node):
         self._control(float(v), k, stamp)
 
     def _settled(self):
-        """Lockstep restart: the history burst is in; answer its newest sample."""
-        self.settle.cancel()                       # one shot
+        """Lockstep restart: the history burst is in; answer its newest sample -- once a
+        live flow reading has arrived after the newest TOT (the flow of a sample follows
+        its TOT), so the command starts from the flow the plant applies now.  The timer
+        repeats until then, for at most ``RESTART_WAIT_PERIODS`` periods (then without
+        a reading: not bumpless)."""
+        self.settle_ticks += 1
+        fresh = self.burst is None or self.burst[1] == 0 or (self.m_meas is not None and self.t_flow >= self.t_tot)
+        if self.burst is not None and not fresh and self.settle_ticks < RESTART_WAIT_PERIODS:
+            return
+        self.settle.cancel()
+        self.destroy_timer(self.settle)
+        self.settle = None
+        self.settle_ticks = 0
         if self.burst is None:
             return
         (v, k, stamp), self.burst = self.burst, None

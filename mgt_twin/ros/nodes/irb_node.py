@@ -21,7 +21,9 @@ the first command equals the power the plant's stand-in governor was drawing; un
 power reading is in, speed samples go unanswered (the plant's governor still holds).  In
 lockstep the restarted node first receives the speed topic's history (transient local)
 in one burst: it lets the burst settle for ``restart_settle_s`` (wall), then answers only
-the newest speed sample, and every later one as usual.
+the newest speed sample, and every later one as usual.  A fresh lockstep node does this
+at the start of a run too (the burst of a run younger than the reader's depth starts at
+step 0, which would pass for the start), which delays the first step by that time.
 
 Set point N_ref: the last cmd/n_ref received; before any, the scenario's profile at the
 step's sample instant (``scenario`` parameter, as the batch input table), else ``n_ref_rpm``
@@ -78,7 +80,8 @@ class IRBNode(Node):
         self.settle = None
         pw = next(s for s in c.signals.values() if s.column == Y.P_EL)
         self.create_subscription(msg_class(pw.msg_type), pw.topic,
-                                 lambda m: self._on_power(pw.to_si(float(decode(m, pw.field)[0]))), sub_qos)
+                                 lambda m: self._on_power(pw.to_si(float(decode(m, pw.field)[0]))),
+                                 loop_qos())                   # volatile: a live reading, never a replayed one
 
     def _initial(self):
         """Controller state of the run's initial state (start, or a restarted plant)."""
@@ -108,8 +111,10 @@ class IRBNode(Node):
         if k == 0 and self.k > 0:                  # the plant restarted its run
             self.get_logger().info("the plant restarted at step 0: the IRB restarts from the initial state")
             self._initial()
-        if self.k < 0 and k is not None and k > 0 and self.prm["restart_bumpless"]:
-            self.restarting = True                 # started into a running graph
+        if self.k < 0 and k is not None and ((k > 0 and self.prm["restart_bumpless"]) or self.prm["lockstep"]):
+            # started into a running graph; in lockstep a fresh node always lets a possible
+            # history burst settle first (one from a young run starts at step 0)
+            self.restarting = True
         if self.restarting:
             if self.prm["lockstep"]:
                 if self.burst is None or k >= self.burst[1]:
@@ -124,13 +129,19 @@ class IRBNode(Node):
         self._answer(float(omega), self.k + 1 if k is None else k, stamp)
 
     def _settled(self):
-        """Lockstep restart: the history burst is in; answer its newest sample."""
-        if self.p_meas is None and self.burst is not None:
-            return                                 # keep waiting for a power reading (timer repeats)
+        """Lockstep (re)start: the history burst is in; answer its newest sample (step 0:
+        the start of the run, from the initial state; later: bumpless, once a live power
+        reading is in -- the timer repeats until then)."""
+        if self.burst is not None and self.burst[1] > 0 and self.p_meas is None:
+            return
         self.settle.cancel()
         if self.burst is not None:
             (omega, k, stamp), self.burst = self.burst, None
-            self._resume(omega, k, stamp)
+            if k == 0:
+                self.restarting = False
+                self._answer(omega, k, stamp)
+            else:
+                self._resume(omega, k, stamp)
 
     def _resume(self, omega, k, stamp):
         """First answer of a restarted IRB: bumpless from the measured speed and power."""

@@ -147,6 +147,7 @@ PARAMS = SHARED + (
 WARN_BITS = (S.C_SPEED_LOW | S.C_SPEED_HIGH | S.T_BETA_HIGH | S.T_BETA_LOW | S.T_SPEED_LOW | S.T_SPEED_HIGH
              | S.REC_SECOND_LAW | S.FUEL_LIMIT | S.IRB_LIMIT)
 ERROR_BITS = S.C_SURGE | S.C_CHOKE | S.MATCH_FAILED
+START_ANSWER_WAIT_S = 2.0       # lockstep: step 0 may wait this long (wall s) for its answers without an ERROR
 DRIVE_PERIOD_S = 0.001          # lockstep, IRB lost: wall period of the timer that drives the steps
 LAUNCHER_STATUS = "mgt_twin/launcher"        # mgt_twin.ros.launcher.STATUS_NAME
 # a node the launcher reports lost -> the command input it silences
@@ -598,7 +599,9 @@ class PlantNode(Node):
             topics = self.contract.internal
             if self.lockstep:
                 now = time.monotonic()
-                if self.waiting_since is not None and now - self.waiting_since > self.prm["stale_timeout_s"]:
+                # step 0 waits for the nodes' start (they let a possible history burst settle)
+                if self.waiting_since is not None and now - self.waiting_since > self.prm["stale_timeout_s"] \
+                        and (self.k > 0 or now - self.waiting_since > START_ANSWER_WAIT_S):
                     stale.append(f"lockstep: no command for step {self.k} for {now - self.waiting_since:.1f} s")
             if self.fuel.lost:
                 age = self.fuel.age(self.k)

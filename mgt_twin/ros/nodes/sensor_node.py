@@ -10,10 +10,11 @@ A truth sample with the stamp of the last one (the plant's start handshake re-se
 0) is answered with the same reading again (no new noise draw, no lag step).  A sample of
 step 0 after later ones is a restarted plant: that signal's lag starts afresh.
 
-Restart into a running lockstep graph (first sample later than step 0): the truth
-topics' history (transient local) arrives in one burst; the node lets it settle for
-``restart_settle_s`` (wall) and then measures only the newest sample of each signal, and
-every later one as usual, so the fuel controller is not fed a burst of stale readings.
+Restart into a running lockstep graph: the truth topics' history (transient local)
+arrives in one burst; a fresh lockstep node lets it settle for ``restart_settle_s``
+(wall) and then measures only the newest sample of each signal, and every later one as
+usual, so the fuel controller is not fed a burst of stale readings (at the start of a run
+the newest is step 0's: the first step waits that long).
 """
 from __future__ import annotations
 
@@ -75,8 +76,8 @@ class SensorNode(Node):
                 return                       # a replay of older samples
             if k == 0 and last > 0:          # a restarted plant: the lag starts afresh
                 self.emu.channels[name].state = None
-            if self.prm["lockstep"] and (self.burst is not None or (not self.last and k > 0)):
-                if self.burst is None:       # started into a running lockstep graph
+            if self.prm["lockstep"] and (self.burst is not None or not self.last):
+                if self.burst is None:       # a fresh lockstep node: a history burst may come
                     self.burst = {}
                     self.settle = self.create_timer(self.prm["restart_settle_s"], self._settled)
                 if k >= self.burst.get(name, (None, -1, None))[1]:
