@@ -224,7 +224,7 @@ def test_processes_lockstep_matches_batch(cfg, dom):
     depth = int(round(seconds / 0.01)) + 100
     rec = Recorder(cl.node, depth=depth)
     proc = _start_launcher(dom, "--lockstep", "--scenario", "hot_start", "--no-noise",
-                           "--duration", str(seconds), "--wait-subscribers", "2",
+                           "--duration", str(seconds), "--linger", "600", "--wait-subscribers", "2",
                            "--param", f"plant:truth_history_depth:={depth}")
     try:
         t0 = time.monotonic()
@@ -324,7 +324,7 @@ def _free_run(dom: int, seconds: float, *extra: str) -> tuple[Recorder, dict]:
     rec = Recorder(cl.node)
     n = int(round(seconds / 0.1)) + 1
     proc = _start_launcher(dom, "--scenario", "hot_start", "--no-noise", "--duration", str(seconds),
-                           "--wait-subscribers", "2", *extra)
+                           "--linger", "600", "--wait-subscribers", "2", *extra)      # stopped here, when complete
     try:
         def done():
             st = [s for a in rec.diag for s in a.status if s.name == "mgt_twin/plant"]
