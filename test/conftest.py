@@ -1,6 +1,7 @@
 """Shared fixtures: the shipped config, a cached nominal steady point and scenario runs."""
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -10,6 +11,18 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+
+
+def pytest_configure(config):
+    """In CI (``CI`` set) a missing rclpy is an error, not a silent skip of every ROS test
+    (they use ``pytest.importorskip("rclpy")`` so a machine without ROS can still run the
+    rest locally; run pytest with ``-rs`` to list any skip)."""
+    if os.environ.get("CI"):
+        try:
+            import rclpy  # noqa: F401
+        except ImportError as exc:
+            raise pytest.UsageError(f"CI is set but rclpy cannot be imported ({exc}): the ROS tests would be "
+                                    "skipped") from None
 
 
 @pytest.fixture(scope="session")

@@ -126,7 +126,7 @@ def score(rec: BenchRecord, cfg: EngineConfig, y: np.ndarray, u: np.ndarray, in_
 class _Driver:
     """In-process rclpy node: records the twin's truth, feeds the monitor the bag's readings."""
 
-    def __init__(self, dom: int, rec: BenchRecord):
+    def __init__(self, dom: int, rec: BenchRecord, cfg: EngineConfig):
         from diagnostic_msgs.msg import DiagnosticArray
 
         from .messages import Encoder, loop_qos, msg_class
@@ -134,6 +134,9 @@ class _Driver:
         from .runtime import LocalNode
         self.c = c = load_contract()
         self.rec = rec
+        dt = cfg["simulation.dt_s"]                                  # plant step: stamps are k dt
+        self.step_ns = int(round(dt * 1e9))
+        self.sps = int(round(1.0 / (cfg["sensors.sample_rate_hz"] * dt)))   # steps per 10 Hz sample
         self.local = LocalNode("replay_driver", dom)
         self.node, self.ex = self.local.node, self.local.ex
         self.truth: dict[str, dict[int, float]] = {n: {} for n in c.signals}
@@ -159,14 +162,14 @@ class _Driver:
         if stamp is None:                     # no header: samples in order, each once
             j = len(store)
         else:
-            k = int(round(stamp / 1e7))
-            if k % 10:
+            k = int(round(stamp / self.step_ns))
+            if k % self.sps:
                 return                        # 100 Hz speed between the sample instants
-            j = k // 10
+            j = k // self.sps
         store[j] = sig.to_si(float(v))
         if name == self.tot_name and j > self.sent and j < self.rec.n:
             self.sent = j                     # head of sample j: the bag's readings of sample j
-            ns = j * 100_000_000
+            ns = j * self.sps * self.step_ns
             for bname, (bsig, pub, enc) in self.bench.items():
                 x = self.rec.signals[bname][j]
                 pub.publish(enc.fill(bsig.from_si(float(x)) if math.isfinite(x) else math.nan, ns))
@@ -218,7 +221,7 @@ def replay(bag, rate: float = 10.0, cfg: EngineConfig | None = None, out=None, d
         dom = lease.domain_id
         quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL} \
             if not os.environ.get("MGT_TWIN_REPLAY_LOG") else {}
-        drv = _Driver(dom, rec)
+        drv = _Driver(dom, rec, cfg)
         mon = subprocess.Popen([sys.executable, "-m", "mgt_twin.ros.nodes.residual_monitor_node", "--ros-args",
                                 "-p", f"engine_config:={cfg.path}"], env=ros_env(dom), **quiet)
         graph = Launch(config=cfg.path, domain_id=dom, scenario=str(sc_path), noise=False,

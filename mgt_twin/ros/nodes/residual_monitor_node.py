@@ -19,6 +19,11 @@ from __future__ import annotations
 
 import math
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
+
+from ...io.contract import load_contract
+from ...model.layout import Y
 from ..messages import decode, loop_qos, msg_class, step_of
 from ..params import Param, declare, engine_config
 from ..runtime import run_node
@@ -44,6 +49,9 @@ def bench_topic(contract, name: str, prefix: str = "replay") -> str:
 class _Channel:
     def __init__(self, sig, cfg, error_after_s):
         self.sig, self.cfg, self.error_after_s = sig, cfg, error_after_s
+        self.dt = cfg["simulation.dt_s"]                          # plant step: stamps are k dt
+        self.sample_dt = 1.0 / cfg["sensors.sample_rate_hz"]      # the 10 Hz sample grid
+        self.sps = int(round(self.sample_dt / self.dt))
         self.twin: dict = {}
         self.bench: dict = {}
         self.n_twin = self.n_bench = 0          # arrival counters (no stamp)
@@ -56,7 +64,7 @@ class _Channel:
 
     def key(self, side, stamp):
         if stamp is not None:
-            return step_of(stamp, 0.01) // 10
+            return step_of(stamp, self.dt) // self.sps
         if side == "twin":
             self.n_twin += 1
             return self.n_twin - 1
@@ -74,7 +82,7 @@ class _Channel:
     def _score(self, j, tw, be) -> bool:
         if not (math.isfinite(tw) and math.isfinite(be)):
             return False
-        t = j * 0.1
+        t = j * self.sample_dt
         band = float(self.sig.accuracy(self.cfg, self.sig.to_si(be)))
         self.samples += 1
         self.last = (t, tw, be, band)
@@ -90,76 +98,61 @@ class _Channel:
         return self.level != old
 
 
-class ResidualMonitorNode:
-    """Factory wrapper so the module imports without rclpy initialised."""
+class ResidualMonitorNode(Node):
+    """Residual levels of every output signal on /diagnostics (see the module docstring)."""
 
-    def __new__(cls, **kwargs):
-        return _make()(**kwargs)
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self.prm = prm = declare(self, PARAMS)
+        self.cfg = engine_config(prm["engine_config"])
+        c = self.contract = load_contract()
+        self.done = False
+        self.tot_name = next(n for n, s in c.signals.items() if s.column == Y.T5)
+        self.ch = {n: _Channel(s, self.cfg, prm["error_after_s"]) for n, s in c.signals.items()
+                   if s.role == "output"}
+        self.n_tot = 0
+        qos = loop_qos()
+        for name, ch in self.ch.items():
+            sig = ch.sig
+            cls = msg_class(sig.msg_type)
+            self.create_subscription(cls, sig.topic, lambda m, n=name: self._on(n, "twin", m), qos)
+            self.create_subscription(cls, bench_topic(c, name, prm["bench_prefix"]),
+                                     lambda m, n=name: self._on(n, "bench", m), qos)
+        self.diag_pub = self.create_publisher(DiagnosticArray, c.internal["diagnostics"].topic, 10)
 
+    def _on(self, name, side, msg):
+        ch = self.ch[name]
+        v, stamp = decode(msg, ch.sig.field)
+        changed = ch.add(side, v, stamp)
+        periodic = False
+        if name == self.tot_name and side == "twin":
+            self.n_tot += 1
+            periodic = self.n_tot % self.prm["publish_every"] == 0
+        if changed or periodic:
+            self.publish()
 
-def _make():
-    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-    from rclpy.node import Node
-
-    from ...io.contract import load_contract
-    from ...model.layout import Y
-
-    class _ResidualMonitorNode(Node):
-        def __init__(self, **kwargs):
-            super().__init__(NODE_NAME, **kwargs)
-            self.prm = prm = declare(self, PARAMS)
-            self.cfg = engine_config(prm["engine_config"])
-            c = self.contract = load_contract()
-            self.done = False
-            self.tot_name = next(n for n, s in c.signals.items() if s.column == Y.T5)
-            self.ch = {n: _Channel(s, self.cfg, prm["error_after_s"]) for n, s in c.signals.items()
-                       if s.role == "output"}
-            self.n_tot = 0
-            qos = loop_qos()
-            for name, ch in self.ch.items():
-                sig = ch.sig
-                cls = msg_class(sig.msg_type)
-                self.create_subscription(cls, sig.topic, lambda m, n=name: self._on(n, "twin", m), qos)
-                self.create_subscription(cls, bench_topic(c, name, prm["bench_prefix"]),
-                                         lambda m, n=name: self._on(n, "bench", m), qos)
-            self.diag_pub = self.create_publisher(DiagnosticArray, c.internal["diagnostics"].topic, 10)
-            self.DiagnosticArray, self.DiagnosticStatus, self.KeyValue = DiagnosticArray, DiagnosticStatus, KeyValue
-
-        def _on(self, name, side, msg):
-            ch = self.ch[name]
-            v, stamp = decode(msg, ch.sig.field)
-            changed = ch.add(side, v, stamp)
-            periodic = False
-            if name == self.tot_name and side == "twin":
-                self.n_tot += 1
-                periodic = self.n_tot % self.prm["publish_every"] == 0
-            if changed or periodic:
-                self.publish()
-
-        def publish(self):
-            arr = self.DiagnosticArray()
-            arr.header.stamp = self.get_clock().now().to_msg()
-            for name, ch in self.ch.items():
-                st = self.DiagnosticStatus(name=f"mgt_twin/residual/{name}", hardware_id="MICRO-10")
-                st.level = bytes([ch.level])
-                t, tw, be, band = ch.last
-                if ch.level == OK:
-                    st.message = "inside the sensor band"
-                else:
-                    st.message = (f"outside the sensor band since t = {ch.out_since:.1f} s: twin {tw:.6g} vs bench "
-                                  f"{be:.6g} {ch.sig.unit} (band +-{band:.3g})")
-                vals = {"t_s": f"{t:.1f}", "twin": f"{tw:.6g}", "bench": f"{be:.6g}", "band": f"{band:.6g}",
-                        "unit": ch.sig.unit, "samples": str(ch.samples), "samples_outside": str(ch.outside),
-                        "worst": LEVEL_NAME[ch.worst]}
-                st.values = [self.KeyValue(key=k, value=v) for k, v in vals.items()]
-                arr.status.append(st)
-            self.diag_pub.publish(arr)
-
-    return _ResidualMonitorNode
+    def publish(self):
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        for name, ch in self.ch.items():
+            st = DiagnosticStatus(name=f"mgt_twin/residual/{name}", hardware_id="MICRO-10")
+            st.level = bytes([ch.level])
+            t, tw, be, band = ch.last
+            if ch.level == OK:
+                st.message = "inside the sensor band"
+            else:
+                st.message = (f"outside the sensor band since t = {ch.out_since:.1f} s: twin {tw:.6g} vs bench "
+                              f"{be:.6g} {ch.sig.unit} (band +-{band:.3g})")
+            vals = {"t_s": f"{t:.1f}", "twin": f"{tw:.6g}", "bench": f"{be:.6g}", "band": f"{band:.6g}",
+                    "unit": ch.sig.unit, "samples": str(ch.samples), "samples_outside": str(ch.outside),
+                    "worst": LEVEL_NAME[ch.worst]}
+            st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
+            arr.status.append(st)
+        self.diag_pub.publish(arr)
 
 
 def main(argv=None) -> int:
-    return run_node(lambda: ResidualMonitorNode(), NODE_NAME, PARAMS, argv)
+    return run_node(ResidualMonitorNode, NODE_NAME, PARAMS, argv)
 
 
 if __name__ == "__main__":
