@@ -1,14 +1,18 @@
 """Launch the mgt_twin closed loop: plant, IRB speed controller, fuel controller, sensor noise.
 
     ros2 launch mgt_twin mgt_twin.launch.py [params_file:=/path/to/nodes.yaml]
-        [use_sim_time:=true] [clock_rate:=10.0]
+        [use_sim_time:=true] [clock_rate:=10.0] [respawn:=true]
 
 The mirror of ``mgt-twin launch``: the four nodes under the names their sections in the
 parameter file use (``plant``, ``irb``, ``fuel_controller``, ``sensors``).  With
 ``clock_rate`` > 0 the clock node (section ``clock``) also runs and drives /clock at that
 many times real time, and the four nodes run on it (``use_sim_time`` true), like
 ``mgt-twin launch --clock-rate``.  Parameters default to the installed
-``share/mgt_twin/config/nodes.yaml``.  Every process that starts rclpy needs
+``share/mgt_twin/config/nodes.yaml``.  ``respawn`` restarts a node that exits after
+``RESPAWN_DELAY_S``, like ``mgt-twin launch --respawn``; unlike ``mgt-twin launch``, ros2 launch publishes no
+``mgt_twin/launcher`` status, so the plant detects a lost node by its silent command
+input only (after ``stale_timeout_s`` / ``fuel_timeout_s``) and cannot name it.  Every
+process that starts rclpy needs
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and its own ``ROS_DOMAIN_ID`` in this
 project; set them in the environment before launching.
 """
@@ -31,6 +35,7 @@ NODES = (
     ('sensor_noise_node', 'sensors'),
 )
 CLOCK = ('clock_node', 'clock')
+RESPAWN_DELAY_S = 1.0   # s before a node that exited is restarted (mgt-twin launch --respawn-delay default)
 
 
 def _node(executable, name, params_file, overrides, **kwargs):
@@ -42,6 +47,8 @@ def _node(executable, name, params_file, overrides, **kwargs):
         output='screen',
         emulate_tty=True,
         parameters=[params_file, overrides],
+        respawn=PythonExpression(["'", LaunchConfiguration('respawn'), "'.lower() == 'true'"]),
+        respawn_delay=RESPAWN_DELAY_S,   # a float in launch (no substitution)
         **kwargs,
     )
 
@@ -63,6 +70,9 @@ def generate_launch_description():
         DeclareLaunchArgument(
             'use_sim_time', default_value='false',
             description='Use /clock (rosgraph_msgs/Clock) instead of wall time'),
+        DeclareLaunchArgument(
+            'respawn', default_value='false',
+            description='Restart a node that exits (mgt-twin launch --respawn)'),
         DeclareLaunchArgument(
             'clock_rate', default_value='0.0',
             description='> 0: also start the clock node, driving /clock at this many times real time '
