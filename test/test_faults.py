@@ -35,9 +35,9 @@ ROOT = Path(__file__).resolve().parents[1]
 rclpy = pytest.importorskip("rclpy")
 
 from mgt_twin.io.contract import load_contract  # noqa: E402
-from mgt_twin.ros.domain import DomainLease
+from mgt_twin.ros.domain import DomainLease  # noqa: E402
 from mgt_twin.ros.launcher import Launch  # noqa: E402
-from mgt_twin.ros.messages import decode, loop_qos, msg_class
+from mgt_twin.ros.messages import decode, loop_qos, msg_class  # noqa: E402
 from mgt_twin.ros.nodes.plant_node import PARAMS  # noqa: E402
 from mgt_twin.ros.runtime import make_executor  # noqa: E402
 
@@ -250,7 +250,7 @@ def test_lockstep_restart_answers_the_newest_replayed_sample(cfg):
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
-    from mgt_twin.ros.messages import Encoder, stamp_msg
+    from mgt_twin.ros.messages import Encoder
     from mgt_twin.ros.nodes.fuel_node import FuelNode
 
     c = load_contract()
@@ -268,7 +268,7 @@ def test_lockstep_restart_answers_the_newest_replayed_sample(cfg):
             pub_f = src.create_publisher(msg_class(flow.msg_type), flow.topic, qos)
             enc_t, enc_f = Encoder(tot.msg_type, tot.field), Encoder(flow.msg_type, flow.field)
             m_hist = [4.0e-4 + 1e-6 * j for j in range(50, 60)]          # kg/s, samples 50..59
-            for j, m in zip(range(50, 60), m_hist):
+            for j, m in zip(range(50, 60), m_hist, strict=True):
                 ns = j * 100_000_000
                 pub_t.publish(enc_t.fill(tot.from_si(850.0), ns))
                 pub_f.publish(enc_f.fill(flow.from_si(m), ns))

@@ -31,8 +31,8 @@ ROOT = Path(__file__).resolve().parents[1]
 rclpy = pytest.importorskip("rclpy")
 
 from mgt_twin.io.contract import load_contract  # noqa: E402
-from mgt_twin.ros.domain import DomainLease, ros_env
-from mgt_twin.ros.messages import decode, msg_class
+from mgt_twin.ros.domain import DomainLease, ros_env  # noqa: E402
+from mgt_twin.ros.messages import decode, msg_class  # noqa: E402
 from mgt_twin.ros.runtime import make_executor  # noqa: E402
 
 PARAMS_FILE = ROOT / "config" / "nodes.yaml"
@@ -159,9 +159,12 @@ def test_composed_lockstep_matches_batch(cfg, dom):
 
 
 def _start_launcher(dom: int, *args: str) -> subprocess.Popen:
+    """The launcher in a process group of its own, dying with this test process
+    (PR_SET_PDEATHSIG: a killed test run leaves neither the launcher nor its nodes)."""
+    from mgt_twin.ros.launcher import _child_setup
     code = ("import sys; from mgt_twin.ros.launcher import main; sys.exit(main(sys.argv[1:]))")
     return subprocess.Popen([sys.executable, "-c", code, "--domain-id", str(dom), *args], cwd=ROOT,
-                            env=ros_env(dom), start_new_session=True, stdout=subprocess.PIPE,
+                            env=ros_env(dom), preexec_fn=_child_setup(os.getpid(), 0), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
 
 
@@ -214,7 +217,8 @@ def test_processes_lockstep_matches_batch(cfg, dom):
     that far behind only gets what the *writer* still holds (measured here: a reader
     that takes nothing for 12 s receives the writer's history plus a few thousand), so
     the plant's truth writers hold the whole run (``truth_history_depth``) and the
-    recorder's reader caches too -- what a bag recorder that must miss nothing needs.  Robust against load: the graph's start-up is
+    recorder's reader caches too -- what a bag recorder that must miss nothing needs.
+    Robust against load: the graph's start-up is
     a condition (the plant starts once every loop endpoint is matched, and transient-local
     loop topics make a late match lose nothing), the wait is bounded but generous, and a
     failure says where it stood."""
@@ -372,7 +376,7 @@ def test_clock_matches_wall(cfg, dom):
     # most of them.  What must hold is that every step that got its answers in time agrees.
     assert keep, f"every wall sample followed a late step: {dw['late_steps']}"
     worst = {}
-    for name, sig in wall.c.signals.items():
+    for name in wall.c.signals:
         a = np.array([wall.truth[name][j] for j in keep])
         b = np.array([fast.truth[name][j] for j in keep])
         worst[name] = float(np.max(np.abs(a - b)) / max(np.max(np.abs(a)), 1e-12))

@@ -82,7 +82,7 @@ def scenario_doc(rec: BenchRecord, cfg: EngineConfig) -> tuple[dict, dict, np.nd
     tot_design = cfg["fuel_controller.tot_ref_design_k"]
 
     def prof(col, scale=1.0):
-        return [[ti, float(v) / scale] for ti, v in zip(t, u[:, col])]
+        return [[ti, float(v) / scale] for ti, v in zip(t, u[:, col], strict=False)]
     profiles = {"n_ref_frac": prof(U.N_REF_RPM, design), "fuel_frac": prof(U.M_F_OPEN, nominal),
                 "t_in_k": prof(U.T_IN), "p_in_pa": prof(U.P_IN), "tot_ref_frac": prof(U.TOT_REF, tot_design)}
     if info["kind"] == "steady":
@@ -205,7 +205,7 @@ def replay(bag, rate: float = 10.0, cfg: EngineConfig | None = None, out=None, d
     """Replay ``bag`` (path or :class:`BenchRecord`) through the live graph at ``rate`` x real
     time; the JSON of :func:`~mgt_twin.validation.compare.compare` plus ``overall["replay"]``."""
     from .domain import DomainLease, ros_env
-    from .launcher import Launch
+    from .launcher import Launch, _child_setup
     cfg = cfg if cfg is not None else load_config()
     rec = bag if isinstance(bag, BenchRecord) else read_bag(bag, cfg)
     rec = head(rec, duration)
@@ -223,7 +223,8 @@ def replay(bag, rate: float = 10.0, cfg: EngineConfig | None = None, out=None, d
             if not os.environ.get("MGT_TWIN_REPLAY_LOG") else {}
         drv = _Driver(dom, rec, cfg)
         mon = subprocess.Popen([sys.executable, "-m", "mgt_twin.ros.nodes.residual_monitor_node", "--ros-args",
-                                "-p", f"engine_config:={cfg.path}"], env=ros_env(dom), **quiet)
+                                "-p", f"engine_config:={cfg.path}"], env=ros_env(dom),
+                               preexec_fn=_child_setup(os.getpid(), 0), **quiet)   # dies with the replay
         graph = Launch(config=cfg.path, domain_id=dom, scenario=str(sc_path), noise=False,
                        duration_s=float(rec.time[-1]), wait_subscribers=2, clock_rate=rate,
                        popen_kwargs=quiet).start()
