@@ -526,7 +526,6 @@ class PlantNode(Node):
         for ch in self.chan.values():        # commands of an earlier run (a transient-local history)
             ch.reset()
         self.started = True
-        self.lock_t0 = time.monotonic()
         self._publish_diag()
         self._begin()
 
@@ -556,6 +555,8 @@ class PlantNode(Node):
                     self.fuel.apply(v)
             self._safe_actions(k)
             self.waiting_since = None
+            if self.lock_t0 is None:         # the speed figures count from the first step
+                self.lock_t0 = time.monotonic()
             self._advance()
             self._begin()
             if g.mode != LOST:
