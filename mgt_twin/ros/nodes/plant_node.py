@@ -566,6 +566,7 @@ class PlantNode(Node):
         """Lockstep with the IRB lost: no answer triggers the steps, this timer does."""
         if self.chan["generator_power"].mode != LOST:
             self._drive_timer.cancel()
+            self.destroy_timer(self._drive_timer)
             self._drive_timer = None
             return
         self._try_step()
