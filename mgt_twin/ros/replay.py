@@ -44,7 +44,7 @@ import numpy as np
 import yaml
 
 from ..errors import UserError
-from ..io.bag import BenchRecord, read_bag, write_bag
+from ..io.bag import MIN_SAMPLES, BenchRecord, read_bag, write_bag
 from ..model.config import EngineConfig, load_config
 from ..model.contract import load_contract
 from ..model.layout import NY, U, Y
@@ -62,6 +62,10 @@ def head(rec: BenchRecord, duration_s: float | None) -> BenchRecord:
     if duration_s <= 0:
         raise UserError("--duration", str(duration_s), "a duration > 0 s", duration_s)
     n = int(np.searchsorted(rec.time, duration_s + 1e-9))
+    if n < MIN_SAMPLES:
+        fs = 1.0 / float(np.median(np.diff(rec.time))) if rec.n > 1 else 10.0
+        raise UserError("--duration", "value", f"at least {MIN_SAMPLES} samples of the bag "
+                        f"({MIN_SAMPLES / fs:g} s at {fs:g} Hz)", duration_s)
     return BenchRecord(rec.source, rec.time[:n].copy(), {k: v[:n].copy() for k, v in rec.signals.items()},
                        {k: v[:n].copy() for k, v in rec.mask.items()},
                        {k: v[:n].copy() for k, v in rec.commands.items()},
