@@ -112,6 +112,30 @@ def match_beta(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6
 
 
 @njit(cache=True)
+def _power_meter(x, p, p_el):
+    """Record P_el as the bench's power meter does: the mean over its sample period.
+
+    Returns the reading for the step starting now -- the mean of the per-step P_el over the
+    last *complete* sample period [t_j - T_s, t_j), which at a sample instant t_j is the
+    period just ended -- then adds this step's P_el (held over the step, so the mean of the
+    steps is the exact time mean).  One 10 ms value would alias the IRB's 100 Hz dynamics
+    into the 10 Hz record (issue 10's energy audit).  The period starts with the first step
+    of a start state (PEL_COUNT = 0), which both the batch run and the live plant node
+    make the first step of a sample; before a complete period the reading is this step's
+    P_el.  State in the appended columns X.PEL_*, so batch and live record the same.
+    """
+    reading = x[X.PEL_MEAN] if x[X.PEL_HAVE] != 0.0 else p_el
+    x[X.PEL_SUM] += p_el
+    x[X.PEL_COUNT] += 1.0
+    if x[X.PEL_COUNT] >= int(p[P.SAMPLE_DT] / p[P.DT] + 0.5):
+        x[X.PEL_MEAN] = x[X.PEL_SUM] / x[X.PEL_COUNT]
+        x[X.PEL_SUM] = 0.0
+        x[X.PEL_COUNT] = 0.0
+        x[X.PEL_HAVE] = 1.0
+    return reading
+
+
+@njit(cache=True)
 def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_amb, p_el, m_f, y, c_gas, dtw):
     """Advance one engine by dt with commands (p_el, m_f); write its outputs into ``y``.
 
@@ -188,6 +212,7 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
         p_el = shaft.balancing_power(p_t, p_c, p_b, p[P.ETA_GEN], p[P.ETA_PE])
     p_pe = shaft.conversion_loss(p_el, p[P.ETA_GEN], p[P.ETA_PE])
     domega = shaft.speed_rate(omega, p[P.INERTIA], p_t, p_c, p_b, p_pe, p_el)
+    p_el_meter = _power_meter(x, p, p_el)
 
     # outputs at t_k
     y[Y.OMEGA] = omega
@@ -197,7 +222,8 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
     y[Y.M_AIR] = m_a; y[Y.M_GAS] = m_g; y[Y.M_F] = m_f; y[Y.FAR] = far
     y[Y.PR_C] = pr_c; y[Y.BETA_C] = beta; y[Y.NC_NORM] = nc; y[Y.ETA_C] = eta_c
     y[Y.PR_T] = pr_t; y[Y.BETA_T] = beta_t; y[Y.NT_NORM] = nt; y[Y.ETA_T] = eta_t
-    y[Y.P_C] = p_c; y[Y.P_T] = p_t; y[Y.P_B] = p_b; y[Y.P_PE] = p_pe; y[Y.P_EL] = p_el
+    y[Y.P_C] = p_c; y[Y.P_T] = p_t; y[Y.P_B] = p_b; y[Y.P_PE] = p_pe; y[Y.P_EL] = p_el_meter
+    y[Y.P_EL_INST] = p_el
     y[Y.Q_TC] = q_tc; y[Y.Q_T_LOSS] = q_amb; y[Y.Q_REC] = q_c
     y[Y.EPS_REC] = (t3n - t2) / (t5 - t2) if abs(t5 - t2) > 1e-9 else 0.0
     y[Y.T_WALL] = x[X.T_W0]
@@ -226,8 +252,10 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
 def control_tick(x, p, u_row, tot_true: float, sample: bool):
     """Controllers and the TOT thermocouple for one plant step: returns (p_el, m_f, status).
 
-    The IRB runs every step (100 Hz) on shaft speed; the thermocouple lag and the fuel
-    controller run at the sample instants (10 Hz) on the measured TOT, as on the bench.
+    The IRB runs every step (100 Hz) on shaft speed, after its reference shaper turns the
+    10 Hz N_ref staircase into a ramp (control/irb.py: no feed-forward kicks); the
+    thermocouple lag and the fuel controller run at the sample instants (10 Hz) on the
+    measured TOT, as on the bench.
     """
     status = 0
     if sample:
@@ -240,8 +268,12 @@ def control_tick(x, p, u_row, tot_true: float, sample: bool):
         x[X.M_F] = m_f
         if lim:
             status |= S.FUEL_LIMIT
+    x[X.NREF_SAMPLE], x[X.NREF_SHAPED], x[X.NREF_RATE] = irb_ctl.shape_reference(
+        x[X.NREF_STARTED] != 0.0, x[X.NREF_SAMPLE], x[X.NREF_SHAPED], x[X.NREF_RATE], x[X.IRB_REF],
+        u_row[U.N_REF_RPM], p[P.SAMPLE_DT], p[P.DT])
+    x[X.NREF_STARTED] = 1.0
     p_el, x[X.IRB_INT], x[X.IRB_REF], lim = irb_ctl.update(
-        x[X.IRB_INT], x[X.IRB_REF], x[X.OMEGA], u_row[U.N_REF_RPM], p[P.IRB_KP], p[P.IRB_KI],
+        x[X.IRB_INT], x[X.IRB_REF], x[X.OMEGA], x[X.NREF_SHAPED], p[P.IRB_KP], p[P.IRB_KI],
         p[P.IRB_RAMP], p[P.IRB_PMAX], p[P.IRB_PMOTOR], p[P.DT], p[P.IRB_JFF])
     x[X.P_EL] = p_el
     if lim:

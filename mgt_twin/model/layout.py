@@ -30,9 +30,19 @@ class X(IntEnum):
     T_REC_H_OUT = 12  # last recuperator hot outlet temperature, K
     M_AIR = 13       # last air mass flow, kg/s (effects that scale with flow)
     T_W0 = 14        # recuperator wall temperature(s), K (Eq. 16); cells T_W0 .. T_W0+MAX_CELLS-1
+    # --- appended (issue 10): IRB reference shaper memory (control/irb.shape_reference) ---
+    NREF_STARTED = T_W0 + MAX_CELLS   # 0 in a start state: the shaper starts at IRB_REF on the first tick
+    NREF_SAMPLE = T_W0 + MAX_CELLS + 1  # last N_ref sample the shaper saw, rad/s
+    NREF_SHAPED = T_W0 + MAX_CELLS + 2  # shaped reference (input of the slew limiter), rad/s
+    NREF_RATE = T_W0 + MAX_CELLS + 3    # slope of the shaper's current ramp, rad/s^2
+    # --- appended (issue 10): power meter, P_el averaged over each sample period ---
+    PEL_SUM = T_W0 + MAX_CELLS + 4      # sum of the per-step P_el over the current sample period, W
+    PEL_COUNT = T_W0 + MAX_CELLS + 5    # steps summed so far in the current sample period
+    PEL_MEAN = T_W0 + MAX_CELLS + 6     # mean P_el of the last complete sample period, W
+    PEL_HAVE = T_W0 + MAX_CELLS + 7     # 1 once PEL_MEAN holds a complete period (0: report the step's P_el)
 
 
-NX = X.T_W0 + MAX_CELLS
+NX = X.PEL_HAVE + 1
 
 
 class P(IntEnum):
@@ -96,9 +106,10 @@ class Y(IntEnum):
     TOT_MEAS = 37; STATUS = 38; MATCH_RESIDUAL = 39; Q_INLET = 40; Q_REC_LOSS = 41
     DT2 = 42; DT4 = 43; DT5 = 44; DTW = 45; DOMEGA = 46   # time derivatives, for steady checks
     N_REF_RPM = 47; TOT_REF = 48
+    P_EL_INST = 49   # appended (issue 10): P_el of this 10 ms step; Y.P_EL is the power meter's period mean
 
 
-NY = 49
+NY = 50
 
 
 class S(IntEnum):

@@ -233,7 +233,21 @@ class Plant:
         x[..., X.T_REC_C_OUT] = t_wall
         x[..., X.T_REC_H_OUT] = t_wall
         x[..., X.M_AIR] = 0.1
-        x[..., X.T_W0:] = t_wall
+        x[..., X.T_W0:X.T_W0 + MAX_CELLS] = t_wall
+        self.restart_memories(engine)
+
+    def restart_memories(self, engine: slice | int = slice(None)) -> None:
+        """Make the state a start state for the IRB's reference shaper and the power meter.
+
+        The shaper then starts at the IRB's reference on the first tick and the meter's
+        first period at the first step, exactly as a freshly started IRB node and plant
+        node do (control/irb.py, kernel._power_meter) -- so the batch run from this state
+        and the live graph record the same.
+        """
+        x = self.x[engine]
+        for col in (X.NREF_STARTED, X.NREF_SAMPLE, X.NREF_SHAPED, X.NREF_RATE,
+                    X.PEL_SUM, X.PEL_COUNT, X.PEL_MEAN, X.PEL_HAVE):
+            x[..., col] = 0.0
 
 
 def inputs(n_samples: int, *, n_ref_rpm: float | Sequence[float], tot_ref: float | Sequence[float] = 0.0,

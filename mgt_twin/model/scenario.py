@@ -157,3 +157,4 @@ def initialise(plant: Plant, sc: Scenario, u0: np.ndarray) -> None:
     plant.simulate(u)
     plant.p[:, [P.WALL_FROZEN, P.THERMAL_SCALE]] = saved
     plant.x[:, X.TOT_MEAS] = plant.x[:, X.T_T_OUT]      # the thermocouple starts at the true TOT
+    plant.restart_memories()                             # shaper and power meter start with the run

@@ -342,6 +342,7 @@ def _hold_controllers(pl: Plant, y: np.ndarray) -> None:
     pl.x[:, X.FUEL_INT] = y[Y.M_F]
     pl.x[:, X.M_F] = y[Y.M_F]
     pl.x[:, X.TOT_MEAS] = y[Y.T5]
+    pl.restart_memories()
 
 
 # --- direct solver ------------------------------------------------------------------------
