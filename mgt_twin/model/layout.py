@@ -95,7 +95,11 @@ NU = 8
 
 
 class Y(IntEnum):
-    """Recorded output columns (at the sample instants)."""
+    """Recorded output columns (at the sample instants).
+
+    Algebraic outputs are the values at the step starting at the sample instant, except
+    ``P_EL``: the power meter's mean over the sample period just ended (kernel._power_meter;
+    ``P_EL_INST`` is the step's own value)."""
 
     TIME = 0; OMEGA = 1; SPEED_RPM = 2
     T1 = 3; P1 = 4; T2 = 5; P2 = 6; T3 = 7; P3 = 8; T4 = 9; P4 = 10; T5 = 11; P5 = 12; T6 = 13; P6 = 14
