@@ -27,11 +27,13 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from . import jitcache  # noqa: F401  (first: the cache of everything below is keyed to the layout)
 from ..components import combustor, compressor, recuperator, shaft, turbine
 from ..components.map_lookup import BETA_HIGH, BETA_LOW, SPEED_HIGH, SPEED_LOW
 from ..components.pipe import inlet_pressure, outlet_pressure
 from ..control import fuel as fuel_ctl
 from ..control import irb as irb_ctl
+from . import channels as fx
 from .layout import NY, P, S, U, X, Y
 from ..thermo.nasa7 import h_scalar, t_from_h_scalar
 
@@ -48,15 +50,23 @@ def _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t
     dps = p[P.FX_DP_SCALE]
     pr_c, m_a, eta_c, nc, st_c = compressor.operating_point(
         ctab, cax, omega, p[P.OMEGA_NOM], t1, p1, beta, t_ref, p_ref, p[P.C_FLOW_SCALE] * p[P.FX_FLOW_C])
-    m_g = m_a + m_f
+    m_c = m_a - p[P.FX_LEAK_NOW]        # effect channel: the leak bypasses cold side, combustor, turbine
+    m_g = m_c + m_f
+    m_x = m_a + m_f                     # exhaust pipe: turbine flow + leak
     p2 = p1 * pr_c
-    p2a = outlet_pressure(p2, t2, m_a, dps * p[P.PIPE_CR_A], dps * p[P.PIPE_CR_B], t_ref, p_ref)
-    p3 = recuperator.cold_outlet_pressure(p2a, m_a, dps * p[P.DP_COLD])
-    p3a = outlet_pressure(p3, t3, m_a, dps * p[P.PIPE_RC_A], dps * p[P.PIPE_RC_B], t_ref, p_ref)
-    p4 = outlet_pressure(p3a, t4, m_g, dps * p[P.CC_A], dps * p[P.CC_B], t_ref, p_ref)
-    p6 = inlet_pressure(p_amb, t6, m_g, dps * p[P.PIPE_EX_A], dps * p[P.PIPE_EX_B], t_ref, p_ref)
-    p5a = recuperator.hot_inlet_pressure(p6, m_g, dps * p[P.DP_HOT_A], dps * p[P.DP_HOT_B])
-    p5 = inlet_pressure(p5a, t5, m_g, dps * p[P.PIPE_TR_A], dps * p[P.PIPE_TR_B], t_ref, p_ref)
+    d = dps * p[P.FX_DP_CR]
+    p2a = outlet_pressure(p2, t2, m_c, d * p[P.PIPE_CR_A], d * p[P.PIPE_CR_B], t_ref, p_ref)
+    p3 = recuperator.cold_outlet_pressure(p2a, m_c, dps * p[P.FX_DP_REC_C] * p[P.DP_COLD])
+    d = dps * p[P.FX_DP_RC]
+    p3a = outlet_pressure(p3, t3, m_c, d * p[P.PIPE_RC_A], d * p[P.PIPE_RC_B], t_ref, p_ref)
+    d = dps * p[P.FX_DP_CC]
+    p4 = outlet_pressure(p3a, t4, m_g, d * p[P.CC_A], d * p[P.CC_B], t_ref, p_ref)
+    d = dps * p[P.FX_DP_EX]
+    p6 = inlet_pressure(p_amb, t6, m_x, d * p[P.PIPE_EX_A], d * p[P.PIPE_EX_B], t_ref, p_ref)
+    d = dps * p[P.FX_DP_REC_H]
+    p5a = recuperator.hot_inlet_pressure(p6, m_g, d * p[P.DP_HOT_A], d * p[P.DP_HOT_B])
+    d = dps * p[P.FX_DP_TR]
+    p5 = inlet_pressure(p5a, t5, m_g, d * p[P.PIPE_TR_A], d * p[P.PIPE_TR_B], t_ref, p_ref)
     pr_t = p4 / p5
     m_t, eta_t, beta_t, nt, st_t = turbine.operating_point(
         ttab, tax, omega, p[P.OMEGA_NOM], p[P.T_TIT_DESIGN], t4, p4, pr_t, t_ref, p_ref,
@@ -117,16 +127,22 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
     scale = p[P.THERMAL_SCALE]
     status = 0
 
-    # effect channel: turbine heat reaching the compressor inlet flow (diabatic compression)
-    q_inlet = p[P.FX_G_INLET] * (t5 - t1)
+    # effect channels (mgt_twin.model.channels): heat sites, ramp, leak, intake/exhaust losses
+    fx.begin_step(p, x)
+    fx.heat_sites(p, x, p[P.T_AMB], t1, t2, t3, t4, t5, t6, scale, y)
+    q_gen = fx.inlet_heat(p, x)
+    # heat reaching the compressor inlet flow (diabatic compression, heat soak, generator heat)
+    q_inlet = p[P.FX_G_INLET] * (t5 - t1) + y[Y.Q_HX_INLET] + q_gen
     m_prev = max(x[X.M_AIR], 1e-3)
     t1e = t_from_h_scalar(c_air, h_scalar(c_air, t1) + q_inlet / m_prev, t1) if q_inlet != 0.0 else t1
+    p1e = fx.intake_pressure(p, x, t1, p1, y)
+    p_ex = fx.exhaust_pressure(p, x, m_f, p_amb, y)
 
-    beta, ok, edge = match_beta(p, ctab, cax, ttab, tax, omega, t1e, p1, p_amb, t2, t3, t4, t5, t6, m_f,
+    beta, ok, edge = match_beta(p, ctab, cax, ttab, tax, omega, t1e, p1e, p_ex, t2, t3, t4, t5, t6, m_f,
                                 x[X.BETA_C])
     status |= edge
     (res, pr_c, m_a, eta_c, nc, st_c, p2, p3, p4, p5, p6, pr_t, m_t, eta_t, beta_t, nt,
-     st_t) = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1e, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta)
+     st_t) = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1e, p1e, p_ex, t2, t3, t4, t5, t6, m_f, beta)
     if st_c & SPEED_LOW:
         status |= S.C_SPEED_LOW
     if st_c & SPEED_HIGH:
@@ -141,41 +157,51 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
         status |= S.T_BETA_LOW
     eta_c *= p[P.FX_ETA_C]
     eta_t *= p[P.FX_ETA_T]
-    m_g = m_a + m_f
-    far = m_f / m_a
+    m_l = p[P.FX_LEAK_NOW]
+    m_c = m_a - m_l
+    m_g = m_c + m_f
+    far = m_f / m_c
     combustor.products_coeffs(c_air, c_nu, far, c_gas)
     r_gas = (r_air + far * r_nu) / (1.0 + far)
 
     # compressor, Eqs. (5)-(8)
     _, h2ss, w_c = compressor.outlet(c_air, r_air, t1e, pr_c, eta_c, method)
     p_c = m_a * w_c
-    q_tc = p[P.G_TC] * (t5 - t2) + p[P.FX_Q_C]
-    dt2 = compressor.casing_rate(c_air, m_a, h2ss, t2, q_tc, scale * p[P.C_CASING])
+    q_tc = p[P.G_TC] * (t5 - t2) + p[P.FX_Q_C] + fx.node_heat(p, y, fx.SITE_C_CASING)
+    dt2 = compressor.casing_rate(c_air, m_a, h2ss, t2, q_tc, scale * p[P.C_CASING] * p[P.FX_CAP_C])
 
     # recuperator, Eqs. (12)-(17)
     t3n, t6n, q_c, q_h, q_rl, crossed = recuperator.step(
-        int(p[P.REC_MODEL]), c_air, m_a, t2, c_gas, m_g, t5, x[X.T_W0:], int(p[P.N_CELLS]), p[P.UA],
-        p[P.FX_G_REC_LOSS], p[P.T_AMB], scale * p[P.C_WALL], dtw)
+        int(p[P.REC_MODEL]), c_air, m_c, t2, c_gas, m_g, t5, x[X.T_W0:], int(p[P.N_CELLS]), p[P.UA] * p[P.FX_UA],
+        p[P.FX_G_REC_LOSS], p[P.T_AMB], scale * p[P.C_WALL] * p[P.FX_CAP_W], dtw)
+    fx.wall_heat(p, y, dtw, scale * p[P.C_WALL] * p[P.FX_CAP_W])
     if crossed:
         status |= S.REC_SECOND_LAW
 
     # combustor, Eq. (19)
-    dt4 = combustor.outlet_rate(c_air, c_gas, m_a, t3n, m_f, p[P.H_FUEL], p[P.LHV], p[P.ETA_CC], t4,
-                                scale * p[P.C_CC])
+    cap_cc = scale * p[P.C_CC] * p[P.FX_CAP_CC]
+    dt4 = combustor.outlet_rate(c_air, c_gas, m_c, t3n, m_f, p[P.H_FUEL], p[P.LHV], p[P.ETA_CC] * p[P.FX_ETA_CC],
+                                t4, cap_cc) + fx.node_heat(p, y, fx.SITE_COMBUSTOR) / cap_cc
 
-    # turbine, Eqs. (9)-(11); Q_t,loss = ambient loss + conduction to the compressor + inlet heat
+    # turbine, Eqs. (9)-(11); Q_t,loss = ambient loss + conduction to the compressor + the heat
+    # the diabatic-compression channel takes into the intake air - effect heat into the casing
     _, h5ss, w_t = turbine.outlet(c_gas, r_gas, t4, pr_t, eta_t, method)
     p_t = m_g * w_t
     q_amb = p[P.G_T_LOSS] * (t5 - p[P.T_AMB])
-    q_tloss = q_amb + p[P.G_TC] * (t5 - t2) + q_inlet
-    dt5 = turbine.casing_rate(c_gas, m_g, h5ss, t5, q_tloss, scale * p[P.T_CASING])
+    q_tloss = q_amb + p[P.G_TC] * (t5 - t2) + p[P.FX_G_INLET] * (t5 - t1) - fx.node_heat(p, y, fx.SITE_T_CASING)
+    dt5 = turbine.casing_rate(c_gas, m_g, h5ss, t5, q_tloss, scale * p[P.T_CASING] * p[P.FX_CAP_T])
 
     # shaft, Eq. (20)
-    p_b = shaft.bearing_loss(omega, p[P.OMEGA_NOM], p[P.P_BEARING_NOM], p[P.BEARING_EXP])
+    p_b = shaft.bearing_loss(omega, p[P.OMEGA_NOM], p[P.P_BEARING_NOM] * p[P.FX_BEARING], p[P.BEARING_EXP])
     if p[P.SPEED_HELD] != 0.0:
         p_el = shaft.balancing_power(p_t, p_c, p_b, p[P.ETA_GEN], p[P.ETA_PE])
     p_pe = shaft.conversion_loss(p_el, p[P.ETA_GEN], p[P.ETA_PE])
     domega = shaft.speed_rate(omega, p[P.INERTIA], p_t, p_c, p_b, p_pe, p_el)
+
+    # leak: mixes into the exhaust before the T6 thermocouple; next step's leak from this step's pressures
+    m_l_next = fx.leak_flow(p, p2, p6)
+    if m_l != 0.0:
+        t6n = fx.mix_leak(c_air, c_nu, m_a, m_f, m_g, t6n, m_l, t2, c_gas)
 
     # outputs at t_k
     y[Y.OMEGA] = omega
@@ -192,6 +218,7 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
     y[Y.MATCH_RESIDUAL] = res; y[Y.Q_INLET] = q_inlet; y[Y.Q_REC_LOSS] = q_rl
     y[Y.DT2] = dt2; y[Y.DT4] = dt4; y[Y.DT5] = dt5; y[Y.DOMEGA] = domega
     y[Y.DTW] = dtw[0]
+    y[Y.Q_GEN_INLET] = q_gen; y[Y.M_LEAK] = m_l
 
     # integrate (explicit Euler) and keep the memories of this step
     if p[P.SPEED_HELD] == 0.0:
@@ -207,6 +234,7 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
     x[X.T_REC_C_OUT] = t3n
     x[X.T_REC_H_OUT] = t6n
     x[X.M_AIR] = m_a
+    fx.end_step(p, x, m_l_next, p_pe)
     return status
 
 

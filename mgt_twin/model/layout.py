@@ -30,9 +30,19 @@ class X(IntEnum):
     T_REC_H_OUT = 12  # last recuperator hot outlet temperature, K
     M_AIR = 13       # last air mass flow, kg/s (effects that scale with flow)
     T_W0 = 14        # recuperator wall temperature(s), K (Eq. 16); cells T_W0 .. T_W0+MAX_CELLS-1
+    # --- states of the effect channels (appended after the wall cells; 0 = neutral) ---
+    Q_LAG_INLET = 38     # lagged heat of heat site 0 (intake air), W  (first-order lag, P.FX_HEAT_*_TAU)
+    Q_LAG_C_CASING = 39  # lagged heat of site 1 (compressor casing, Eq. 8 node), W
+    Q_LAG_COMBUSTOR = 40  # lagged heat of site 2 (combustor liner, Eq. 19 node), W
+    Q_LAG_T_CASING = 41  # lagged heat of site 3 (turbine casing, Eq. 11 node), W
+    Q_LAG_WALL = 42      # lagged heat of site 4 (recuperator wall, Eq. 16 node), W
+    T_RUN = 43           # s of running since the start (not advanced while speed or wall are held): ramps
+    M_LEAK = 44          # recuperator cold-to-hot leak flow of the last step, kg/s
+    P_PE_LAST = 45       # generator + power-electronics loss of the last step, W
 
 
-NX = X.T_W0 + MAX_CELLS
+assert X.Q_LAG_INLET == X.T_W0 + MAX_CELLS, "effect states must follow the wall cells"
+NX = max(int(m) for m in X) + 1
 
 
 class P(IntEnum):
@@ -63,9 +73,94 @@ class P(IntEnum):
     FX_DP_SCALE = 61     # multiplier on all pressure losses
     SPEED_HELD = 62      # 1 holds the shaft speed; P_el then closes Eq. (20) (steady solves)
     IRB_JFF = 63         # IRB's rotor-inertia estimate for its acceleration feed-forward, kg m^2
+    # --- generic effect channels (issue 11).  Neutral values: FX_NEUTRAL below, same order ---
+    # Heat sites s = 0..4 (HEAT_SITES), HEAT_FIELDS columns each, from FX_HEAT_INLET_Q0:
+    #   Q_raw = Q0 + G (T[A] - T[B])   (T selectors: TSEL below), W into the site;
+    #   TAU > 0: the site receives Q_raw through a first-order lag (state X.Q_LAG_*);
+    #   SRC: the node the heat is taken from (a site index 1..4), 0 = the test cell outside.
+    FX_HEAT_INLET_Q0 = 64; FX_HEAT_INLET_G = 65; FX_HEAT_INLET_A = 66; FX_HEAT_INLET_B = 67
+    FX_HEAT_INLET_TAU = 68; FX_HEAT_INLET_SRC = 69
+    FX_HEAT_C_CASING_Q0 = 70; FX_HEAT_C_CASING_G = 71; FX_HEAT_C_CASING_A = 72; FX_HEAT_C_CASING_B = 73
+    FX_HEAT_C_CASING_TAU = 74; FX_HEAT_C_CASING_SRC = 75
+    FX_HEAT_COMBUSTOR_Q0 = 76; FX_HEAT_COMBUSTOR_G = 77; FX_HEAT_COMBUSTOR_A = 78; FX_HEAT_COMBUSTOR_B = 79
+    FX_HEAT_COMBUSTOR_TAU = 80; FX_HEAT_COMBUSTOR_SRC = 81
+    FX_HEAT_T_CASING_Q0 = 82; FX_HEAT_T_CASING_G = 83; FX_HEAT_T_CASING_A = 84; FX_HEAT_T_CASING_B = 85
+    FX_HEAT_T_CASING_TAU = 86; FX_HEAT_T_CASING_SRC = 87
+    FX_HEAT_WALL_Q0 = 88; FX_HEAT_WALL_G = 89; FX_HEAT_WALL_A = 90; FX_HEAT_WALL_B = 91
+    FX_HEAT_WALL_TAU = 92; FX_HEAT_WALL_SRC = 93
+    # pressure-loss multipliers per flow path (on top of FX_DP_SCALE)
+    FX_DP_CR = 94        # pipe compressor -> recuperator (Eq. 21)
+    FX_DP_REC_C = 95     # recuperator cold side (Eq. 17)
+    FX_DP_RC = 96        # pipe recuperator -> combustor (Eq. 21)
+    FX_DP_CC = 97        # combustor (Eq. 21)
+    FX_DP_TR = 98        # pipe turbine -> recuperator (Eq. 21)
+    FX_DP_REC_H = 99     # recuperator hot side (Eq. 17)
+    FX_DP_EX = 100       # exhaust pipe (Eq. 21)
+    FX_DP_INTAKE = 101   # Pa: extra intake loss at (M_REF, T_REF, P_REF), scales as m^2 T / p
+    FX_DP_EXHAUST = 102  # Pa: extra exhaust back-pressure at (M_REF, T_REF, P_REF), m^2 T / p
+    M_REF = 103          # kg/s: reference flow of the two losses above (config design.exhaust_flow_kg_s)
+    FX_LEAK = 104        # kg/s per sqrt(Pa): leak from station 2 (compressor delivery) to station 6
+    FX_UA = 105          # multiplier on the recuperator UA (Eqs. 12-16)
+    FX_ETA_CC = 106      # multiplier on the combustion efficiency (Eq. 19)
+    FX_BEARING = 107     # multiplier on the bearing and windage loss (Eq. 20)
+    FX_CAP_C = 108       # multiplier on the compressor-casing heat capacity (Eq. 8)
+    FX_CAP_T = 109       # multiplier on the turbine-casing heat capacity (Eq. 11)
+    FX_CAP_CC = 110      # multiplier on the combustor heat capacity (Eq. 19)
+    FX_CAP_W = 111       # multiplier on the recuperator-wall heat capacity (Eq. 16)
+    FX_GEN_TO_INLET = 112  # fraction of the generator + power-electronics loss released into the intake air
+    FX_RAMP_CH = 113     # the P column (a multiplier) that ramps over the run; 0 = none
+    FX_RAMP_RATE = 114   # relative change of that multiplier per hour of running, 1/h
+    FX_RAMP_BASE = 115   # value of that multiplier at the start of the run
+    FX_LEAK_NOW = 116    # kernel-written each step: the leak flow the matching uses (X.M_LEAK), kg/s
 
 
-NP = 64
+NP = len(P)
+
+HEAT_SITES = 5       # inlet air, compressor casing, combustor, turbine casing, recuperator wall
+HEAT_FIELDS = 6      # Q0, G, A, B, TAU, SRC
+HEAT_SITE_NAMES = ("inlet", "c_casing", "combustor", "t_casing", "wall")
+
+
+class TSEL(IntEnum):
+    """Temperature selectors of the heat sites' A and B columns (cycle temperatures)."""
+
+    T_AMB = 0; T1 = 1; T2 = 2; T3 = 3; T4 = 4; T5 = 5; T6 = 6; T_WALL = 7   # T_WALL: mean of the cells
+
+
+def _heat_neutral() -> dict:
+    out = {}
+    for s in range(HEAT_SITES):
+        for f in range(HEAT_FIELDS):
+            out[P(P.FX_HEAT_INLET_Q0 + HEAT_FIELDS * s + f)] = 0.0      # no heat, no lag, from outside
+    return out
+
+
+# The neutral value of every effect channel: the value at which the channel changes nothing
+# (multipliers 1, added heats/flows/losses 0).  parameter_row() writes these; a channel
+# missing here is caught there (the row starts as NaN), so a new channel cannot default to 0.
+FX_NEUTRAL: dict[P, float] = {
+    P.FX_ETA_C: 1.0, P.FX_ETA_T: 1.0, P.FX_FLOW_C: 1.0, P.FX_FLOW_T: 1.0,
+    P.FX_G_INLET: 0.0, P.FX_Q_C: 0.0, P.FX_G_REC_LOSS: 0.0, P.FX_DP_SCALE: 1.0,
+    **_heat_neutral(),
+    P.FX_DP_CR: 1.0, P.FX_DP_REC_C: 1.0, P.FX_DP_RC: 1.0, P.FX_DP_CC: 1.0, P.FX_DP_TR: 1.0,
+    P.FX_DP_REC_H: 1.0, P.FX_DP_EX: 1.0,
+    P.FX_DP_INTAKE: 0.0, P.FX_DP_EXHAUST: 0.0,
+    P.FX_LEAK: 0.0,
+    P.FX_UA: 1.0, P.FX_ETA_CC: 1.0, P.FX_BEARING: 1.0,
+    P.FX_CAP_C: 1.0, P.FX_CAP_T: 1.0, P.FX_CAP_CC: 1.0, P.FX_CAP_W: 1.0,
+    P.FX_GEN_TO_INLET: 0.0,
+    P.FX_RAMP_CH: 0.0, P.FX_RAMP_RATE: 0.0, P.FX_RAMP_BASE: 1.0,
+    P.FX_LEAK_NOW: 0.0,
+}
+# multiplier channels a ramp may act on (FX_RAMP_CH)
+RAMPABLE = (P.FX_ETA_C, P.FX_ETA_T, P.FX_FLOW_C, P.FX_FLOW_T, P.FX_UA, P.FX_ETA_CC, P.FX_BEARING,
+            P.FX_DP_SCALE, P.FX_DP_CR, P.FX_DP_REC_C, P.FX_DP_RC, P.FX_DP_CC, P.FX_DP_TR, P.FX_DP_REC_H,
+            P.FX_DP_EX)
+
+
+def heat_col(site: int, field: str) -> int:
+    """P column of a heat site's field ("Q0", "G", "A", "B", "TAU", "SRC")."""
+    return int(P.FX_HEAT_INLET_Q0) + HEAT_FIELDS * site + ("Q0", "G", "A", "B", "TAU", "SRC").index(field)
 
 
 class U(IntEnum):
@@ -96,9 +191,16 @@ class Y(IntEnum):
     TOT_MEAS = 37; STATUS = 38; MATCH_RESIDUAL = 39; Q_INLET = 40; Q_REC_LOSS = 41
     DT2 = 42; DT4 = 43; DT5 = 44; DTW = 45; DOMEGA = 46   # time derivatives, for steady checks
     N_REF_RPM = 47; TOT_REF = 48
+    # effect channels (issue 11)
+    Q_HX_INLET = 49; Q_HX_C_CASING = 50; Q_HX_COMBUSTOR = 51; Q_HX_T_CASING = 52; Q_HX_WALL = 53  # W per heat site
+    Q_FX_ENV = 54        # net heat the heat sites take in from the test cell, W (energy balance)
+    Q_GEN_INLET = 55     # generator + power-electronics loss released into the intake air, W
+    M_LEAK = 56          # recuperator cold-to-hot leak, kg/s
+    DP_INTAKE = 57       # extra intake loss, Pa
+    DP_EXHAUST = 58      # extra exhaust back-pressure, Pa
 
 
-NY = 49
+NY = len(Y)
 
 
 class S(IntEnum):

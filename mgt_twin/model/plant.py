@@ -23,7 +23,7 @@ from ..components.map_lookup import pack
 from ..components.maps import build_table, load_map
 from ..io.config import EngineConfig, load_config
 from ..errors import ConfigError
-from .layout import MAX_CELLS, NP, NU, NX, NY, P, U, X, Y
+from .layout import FX_NEUTRAL, MAX_CELLS, NP, NU, NX, NY, P, U, X, Y
 from ..thermo import isentropic
 from ..thermo.gas import GasModel
 from ..thermo.nasa7 import h as h_np
@@ -46,7 +46,7 @@ def gas_model(cfg: EngineConfig) -> GasModel:
 def parameter_row(cfg: EngineConfig, gas: GasModel) -> np.ndarray:
     """One engine's parameter vector (NP,) from the config, in SI units."""
     ka = gas.kernel_arrays()
-    p = np.zeros(NP)
+    p = np.full(NP, np.nan)          # every column must be set below: a forgotten one stays NaN
     rec_model = recuperator.PAPER if cfg["recuperator.model"] == "paper" else recuperator.BOUNDED
     n_cells = int(cfg["recuperator.bounded_cells"]) if rec_model == recuperator.BOUNDED else 1
     if n_cells > MAX_CELLS:
@@ -82,11 +82,15 @@ def parameter_row(cfg: EngineConfig, gas: GasModel) -> np.ndarray:
         P.ISEN_METHOD: isentropic.PAPER if cfg["simulation.isentropic_method"] == "paper" else isentropic.ENTROPY,
         P.MATCH_TOL: cfg["simulation.matching_tolerance"],
         P.THERMAL_SCALE: 1.0, P.WALL_FROZEN: 0.0, P.T_AMB: cfg["ambient.t_k"],
-        P.FX_ETA_C: 1.0, P.FX_ETA_T: 1.0, P.FX_FLOW_C: 1.0, P.FX_FLOW_T: 1.0,
-        P.FX_G_INLET: 0.0, P.FX_Q_C: 0.0, P.FX_G_REC_LOSS: 0.0, P.FX_DP_SCALE: 1.0, P.SPEED_HELD: 0.0,
+        P.SPEED_HELD: 0.0, P.M_REF: cfg["design.exhaust_flow_kg_s"],
+        P.IRB_B: 0.0,                # unused column (kept so no member moves)
+        **FX_NEUTRAL,                # every effect channel at its neutral value (layout.py)
     }
     for k, v in vals.items():
         p[k] = v
+    missing = [P(i).name for i in np.flatnonzero(np.isnan(p))]
+    if missing:                      # a programming error (a new P column without a value), not user input
+        raise RuntimeError(f"parameter_row leaves P columns unset: {', '.join(missing)}")
     ratio = cfg["irb.rate_hz"] * cfg["simulation.dt_s"]
     if abs(ratio - 1.0) > 1e-9:
         raise ConfigError(cfg.path, "simulation.dt_s", "the IRB period 1/irb.rate_hz", cfg["simulation.dt_s"])
@@ -200,7 +204,10 @@ class Plant:
         x[..., X.T_REC_C_OUT] = t_wall
         x[..., X.T_REC_H_OUT] = t_wall
         x[..., X.M_AIR] = 0.1
-        x[..., X.T_W0:] = t_wall
+        x[..., X.T_W0:X.T_W0 + MAX_CELLS] = t_wall
+        for col in (X.Q_LAG_INLET, X.Q_LAG_C_CASING, X.Q_LAG_COMBUSTOR, X.Q_LAG_T_CASING, X.Q_LAG_WALL,
+                    X.T_RUN, X.M_LEAK, X.P_PE_LAST):
+            x[..., col] = 0.0        # effect states start neutral (lags fill during the settle)
 
 
 def inputs(n_samples: int, *, n_ref_rpm: float | Sequence[float], tot_ref: float | Sequence[float] = 0.0,

@@ -46,19 +46,27 @@ class SteadyPoint:
     def energy_balance_residual(self) -> float:
         """(energy in - energy out) / fuel power, from the station enthalpies.
 
-        In: air at the compressor inlet, fuel (sensible + LHV).  Out: exhaust after the
-        recuperator, electrical power, bearing and conversion losses, turbine heat loss
-        to ambient, recuperator heat loss (if an effect adds one) and the unburnt part
-        (1 - eta_cc) of the LHV.  Closes to round-off at a converged steady state.
+        In: air at the compressor inlet, fuel (sensible + LHV), and the net heat the effect
+        heat sites take in from the test cell (``Y.Q_FX_ENV``; negative for losses).  Out:
+        the exhaust after the recuperator (turbine flow + any leak, mixed: the products at
+        the overall fuel-air ratio m_f / m_air), electrical power, bearing and conversion
+        losses (less the share of the conversion loss released into the intake air,
+        ``Y.Q_GEN_INLET``), turbine heat loss to ambient, recuperator heat loss and the
+        unburnt part (1 - eta_cc, with its effect multiplier) of the LHV.  Heat moved between
+        nodes by an effect (diabatic compression, a heat soak taken from the turbine casing)
+        is internal and cancels.  Closes to round-off at a converged steady state with any
+        combination of effect channels (``test/test_channels.py``).
         """
         y, pl = self.y, self.plant
-        far = y[Y.FAR]
-        c_gas = (pl.c_air + far * pl.c_nu) / (1.0 + far)
         p = pl.p[0]
+        far = y[Y.M_F] / y[Y.M_AIR]
+        c_gas = (pl.c_air + far * pl.c_nu) / (1.0 + far)
         fuel_power = y[Y.M_F] * p[P.LHV]
-        e_in = y[Y.M_AIR] * float(h_np(pl.c_air, y[Y.T1])) + y[Y.M_F] * (p[P.H_FUEL] + p[P.LHV])
-        e_out = (y[Y.M_GAS] * float(h_np(c_gas, y[Y.T6])) + y[Y.P_EL] + y[Y.P_B] + y[Y.P_PE]
-                 + y[Y.Q_T_LOSS] + y[Y.Q_REC_LOSS] + (1.0 - p[P.ETA_CC]) * fuel_power)
+        eta_cc = p[P.ETA_CC] * p[P.FX_ETA_CC]
+        e_in = (y[Y.M_AIR] * float(h_np(pl.c_air, y[Y.T1])) + y[Y.M_F] * (p[P.H_FUEL] + p[P.LHV])
+                + y[Y.Q_FX_ENV])
+        e_out = ((y[Y.M_AIR] + y[Y.M_F]) * float(h_np(c_gas, y[Y.T6])) + y[Y.P_EL] + y[Y.P_B] + y[Y.P_PE]
+                 - y[Y.Q_GEN_INLET] + y[Y.Q_T_LOSS] + y[Y.Q_REC_LOSS] + (1.0 - eta_cc) * fuel_power)
         return float((e_in - e_out) / fuel_power)
 
     def summary(self) -> dict:
