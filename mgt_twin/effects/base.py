@@ -1,4 +1,12 @@
-"""Base class, registry and command-line parser of the plant effects."""
+"""Base class, registry and command-line parser of the plant effects.
+
+Adding an effect is one new file: a subclass of :class:`Effect` decorated with
+:func:`register` in ``mgt_twin/effects/`` (imported by the package ``__init__``), or in a
+package of your own exposed through the entry-point group ``mgt_twin.effects``
+(:func:`load_plugins`; see ``docs/effects.md``).  An effect only writes ``P.FX_*``
+channels (``mgt_twin/model/layout.py``): it composes with others on the same channel
+(multipliers multiply, heats and losses add).
+"""
 from __future__ import annotations
 
 import math
@@ -21,6 +29,31 @@ def available() -> list[str]:
     return sorted(REGISTRY)
 
 
+ENTRY_POINT_GROUP = "mgt_twin.effects"
+PLUGIN_ERRORS: list[str] = []
+
+
+def load_plugins() -> list[str]:
+    """Register the effects other packages ship through the entry-point group ``mgt_twin.effects``.
+
+    Each entry point names an :class:`Effect` subclass (``pkg.module:Class``) or a module
+    whose import registers its effects with :func:`register`.  A plugin that fails to load
+    is reported in ``PLUGIN_ERRORS`` (and by ``mgt-twin effects``), not fatal: one broken
+    package must not take the twin down.  Returns the names added.
+    """
+    from importlib.metadata import entry_points
+    before = set(REGISTRY)
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        try:
+            obj = ep.load()
+        except Exception as exc:            # noqa: BLE001 - any import failure of a third-party plugin
+            PLUGIN_ERRORS.append(f"{ep.name} ({ep.value}): {type(exc).__name__}: {exc}")
+            continue
+        if isinstance(obj, type) and issubclass(obj, Effect) and obj.name and obj.name not in REGISTRY:
+            register(obj)
+    return sorted(set(REGISTRY) - before)
+
+
 class Effect:
     """One piece of extra physics.
 
@@ -40,6 +73,25 @@ class Effect:
     bounds: ClassVar[dict[str, tuple[float, float]]] = {}
     neutral: ClassVar[dict[str, float]] = {}
     search: ClassVar[dict[str, tuple[float, float]]] = {}
+    # for people (``mgt-twin effects``) and the tests
+    kind: ClassVar[str] = "plant"
+    units: ClassVar[dict[str, str]] = {}
+    acts_on: ClassVar[str] = ""                  # where it acts (kernel channels / component equation)
+    physics: ClassVar[str] = ""                  # one line of physics
+    why_range: ClassVar[dict[str, str]] = {}     # justification of each search range
+    moderate: ClassVar[dict[str, float]] = {}    # a moderate, clearly visible strength (recording tests)
+    signature: ClassVar[dict[str, int]] = {}     # contract signal -> +1 / -1: its expected change at ``moderate``
+
+    @classmethod
+    def describe(cls) -> dict:
+        """The JSON of ``mgt-twin effects`` for this effect."""
+        return {"name": cls.name, "kind": cls.kind, "acts_on": cls.acts_on, "physics": cls.physics,
+                "source": cls.__module__,
+                "parameters": [{"name": k, "unit": cls.units.get(k, ""), "default": cls.defaults[k],
+                                "neutral": cls.neutral.get(k), "bounds": list(cls.bounds.get(k, (None, None))),
+                                "search": list(cls.search[k]) if k in cls.search else None,
+                                "why_range": cls.why_range.get(k, "")} for k in cls.defaults],
+                "signature": dict(cls.signature)}
 
     def __init__(self, **params: float) -> None:
         src = f"effect {self.name}"
@@ -80,8 +132,11 @@ def parse_effect(text: str) -> Effect:
                         text)
     name, _, rest = text.strip().partition(":")
     name = name.strip()
-    if name not in REGISTRY:
-        raise UserError("--effect", "name", "one of " + ", ".join(available()), name)
+    from .instrument import fault_class
+    cls = REGISTRY.get(name) or fault_class(name)
+    if cls is None:
+        raise UserError("--effect", "name", "one of " + ", ".join(available())
+                        + " or CHANNEL.FORM (an instrument fault, FORM bias|scale|lag|shift|drift)", name)
     params: dict[str, str] = {}
     if rest.strip():
         for item in rest.split(","):
@@ -89,9 +144,24 @@ def parse_effect(text: str) -> Effect:
             if not eq or not key.strip() or not val.strip():
                 raise UserError(f"--effect {name}", "parameters", "key=value pairs separated by commas", item)
             params[key.strip()] = val.strip()
-    return REGISTRY[name](**params)
+    return cls(**params)
 
 
 def parse_effects(texts) -> list[Effect]:
     """Several ``--effect`` values (None or empty -> no effect)."""
     return [parse_effect(t) for t in (texts or [])]
+
+
+def use_heat_site(p: np.ndarray, site: int, *, g: float = 0.0, a: int = 0, b: int = 0, q0: float = 0.0,
+                  tau: float = 0.0, src: int = 0, by: str = "") -> None:
+    """Write one heat site of ``mgt_twin.model.channels`` (Q = q0 + g (T_a - T_b), lag tau,
+    taken from node ``src``) for all engines.  A site holds one law, so a second effect on
+    the same site is refused rather than silently overwriting the first."""
+    from ..model.layout import HEAT_SITE_NAMES, heat_col
+    if g == 0.0 and q0 == 0.0:
+        return
+    if np.any(p[:, heat_col(site, "G")] != 0.0) or np.any(p[:, heat_col(site, "Q0")] != 0.0):
+        raise UserError(f"effect {by}", "heat site", f"a free heat site ({HEAT_SITE_NAMES[site]} is used by "
+                        "another effect)", HEAT_SITE_NAMES[site])
+    for field_, v in (("Q0", q0), ("G", g), ("A", a), ("B", b), ("TAU", tau), ("SRC", src)):
+        p[:, heat_col(site, field_)] = v

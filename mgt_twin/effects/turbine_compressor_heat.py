@@ -15,9 +15,11 @@ ratio.  This is what the paper's adiabatic model misses (Fig. 7: compressor outl
 pressure error above 2 % at steady state, and an outlet-temperature error).
 
 Model: Q = G * (T_turbine_casing - T_inlet) added to the inlet air enthalpy,
-G = ``conductance_w_k`` (kernel channel ``P.FX_G_INLET``).  Heat that enters the air is
-not subtracted from the turbine casing energy balance by this channel (the turbine
-casing's own loss to ambient, ``turbine.g_loss_w_k``, is calibrated and much larger).
+G = ``conductance_w_k`` (kernel channel ``P.FX_G_INLET``).  The heat that enters the air
+leaves the turbine casing: the kernel subtracts it in the casing's energy balance (Eq. 11,
+``Q_t,loss`` = ambient loss + conduction to the compressor casing + this heat), so the
+engine's energy balance closes with the effect on.  It acts at once (no lag); the heat
+soak through the housing with a time lag is ``intake_heat_soak``.
 
 Default G = 2.5 W/K: measured on the shipped ``hot_start`` scenario (400 s, nominal
 speed and fuel from 150 s) it gives ~1.5 kW into the intake at full load and lowers the
@@ -45,6 +47,14 @@ class TurbineToCompressorHeat(Effect):
     # the engine's electrical output -- more than conduction through the shared housing,
     # bearing carrier and shaft can carry (the default 2.5 W/K gives ~1.5 kW)
     search = {"conductance_w_k": (0.0, 15.0)}
+    why_range = {"conductance_w_k": "15 W/K at the ~600 K casing-to-intake difference puts ~9 kW into the "
+                                    "intake air, about the engine's electrical output -- more than conduction "
+                                    "through the shared housing, bearing carrier and shaft can carry"}
+    units = {"conductance_w_k": "W/K"}
+    acts_on = "P.FX_G_INLET (intake air before the compressor face; taken from the turbine casing, Eq. 11)"
+    physics = "turbine-casing heat conducted into the compressor inlet flow (diabatic compression)"
+    moderate = {"conductance_w_k": 2.5}
+    signature = {"compressor_outlet_pressure": -1, "compressor_outlet_temperature": +1, "air_mass_flow": -1}
 
     def apply(self, p: np.ndarray) -> None:
-        p[:, P.FX_G_INLET] = self.params["conductance_w_k"]
+        p[:, P.FX_G_INLET] += self.params["conductance_w_k"]

@@ -69,11 +69,13 @@ def simulate_bench(sc: Scenario | str, cfg: EngineConfig, effects=(), seed: int 
     sens = SensorEmulator(cfg, seed=seed, noise=noise)
     eps_tot = sens.standard_normals(TOT_SIGNAL, len(u))
     u[:, U.TOT_NOISE] = eps_tot * sens.sigma(TOT_SIGNAL, u[:, U.TOT_REF])
-    plant = Plant(cfg, n=1, effects=list(effects))
+    from ..effects.instrument import faulted_outputs, split_faults
+    effects, faults = split_faults(effects)          # instrument faults: on the readings only
+    plant = Plant(cfg, n=1, effects=effects)
     initialise(plant, sc, u[0])
     res = plant.simulate(u)
     y = res.y[0]
-    measured = sens.measure_batch(y, eps={TOT_SIGNAL: eps_tot})
+    measured = sens.measure_batch(faulted_outputs(faults, y, y[:, Y.TIME]), eps={TOT_SIGNAL: eps_tot})
     return u, y, measured
 
 

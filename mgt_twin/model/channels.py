@@ -35,6 +35,8 @@ import math
 
 from numba import njit
 
+from . import jitcache  # noqa: F401  (before the decorators: cache keyed to the layout)
+
 from ..components.combustor import products_coeffs
 from ..components.recuperator import BOUNDED
 from ..thermo.nasa7 import h_scalar, t_from_h_scalar

@@ -300,6 +300,13 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
     else:
         rec = read_bag(bag, cfg, allow_nan=allow_nan, progress=prog.stage("reading bag"))
     bag_path = rec.source
+    # instrument faults (mgt_twin.effects.instrument): input readings corrected before they
+    # drive the twin, output faults applied to the twin's output as the instrument sees it
+    from ..effects.instrument import corrected_inputs, split_faults
+    listed = list(effects)
+    effects, faults = split_faults(effects)
+    rec = corrected_inputs(faults, rec)
+    out_faults = {f.channel: f for f in faults if not f.input}
     adv = prog.stage("initial state")
     u, in_ok = twin_inputs(rec, cfg, smooth_s, closed_loop)
     plant, info = initial_plant(rec, cfg, u, effects)
@@ -324,6 +331,8 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
     for i, (name, sig) in enumerate(outputs):
         meas_si = rec.signals[name]
         twin_si = lag.lag_batch(name, y[:, sig.column])
+        if name in out_faults:
+            twin_si = out_faults[name].reading(twin_si, t)
         ok = rec.mask[name] & in_ok & np.isfinite(meas_si)
         entry, ser = score_signal(sig, cfg, meas_si, twin_si, ok, t)
         signals[name] = entry
@@ -334,7 +343,7 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
         "bag": str(bag_path),
         **summarise(signals, rec, in_ok),
         "gaps": rec.gaps,
-        "effects": [e.spec() if hasattr(e, "spec") else repr(e) for e in effects],
+        "effects": [e.spec() if hasattr(e, "spec") else repr(e) for e in listed],
         "fuel": ("closed loop on cmd/tot_ref where cmd/fuel_closed_loop, measured elsewhere" if closed_loop
                  else "measured (open loop)"),
         "initial_state": _json_safe(info),

@@ -1,0 +1,39 @@
+"""Degraded compressor and turbine efficiency together (fouling, erosion, tip clearance).
+
+Physics: a worn machine converts less of its work into pressure (compressor) or less of
+the enthalpy drop into shaft work (turbine): the isentropic efficiencies of Eqs. (5)-(7)
+and (10) fall below the map's.  Channels ``P.FX_ETA_C`` and ``P.FX_ETA_T``, multipliers on
+the map efficiency (1 = the map).  Both together, as the calibration's single sensitivity
+test does (paper, "Results and Discussion"); the single-machine forms with the flow
+capacity are ``compressor_deterioration`` and ``turbine_deterioration``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..model.layout import P
+from .base import Effect, register
+
+
+@register
+class EfficiencyScale(Effect):
+    """Multiply the compressor and/or turbine isentropic efficiency (fouling, tip clearance)."""
+
+    name = "efficiency_scale"
+    defaults = {"compressor": 1.0, "turbine": 1.0}
+    bounds = {"compressor": (0.5, 1.1), "turbine": (0.5, 1.1)}
+    neutral = {"compressor": 1.0, "turbine": 1.0}             # multiplier 1 = the map's efficiency
+    search = {"compressor": (0.85, 1.03), "turbine": (0.85, 1.03)}
+    why_range = {
+        "compressor": "fouling, erosion and tip clearance cost a worn compressor up to ~10-15 % of its "
+                      "efficiency; a map more than ~3 % pessimistic would have been caught at calibration",
+        "turbine": "same for the turbine (tip clearance, deposits on the nozzle and blades)"}
+    units = {"compressor": "-", "turbine": "-"}
+    acts_on = "P.FX_ETA_C, P.FX_ETA_T (Eqs. 5-7, 10)"
+    physics = "isentropic efficiencies of compressor and turbine below their maps"
+    moderate = {"compressor": 0.96, "turbine": 0.97}
+    signature = {"compressor_outlet_temperature": +1, "electrical_power": -1}
+
+    def apply(self, p: np.ndarray) -> None:
+        p[:, P.FX_ETA_C] *= self.params["compressor"]
+        p[:, P.FX_ETA_T] *= self.params["turbine"]
