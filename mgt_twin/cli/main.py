@@ -15,8 +15,9 @@ from ..errors import UserError
 
 
 def _cfg(args):
+    """The engine config with the command's ``--effect`` specs added to its ``effects:`` section."""
     from ..io.config import load_config
-    return load_config(args.config)
+    return load_config(args.config).with_effects(getattr(args, "effect", None))
 
 
 def cmd_steady(args) -> int:
@@ -122,6 +123,12 @@ def _validation_demo(cfg, out) -> None:
 _DEMO_HOOKS.append(_validation_demo)
 
 
+def _effect_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--effect", action="append", default=None, metavar="NAME:key=value",
+                   help="an effect to run the twin with, on top of the config's effects: section "
+                        "(repeatable; see mgt-twin effects)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="mgt-twin", description="MITIS MICRO-10 digital twin")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -136,12 +143,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.add_argument("--speed-rpm", type=float, default=None)
     p.add_argument("--tot-c", type=float, default=None, help="TOT reference in degC (default: design)")
+    _effect_option(p)
     p = add("sensitivity", cmd_sensitivity, "eta_el sensitivity to isentropic efficiencies")
     p.add_argument("--json", action="store_true")
     p = add("simulate", cmd_simulate, "run a scenario")
     p.add_argument("--scenario", required=True, help="hot_start, speed_steps or a scenario YAML")
     p.add_argument("--out", required=True, help="CSV output file")
     p.add_argument("--plot", default=None, help="PNG plot file")
+    _effect_option(p)
     p = add("bench", cmd_bench, "benchmarks")
     p.add_argument("--json", action="store_true")
     p.add_argument("--repeats", type=int, default=5)
@@ -188,9 +197,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rate", type=float, default=10.0, help="simulated s per wall s (ceiling; paced /clock)")
     p.add_argument("--out", metavar="DIR", help="result bag of the twin's true outputs (same contract)")
     p.add_argument("--duration", type=float, metavar="S", help="replay only the bag's first S seconds")
+    _effect_option(p)
     lp = sub.add_parser("launch", help="start the four nodes as separate processes (Ctrl-C stops them)",
                         add_help=False)
     lp.set_defaults(fn=None)
+    from .effects import add_parser as _add_effects   # issue 11 (the lead may move this line)
+    _add_effects(sub)
     p = add("calibrate", cmd_calibrate, "fit calibrated parameters to Table 1")
     p.add_argument("--write", action="store_true", help="write the values back into the config")
     p = add("demo", cmd_demo, "the main job on the shipped data")

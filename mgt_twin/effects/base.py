@@ -165,3 +165,8 @@ def use_heat_site(p: np.ndarray, site: int, *, g: float = 0.0, a: int = 0, b: in
                         "another effect)", HEAT_SITE_NAMES[site])
     for field_, v in (("Q0", q0), ("G", g), ("A", a), ("B", b), ("TAU", tau), ("SRC", src)):
         p[:, heat_col(site, field_)] = v
+
+
+def config_effects(cfg) -> list[Effect]:
+    """The effects of a config's ``effects:`` section (``EngineConfig.effects``), parsed."""
+    return [parse_effect(s) for s in getattr(cfg, "effects", ()) or ()]

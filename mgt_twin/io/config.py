@@ -75,6 +75,10 @@ class EngineConfig:
     path: Path
     values: dict[str, Any]
     provenance: dict[str, str]
+    # effects the twin runs with (the optional ``effects:`` section; specs as on the command
+    # line, ``name:key=value,...`` or ``CHANNEL.FORM:key=value``): every Plant built from this
+    # config applies the plant effects, compare and the synthetic bench the instrument faults
+    effects: tuple[str, ...] = ()
 
     def __getitem__(self, key: str) -> Any:
         return self.values[key]
@@ -91,7 +95,29 @@ class EngineConfig:
             if key not in vals:
                 raise KeyError(key)
             vals[key] = v
-        return EngineConfig(self.path, vals, dict(self.provenance))
+        return EngineConfig(self.path, vals, dict(self.provenance), self.effects)
+
+    def with_effects(self, specs) -> "EngineConfig":
+        """Copy with effects (``--effect`` specs) added to the config's own (validated)."""
+        from ..effects import parse_effect
+        specs = tuple(specs or ())
+        for spec in specs:
+            parse_effect(spec)
+        return EngineConfig(self.path, dict(self.values), dict(self.provenance), self.effects + specs)
+
+    def write_with_effects(self, directory: str | Path) -> Path:
+        """This config as a YAML file in ``directory`` with its effects in the ``effects:``
+        section and its file paths made absolute -- for processes that read a config file
+        (the ROS nodes of ``replay``)."""
+        doc = yaml.safe_load(self.path.read_text())
+        for key, form in SCHEMA.items():
+            if form == "path":
+                section, name = key.split(".")
+                doc[section][name]["value"] = str(self.file(key))
+        doc["effects"] = list(self.effects)
+        out = Path(directory) / f"{self.path.stem}_with_effects.yaml"
+        out.write_text(yaml.safe_dump(doc, sort_keys=False))
+        return out
 
 
 def _check(path: Path, key: str, form: str, entry: Any) -> Any:
@@ -142,4 +168,30 @@ def load_config(path: str | Path | None = None) -> EngineConfig:
             raise ConfigError(path, key, "a parameter here (missing)")
         values[key] = _check(path, key, form, sec[name])
         prov[key] = f"{sec[name].get('source')}: {sec[name].get('note', '')}"
-    return EngineConfig(path.resolve(), values, prov)
+    return EngineConfig(path.resolve(), values, prov, _effects_section(path, doc.get("effects")))
+
+
+def _effects_section(path: Path, sec: Any) -> tuple[str, ...]:
+    """The optional ``effects:`` section: a list of specs (``name:key=value,...``) or a mapping
+    ``name: {key: value}``; each one is validated like ``--effect``."""
+    if sec is None:
+        return ()
+    if isinstance(sec, dict):
+        specs = []
+        for name, params in sec.items():
+            if params is not None and not isinstance(params, dict):
+                raise ConfigError(path, f"effects.{name}", "a mapping of parameter: value", params)
+            specs.append(str(name) + (":" + ",".join(f"{k}={v}" for k, v in params.items()) if params else ""))
+    elif isinstance(sec, list) and all(isinstance(x, str) for x in sec):
+        specs = list(sec)
+    else:
+        raise ConfigError(path, "effects", "a list of effect specs (name:key=value,...) or a mapping name: {key: value}",
+                          sec)
+    from ..effects import parse_effect
+    from ..errors import UserError
+    for i, spec in enumerate(specs):
+        try:
+            parse_effect(spec)
+        except UserError as exc:
+            raise ConfigError(path, f"effects[{i}]", f"a valid effect ({exc})", spec) from None
+    return tuple(specs)

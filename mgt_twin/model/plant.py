@@ -149,7 +149,10 @@ class Plant:
         self.p = np.tile(parameter_row(self.cfg, self.gas), (n, 1))
         self.x = np.zeros((n, NX))
         self.effects = list(effects)
-        for eff in self.effects:
+        # the config's own effects (its ``effects:`` section) first, then the given ones;
+        # instrument faults do not touch the plant (compare and the bench apply them)
+        from ..effects.base import config_effects
+        for eff in config_effects(self.cfg) + self.effects:
             eff.apply(self.p)
         self._y = np.zeros(NY)
         self._c_gas = np.empty((2, 7))

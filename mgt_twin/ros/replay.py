@@ -280,7 +280,11 @@ NODE_MON = "residual_monitor_node"
 
 def cli_replay(args) -> int:
     """``mgt-twin replay BAG [--rate R] [--out DIR] [--duration S]``: prints the JSON."""
-    cfg = load_config(getattr(args, "config", None))
+    cfg = load_config(getattr(args, "config", None)).with_effects(getattr(args, "effect", None))
+    keep = None
+    if cfg.effects:               # the nodes read a config file: give them one with the effects section
+        keep = tempfile.TemporaryDirectory(prefix="mgt_twin_effects_")
+        cfg = load_config(cfg.write_with_effects(keep.name))
     res = replay(args.bag, rate=args.rate, cfg=cfg, out=getattr(args, "out", None),
                  duration=getattr(args, "duration", None))
     print(json.dumps(res, indent=2))

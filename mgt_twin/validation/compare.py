@@ -304,7 +304,9 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
     # drive the twin, output faults applied to the twin's output as the instrument sees it
     from ..effects.instrument import corrected_inputs, split_faults
     listed = list(effects)
+    from ..effects.base import config_effects
     effects, faults = split_faults(effects)
+    faults = split_faults(config_effects(cfg))[1] + faults       # the config's faults too (Plant applies its plant effects)
     rec = corrected_inputs(faults, rec)
     out_faults = {f.channel: f for f in faults if not f.input}
     adv = prog.stage("initial state")
