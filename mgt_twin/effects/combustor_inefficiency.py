@@ -26,7 +26,7 @@ class CombustorInefficiency(Effect):
     units = {"eta_scale": "-"}
     acts_on = "P.FX_ETA_CC (heat release of Eq. 19)"
     physics = "part of the fuel leaves unburnt: less heat release at the measured fuel flow"
-    moderate = {"eta_scale": 0.97}
+    moderate = {"eta_scale": 0.95}
     signature = {"turbine_inlet_temperature": -1, "electrical_power": -1}
 
     def apply(self, p: np.ndarray) -> None:

@@ -30,7 +30,7 @@ class CompressorDeterioration(Effect):
     acts_on = "P.FX_ETA_C (Eqs. 5-7), P.FX_FLOW_C (Eq. 4)"
     physics = "fouled compressor: lower isentropic efficiency and corrected flow"
     moderate = {"efficiency": 0.96, "flow": 0.96}
-    signature = {"compressor_outlet_temperature": +1, "air_mass_flow": -1}
+    signature = {"compressor_outlet_pressure": -1, "air_mass_flow": -1, "electrical_power": -1}
 
     def apply(self, p: np.ndarray) -> None:
         p[:, P.FX_ETA_C] *= self.params["efficiency"]

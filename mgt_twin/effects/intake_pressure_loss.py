@@ -30,7 +30,7 @@ class IntakePressureLoss(Effect):
     acts_on = "P.FX_DP_INTAKE (compressor face pressure, before Eq. 4)"
     physics = "filter and silencer loss upstream of the compressor face, dp ~ m^2 T / p"
     moderate = {"dp_pa": 1000.0}
-    signature = {"compressor_outlet_pressure": -1, "air_mass_flow": -1}
+    signature = {"compressor_outlet_pressure": -1, "recuperator_cold_outlet_pressure": -1, "electrical_power": -1}
 
     def apply(self, p: np.ndarray) -> None:
         p[:, P.FX_DP_INTAKE] += self.params["dp_pa"]

@@ -32,7 +32,7 @@ class RecuperatorFouling(Effect):
     units = {"ua_scale": "-", "rate_per_h": "1/h"}
     acts_on = "P.FX_UA (recuperator UA, Eqs. 12-16), ramped by P.FX_RAMP_RATE"
     physics = "deposits on the recuperator core lower UA and the effectiveness"
-    moderate = {"ua_scale": 0.85, "rate_per_h": 0.0}
+    moderate = {"ua_scale": 0.8, "rate_per_h": 0.0}
     signature = {"recuperator_cold_outlet_temperature": -1, "recuperator_hot_outlet_temperature": +1}
 
     def apply(self, p: np.ndarray) -> None:

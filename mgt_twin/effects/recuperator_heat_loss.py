@@ -28,7 +28,7 @@ class RecuperatorHeatLoss(Effect):
     units = {"conductance_w_k": "W/K"}
     acts_on = "P.FX_G_REC_LOSS (recuperator wall, Eq. 16)"
     physics = "recuperator shell loses heat to the test cell, Q = G (T_wall - T_amb)"
-    moderate = {"conductance_w_k": 8.0}
+    moderate = {"conductance_w_k": 12.0}
     signature = {"recuperator_cold_outlet_temperature": -1, "turbine_inlet_temperature": -1}
 
     def apply(self, p: np.ndarray) -> None:

@@ -29,7 +29,7 @@ class ThermalInertia(Effect):
     acts_on = "P.FX_CAP_C, P.FX_CAP_T (casing heat capacities of Eqs. 8 and 11)"
     physics = "casing heat capacities differ from the assumed ones: slower or faster thermal transients"
     moderate = {"scale": 3.0}
-    signature = {"compressor_outlet_temperature": -1}
+    signature = {"compressor_outlet_temperature": -1, "recuperator_hot_outlet_temperature": -1}
 
     def apply(self, p: np.ndarray) -> None:
         p[:, P.FX_CAP_C] *= self.params["scale"]

@@ -21,16 +21,18 @@ _PKG = Path(__file__).resolve().parents[1]
 _KERNEL_DIRS = ("thermo", "components", "control", "model")
 
 
-@lru_cache(maxsize=1)
-def layout_key() -> str:
-    """Hash of the layout enums (names and values) and of the kernel's source files."""
+@lru_cache(maxsize=4)
+def layout_key(root: Path | None = None) -> str:
+    """Hash of the layout enums (names and values) and of the kernel's source files
+    (those under ``root``, default this package)."""
+    root = _PKG if root is None else Path(root)
     from . import layout
     h = hashlib.sha256()
     for enum in (layout.X, layout.P, layout.U, layout.Y, layout.S, layout.TSEL):
         h.update(repr([(m.name, int(m)) for m in enum]).encode())
     h.update(repr((layout.MAX_CELLS, layout.HEAT_SITES, layout.HEAT_FIELDS)).encode())
     for d in _KERNEL_DIRS:
-        for f in sorted((_PKG / d).glob("*.py")):
+        for f in sorted((root / d).glob("*.py")):
             h.update(f.name.encode())
             h.update(f.read_bytes())
     return h.hexdigest()
