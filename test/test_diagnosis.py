@@ -108,11 +108,23 @@ def test_objective_is_mean_error_in_band_units():
 
 # --- the shipped bags ----------------------------------------------------------------------
 
+# On the 400 s shipped bags the whole library (16 plant effects, 80 instrument faults) costs
+# minutes per run until the ensemble search of issue 13; these tests fit the three original
+# candidates, the two others that warm the intake or lower its pressure, and every
+# output-channel instrument fault (no re-run).  Not here: intake_heat_soak, which at
+# tau_s -> 0 *is* turbine_compressor_heat (an ambiguity for issue 13 to report).  Each
+# library effect is recovered on its own bag in test/test_effect_library.py.
+def _shipped_candidates() -> list[str]:
+    from mgt_twin.effects import fault_names
+    return (["turbine_compressor_heat", "efficiency_scale", "recuperator_heat_loss", "generator_heat_to_intake",
+             "intake_pressure_loss"] + fault_names(("output",)))
+
+
 @pytest.fixture(scope="module")
 def heat(cfg):
     from mgt_twin.io.bag import read_bag
     rec = read_bag(ROOT / "bags" / "hot_start_heat", cfg)
-    return rec, diagnose(rec, cfg)                     # every registered candidate
+    return rec, diagnose(rec, cfg, _shipped_candidates())
 
 
 def test_heat_bag_top_candidate_is_the_hidden_effect(heat):
@@ -126,7 +138,7 @@ def test_heat_bag_top_candidate_is_the_hidden_effect(heat):
     assert res["baseline"]["J"] > 1.0 and top["J"] < res["baseline"]["J"]
     assert [c["effect"] for c in res["candidates"] if c["explains"]] == [name]
     assert res["suggestion"] == top["spec"] and top["spec"] in res["next_command"]
-    assert {c["effect"] for c in res["candidates"]} == set(REGISTRY)
+    assert {c["effect"] for c in res["candidates"]} == set(_shipped_candidates())
     fell = top["top_signals"]
     assert len(fell) == 3 and all(s["mean_rel_error_pct_after"] < s["mean_rel_error_pct_before"] for s in fell)
     assert "compressor_outlet_pressure" in {s["signal"] for s in fell}
@@ -145,17 +157,18 @@ def test_heat_bag_suggested_command_gives_the_reported_improvement(heat, cfg):
 
 
 def test_clean_bag_no_candidate_explains_it(tmp_path):
-    """Full candidate set through the CLI, with --out and the progress bar on."""
+    """The candidate set of the shipped-bag tests through the CLI, with --out and the progress bar on."""
     out = tmp_path / "clean.json"
     env = dict(os.environ, MGT_TWIN_PROGRESS="1")
-    r = subprocess.run([sys.executable, "-m", "mgt_twin.cli.main", "diagnose", "bags/hot_start_clean", "--out", str(out)],
+    r = subprocess.run([sys.executable, "-m", "mgt_twin.cli.main", "diagnose", "bags/hot_start_clean", "--out", str(out),
+                        "--effects", ",".join(_shipped_candidates())],
                        cwd=ROOT, capture_output=True, text=True, timeout=600, env=env)
     assert r.returncode == 0, r.stderr
     summary = json.loads(r.stdout)
     assert summary["verdict"] == "none" and summary["next_command"] is None
     full = json.loads(out.read_text())
     assert full["verdict"] == "none" and not any(c["explains"] for c in full["candidates"])
-    assert {c["effect"] for c in full["candidates"]} == set(REGISTRY)
+    assert {c["effect"] for c in full["candidates"]} == set(_shipped_candidates())
     assert full["baseline"]["J"] < 1.0
     assert "no candidate effect explains the residuals" in r.stderr
     assert not list(tmp_path.glob(".*.tmp"))

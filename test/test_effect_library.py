@@ -115,13 +115,14 @@ def test_fault_reading_and_its_inverse(spec):
     f = parse_effect(spec)
     t = np.arange(0, 60, 0.1)
     sig = load_contract().signals[f.channel]
-    true = sig.to_si(np.interp(t, [0, 20, 25, 60], [1.0, 1.0, 1.3, 1.3]) * (300.0 if sig.unit != "kg/s" else 8e-4))
+    ramp = 0.5 * (1.0 - np.cos(np.pi * np.clip((t - 15.0) / 25.0, 0.0, 1.0)))       # smooth 25 s ramp
+    true = sig.to_si((1.0 + 0.3 * ramp) * (300.0 if sig.unit != "kg/s" else 8e-4))
     r = f.reading(true, t)
     assert not np.allclose(r, true)
     back = f.true_from_reading(r, t)
     inner = slice(100, -100)                               # away from the ends (shift, lag inverse)
     scale = np.ptp(true) or 1.0
-    tol = 0.05 if f.form == "lag" else 1e-9
+    tol = 0.02 if f.form == "lag" else 1e-9     # lag: the inverse differentiates a smoothed reading
     assert np.max(np.abs(back[inner] - true[inner])) <= tol * scale + 1e-12 * np.abs(true).max(), f.form
 
 
@@ -167,14 +168,14 @@ def test_config_effects_section_enables_effects(cfg, tmp_path):
                     entry["value"] = str((ROOT / "config" / entry["value"]).resolve())
     doc["effects"] = {"recuperator_leak": {"leak_g_s": 2.0}, "fuel_mass_flow.scale": {"factor": 0.98}}
     path = tmp_path / "fx.yaml"
-    path.write_text(yaml.safe_dump(doc))
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
     c = load_config(path)
     assert c.effects == ("recuperator_leak:leak_g_s=2.0", "fuel_mass_flow.scale:factor=0.98")
     assert Plant(c).p[0, P.FX_LEAK] > 0 and Plant(cfg).p[0, P.FX_LEAK] == 0
     again = load_config(c.with_effects(["bearing_windage_loss:scale=1.2"]).write_with_effects(tmp_path))
     assert again.effects[-1] == "bearing_windage_loss:scale=1.2" and Plant(again).p[0, P.FX_BEARING] == 1.2
     doc["effects"] = ["recuperator_leak:leak_g_s=-1"]
-    path.write_text(yaml.safe_dump(doc))
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
     with pytest.raises(ConfigError) as ei:
         load_config(path)
     assert "effects[0]" in str(ei.value) and "\n" not in str(ei.value)
