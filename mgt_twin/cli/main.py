@@ -30,6 +30,7 @@ COMMANDS = {
     "import-csv": "import_csv",
     "replay": "replay",
     "launch": "launch",
+    "effects": "effects",
     "calibrate": "calibrate",
     "demo": "demo",
 }

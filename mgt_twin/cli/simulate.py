@@ -11,6 +11,7 @@ HELP = "run a scenario"
 
 def add_arguments(p) -> None:
     a.add_config(p)
+    a.add_effect(p)
     p.add_argument("--scenario", required=True, help="hot_start, speed_steps or a scenario YAML")
     p.add_argument("--out", required=True, help="CSV output file")
     p.add_argument("--plot", default=None, help="PNG plot file")
@@ -23,7 +24,7 @@ def run(args) -> int:
     from ..model.layout import describe_status
     from ..model.scenario import load_scenario
     from ..model.simulate import plot, run_scenario, write_csv
-    cfg = a.load(args)
+    cfg = a.load_with_effects(args)
     sc = load_scenario(args.scenario)
     res = run_scenario(sc, cfg)
     if plot_path is not None:          # the plot first: a CSV is never left without its plot

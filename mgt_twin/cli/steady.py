@@ -12,6 +12,7 @@ MAX_SPEED_FRAC = 1.5      # a set point beyond 1.5 x design speed is a typo, not
 
 def add_arguments(p) -> None:
     a.add_config(p)
+    a.add_effect(p)
     p.add_argument("--json", action="store_true")
     p.add_argument("--speed-rpm", type=a.positive, default=None)
     p.add_argument("--tot-c", type=a.celsius, default=None, help="TOT reference in degC (default: design)")
@@ -20,7 +21,7 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from ..model.steady import steady_state
     from ..units import c_to_k
-    cfg = a.load(args)
+    cfg = a.load_with_effects(args)
     if args.speed_rpm is not None and args.speed_rpm > MAX_SPEED_FRAC * cfg["design.speed_rpm"]:
         raise UserError("--speed-rpm", "value", f"a speed up to {MAX_SPEED_FRAC} x design "
                         f"({MAX_SPEED_FRAC * cfg['design.speed_rpm']:.0f} rpm)", args.speed_rpm)
