@@ -16,13 +16,14 @@ from mgt_twin.model.simulate import run_scenario
 from mgt_twin.model.steady import steady_state
 
 # SHA-256 of the outputs (the 49 columns Y.TIME .. Y.TOT_REF) of the shipped hot_start run and
-# of the nominal steady point, recorded with commit d1c1c7d -- the kernel *before* the effect
+# of the nominal steady point, recorded with main commit 3f761c2 (exact isentropic method, direct
+# Newton steady solver) -- the kernel *before* the effect
 # channels existed.  With every channel neutral the kernel must reproduce them bit for bit.
 # A deliberate change of the kernel's arithmetic (a new model version) re-records them:
 #   git worktree add /tmp/old <commit>; PYTHONPATH=/tmp/old python -c "..." (see _digest).
 BASELINE_COLS = 49
-HOT_START_SHA = "e5daab7b30700327fe87d31ac7cbc3db40024c5cf58e98b0cf8ec915ea1ef2e2"
-STEADY_SHA = "524e7384ac5e4b6a02aeee0cbba051c79e6bc0bf4552e175f5af11c90b496be0"
+HOT_START_SHA = "189464faea6edfa095d6da14c6771abbab7eebb14e571a44cd37039c4c0a5452"
+STEADY_SHA = "55c18bebac7ff8b5b78d88616a779b7244ec50a17b9bc46fdc3bd44d76627360"
 
 
 def _digest(y: np.ndarray) -> str:

@@ -21,6 +21,12 @@ def add_arguments(p) -> None:
     p.add_argument("--json", action="store_true", help="print the JSON result (default; the table goes to stderr)")
     p.add_argument("--out", default=None, help="write the full JSON result here (atomically)")
     p.add_argument("--closed-loop", action="store_true", help="passed to compare: fuel from the twin's TOT controller")
+    p.add_argument("--single-round", action="store_true",
+                   help="the older one-effect search (explained/partial/instrument/none only)")
+    p.add_argument("--report", default=None, metavar="DIR",
+                   help="write the ranking, before/after reports of the chosen effects and the verdict paragraph")
+    p.add_argument("--write-config", default=None, metavar="OUT.yaml",
+                   help="write the engine config with the found effects in its effects: section")
 
 
 def run(args) -> int:
@@ -38,6 +44,9 @@ def run(args) -> int:
     names = parse_names(getattr(args, "effects", None))
     cfg = a.load(args)
     given = parse_effects(getattr(args, "effect", None) or [])
+    if not getattr(args, "single_round", False):
+        from ..diagnosis.trusted import run_cli
+        return run_cli(args, cfg, names, given, out)
     with Progress(stages=progress_stages(names, {e.name for e in given})) as prog:
         res = diagnose(args.bag, cfg, names, closed_loop=bool(args.closed_loop), progress=prog, given=given)
     text = json.dumps(res, indent=2)

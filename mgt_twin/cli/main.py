@@ -27,6 +27,7 @@ COMMANDS = {
     "bench-record": "bench_record",
     "compare": "compare",
     "diagnose": "diagnose",
+    "bench-diagnosis": "bench_diagnosis",
     "import-csv": "import_csv",
     "replay": "replay",
     "launch": "launch",

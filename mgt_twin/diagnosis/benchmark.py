@@ -1,0 +1,243 @@
+"""``mgt-twin bench-diagnosis``: a hidden-effect benchmark with ProDiMES-style metrics.
+
+Each case draws, from its own seed: a scenario of the separating-test library (60-90 s),
+a noise seed and what the truth hides -- nothing (``P_NONE``, 20 %), two plant effects
+(``P_TWO``, 10 %), an instrument fault (``P_INSTRUMENT``, 10 %: a gain or bias error of a
+flowmeter, a transducer or a thermocouple) or one plant effect (the rest).  A strength is
+drawn uniformly between ``STRENGTH_LO`` and ``STRENGTH_HI`` of the way from the effect's
+neutral value to the far end of its plausible ``search`` range (the near-neutral part is
+undetectable by construction and would only test the noise).
+
+Truth engine: **not the twin**.  Until the calibration issue ships ``config/bench_engine.yaml``
+and ``mgt-twin calibrate``, the truth is the shipped config with ``TRUTH_CHANGES`` (UA,
+bearing loss, turbine loss, compressor map flow scale slightly changed: a different engine
+of the same type, within what the Table 1 refit leaves uncertain) and the twin is the
+shipped config as calibrated to Table 1.  The truth's bag is recorded with instrument noise
+(:class:`~mgt_twin.model.sensors.SensorEmulator`), in memory.
+
+Metrics (ProDiMES, Simon et al. 2008): detection rate (a verdict other than ``none`` on a
+case with a hidden effect), false-alarm rate (any other verdict than ``none`` on the
+noise-only cases), top-1 / top-3 isolation accuracy on the single-effect cases (the truth's
+effect, or a kernel alias of it, first / among the first three of the ranking), the
+median fitted-magnitude error (|fitted - true| / |true - neutral| of the primary parameter,
+when top-1 is right), the confusion matrix (truth -> top-1 / verdict) and seconds per case.
+The "signature" of a single-effect case is the mean |change| in bands, on the signal it moves
+most, of the noise-free truth with the effect against the noise-free truth without it; a case
+is *strong* when it exceeds 2 x the noise floor (0.4 band of noise per signal).
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..effects import BUILTIN, REGISTRY
+from ..effects.instrument import fault_class, faulted_outputs
+from ..io.bag import BenchRecord
+from ..model.config import EngineConfig, load_config
+from ..model.contract import load_contract
+from ..model.layout import U, Y
+from ..model.plant import Plant
+from ..model.scenario import build_inputs, initialise, load_scenario
+from ..model.sensors import SensorEmulator
+from .search import noise_floor
+from .separating import SCENARIOS
+
+P_NONE, P_TWO, P_INSTRUMENT = 0.2, 0.1, 0.1
+STRENGTH_LO, STRENGTH_HI = 0.3, 0.9
+# the truth engine (until config/bench_engine.yaml exists): small, Table-1-compatible changes
+TRUTH_CHANGES = {"recuperator__ua_w_k": 1.01, "shaft__bearing_loss_nominal_w": 1.03, "turbine__g_loss_w_k": 1.05}
+INSTRUMENT_CASES = (("fuel_mass_flow.scale", "factor", (0.95, 0.98)),
+                    ("compressor_outlet_pressure.scale", "factor", (0.97, 0.99)),
+                    ("turbine_outlet_temperature.bias", "offset", (5.0, 15.0)),
+                    ("electrical_power.scale", "factor", (0.93, 0.97)))
+
+
+def truth_config(cfg: EngineConfig) -> EngineConfig:
+    return cfg.replace(**{k: cfg[k.replace("__", ".")] * f for k, f in TRUTH_CHANGES.items()})
+
+
+def _strength(cls, key: str, rng: np.random.Generator) -> float:
+    lo, hi = cls.search[key]
+    n = float(cls.neutral.get(key, cls.defaults[key]))
+    far = lo if abs(lo - n) > abs(hi - n) else hi
+    f = rng.uniform(STRENGTH_LO, STRENGTH_HI)
+    return float(f"{n + f * (far - n):.4g}")
+
+
+def draw_effect(name: str, rng: np.random.Generator):
+    """A library effect with its primary parameter drawn (the others neutral)."""
+    cls = REGISTRY[name]
+    params = {k: float(cls.neutral.get(k, v)) for k, v in cls.defaults.items()}
+    key = next(k for k in cls.defaults if k in cls.search)
+    params[key] = _strength(cls, key, rng)
+    return cls(**params), key
+
+
+def record(truth: EngineConfig, scenario: str, effects, seed: int) -> tuple[BenchRecord, float]:
+    """The truth's noisy recording of ``scenario`` with ``effects`` (in memory), and the
+    signature J (noise-free truth with vs without the effects)."""
+    from ..effects.instrument import split_faults
+    sc = load_scenario(scenario)
+    u = build_inputs(sc, truth)
+    sens = SensorEmulator(truth, seed=seed, noise=True)
+    plant_fx, faults = split_faults(list(effects))
+    ys = []
+    for fx in ([], plant_fx):
+        pl = Plant(truth, n=1, effects=fx)
+        initialise(pl, sc, u[0])
+        ys.append(pl.simulate(u).y[0])
+    y0, y = ys
+    t = y[:, Y.TIME]
+    yf = faulted_outputs(faults, y, t)
+    meas = sens.measure_batch(yf)
+    con = load_contract()
+    clean = SensorEmulator(truth, noise=False)
+    ratios = []
+    for name, s in con.signals.items():
+        if s.role != "output":
+            continue
+        a = clean.lag_batch(name, yf[:, s.column])
+        b = clean.lag_batch(name, y0[:, s.column])
+        band = np.maximum(s.accuracy(truth, b), 1e-12)
+        ratios.append(float(np.mean(np.abs(a - b) / band)))
+    # signature strength: the signal the hidden effect moves most, mean |change| in bands
+    # (the mean over all 13 signals dilutes an effect that moves two of them)
+    time_s = t - t[0]
+    signals = {n: np.asarray(v, float) for n, v in meas.items()}
+    mask = {n: np.isfinite(v) for n, v in signals.items()}
+    commands = {"n_ref_rpm": u[:, U.N_REF_RPM], "tot_ref_k": u[:, U.TOT_REF],
+                "fuel_closed_loop": u[:, U.FUEL_MODE], "fuel_open_loop_kg_s": u[:, U.M_F_OPEN]}
+    rec = BenchRecord(f"bench-diagnosis:{scenario}:seed{seed}", time_s, signals, mask, commands,
+                      metadata={"scenario": scenario, "seed": seed, "effects": [e.spec() for e in effects]})
+    return rec, float(np.max(ratios))
+
+
+def make_cases(n: int, seed: int) -> list[dict]:
+    rng = np.random.default_rng(seed)
+    lib = sorted(BUILTIN)
+    cases = []
+    for i in range(n):
+        r = rng.uniform()
+        sc = SCENARIOS[int(rng.integers(len(SCENARIOS)))]
+        case = {"case": i, "scenario": sc, "noise_seed": int(rng.integers(1 << 30))}
+        if r < P_NONE:
+            case.update(kind="none", effects=[], truth=[])
+        elif r < P_NONE + P_TWO:
+            a, b = rng.choice(lib, 2, replace=False)
+            ea, ka = draw_effect(str(a), rng)
+            eb, kb = draw_effect(str(b), rng)
+            case.update(kind="two", effects=[ea, eb], truth=[(str(a), ka), (str(b), kb)])
+        elif r < P_NONE + P_TWO + P_INSTRUMENT:
+            name, key, (lo, hi) = INSTRUMENT_CASES[int(rng.integers(len(INSTRUMENT_CASES)))]
+            cls = fault_class(name)
+            case.update(kind="instrument", effects=[cls(**{key: float(f"{rng.uniform(lo, hi):.4g}")})],
+                        truth=[(name, key)])
+        else:
+            a = str(rng.choice(lib))
+            e, k = draw_effect(a, rng)
+            case.update(kind="single", effects=[e], truth=[(a, k)])
+        cases.append(case)
+    return cases
+
+
+def _names(row: dict) -> set[str]:
+    return {t["effect"] for t in row["terms"]}
+
+
+def score_case(case: dict, res: dict, j_noise: float) -> dict:
+    truth = {n for n, _ in case["truth"]}
+    verdict = res["verdict"]
+    top = res["chosen"] or (res["ranking"][0] if res["ranking"] else None)
+    aliases = [_names(a) for a in res.get("aliases", [])]
+    top_names = _names(top) if top else set()
+    chosen_names = _names(res["chosen"]) if res["chosen"] else set()
+    ranked = [_names(r) for r in res["ranking"]]
+    top1 = bool(res["chosen"]) and (chosen_names == truth or any(a == truth for a in aliases)
+                                    or (len(truth) == 1 and truth <= chosen_names and len(chosen_names) == 1))
+    top3 = any(truth <= s for s in ranked[:3]) or top1
+    if case["kind"] == "two":
+        top1 = bool(res["chosen"]) and chosen_names == truth
+        top3 = top1 or (bool(res["chosen"]) and len(truth & chosen_names) >= 1)
+    ambiguous_lists = verdict == "ambiguous" and any(truth <= _names(r) for r in [res["chosen"], *res["alternatives"]]
+                                                    if r)
+    mag = None
+    if top1 and case["kind"] in ("single", "instrument") and res["chosen"]:
+        eff = case["effects"][0]
+        name, key = case["truth"][0]
+        t = res["chosen"]["terms"][0]
+        cls = type(eff)
+        neutral = float(cls.neutral.get(key, cls.defaults[key]))
+        k_fit = key if key in t["parameters"] else max(t["parameters"], key=lambda k: abs(
+            t["parameters"][k] - float(REGISTRY[t["effect"]].neutral.get(k, 0.0)) if t["effect"] in REGISTRY else 0.0))
+        fit_neutral = neutral
+        dev_true = eff.params[key] - neutral
+        dev_fit = t["parameters"][k_fit] - fit_neutral
+        mag = abs(dev_fit - dev_true) / abs(dev_true) if dev_true else None
+    confident = verdict in ("explained", "instrument")
+    return {"case": case["case"], "kind": case["kind"], "scenario": case["scenario"],
+            "truth": [e.spec() for e in case["effects"]], "verdict": verdict,
+            "top1": " + ".join(sorted(top_names)) if top_names else None, "top1_correct": bool(top1),
+            "top3_correct": bool(top3), "ambiguity_lists_truth": bool(ambiguous_lists),
+            "wrong_confident": bool(confident and not top1 and case["kind"] != "none"),
+            "magnitude_error": None if mag is None else round(mag, 4),
+            "J_base": res["baseline"]["J"], "J_chosen": res["chosen"]["J"] if res["chosen"] else None,
+            "seconds": res["wall_time_s"]}
+
+
+def bench_diagnosis(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None = None, progress=None) -> dict:
+    from .trusted import diagnose_trusted
+    cfg = cfg if cfg is not None else load_config()
+    truth = truth_config(cfg)
+    j_noise = noise_floor(cfg)
+    rows = []
+    for case in make_cases(n_cases, seed):
+        t0 = time.perf_counter()
+        rec, sig = record(truth, case["scenario"], case["effects"], case["noise_seed"])
+        res = diagnose_trusted(rec, cfg, separate=False)
+        row = score_case(case, res, j_noise)
+        row["signature_J"] = round(sig, 3)
+        row["strong"] = bool(sig > 2.0 * j_noise)
+        row["seconds"] = round(time.perf_counter() - t0, 2)
+        rows.append(row)
+        if progress:
+            progress(row)
+    return {"cases": rows, "metrics": metrics(rows), "noise_floor_J": round(j_noise, 4),
+            "truth_engine": {"base": str(cfg.path), "changes": TRUTH_CHANGES,
+                             "note": "config/bench_engine.yaml and calibrate not yet available: truth = shipped "
+                                     "config with TRUTH_CHANGES, twin = shipped config (Table 1 calibration)"},
+            "seed": seed}
+
+
+def metrics(rows: list[dict]) -> dict:
+    def rate(xs):
+        return round(sum(xs) / len(xs), 3) if xs else None
+    none = [r for r in rows if r["kind"] == "none"]
+    faulty = [r for r in rows if r["kind"] != "none"]
+    singles = [r for r in rows if r["kind"] == "single"]
+    strong = [r for r in singles if r["strong"]]
+    rest = [r for r in faulty if r not in strong]
+    mags = [r["magnitude_error"] for r in rows if r["magnitude_error"] is not None]
+    confusion: dict[str, dict[str, int]] = {}
+    for r in rows:
+        tk = "none" if r["kind"] == "none" else " + ".join(sorted(s.split(":")[0] for s in r["truth"]))
+        pk = r["top1"] if r["verdict"] not in ("none", "outside_library") and r["top1"] else r["verdict"]
+        confusion.setdefault(tk, {}).setdefault(pk, 0)
+        confusion[tk][pk] += 1
+    return {
+        "cases": len(rows), "noise_only": len(none), "single": len(singles), "strong_single": len(strong),
+        "two": sum(r["kind"] == "two" for r in rows), "instrument": sum(r["kind"] == "instrument" for r in rows),
+        "detection_rate": rate([r["verdict"] != "none" for r in faulty]),
+        "false_alarm_rate": rate([r["verdict"] != "none" for r in none]),
+        "top1_strong_single": rate([r["top1_correct"] for r in strong]),
+        "top1_single": rate([r["top1_correct"] for r in singles]),
+        "top3_single": rate([r["top3_correct"] for r in singles]),
+        "rest_not_wrong_confident": rate([not r["wrong_confident"] for r in rest]),
+        "instrument_top1": rate([r["top1_correct"] for r in rows if r["kind"] == "instrument"]),
+        "two_effects_both_found": rate([r["top1_correct"] for r in rows if r["kind"] == "two"]),
+        "median_magnitude_error": None if not mags else round(float(np.median(mags)), 4),
+        "seconds_per_case": round(float(np.mean([r["seconds"] for r in rows])), 2) if rows else None,
+        "verdicts": {v: sum(r["verdict"] == v for r in rows) for v in sorted({r["verdict"] for r in rows})},
+        "confusion": confusion,
+    }
+

@@ -1,0 +1,209 @@
+"""Candidate effect sets evaluated through the ensemble kernel: one engine per setting.
+
+:func:`mgt_twin.validation.compare.compare` runs one twin per call and estimates its
+initial state anew each time (two or three settle runs of a hot start).  A diagnosis
+needs hundreds of such runs on the same bag, and they differ only in the ``P.FX_*``
+parameter rows.  :class:`EnsembleEvaluator` therefore
+
+* reads the bag's inputs and estimates the initial state **once** (the baseline's
+  :func:`~mgt_twin.validation.compare.initial_plant`, with the effects the twin already
+  carries): a hot start reuses the baseline's recuperator wall temperature and is then
+  settled per engine (each with its own effect, in the same ensemble call); a steady
+  start is the direct steady solve per setting (``steady_point_ms`` ~1 ms);
+* runs every plant setting of a batch as one row of ``Plant(cfg, n=K)`` -- one compiled
+  ``kernel.run`` call, engines spread over the cores by ``prange`` -- in batches of at
+  most ``MAX_BATCH`` engines (memory: K x samples x NY doubles);
+* scores each row with the arithmetic of ``compare`` (:func:`score_signal`, thermocouple
+  lag of the instrument, output-channel faults applied to the twin's output);
+* needs **no run** for a setting that only adds output-channel instrument faults to an
+  already simulated plant (a faulty instrument does not change the engine): the plant part
+  of each setting is simulated once per distinct plant part.
+
+Settings with an *input*-channel fault (fuel flow, inlet T/p read wrong) change the input
+table, so they are run through ``compare`` one by one (with the corrected inputs).
+
+Each :class:`~mgt_twin.diagnosis.search.Evaluation` also carries ``z``: the residuals of
+every scored signal in units of one instrument sigma (``sensors.sigma_per_accuracy`` x the
+band), decimated to one sample per ``DECORR_S`` -- the input of the penalised criterion of
+:mod:`mgt_twin.diagnosis.selection`.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..effects.base import Effect, config_effects
+from ..effects.instrument import corrected_inputs, split_faults
+from ..io.bag import BenchRecord
+from ..model.config import EngineConfig
+from ..model.contract import load_contract
+from ..model.layout import U
+from ..model.plant import Plant
+from ..model.scenario import Scenario, initialise
+from ..model.sensors import SensorEmulator
+from ..model.steady import SteadyError, steady_state
+from ..validation.compare import compare, initial_plant, twin_inputs
+from ..validation.scoring import score_signal
+from .search import Evaluation, objective
+
+MAX_BATCH = 24        # engines per kernel call (24 x 4000 samples x NY doubles ~ 50 MB)
+DECORR_S = 5.0        # s: model error is correlated over the casing/thermocouple time scales
+                      # (tens of s); one residual per 5 s per signal counts as independent
+
+
+def _plant_key(fx: list[Effect]) -> tuple:
+    plant, _ = split_faults(fx)
+    return tuple(sorted(e.spec() for e in plant))
+
+
+class EnsembleEvaluator:
+    """Evaluate lists of effect sets on one bag (see the module docstring)."""
+
+    def __init__(self, rec: BenchRecord, cfg: EngineConfig, given=(), closed_loop: bool = False) -> None:
+        self.rec, self.cfg, self.closed_loop = rec, cfg, closed_loop
+        self.given = list(given)
+        g_plant, g_faults = split_faults(self.given)
+        self.g_plant = g_plant
+        self.g_faults = split_faults(config_effects(cfg))[1] + g_faults
+        self.rec_c = corrected_inputs(self.g_faults, rec)
+        self.u, self.in_ok = twin_inputs(self.rec_c, cfg, None, closed_loop)
+        pl, self.info = initial_plant(self.rec_c, cfg, self.u, g_plant)
+        self.x0 = pl.x[0].copy()
+        self.con = load_contract()
+        self.lag = SensorEmulator(cfg, noise=False)
+        self.outputs = [(n, s) for n, s in self.con.signals.items()
+                        if s.role == "output" or (closed_loop and n == "fuel_mass_flow"
+                                                  and self.u[:, U.FUEL_MODE].any())]
+        self.sigma_per_band = float(cfg["sensors.sigma_per_accuracy"])
+        fs = float(cfg["sensors.sample_rate_hz"])
+        self.decim = max(1, int(round(DECORR_S * fs)))
+        self.runs = 0          # twin runs (engines simulated)
+        self.calls = 0         # kernel calls
+        self._cache: dict[tuple, np.ndarray | None] = {}
+        self._scored: dict[tuple, Evaluation] = {}
+
+    # --- one plant part per row --------------------------------------------------------
+    def _initial_states(self, pl: Plant, plants: list[list[Effect]]) -> np.ndarray:
+        """Initial state per row; rows whose steady start does not exist get NaN."""
+        ok = np.ones(pl.n, bool)
+        u0 = self.u[0].copy()
+        if self.info.get("kind") == "steady":
+            for k, fx in enumerate(plants):
+                if not fx:
+                    pl.x[k] = self.x0
+                    continue
+                try:
+                    pt = steady_state(self.cfg, speed_rpm=self.info["speed_rpm"], tot_ref_k=self.info["tot_k"],
+                                      t_in=u0[U.T_IN], p_in=u0[U.P_IN], effects=self.g_plant + fx)
+                    pl.x[k] = pt.plant.x[0]
+                except SteadyError:
+                    ok[k] = False
+                    pl.x[k] = self.x0
+            return ok
+        # hot start: the baseline's wall temperature, settled per row with its own effect
+        rec, cfg = self.rec_c, self.cfg
+        u0[U.M_F_OPEN] = self.info["fuel_kg_s"]
+        sc = Scenario("bag", "initial state from the bag", float(rec.time[-1]), False,
+                      {"kind": "hot", "speed_frac": self.info["speed_rpm"] / cfg["design.speed_rpm"],
+                       "fuel_frac": self.info["fuel_kg_s"] / cfg["fuel_controller.fuel_nominal_kg_s"],
+                       "recuperator_wall_k": float(self.info["recuperator_wall_k"])}, {}, rec.source)
+        initialise(pl, sc, u0)
+        return ok
+
+    def _simulate(self, plants: list[list[Effect]]) -> list[np.ndarray | None]:
+        """Outputs (n, NY) per plant part (None: no initial state), cached by spec."""
+        todo = [fx for fx in plants if _plant_key(fx) not in self._cache]
+        uniq: dict[tuple, list[Effect]] = {}
+        for fx in todo:
+            uniq.setdefault(_plant_key(fx), split_faults(fx)[0])
+        items = list(uniq.items())
+        for a in range(0, len(items), MAX_BATCH):
+            chunk = items[a:a + MAX_BATCH]
+            pl = Plant(self.cfg, n=len(chunk), effects=self.g_plant)
+            for k, (_, fx) in enumerate(chunk):
+                for e in fx:
+                    e.apply(pl.p[k:k + 1])
+            ok = self._initial_states(pl, [fx for _, fx in chunk])
+            y = pl.simulate(self.u).y
+            self.calls += 1
+            self.runs += len(chunk)
+            for k, (key, _) in enumerate(chunk):
+                self._cache[key] = y[k].copy() if ok[k] and np.isfinite(y[k]).all() else None
+        return [self._cache[_plant_key(fx)] for fx in plants]
+
+    # --- scoring -------------------------------------------------------------------------
+    def _score(self, y: np.ndarray, faults, key: tuple | None = None) -> Evaluation:
+        """Score one run; with ``key`` the fault-free scores of that plant part are cached and
+        only the channels of ``faults`` are scored again (an output fault changes one channel)."""
+        if key is not None and faults:
+            if key not in self._scored:
+                self._scored[key] = self._score(y, [], None)
+            base = self._scored[key]
+            chans = {f.channel for f in faults}
+            part = self._score_all(y, faults, only=chans)
+            signals = {**base.signals, **part.signals}
+            z = {**base.z, **part.z}
+            ev = objective({"signals": signals, "overall": {"bag": str(self.rec.source)}})
+            ev.z = z
+            return ev
+        return self._score_all(y, faults)
+
+    def _score_all(self, y: np.ndarray, faults, only=None) -> Evaluation:
+        out_faults = {f.channel: f for f in [*self.g_faults, *faults] if not f.input}
+        t = self.rec.time
+        signals, z = {}, {}
+        for name, sig in self.outputs:
+            if only is not None and name not in only:
+                continue
+            meas = self.rec_c.signals[name]
+            twin = self.lag.lag_batch(name, y[:, sig.column])
+            if name in out_faults:
+                twin = out_faults[name].reading(twin, t)
+            ok = self.rec_c.mask[name] & self.in_ok & np.isfinite(meas)
+            entry, ser = score_signal(sig, self.cfg, meas, twin, ok, t)
+            signals[name] = entry
+            if ser is not None:
+                zz = ser["err_pct"] / np.maximum(ser["band_pct"] * self.sigma_per_band, 1e-12)
+                z[name] = zz[::self.decim]
+        if only is not None:
+            ev = Evaluation(None, math.nan, 0, len(signals), signals)
+        else:
+            ev = objective({"signals": signals, "overall": {"bag": str(self.rec.source)}})
+        ev.z = z
+        return ev
+
+    def _fallback(self, fx: list[Effect]) -> Evaluation:
+        """A setting with an input fault: a compare run with the corrected inputs."""
+        try:
+            res = compare(self.rec, self.cfg, self.given + fx, closed_loop=self.closed_loop, return_series=True)
+        except SteadyError:
+            return Evaluation(None, math.inf, 0, 0, {})
+        self.runs += 1
+        ev = objective(res)
+        z = {}
+        for name, ser in res["_series"].items():
+            if name == "time":
+                continue
+            zz = ser["err_pct"] / np.maximum(ser["band_pct"] * self.sigma_per_band, 1e-12)
+            z[name] = zz[::self.decim]
+        ev.z = z
+        return ev
+
+    def evaluate(self, settings: list[list[Effect]]) -> list[Evaluation]:
+        """One :class:`Evaluation` per effect set (on top of the given effects)."""
+        settings = [list(s) for s in settings]
+        has_input = [any(f.input for f in split_faults(s)[1]) for s in settings]
+        direct = [s for s, inp in zip(settings, has_input) if not inp]
+        ys = iter(self._simulate(direct)) if direct else iter(())
+        out = []
+        for s, inp in zip(settings, has_input):
+            if inp:
+                out.append(self._fallback(s))
+                continue
+            y = next(ys)
+            if y is None:
+                out.append(Evaluation(None, math.inf, 0, 0, {}))
+                continue
+            out.append(self._score(y, split_faults(s)[1], _plant_key(s)))
+        return out

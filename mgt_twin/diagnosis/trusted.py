@@ -1,0 +1,195 @@
+"""``diagnose`` as issue 13 asks: joint fits, forward selection, honest verdicts.
+
+:func:`diagnose_trusted` reads the bag once, builds one
+:class:`~mgt_twin.diagnosis.ensemble.EnsembleEvaluator` (the initial state estimated once
+and shared), fits every candidate through the ensemble kernel and selects up to three
+effects by the penalised criterion (:mod:`~mgt_twin.diagnosis.selection`), then decides the
+verdict (:mod:`~mgt_twin.diagnosis.verdict`): for ``ambiguous`` it adds the separating test
+(:mod:`~mgt_twin.diagnosis.separating`), for ``outside_library`` the residual's signature
+(:mod:`~mgt_twin.diagnosis.signature`).  The older one-effect search
+(:func:`mgt_twin.diagnosis.search.diagnose`) stays for the shipped-bag tests.
+"""
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+from ..effects import REGISTRY
+from ..errors import UserError
+from ..io.bag import BenchRecord, read_bag
+from ..model.config import EngineConfig, load_config
+from ..validation.compare import compare
+from ..validation.progress import Progress
+from .ensemble import EnsembleEvaluator
+from .search import Evaluation, noise_floor
+from .selection import Fitter, Model, bic, forward_select
+from .verdict import at_noise, decide
+
+
+def _terms(m: Model) -> list[dict]:
+    out = []
+    for t in m.terms:
+        e = t.effect()
+        kind = getattr(t.cls, "kind", "plant")
+        out.append({"effect": t.name, "kind": kind, "spec": e.spec(), "parameters": dict(t.values),
+                    "channel": getattr(t.cls, "channel", None) if kind == "instrument" else None,
+                    "form": getattr(t.cls, "form", None) if kind == "instrument" else None})
+    return out
+
+
+def _row(m: Model, base: Evaluation) -> dict:
+    ev = m.ev
+    return {"effects": [t.name for t in m.terms], "terms": _terms(m),
+            "J": round(ev.j, 4) if math.isfinite(ev.j) else None,
+            "J_reduction_pct": round(100 * (base.j - ev.j) / base.j, 2) if base.j > 0 and math.isfinite(ev.j) else None,
+            "BIC": round(bic(ev, m.k()), 2) if math.isfinite(bic(ev, m.k())) else None,
+            "parameters_fitted": m.k(), "signals_within": ev.within, "signals_scored": ev.scored}
+
+
+def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None,
+                     effects: list[str] | None = None, *, closed_loop: bool = False,
+                     progress: Progress | None = None, given=(), separate: bool = True) -> dict:
+    """Diagnose ``bag``; JSON-ready dict (``verdict``, ``chosen``, ``ranking``, ...)."""
+    t0 = time.perf_counter()
+    cfg = cfg if cfg is not None else load_config()
+    prog = progress if progress is not None else Progress(enabled=False)
+    rec = bag if isinstance(bag, BenchRecord) else read_bag(bag, cfg, progress=prog.stage("reading bag"))
+    bag_name = str(rec.source)
+    given = list(given)
+    adv = prog.stage("baseline")
+    ev = EnsembleEvaluator(rec, cfg, given, closed_loop)
+    base = ev.evaluate([[]])[0]
+    adv(1.0)
+    j_noise = noise_floor(cfg)
+    adv = prog.stage("fitting")
+    done = [0]
+
+    def tick(n: int) -> None:
+        done[0] += n
+        adv(min(done[0] / 600.0, 0.99))
+    fitter = Fitter(ev.evaluate, base, given, tick)
+    if effects:
+        for n in effects:
+            if n not in REGISTRY and "." not in n:
+                raise UserError("--effects", "name", "a registered effect or CHANNEL.FORM", n)
+    sel = forward_select(fitter, effects, j_noise, lambda e: at_noise(e, j_noise), {e.name for e in given})
+    adv(1.0)
+    chosen = sel.path[-1] if sel.path else None
+    alts = [_row(m, base) for m in sel.alternatives]
+    verdict, message = decide(base, chosen.ev if chosen else None, _terms(chosen) if chosen else [], alts, j_noise)
+    res = {
+        "bag": bag_name, "closed_loop": bool(closed_loop), "given_effects": [e.spec() for e in given],
+        "baseline": {"J": round(base.j, 4), "signals_within": base.within, "signals_scored": base.scored,
+                     "BIC": round(bic(base, 0), 2)},
+        "noise_floor_J": round(j_noise, 4),
+        "verdict": verdict, "message": message,
+        "chosen": _row(chosen, base) if chosen else None,
+        "selection_path": [_row(m, base) for m in sel.path],
+        "alternatives": alts,
+        "aliases": [_row(m, base) for m in sel.aliases],
+        "ranking": [_row(m, base) for m in sel.round1],
+        "initial_state": {k: (float(v) if isinstance(v, float) else v) for k, v in ev.info.items()},
+        "evaluations": fitter.evaluations + 1, "twin_runs": ev.runs, "kernel_calls": ev.calls,
+    }
+    if chosen is not None:
+        specs = [*res["given_effects"], *(t["spec"] for t in res["chosen"]["terms"])]
+        res["suggestion"] = res["chosen"]["terms"][0]["spec"] if len(res["chosen"]["terms"]) == 1 else None
+        res["next_command"] = f"mgt-twin compare {bag_name} " + " ".join(f"--effect {s}" for s in specs)
+    else:
+        res["suggestion"], res["next_command"] = None, None
+    if verdict == "ambiguous" and separate:
+        from .separating import separating_test
+        sets = [chosen.effects()] + [m.effects() for m in sel.alternatives]
+        labels = [" + ".join(t["spec"] for t in r["terms"]) for r in [res["chosen"], *alts]]
+        prog.stage("separating test")
+        res["separating_test"] = separating_test(cfg, [given + s for s in sets], labels)
+        b = res["separating_test"]["best"]
+        if b:
+            res["message"] += (f"; separating test: {b['scenario']} ({b['signals_over_one_band']} signals differ "
+                               f"by more than one band, {b['signal']} by {b['difference_bands']} bands)")
+    if verdict in ("outside_library", "partial"):
+        from .signature import signature
+        base_res = compare(rec, cfg, given + (chosen.effects() if chosen else []), closed_loop=closed_loop,
+                           return_series=True)
+        res["signature"] = signature(base_res["_series"], base_res["signals"])
+        if verdict == "outside_library":
+            res["message"] += ". " + res["signature"]["paragraph"]
+    res["wall_time_s"] = round(time.perf_counter() - t0, 2)
+    return res
+
+
+def render(res: dict) -> str:
+    """A few lines for people."""
+    b = res["baseline"]
+    lines = [f"baseline twin: J {b['J']:.3f}, {b['signals_within']} of {b['signals_scored']} signals within band; "
+             f"noise floor J {res['noise_floor_J']:.2f}",
+             f"{'candidate':60s} {'J':>7s} {'dJ %':>6s} {'BIC':>9s} within"]
+    for r in res["ranking"][:10]:
+        lines.append(f"{' + '.join(t['spec'] for t in r['terms'])[:60]:60s} {r['J'] or math.inf:7.3f} "
+                     f"{-(r['J_reduction_pct'] or 0):6.1f} {r['BIC'] or math.inf:9.1f} "
+                     f"{r['signals_within']}/{r['signals_scored']}")
+    lines.append(f"verdict: {res['verdict']} -- {res['message']}")
+    if res.get("next_command"):
+        lines.append("next: " + res["next_command"])
+    return "\n".join(lines)
+
+
+
+def run_cli(args, cfg: EngineConfig, names, given, out) -> int:
+    """The ``mgt-twin diagnose`` call site: JSON on stdout, the table on stderr, and the
+    optional ``--report DIR`` and ``--write-config OUT.yaml``."""
+    import json
+    import sys
+
+    from ..atomic import check_writable, write_text
+    report = check_writable(args.report, "--report", kind="dir") if args.report else None
+    wcfg = check_writable(args.write_config, "--write-config", suffix=".yaml") if args.write_config else None
+    with Progress() as prog:
+        res = diagnose_trusted(args.bag, cfg, names, closed_loop=bool(args.closed_loop), progress=prog, given=given)
+    specs = [*res["given_effects"], *((t["spec"] for t in res["chosen"]["terms"]) if res["chosen"] else ())]
+    if wcfg is not None:
+        import tempfile
+        with tempfile.TemporaryDirectory(prefix="mgt_twin_cfg_") as d:
+            path = cfg.with_effects(specs).write_with_effects(d)
+            write_text(wcfg, path.read_text())
+        res["written_config"] = str(wcfg)
+    if report is not None:
+        res["report"] = str(write_diagnosis_report(res, args.bag, cfg, specs, report, bool(args.closed_loop)))
+    text = json.dumps(res, indent=2)
+    if out is not None:
+        write_text(out, text)
+        keys = ("bag", "baseline", "verdict", "suggestion", "next_command", "message")
+        print(json.dumps({k: res.get(k) for k in keys} | {"out": str(out)}, indent=2))
+    else:
+        print(text)
+    print(render(res), file=sys.stderr)
+    return 0
+
+
+def write_diagnosis_report(res: dict, bag, cfg: EngineConfig, specs: list[str], out_dir, closed_loop: bool) -> Path:
+    """``DIR/verdict.md`` (the paragraph and the ranking), ``DIR/before`` and ``DIR/after``
+    (the compare reports of the baseline twin and of the twin with the chosen effects)."""
+    from ..atomic import write_text
+    from ..effects import parse_effects
+    from ..validation.report import write_report
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rec = read_bag(bag, cfg)
+    given = parse_effects(res["given_effects"])
+    write_report(compare(rec, cfg, given, closed_loop=closed_loop, return_series=True), out / "before",
+                 title="baseline twin")
+    if res["chosen"]:
+        write_report(compare(rec, cfg, parse_effects(specs), closed_loop=closed_loop, return_series=True),
+                     out / "after", title="twin with " + ", ".join(specs))
+    lines = [f"# Diagnosis of {res['bag']}", "", f"**Verdict: {res['verdict']}.** {res['message']}", "",
+             "| candidate | J | J reduction % | BIC | signals within |", "|---|---|---|---|---|"]
+    for r in res["ranking"]:
+        lines.append(f"| {' + '.join(t['spec'] for t in r['terms'])} | {r['J']} | {r['J_reduction_pct']} | "
+                     f"{r['BIC']} | {r['signals_within']}/{r['signals_scored']} |")
+    if res.get("separating_test", {}).get("best"):
+        b = res["separating_test"]["best"]
+        lines += ["", f"Separating test: run `{b['scenario']}`: {b['signals_over_one_band']} signals differ by more "
+                  f"than one band; {b['signal']} by {b['difference_bands']} bands."]
+    write_text(out / "verdict.md", "\n".join(lines) + "\n")
+    return out
