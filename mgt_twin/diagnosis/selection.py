@@ -264,10 +264,15 @@ def _same(a: list[Effect], b: list[Effect]) -> bool:
                                p_row([e for e in b if type(e).kind != "instrument"])))
 
 
-def earns_place(new: Evaluation, old: Evaluation, j_noise: float, k_new: int, k_old: int) -> bool:
-    """The penalised test of an extra effect: BIC falls and J falls by both margins."""
+def earns_place(new: Evaluation, old: Evaluation, j_noise: float, k_new: int, k_old: int,
+                full: bool = False) -> bool:
+    """The penalised test of an extra effect: BIC falls, J falls by more than
+    ``MIN_REL_REDUCTION`` of the model's J, and by more than the noise floor -- unless the
+    new model is ``full`` (explained: at noise, every signal in band), which a weak effect
+    can be with a drop below one noise floor (a 3 % flowmeter error: J 0.69 -> 0.42)."""
     drop = old.j - new.j
-    return (bic(new, k_new) < bic(old, k_old) and drop > MIN_REL_REDUCTION * old.j and drop > j_noise)
+    return (bic(new, k_new) < bic(old, k_old) and drop > MIN_REL_REDUCTION * old.j
+            and (drop > j_noise or full))
 
 
 @dataclass
@@ -298,7 +303,7 @@ def forward_select(fitter: Fitter, names: list[str] | None, j_noise: float, at_n
         best = min(ranking, key=lambda m: bic(m.ev, m.k()))
         if step > 0:
             best = fitter.refit(best)
-        if not earns_place(best.ev, cur_ev, j_noise, best.k(), k_cur):
+        if not earns_place(best.ev, cur_ev, j_noise, best.k(), k_cur, at_noise(best.ev)):
             break
         path.append(best)
         last_pool = ranking
