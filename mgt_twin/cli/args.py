@@ -77,7 +77,20 @@ def add_config(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", default=None, help="engine config YAML (default config/micro10.yaml)")
 
 
+def add_effect(p: argparse.ArgumentParser) -> None:
+    """``--effect NAME:key=value`` (repeatable) of every command that runs the twin."""
+    p.add_argument("--effect", action="append", default=None, metavar="NAME:key=value",
+                   help="an effect to run the twin with, on top of the config's effects: section "
+                        "(repeatable; see mgt-twin effects)")
+
+
 def load(args):
     """The engine config named by ``--config`` (the shipped one by default)."""
     from ..model.config import load_config
     return load_config(getattr(args, "config", None))
+
+
+def load_with_effects(args):
+    """:func:`load` with the command's ``--effect`` specs added to the config's ``effects:``
+    section (commands whose twin simply runs with them: steady, simulate, replay)."""
+    return load(args).with_effects(getattr(args, "effect", None))

@@ -27,9 +27,11 @@ COMMANDS = {
     "bench-record": "bench_record",
     "compare": "compare",
     "diagnose": "diagnose",
+    "bench-diagnosis": "bench_diagnosis",
     "import-csv": "import_csv",
     "replay": "replay",
     "launch": "launch",
+    "effects": "effects",
     "calibrate": "calibrate",
     "demo": "demo",
 }

@@ -10,6 +10,7 @@ HELP = "replay a bench bag through the live ROS graph (/clock) and score it like
 
 def add_arguments(p) -> None:
     a.add_config(p)
+    a.add_effect(p)
     p.add_argument("bag", help="bag directory or .mcap")
     p.add_argument("--rate", type=a.positive, default=10.0, help="simulated s per wall s (ceiling; paced /clock)")
     p.add_argument("--out", metavar="DIR", help="result bag of the twin's true outputs (same contract)")
@@ -22,8 +23,18 @@ def run(args) -> int:
     from ..atomic import check_writable
     if args.out:
         check_writable(args.out, "--out", kind="dir", overwrite=args.force)
+    import tempfile
+
+    from ..model.config import load_config
     from ..ros.replay import replay
-    res = replay(args.bag, rate=args.rate, cfg=a.load(args), out=args.out, duration=args.duration,
+    cfg = a.load_with_effects(args)
+    keep = None
+    if cfg.effects:               # the nodes read a config file: give them one with the effects section
+        keep = tempfile.TemporaryDirectory(prefix="mgt_twin_effects_")
+        cfg = load_config(cfg.write_with_effects(keep.name))
+    res = replay(args.bag, rate=args.rate, cfg=cfg, out=args.out, duration=args.duration,
                  overwrite=args.force)
+    if keep is not None:
+        keep.cleanup()
     print(json.dumps(res, indent=2))
     return 0
