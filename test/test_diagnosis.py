@@ -136,7 +136,10 @@ def test_heat_bag_top_candidate_is_the_hidden_effect(heat):
     assert top["explains"] and res["verdict"] == "explained"
     assert top["signals_within_after"] == res["baseline"]["signals_scored"] or top["J"] < 1.0
     assert res["baseline"]["J"] > 1.0 and top["J"] < res["baseline"]["J"]
-    assert [c["effect"] for c in res["candidates"] if c["explains"]] == [name]
+    # another intake-side effect may explain a share (lower compressor pressure), but none
+    # explains it all, and no single faulty instrument does
+    others = [c for c in res["candidates"] if c["explains"] and c["effect"] != name]
+    assert all(c["J"] > 1.0 and c["kind"] == "plant" for c in others), [(c["effect"], c["J"]) for c in others]
     assert res["suggestion"] == top["spec"] and top["spec"] in res["next_command"]
     assert {c["effect"] for c in res["candidates"]} == set(_shipped_candidates())
     fell = top["top_signals"]

@@ -340,12 +340,12 @@ def _entry(cand, best: Evaluation, base: Evaluation, j_noise: float, values: dic
     channel = getattr(group.cls, "channel", None) if group.output_fault else None
     if channel and channel in base.signals and channel in best.signals:
         # an output-channel fault changes that channel only: judge it there, by the same
-        # two margins on the channel's own error (in bands), and it must end within band
+        # two margins on the channel's own error (in bands) -- and, as one faulty instrument
+        # is the whole explanation, every signal must then be within its band
         def ratio(e: dict) -> float:
             return e["mean_rel_error_pct"] / max(e["uncertainty_pct"], 1e-12)
         rb, ra = ratio(base.signals[channel]), ratio(best.signals[channel])
-        explains = (rb - ra > MIN_REL_REDUCTION * rb and rb - ra > j_noise
-                    and bool(best.signals[channel]["within_uncertainty"]))
+        explains = (rb - ra > MIN_REL_REDUCTION * rb and rb - ra > j_noise and best.within == best.scored)
     q = _quantum(pc)
     at_bound = [c.key for c in group.params if values[c.key] != c.neutral
                 and min(abs(values[c.key] - c.lo), abs(values[c.key] - c.hi)) < _quantum(c) / 2]
