@@ -76,7 +76,11 @@ def test_signature(name, cfg, ramp_base):
         assert sign * moved > 0.5, f"{name}: {sig_name} moved {moved:+.2f} bands, expected sign {sign:+d}"
 
 
-def _close(fit: float, true: float, neutral: float, lo: float, hi: float) -> bool:
+def _close(fit: float, true: float, neutral: float, lo: float, hi: float, shape: bool = False) -> bool:
+    """10 % of the strength (distance from neutral); for a shape parameter whose neutral
+    value is arbitrary (a lag without the heat it lags), 10 % of the true value."""
+    if shape:
+        return abs(fit - true) <= 0.1 * abs(true)
     tol = 0.1 * abs(true - neutral) if true != neutral else 0.1 * (hi - lo)
     return abs(fit - true) <= tol
 
@@ -92,7 +96,8 @@ def test_recorded_effect_is_recovered_by_diagnose(name, cfg, tmp_path):
     assert top["signals_within_after"] == base["signals_scored"], (name, top)
     for k, true in cls.moderate.items():
         lo, hi = cls.search[k]
-        assert _close(top["parameters"][k], true, cls.neutral[k], lo, hi), (name, k, top["parameters"][k], true)
+        assert _close(top["parameters"][k], true, cls.neutral[k], lo, hi, k in getattr(cls, "shape_params", ())), \
+            (name, k, top["parameters"][k], true)
 
 
 # --- instrument faults ---------------------------------------------------------------------
