@@ -120,3 +120,27 @@ simulation:
   dt_s: {value: 0.01, unit: s, source: paper, note: "plant step = IRB period (100 Hz)"}
   isentropic_method: {value: paper, unit: "paper|entropy", source: paper, note: "Eqs. 5-6 mean kappa; 'entropy' = exact"}
   matching_tolerance: {value: 1.0e-9, unit: "-", source: assumed, note: "relative mass-flow residual of the compressor-turbine matching"}
+
+# The bench instruments, one per contract channel (msg_defs/topics.yaml).  Accuracy of a
+# reading x in the channel's wire unit (degC, Pa, rad/s, kg/s, W):
+#   max(pct_reading/100 |x| + pct_full_scale/100 full_scale, floor).
+# Bands, the bench emulator's noise (sigma = sensors.sigma_per_accuracy x accuracy) and the
+# weights of calibrate and diagnose all follow these declarations.  tau_s: the instrument's
+# first-order lag (absent: thermocouples take sensors.thermocouple_tau_s, others none).
+instruments:
+  compressor_inlet_temperature:  {full_scale: 1200.0, pct_reading: 0.75, pct_full_scale: 0.0, floor: 2.5, unit: degC, source: paper, note: "Table 2, class 2 type K: 2.5 degC or 0.75 %, the larger"}
+  compressor_outlet_temperature: {full_scale: 1200.0, pct_reading: 0.75, pct_full_scale: 0.0, floor: 2.5, unit: degC, source: paper, note: "Table 2, class 2 type K"}
+  recuperator_cold_outlet_temperature: {full_scale: 1200.0, pct_reading: 0.75, pct_full_scale: 0.0, floor: 2.5, unit: degC, source: paper, note: "Table 2, class 2 type K"}
+  turbine_inlet_temperature:     {full_scale: 1200.0, pct_reading: 0.75, pct_full_scale: 0.0, floor: 2.5, unit: degC, source: paper, note: "Table 2, class 2 type K"}
+  turbine_outlet_temperature:    {full_scale: 1200.0, pct_reading: 0.4, pct_full_scale: 0.0, floor: 1.5, unit: degC, source: paper, note: "Table 2, class 1 type K: 1.5 degC or 0.4 %, the larger"}
+  recuperator_hot_outlet_temperature: {full_scale: 1200.0, pct_reading: 0.75, pct_full_scale: 0.0, floor: 2.5, unit: degC, source: paper, note: "Table 2, class 2 type K"}
+  compressor_inlet_pressure:     {full_scale: 160000.0, pct_reading: 0.0, pct_full_scale: 0.2, floor: 0.0, unit: Pa, source: assumed, note: "Table 2: 0.2 % of full scale; full scale assumed 1.6 bar abs (intake)"}
+  compressor_outlet_pressure:    {full_scale: 400000.0, pct_reading: 0.0, pct_full_scale: 0.2, floor: 0.0, unit: Pa, source: assumed, note: "Table 2: 0.2 % of full scale; full scale assumed 4 bar abs"}
+  recuperator_cold_outlet_pressure: {full_scale: 400000.0, pct_reading: 0.0, pct_full_scale: 0.2, floor: 0.0, unit: Pa, source: assumed, note: "Table 2: 0.2 % of full scale; 4 bar abs"}
+  turbine_inlet_pressure:        {full_scale: 400000.0, pct_reading: 0.0, pct_full_scale: 0.2, floor: 0.0, unit: Pa, source: assumed, note: "Table 2: 0.2 % of full scale; 4 bar abs"}
+  turbine_outlet_pressure:       {full_scale: 200000.0, pct_reading: 0.0, pct_full_scale: 0.2, floor: 0.0, unit: Pa, source: assumed, note: "Table 2: 0.2 % of full scale; 2 bar abs (exhaust side)"}
+  recuperator_hot_outlet_pressure: {full_scale: 200000.0, pct_reading: 0.0, pct_full_scale: 0.2, floor: 0.0, unit: Pa, source: assumed, note: "Table 2: 0.2 % of full scale; 2 bar abs"}
+  shaft_speed:                   {full_scale: 12566.4, pct_reading: 0.5, pct_full_scale: 0.0, floor: 0.0, unit: rad/s, source: paper, note: "Table 2, 0.5 % (controller); full scale 120 krpm"}
+  fuel_mass_flow:                {full_scale: 0.0015, pct_reading: 1.0, pct_full_scale: 0.5, floor: 0.0, unit: kg/s, source: paper, note: "Table 2: 1 % of reading + 0.5 % of full scale; full scale assumed 1.5 g/s (Coriolis)"}
+  air_mass_flow:                 {full_scale: 0.28, pct_reading: 3.0, pct_full_scale: 0.0, floor: 0.0, unit: kg/s, source: paper, note: "Table 2, Bosch HFM 5: 3 % of reading; 1000 kg/h range"}
+  electrical_power:              {full_scale: 15000.0, pct_reading: 1.0, pct_full_scale: 0.0, floor: 0.0, unit: W, source: assumed, note: "IRB power measurement, 1 % of reading (not in Table 2)"}

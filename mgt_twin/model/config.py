@@ -6,7 +6,7 @@ which keys must exist and what form each takes (the schema below), never their v
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -62,19 +62,83 @@ SCHEMA: dict[str, str] = {
     "simulation.matching_tolerance": "pos",
 }
 
+# Optional keys (default when absent): the compressor map's speed-line corrections.  The map
+# file gives the shape of the speed lines; a real engine's lines bend differently, and one
+# constant scaler cannot bend a line, so the calibration may fit a quadratic in (n - 1):
+# PR-1, flow and efficiency of speed line n are multiplied by 1 + c1 (n - 1) + c2 (n - 1)^2.
+OPTIONAL: dict[str, str] = {
+    "compressor.speed_pr_c1": "real", "compressor.speed_pr_c2": "real",
+    "compressor.speed_flow_c1": "real", "compressor.speed_flow_c2": "real",
+    "compressor.speed_eta_c1": "real", "compressor.speed_eta_c2": "real",
+}
+OPTIONAL_DEFAULT: dict[str, Any] = {k: 0.0 for k in OPTIONAL}
+
 _EXPECT = {
+    "real": "a finite number",
     "pos": "a number > 0", "nonneg": "a number >= 0", "frac": "a number in (0, 1]",
     "unit": "a number in [0, 1]", "int": "a positive integer", "path": "a path to an existing file",
 }
 
 
+@dataclass(frozen=True)
+class Instrument:
+    """One bench channel's declared instrument (``instruments:`` section of the config).
+
+    Accuracy of a reading x (wire unit, e.g. degC, Pa, kg/s):
+    ``max(pct_reading/100 |x| + pct_full_scale/100 full_scale, floor)``.  Table 2 states
+    pressures as 0.2 % of full scale, fuel flow as 1 % of reading + 0.5 % of full scale and
+    the thermocouple classes as "x degC or y %, the larger" (the ``floor``); a %-of-full-scale
+    term makes the band *wider in relative terms at part load*, which is why the bands and
+    the fit weights must come from here rather than from a fixed percentage of reading.
+    ``tau_s``: first-order lag of the instrument (None: the thermocouple lag
+    ``sensors.thermocouple_tau_s`` if the contract says ``lag``, else none).
+    """
+
+    name: str
+    full_scale: float
+    pct_reading: float
+    pct_full_scale: float
+    floor: float
+    tau_s: float | None
+    note: str = ""
+
+    def accuracy(self, reading):
+        import numpy as np
+        acc = self.pct_reading / 100.0 * np.abs(reading) + self.pct_full_scale / 100.0 * self.full_scale
+        return np.maximum(acc, self.floor)
+
+    def describe(self) -> str:
+        parts = []
+        if self.pct_reading:
+            parts.append(f"{self.pct_reading:g} % of reading")
+        if self.pct_full_scale:
+            parts.append(f"{self.pct_full_scale:g} % of {self.full_scale:g} full scale")
+        out = " + ".join(parts) or "0"
+        if self.floor:
+            out += f", at least {self.floor:g}"
+        return out
+
+
+INSTRUMENT_KEYS = {"full_scale": "pos", "pct_reading": "nonneg", "pct_full_scale": "nonneg",
+                   "floor": "nonneg"}
+
+
 @dataclass
 class EngineConfig:
-    """Validated engine parameters: ``cfg["compressor.pr_design"]`` -> float (or str)."""
+    """Validated engine parameters: ``cfg["compressor.pr_design"]`` -> float (or str).
+
+    ``instruments``: the declared bench instruments by contract signal name (may be empty:
+    then the legacy ``sensors.*_accuracy`` figures apply as a percentage of reading).
+    ``calibration``: the raw ``calibration:`` section (parameters ``mgt-twin calibrate``
+    may fit), validated by :mod:`mgt_twin.studies.calibration`.
+    """
 
     path: Path
     values: dict[str, Any]
     provenance: dict[str, str]
+    instruments: dict[str, Instrument] = field(default_factory=dict)
+    calibration: dict[str, Any] = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)     # map shape corrections etc. (see maps)
 
     def __getitem__(self, key: str) -> Any:
         return self.values[key]
@@ -91,7 +155,8 @@ class EngineConfig:
             if key not in vals:
                 raise KeyError(key)
             vals[key] = v
-        return EngineConfig(self.path, vals, dict(self.provenance))
+        return EngineConfig(self.path, vals, dict(self.provenance), dict(self.instruments),
+                            dict(self.calibration), dict(self.extra))
 
 
 def _check(path: Path, key: str, form: str, entry: Any) -> Any:
@@ -113,7 +178,7 @@ def _check(path: Path, key: str, form: str, entry: Any) -> Any:
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
         raise ConfigError(path, key, _EXPECT[form], v)
     v = float(v)
-    ok = {"pos": v > 0, "nonneg": v >= 0, "frac": 0 < v <= 1, "unit": 0 <= v <= 1,
+    ok = {"real": True, "pos": v > 0, "nonneg": v >= 0, "frac": 0 < v <= 1, "unit": 0 <= v <= 1,
           "int": v >= 1 and v == int(v)}[form]
     if not ok:
         raise ConfigError(path, key, _EXPECT[form], entry["value"])
@@ -142,4 +207,46 @@ def load_config(path: str | Path | None = None) -> EngineConfig:
             raise ConfigError(path, key, "a parameter here (missing)")
         values[key] = _check(path, key, form, sec[name])
         prov[key] = f"{sec[name].get('source')}: {sec[name].get('note', '')}"
-    return EngineConfig(path.resolve(), values, prov)
+    extra: dict[str, Any] = {}
+    for key, form in OPTIONAL.items():
+        section, name = key.split(".")
+        sec = doc.get(section)
+        if isinstance(sec, dict) and name in sec:
+            extra[key] = _check(path, key, form, sec[name])
+            prov[key] = f"{sec[name].get('source')}: {sec[name].get('note', '')}"
+        else:
+            extra[key] = OPTIONAL_DEFAULT[key]
+    values.update(extra)
+    cal = doc.get("calibration") or {}
+    if not isinstance(cal, dict):
+        raise ConfigError(path, "calibration", "a mapping of parameter name -> {target, lower, upper, prior, note}",
+                          type(cal).__name__)
+    return EngineConfig(path.resolve(), values, prov, _instruments(path, doc.get("instruments")), cal)
+
+
+def _instruments(path: Path, sec: Any) -> dict[str, Instrument]:
+    """The ``instruments:`` section: signal name -> Instrument (names checked by the contract)."""
+    if sec is None:
+        return {}
+    if not isinstance(sec, dict):
+        raise ConfigError(path, "instruments", "a mapping of contract signal name -> instrument", type(sec).__name__)
+    out = {}
+    for name, d in sec.items():
+        if not isinstance(d, dict):
+            raise ConfigError(path, f"instruments.{name}", "a mapping {full_scale, pct_reading, pct_full_scale, "
+                              "floor, tau_s, unit, source, note}", d)
+        if d.get("source") not in SOURCES:
+            raise ConfigError(path, f"instruments.{name}.source", "one of " + "|".join(SOURCES), d.get("source"))
+        vals = {}
+        for k, form in INSTRUMENT_KEYS.items():
+            v = d.get(k, 0.0 if k != "full_scale" else None)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)) \
+                    or (form == "pos" and v <= 0) or v < 0:
+                raise ConfigError(path, f"instruments.{name}.{k}", _EXPECT[form], v)
+            vals[k] = float(v)
+        tau = d.get("tau_s")
+        if tau is not None and (isinstance(tau, bool) or not isinstance(tau, (int, float)) or not tau >= 0):
+            raise ConfigError(path, f"instruments.{name}.tau_s", "a number >= 0 (s) or absent", tau)
+        out[name] = Instrument(name, vals["full_scale"], vals["pct_reading"], vals["pct_full_scale"], vals["floor"],
+                               None if tau is None else float(tau), str(d.get("note", "")))
+    return out

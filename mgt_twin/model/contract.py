@@ -46,14 +46,42 @@ class Signal:
         return k_to_c(value) if self.unit == "degC" else value
 
     def accuracy(self, cfg: EngineConfig, value_si):
-        """Absolute accuracy in SI units of a reading (Table 2; class floors for thermocouples)."""
+        """Absolute accuracy in SI units of a reading.
+
+        From the channel's declared instrument (``instruments.<name>`` of the engine config:
+        % of reading + % of full scale, with a floor) when there is one; otherwise the legacy
+        Table 2 figure as a fraction of the reading (thermocouple classes with their floors).
+        Instruments work on the wire unit (the thermocouple classes are stated in degC); a
+        temperature *difference* is the same in degC and K, so the result is SI.
+        """
         import numpy as np
+        ref = np.abs(self.from_si(value_si))
+        inst = cfg.instruments.get(self.name)
+        if inst is not None:
+            return inst.accuracy(ref)
         rel = cfg[f"sensors.{self.accuracy_key}"]
-        ref = np.abs(self.from_si(value_si))           # thermocouple classes work on degC
         acc = rel * ref
         if self.accuracy_abs_key:
             acc = np.maximum(acc, cfg[f"sensors.{self.accuracy_abs_key}"])
         return acc
+
+    def tau(self, cfg: EngineConfig) -> float:
+        """First-order lag of the channel's instrument, s (0: none)."""
+        inst = cfg.instruments.get(self.name)
+        if inst is not None and inst.tau_s is not None:
+            return inst.tau_s
+        return cfg["sensors.thermocouple_tau_s"] if self.lag else 0.0
+
+    def describe_accuracy(self, cfg: EngineConfig) -> str:
+        inst = cfg.instruments.get(self.name)
+        if inst is not None:
+            out = inst.describe()
+        else:
+            out = f"{cfg[f'sensors.{self.accuracy_key}'] * 100:g} %"
+            if self.accuracy_abs_key:
+                out += f" or {cfg[f'sensors.{self.accuracy_abs_key}']:g} K (larger)"
+        tau = self.tau(cfg)
+        return out + (f", lag {tau:g} s" if tau > 0 else "")
 
 
 @dataclass(frozen=True)

@@ -93,6 +93,26 @@ def parameter_row(cfg: EngineConfig, gas: GasModel) -> np.ndarray:
     return p
 
 
+def bend_speed_lines(cm, cfg: EngineConfig):
+    """The optional speed-line corrections of the compressor map (config keys
+    ``compressor.speed_{pr,flow,eta}_c{1,2}``, default 0): PR - 1, corrected flow and
+    efficiency of line n times 1 + c1 (n - 1) + c2 (n - 1)^2.  Zero at the design speed, so
+    the design point (and the Table 1 calibration) is untouched; a real engine's lines
+    differ from the public map's mostly away from design, which one constant scaler of
+    Eq. 4 cannot express."""
+    import dataclasses
+    c = {k: cfg[f"compressor.speed_{k}"] for k in ("pr_c1", "pr_c2", "flow_c1", "flow_c2", "eta_c1", "eta_c2")}
+    if not any(c.values()):
+        return cm
+    d = (np.asarray(cm.speed) - 1.0)[:, None]
+    f = {k: 1.0 + c[f"{k}_c1"] * d + c[f"{k}_c2"] * d * d for k in ("pr", "flow", "eta")}
+    if min(float(v.min()) for v in f.values()) <= 0.0:
+        raise ConfigError(cfg.path, "compressor.speed_*", "speed-line corrections keeping every factor > 0",
+                          {k: round(float(v.min()), 3) for k, v in f.items()})
+    return dataclasses.replace(cm, pr=1.0 + (cm.pr - 1.0) * f["pr"], wc=cm.wc * f["flow"],
+                               eta=np.minimum(cm.eta * f["eta"], 1.0))
+
+
 @dataclass
 class Maps:
     """The compressor and turbine tables packed for the kernel, plus the tables themselves."""
@@ -109,6 +129,7 @@ def load_maps(cfg: EngineConfig) -> Maps:
     """Load, validate, scale (Eq. 4 / 9 design values from the config) and pack both maps."""
     cm = build_table(load_map(cfg.file("compressor.map_file")), cfg["compressor.pr_design"],
                      cfg["compressor.flow_design_kg_s"], cfg["compressor.eta_design"])
+    cm = bend_speed_lines(cm, cfg)
     tm = build_table(load_map(cfg.file("turbine.map_file")), cfg["turbine.pr_design"],
                      cfg["turbine.flow_design_kg_s"], cfg["turbine.eta_design"])
     ctab, cax = pack(cm.speed, cm.beta, cm.pr, cm.wc, cm.eta)

@@ -1,10 +1,11 @@
 """Sensor-noise emulator: true plant signals -> what the bench instruments log (Table 2).
 
-Each contract signal gets (1) a first-order lag if it is a thermocouple (time constant
-``sensors.thermocouple_tau_s``, discretised exactly at the 10 Hz sample rate, the same
-law the plant kernel applies to the TOT the fuel controller sees) and (2) Gaussian noise
-with sigma = ``sensors.sigma_per_accuracy`` x the instrument accuracy of the reading
-(Table 2; thermocouple classes: the larger of the relative and the absolute figure).
+Each contract signal gets (1) the first-order lag of its declared instrument
+(``instruments.<name>.tau_s``; thermocouples default to ``sensors.thermocouple_tau_s``),
+discretised exactly at the 10 Hz sample rate, the same law the plant kernel applies to
+the TOT the fuel controller sees, and (2) Gaussian noise with sigma =
+``sensors.sigma_per_accuracy`` x the declared accuracy of the reading (% of reading + %
+of full scale, with a floor: Table 2; see :class:`mgt_twin.model.config.Instrument`).
 
 The random streams are seeded per signal (``numpy.random.SeedSequence(seed).spawn``) so
 the batch path (:meth:`SensorEmulator.measure_batch`) and the streaming path used by the
@@ -42,11 +43,11 @@ class SensorEmulator:
 
     def __post_init__(self) -> None:
         ts = 1.0 / self.cfg["sensors.sample_rate_hz"]
-        tau = self.cfg["sensors.thermocouple_tau_s"]
         streams = np.random.SeedSequence(self.seed).spawn(len(self.contract.signals))
         self.channels: dict[str, _Channel] = {}
         for ss, (name, sig) in zip(streams, self.contract.signals.items()):
-            alpha = 1.0 - math.exp(-ts / tau) if (sig.lag and tau > 0) else 1.0
+            tau = sig.tau(self.cfg)
+            alpha = 1.0 - math.exp(-ts / tau) if tau > 0 else 1.0
             self.channels[name] = _Channel(sig, alpha, np.random.default_rng(ss))
 
     def sigma(self, name: str, value_si):

@@ -54,13 +54,7 @@ def _fmt(v) -> str:
 
 
 def _accuracy(cfg, sig) -> str:
-    rel = cfg[f"sensors.{sig.accuracy_key}"]
-    out = f"{rel * 100:g} %"
-    if sig.accuracy_abs_key:
-        out += f" or {cfg[f'sensors.{sig.accuracy_abs_key}']:g} K (larger)"
-    if sig.lag:
-        out += f", lag {cfg['sensors.thermocouple_tau_s']:g} s"
-    return out
+    return sig.describe_accuracy(cfg)
 
 
 def _rows(ref: str, c, cfg) -> list[str]:
