@@ -144,3 +144,31 @@ instruments:
   fuel_mass_flow:                {full_scale: 0.0015, pct_reading: 1.0, pct_full_scale: 0.5, floor: 0.0, unit: kg/s, source: paper, note: "Table 2: 1 % of reading + 0.5 % of full scale; full scale assumed 1.5 g/s (Coriolis)"}
   air_mass_flow:                 {full_scale: 0.28, pct_reading: 3.0, pct_full_scale: 0.0, floor: 0.0, unit: kg/s, source: paper, note: "Table 2, Bosch HFM 5: 3 % of reading; 1000 kg/h range"}
   electrical_power:              {full_scale: 15000.0, pct_reading: 1.0, pct_full_scale: 0.0, floor: 0.0, unit: W, source: assumed, note: "IRB power measurement, 1 % of reading (not in Table 2)"}
+
+# What `mgt-twin calibrate BAG ... --out ENGINE.yaml` may fit (mgt_twin/studies/calibration.py).
+# kind scale: theta multiplies the config value (prior 1); kind value: theta is the value.
+# excited_by: what a run must contain to determine it (level: any run; speed_range: several
+# speeds; transient: a thermal transient).  Bounds are what a 10 kWe-class engine can plausibly be.
+calibration:
+  compressor_flow:     {target: compressor.flow_design_kg_s, kind: scale, lower: 0.80, upper: 1.25, prior: 1.0, excited_by: level, note: "inducer size: corrected air flow of every speed line (Eq. 4)"}
+  compressor_pr:       {target: compressor.pr_design, kind: scale, lower: 0.85, upper: 1.30, prior: 1.0, excited_by: level, note: "impeller loading: PR - 1 of the map (Eq. 4)"}
+  compressor_eta:      {target: compressor.eta_design, kind: scale, lower: 0.85, upper: 1.10, prior: 1.0, excited_by: level, note: "stage efficiency level (Eqs. 5-7)"}
+  speed_pr_c1:         {target: compressor.speed_pr_c1, kind: value, lower: -0.6, upper: 0.6, prior: 0.0, excited_by: speed_range, note: "speed-line shape: PR - 1 x (1 + c1 (n-1) + c2 (n-1)^2)"}
+  speed_pr_c2:         {target: compressor.speed_pr_c2, kind: value, lower: -0.8, upper: 0.8, prior: 0.0, excited_by: speed_range, note: "speed-line shape, quadratic term"}
+  speed_flow_c1:       {target: compressor.speed_flow_c1, kind: value, lower: -0.6, upper: 0.6, prior: 0.0, excited_by: speed_range, note: "speed-line shape: flow x (1 + c1 (n-1) + c2 (n-1)^2)"}
+  speed_flow_c2:       {target: compressor.speed_flow_c2, kind: value, lower: -0.8, upper: 0.8, prior: 0.0, excited_by: speed_range, note: "speed-line shape, quadratic term"}
+  speed_eta_c1:        {target: compressor.speed_eta_c1, kind: value, lower: -0.6, upper: 0.6, prior: 0.0, excited_by: speed_range, note: "efficiency island: eta x (1 + c1 (n-1) + c2 (n-1)^2)"}
+  turbine_flow:        {target: turbine.flow_design_kg_s, kind: scale, lower: 0.80, upper: 1.25, prior: 1.0, excited_by: level, note: "turbine swallowing capacity (Eq. 9): places the compressor operating point"}
+  turbine_eta:         {target: turbine.eta_design, kind: scale, lower: 0.85, upper: 1.10, prior: 1.0, excited_by: level, note: "turbine efficiency level (Eq. 10): power and TOT"}
+  recuperator_dp_cold: {target: recuperator.dp_cold_pa_per_kg_s, kind: scale, lower: 0.3, upper: 3.0, prior: 1.0, excited_by: level, note: "air-side pressure loss (Eq. 17): p2 - p3"}
+  recuperator_dp_hot:  {target: recuperator.dp_hot_a_pa_per_kg2_s2, kind: scale, lower: 0.3, upper: 3.0, prior: 1.0, excited_by: level, note: "gas-side pressure loss (Eq. 17): p5 - p6"}
+  duct_dp:             {target: pipes.turbine_recuperator_a, kind: scale, lower: 0.3, upper: 3.0, prior: 1.0, excited_by: level, note: "turbine -> recuperator duct loss (Eq. 21)"}
+  combustor_dp:        {target: combustor.dp_a, kind: scale, lower: 0.3, upper: 3.0, prior: 1.0, excited_by: level, note: "combustor pressure loss (Eq. 21 form): p3 - p4"}
+  recuperator_ua:      {target: recuperator.ua_bounded_w_k, kind: scale, lower: 0.6, upper: 1.5, prior: 1.0, excited_by: level, note: "recuperator conductance: effectiveness, T3 and T6 (Eqs. 12-16)"}
+  turbine_heat_loss:   {target: turbine.g_loss_w_k, kind: scale, lower: 0.2, upper: 5.0, prior: 1.0, excited_by: level, note: "turbine casing loss to ambient (Eq. 11)"}
+  turbine_to_compressor: {target: compressor.g_turbine_to_compressor_w_k, kind: scale, lower: 0.2, upper: 5.0, prior: 1.0, excited_by: level, note: "conduction turbine -> compressor casing (Eq. 8): T2 above the adiabatic value"}
+  compressor_capacity: {target: compressor.casing_heat_capacity_j_k, kind: scale, lower: 0.3, upper: 3.0, prior: 1.0, excited_by: transient, note: "compressor casing heat capacity (Eq. 8): T2 time constant"}
+  turbine_capacity:    {target: turbine.casing_heat_capacity_j_k, kind: scale, lower: 0.3, upper: 3.0, prior: 1.0, excited_by: transient, note: "turbine casing heat capacity (Eq. 11): TOT time constant"}
+  recuperator_capacity: {target: recuperator.wall_heat_capacity_j_k, kind: scale, lower: 0.3, upper: 3.0, prior: 1.0, excited_by: transient, note: "recuperator wall heat capacity (Eq. 16): the slow drift of T3, T6"}
+  bearing_loss:        {target: shaft.bearing_loss_nominal_w, kind: scale, lower: 0.5, upper: 2.0, prior: 1.0, excited_by: level, note: "bearing and windage loss (Eq. 20): electrical power"}
+  thermocouple_tau:    {target: sensors.thermocouple_tau_s, kind: value, lower: 0.3, upper: 8.0, prior: 1.5, excited_by: transient, note: "thermocouple first-order lag: phase of every temperature in a transient"}

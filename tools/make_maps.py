@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Generate the normalised compressor and turbine map files of the MGT twin.
 
-Writes ``config/maps/compressor.yaml`` and ``config/maps/turbine.yaml``.  The
+Writes ``config/maps/compressor.yaml`` and ``config/maps/turbine.yaml``, and the bench
+engine's differently shaped compressor ``config/maps/compressor_bench.yaml``.  The
 files are *generated* (never hand-edited) so that every number in them can be
 traced back to a public source or to the documented model below.
 
@@ -431,6 +432,48 @@ def compressor_document(date: str) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------------
+# The bench engine's compressor: IPC01 with distorted speed lines.
+# ---------------------------------------------------------------------------
+# A second, differently shaped compressor for the "bench engine" (config/bench_engine.yaml),
+# the engine mgt-twin calibrate is tested against.  The distortion is chosen so that the
+# calibration set (constant flow/PR/efficiency scalers plus a quadratic in speed) can absorb
+# it only approximately: a cubic speed term on flow, a tilt of PR-1 along each beta line
+# (steeper lines, as a backswept impeller with a vaned diffuser), and an efficiency island
+# that falls off faster away from design speed and tilts towards surge.  Every factor is 1
+# at the design point, so the file stays normalised there.
+BENCH_FLOW_CUBIC = 0.35        # flow_norm x (1 + 0.35 (n-1)^3 - 0.10 (n-1)): lines bunch at low speed
+BENCH_FLOW_LINEAR = -0.10
+BENCH_PR_SPEED = 0.12          # (PR-1) x (1 + 0.12 (n-1)) x (1 + 0.25 (beta - beta_d))
+BENCH_PR_TILT = 0.25
+BENCH_ETA_SPEED2 = 0.30        # eta_norm x (1 - 0.30 (n-1)^2) x (1 + 0.04 (beta - beta_d))
+BENCH_ETA_TILT = 0.04
+
+
+def bench_compressor_document(date: str) -> dict[str, Any]:
+    """The bench engine's compressor map: the IPC01 document with distorted speed lines."""
+    doc = compressor_document(date)
+    speed = np.asarray(doc["speed"], float)[:, None]
+    beta = np.asarray(doc["beta"], float)[None, :]
+    b_d = doc["design_point"]["beta"]
+    d = speed - 1.0
+    flow = np.asarray(doc["flow_norm"]) * (1.0 + BENCH_FLOW_CUBIC * d ** 3 + BENCH_FLOW_LINEAR * d)
+    pm1 = np.asarray(doc["pr_minus_one_norm"]) * (1.0 + BENCH_PR_SPEED * d) * (1.0 + BENCH_PR_TILT * (beta - b_d))
+    eta = np.asarray(doc["eta_norm"]) * (1.0 - BENCH_ETA_SPEED2 * d ** 2) * (1.0 + BENCH_ETA_TILT * (beta - b_d))
+    doc["flow_norm"], doc["pr_minus_one_norm"] = flow, pm1
+    doc["eta_norm"] = np.maximum(eta, ETA_FLOOR_NORM)
+    prov = dict(doc["provenance"])
+    prov["source"] = ("derived from the IPC01 map below (a second, differently shaped compressor for the "
+                      "bench engine of config/bench_engine.yaml; not a published map): " + prov["source"])
+    prov["distortion"] = (f"flow_norm x (1 + {BENCH_FLOW_CUBIC} (n-1)^3 + {BENCH_FLOW_LINEAR} (n-1)); "
+                          f"pr_minus_one_norm x (1 + {BENCH_PR_SPEED} (n-1)) (1 + {BENCH_PR_TILT} (beta - beta_d)); "
+                          f"eta_norm x (1 - {BENCH_ETA_SPEED2} (n-1)^2) (1 + {BENCH_ETA_TILT} (beta - beta_d)), "
+                          f"floored at {ETA_FLOOR_NORM}; every factor is 1 at the design point "
+                          "(tools/make_maps.py bench_compressor_document)")
+    doc["provenance"] = prov
+    return doc
+
+
+# ---------------------------------------------------------------------------
 # Turbine mean-line model.
 # ---------------------------------------------------------------------------
 def turbine_pr(beta: np.ndarray) -> np.ndarray:
@@ -620,7 +663,8 @@ def main(argv: list[str] | None = None) -> int:
 
     date = generation_date()
     for name, doc in (("compressor.yaml", compressor_document(date)),
-                      ("turbine.yaml", turbine_document(date))):
+                      ("turbine.yaml", turbine_document(date)),
+                      ("compressor_bench.yaml", bench_compressor_document(date))):
         path = args.out_dir / name
         write_map(path, doc)
         raw = load_map(path)  # raises MapError if the generated file is invalid

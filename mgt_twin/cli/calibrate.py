@@ -1,23 +1,105 @@
-"""``mgt-twin calibrate``: refit the calibrated numbers of the config to Table 1."""
+"""``mgt-twin calibrate``: fit the twin to the user's engine from its bags, or refit Table 1.
+
+``mgt-twin calibrate BAG [BAG ...] --out ENGINE.yaml [--json] [--report DIR]`` fits the
+``calibration:`` set of the config to the bags (:mod:`mgt_twin.studies.calibration`) and
+writes a complete engine config that every command takes with ``--config``.
+``mgt-twin calibrate --table1 [--write]`` (also: no bag given) refits the calibrated numbers
+of the config to the paper's Table 1 (:mod:`mgt_twin.studies.calibrate`).
+"""
 from __future__ import annotations
 
 import json
+import sys
+from pathlib import Path
 
 from . import args as a
 
-HELP = "fit calibrated parameters to Table 1"
+HELP = "fit the twin to your engine's bags (--out ENGINE.yaml), or refit Table 1 (--table1 [--write])"
 
 
 def add_arguments(p) -> None:
     a.add_config(p)
-    p.add_argument("--write", action="store_true", help="write the values back into the config")
+    p.add_argument("bags", nargs="*", metavar="BAG", help="reference runs of the engine (rosbag2 folders or .mcap)")
+    p.add_argument("--out", default=None, metavar="ENGINE.yaml", help="write the calibrated engine config here")
+    p.add_argument("--json", action="store_true", help="print the full JSON result (default: a summary)")
+    p.add_argument("--report", default=None, metavar="DIR",
+                   help="write a report: parameters, per signal before/after, plots of both")
+    p.add_argument("--max-steps", type=a.positive_int, default=None,
+                   help="at most this many least-squares evaluations (default 12)")
+    p.add_argument("--table1", action="store_true", help="refit the config's calibrated numbers to Table 1")
+    p.add_argument("--write", action="store_true", help="with --table1: write the values back into the config")
 
 
-def run(args) -> int:
+def _table1(args) -> int:
     from ..studies.calibrate import calibrate, write
     cfg = a.load(args)
     values = calibrate(cfg)
     if args.write:
         write(cfg.path, values)
     print(json.dumps(values, indent=2))
+    return 0
+
+
+def run(args) -> int:
+    from ..errors import UserError
+    if args.table1 or args.write or not args.bags:
+        if args.bags:
+            raise UserError("calibrate", "--table1", "either bags (fit to your engine) or --table1, not both",
+                            " ".join(args.bags))
+        if args.out or args.report:
+            raise UserError("calibrate", "--out", "bags to calibrate from (BAG ... --out ENGINE.yaml)", "no bag")
+        return _table1(args)
+    if not args.out:
+        raise UserError("calibrate", "--out", "the engine config to write (--out ENGINE.yaml)", "missing")
+    from ..atomic import check_writable
+    out = check_writable(args.out, "--out", suffix=".yaml")
+    if args.report:
+        check_writable(args.report, "--report", kind="dir")
+    from ..diagnosis.search import noise_floor, objective
+    from ..io.bag import read_bag
+    from ..studies.calibration import MAX_NFEV, calibrate, write_config
+    from ..validation.compare import compare
+    from ..validation.progress import Progress
+    cfg = a.load(args)
+    with Progress() as prog:
+        recs = [read_bag(b, cfg, allow_nan=True, progress=prog.stage(f"reading {Path(b).name}")) for b in args.bags]
+        res = calibrate(recs, cfg, max_nfev=args.max_steps or MAX_NFEV, progress=prog.stage("fitting"))
+        fitted = res.pop("_cfg")
+        adv = prog.stage("scoring")
+        before = [compare(r, cfg, return_series=bool(args.report)) for r in recs]
+        after = [compare(r, fitted, return_series=bool(args.report)) for r in recs]
+        adv(1.0)
+        ev_b = [objective(r) for r in before]
+        ev_a = [objective(r) for r in after]
+        j_b = sum(e.j for e in ev_b) / len(ev_b)
+        j_a = sum(e.j for e in ev_a) / len(ev_a)
+        path = write_config(res, cfg, out, j_b, j_a)
+        res["config"] = str(path)
+        res["noise_floor_J"] = round(noise_floor(cfg), 4)
+        res["runs"] = [{"bag": r.source, "J_before": round(b.j, 4), "J_after": round(e.j, 4),
+                        "within_before": b.within, "within_after": e.within, "signals_scored": e.scored,
+                        "signals": {n: {"before_pct": bb["signals"][n]["mean_rel_error_pct"],
+                                        "after_pct": aa["signals"][n]["mean_rel_error_pct"],
+                                        "band_pct": aa["signals"][n]["uncertainty_pct"],
+                                        "within_after": aa["signals"][n]["within_uncertainty"]}
+                                    for n in aa["signals"] if aa["signals"][n]["mean_rel_error_pct"] is not None}}
+                       for r, b, e, bb, aa in zip(recs, ev_b, ev_a, before, after)]
+        if args.report:
+            from ..studies.calibration_report import write_calibration_report
+            res["report"] = str(write_calibration_report(res, before, after, args.report))
+    for u in res["undetermined"]:
+        print(f"calibrate: {u['name']} ({u['target']}) is not determined by these data and stays at its prior "
+              f"{u['kept_at_prior']:g}: {u['reason']}", file=sys.stderr)
+    for name in res["at_bound"]:
+        print(f"calibrate: {name} ended on a bound of its range (see calibration: in the config); "
+              "the engine may lie outside what the calibration set can express", file=sys.stderr)
+    if args.json:
+        print(json.dumps(res, indent=2, default=float))
+    else:
+        summary = {k: res[k] for k in ("config", "calibrate_seconds", "noise_floor_J", "runs", "at_bound",
+                                       "signals_missing")}
+        summary["undetermined"] = [u["name"] for u in res["undetermined"]]
+        for run_ in summary["runs"]:
+            run_.pop("signals")
+        print(json.dumps(summary, indent=2))
     return 0

@@ -42,6 +42,13 @@ from ..units import c_to_k, k_to_c
 START_NS = 1_704_067_200 * 10**9     # 2024-01-01T00:00:00Z: fixed, so recordings are reproducible
 GAP_S = 1.0                          # a hole in a topic longer than this is a dropout (masked, reported)
 COMMANDS = ("n_ref", "tot_ref", "fuel_mode", "fuel_open_loop")
+# Partial instrument sets: a real bench does not log every contract channel.  The twin needs
+# only what drives it: fuel flow, inlet T and p, and the speed reference or the measured
+# speed (an absent N_ref is taken from the measured speed); every other channel may be
+# missing (it is then NaN, masked, listed in ``BenchRecord.missing`` and not scored).
+REQUIRED_SIGNALS = ("fuel_mass_flow", "compressor_inlet_temperature", "compressor_inlet_pressure")
+SPEED_SOURCES = ("cmd:n_ref", "shaft_speed")
+NREF_FROM_SPEED_S = 1.0     # an N_ref taken from the measured speed is its 1 s centred mean
 FRAME = "micro10"
 
 
@@ -69,6 +76,7 @@ class BenchRecord:
     gaps: list[dict] = field(default_factory=list)
     metadata: dict = field(default_factory=dict)
     start_ns: int = START_NS
+    missing: list[str] = field(default_factory=list)   # contract signals / commands the bag does not carry
 
     @property
     def n(self) -> int:
@@ -329,10 +337,17 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
             vs.append(_value(msg, fld))
     if progress:
         progress(1.0)
-    for topic, (_key, mtype, _) in wanted.items():
-        if topic not in raw or not raw[topic][0]:
-            raise UserError(path, topic, f"a recorded topic of type {mtype} (required by the topic contract); "
-                            "record it (all measured/ and cmd/ topics)", "missing")
+    present = {key for topic, (key, _m, _f) in wanted.items() if topic in raw and raw[topic][0]}
+    for topic, (key, mtype, _) in wanted.items():
+        if key in REQUIRED_SIGNALS and key not in present:
+            raise UserError(path, topic, f"a recorded topic of type {mtype} (the twin needs fuel flow and inlet "
+                            "T and p to run); record it", "missing")
+    if not present & set(SPEED_SOURCES):
+        raise UserError(path, f"{con.commands['n_ref'].topic} or {con.signals['shaft_speed'].topic}",
+                        "a speed reference or a measured shaft speed (the twin's IRB needs one)", "missing")
+    if not present:
+        raise UserError(path, "(topics)", "contract topics (msg_defs/topics.yaml)", "none")
+    missing = [key for key in (k for k, _m, _f in wanted.values()) if key not in present]
     sample_ns = int(round(1e9 / cfg["sensors.sample_rate_hz"]))
     t0 = min(v[0][0] for v in raw.values())
     t1 = max(v[0][-1] for v in raw.values())
@@ -344,6 +359,11 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
     commands: dict[str, np.ndarray] = {}
     gaps: list[dict] = []
     for topic, (key, _mtype, _) in wanted.items():
+        if key not in present:
+            if not key.startswith("cmd:"):
+                signals[key] = np.full(n, np.nan)
+                mask[key] = np.zeros(n, bool)
+            continue
         tl, vl = raw[topic]
         idx = np.rint((np.asarray(tl) - t0) / sample_ns).astype(np.int64)
         vals = np.asarray(vl, float)
@@ -377,4 +397,23 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
             sig = con.signals[key]
             signals[key] = sig.to_si(arr)
             mask[key] = ok
-    return BenchRecord(str(path), time, signals, mask, commands, gaps, _custom_data(path), int(t0))
+    _default_commands(commands, signals, mask, n, cfg)
+    return BenchRecord(str(path), time, signals, mask, commands, gaps, _custom_data(path), int(t0), missing)
+
+
+def _default_commands(commands: dict, signals: dict, mask: dict, n: int, cfg: EngineConfig) -> None:
+    """Commands a partial bag does not carry: N_ref from the measured speed (1 s centred
+    mean, rpm), open-loop fuel (the measured fuel drives the twin), TOT_ref the config's
+    design value (used only by a closed-loop twin, which such a bag cannot ask for)."""
+    from ..units import RPM_TO_RAD_S
+    if "n_ref_rpm" not in commands:
+        w = signals["shaft_speed"]
+        ok = mask["shaft_speed"]
+        i = np.arange(n)
+        filled = np.interp(i, i[ok], w[ok])
+        k = max(1, int(round(NREF_FROM_SPEED_S * cfg["sensors.sample_rate_hz"])))
+        sm = np.convolve(filled, np.ones(k), "same") / np.convolve(np.ones(n), np.ones(k), "same")
+        commands["n_ref_rpm"] = sm / RPM_TO_RAD_S
+    commands.setdefault("fuel_closed_loop", np.zeros(n))
+    commands.setdefault("tot_ref_k", np.full(n, cfg["fuel_controller.tot_ref_design_k"]))
+    commands.setdefault("fuel_open_loop_kg_s", np.full(n, np.nan))

@@ -137,10 +137,16 @@ def _head_mean(rec: BenchRecord, name: str, seconds: float = INIT_FIT_S) -> floa
 
 def initial_plant(rec: BenchRecord, cfg: EngineConfig, u: np.ndarray, effects=()) -> tuple[Plant, dict]:
     """A twin put at the bag's first samples (see the module docstring); returns (plant, info)."""
-    speed_rpm = _head_mean(rec, "shaft_speed") / RPM
+    present = [n for n in WALL_SIGNALS if rec.mask[n].any()]
+    speed_rpm = (_head_mean(rec, "shaft_speed") / RPM if rec.mask["shaft_speed"].any()
+                 else float(rec.commands["n_ref_rpm"][0]))
     m_f = _head_mean(rec, "fuel_mass_flow")
-    target = 0.5 * (_head_mean(rec, "recuperator_cold_outlet_temperature")
-                    + _head_mean(rec, "recuperator_hot_outlet_temperature"))
+    if present:
+        target = float(np.mean([_head_mean(rec, n) for n in present]))
+    elif rec.mask["turbine_outlet_temperature"].any():
+        target = _head_mean(rec, "turbine_outlet_temperature") - WALL_BELOW_TOT_K
+    else:
+        target = cfg["fuel_controller.tot_ref_design_k"] - WALL_BELOW_TOT_K
     u0 = u[0].copy()
     u0[U.M_F_OPEN] = m_f
 
@@ -155,10 +161,14 @@ def initial_plant(rec: BenchRecord, cfg: EngineConfig, u: np.ndarray, effects=()
         probe.__dict__.update(pl.__dict__)
         probe.x = pl.x.copy()
         y = probe.simulate(u0[None, :]).y[0, 0]
-        return pl, 0.5 * (y[Y.T3] + y[Y.T6])
+        cols = [{"recuperator_cold_outlet_temperature": Y.T3, "recuperator_hot_outlet_temperature": Y.T6}[n]
+                for n in present]
+        return pl, float(np.mean([y[c] for c in cols])) if cols else target
 
     n10 = min(rec.n, int(round(STEADY_CHECK_S / (rec.time[1] - rec.time[0]))))
-    t6 = rec.signals["recuperator_hot_outlet_temperature"][:n10]
+    drift = next((n for n in ("recuperator_hot_outlet_temperature", "turbine_outlet_temperature",
+                              "recuperator_cold_outlet_temperature") if rec.mask[n].any()), None)
+    t6 = rec.signals[drift][:n10] if drift else np.zeros(0)
     t6 = t6[np.isfinite(t6)]
     if len(t6) > 10 and abs(np.mean(t6[-len(t6) // 4:]) - np.mean(t6[:len(t6) // 4])) < STEADY_DRIFT_K:
         # the bag starts at a steady state: solve it at the speed and TOT averaged over the
@@ -168,10 +178,15 @@ def initial_plant(rec: BenchRecord, cfg: EngineConfig, u: np.ndarray, effects=()
         def steady_mean(name: str) -> float:
             x = rec.signals[name][:n10]
             return float(np.mean(x[np.isfinite(x)]))
-        speed_rpm = steady_mean("shaft_speed") / RPM
-        tot = steady_mean("turbine_outlet_temperature")
-        pt = steady_state(cfg, speed_rpm=speed_rpm, tot_ref_k=tot, t_in=u0[U.T_IN], p_in=u0[U.P_IN],
-                          effects=list(effects))
+        speed_rpm = steady_mean("shaft_speed") / RPM if rec.mask["shaft_speed"].any() else speed_rpm
+        if rec.mask["turbine_outlet_temperature"].any():
+            tot = steady_mean("turbine_outlet_temperature")
+            pt = steady_state(cfg, speed_rpm=speed_rpm, tot_ref_k=tot, t_in=u0[U.T_IN], p_in=u0[U.P_IN],
+                              effects=list(effects))
+        else:        # no TOT thermocouple: the steady state of the measured fuel flow
+            tot = None
+            pt = steady_state(cfg, speed_rpm=speed_rpm, m_f=steady_mean("fuel_mass_flow"), t_in=u0[U.T_IN],
+                              p_in=u0[U.P_IN], effects=list(effects))
         pl = Plant(cfg, n=1, effects=list(effects))
         pl.x[:] = pt.plant.x[0]
         return pl, {"kind": "steady", "speed_rpm": speed_rpm, "tot_k": tot}
@@ -191,6 +206,8 @@ def initial_plant(rec: BenchRecord, cfg: EngineConfig, u: np.ndarray, effects=()
     return pl, info
 
 
+WALL_SIGNALS = ("recuperator_cold_outlet_temperature", "recuperator_hot_outlet_temperature")
+WALL_BELOW_TOT_K = 30.0   # no recuperator thermocouple: wall start guess this far below the TOT (then the secant)
 SIM_CHUNK_S = 20.0        # the twin is simulated in chunks of 20 s (progress; same result as one call)
 
 
@@ -251,6 +268,7 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
         "bag": str(bag_path),
         **summarise(signals, rec, in_ok),
         "gaps": rec.gaps,
+        "signals_missing": [n for n in rec.missing if n in con.signals],
         "effects": [e.spec() if hasattr(e, "spec") else repr(e) for e in effects],
         "fuel": ("closed loop on cmd/tot_ref where cmd/fuel_closed_loop, measured elsewhere" if closed_loop
                  else "measured (open loop)"),

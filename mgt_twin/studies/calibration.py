@@ -1,0 +1,532 @@
+"""Calibrate the twin to the user's engine from its own bags (``mgt-twin calibrate BAG ...``).
+
+Gas-path practice (adaptive modelling in GSP, GasTurb's test analysis, GPA) first adapts
+the model to a reference run of the engine and only then diagnoses later runs against
+that baseline; Table 1 fixes a handful of numbers at one point, a real engine differs in
+maps, losses, heat paths and time constants.  This module fits those numbers.
+
+**What is fitted** is declared in the config's ``calibration:`` section, one entry per
+parameter: ``target`` (a config key), ``kind`` (``scale``: the value is the config value
+times theta, prior 1; ``value``: theta is the config value itself), ``lower``/``upper``
+bounds of theta, ``prior`` (also the initial value), ``excited_by`` (``level``: any run;
+``speed_range``: needs runs at several speeds; ``transient``: needs a transient) and a
+``note`` of one line of physics.
+
+**Model of the data.** The bag's inputs drive the twin as in ``compare`` (measured fuel
+open loop, measured inlet T and p, N_ref through the IRB; initial state from the bag's
+first samples, :func:`mgt_twin.validation.compare.initial_plant`); the twin's outputs go
+through each instrument's lag.  Residuals: (twin - measured) / accuracy of the reading,
+i.e. in units of each sensor's *declared band* (``instruments:``; % of reading + % of full
+scale), for every present output sample -- so a signal with a wide band at part load is
+weighted less there, exactly as the band says it should be.  Robust loss ``soft_l1``
+(f_scale 1 band): a dropout spike or a transient the twin cannot follow does not drag the
+fit.  A weak Gaussian prior (one band unit per prior half-width) keeps directions the data
+do not see at their prior instead of letting them wander.
+
+**Jacobian.** Forward differences from ONE ensemble call of the kernel: a Plant with one
+engine per perturbed parameter, every engine starting from the same initial state (its
+parameter row differs).  Parameters that exist as per-engine columns of the kernel's
+parameter array (flow and efficiency scalers, UA, losses, conductances, capacities,
+bearing loss, and the thermocouple lag applied outside the kernel) share that call.  The
+compressor map's pressure-ratio scaler and speed-line corrections change the map table,
+which the kernel shares across an ensemble (no per-engine PR or speed-line channel
+exists), so each of those needs its own one-engine call: 1 + (number of map parameters)
+kernel calls per Jacobian.
+
+**Identifiability.** From the Jacobian at the prior and at the solution, in units of each
+parameter's prior half-width: information F = J^T J / s^2 (s: residual RMS, at least the
+instrument noise sigma), posterior covariance C = (F + I)^-1.  The ratio of posterior to
+prior standard deviation says how much the data determined a parameter; >= ``RHO_FREE``
+at the prior means "not determined": it stays at its prior, is named, and the reason is
+given from its ``excited_by`` and the run (e.g. a run at one speed carries no speed-line
+information).  Reported: value, standard error (from C), correlation matrix.
+"""
+from __future__ import annotations
+
+import datetime
+import math
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.signal import lfilter
+
+from ..errors import ConfigError, UserError
+from ..io.bag import BenchRecord, read_bag
+from ..model.config import OPTIONAL, SCHEMA, EngineConfig
+from ..model.contract import load_contract
+from ..model.layout import P, U
+from ..model.plant import RPM, Plant, gas_model, parameter_row
+
+# config keys that shape the map tables (shared by an ensemble) ...
+MAP_KEYS = {"compressor.pr_design", "compressor.map_file", "turbine.map_file", "turbine.pr_design",
+            *[k for k in OPTIONAL if k.startswith("compressor.speed_")]}
+# ... and map keys with an exact per-engine column: the table is linear in them (Eq. 4/9)
+PER_ENGINE_MAP = {"compressor.flow_design_kg_s": P.C_FLOW_SCALE, "compressor.eta_design": P.FX_ETA_C,
+                  "turbine.flow_design_kg_s": P.T_FLOW_SCALE, "turbine.eta_design": P.FX_ETA_T}
+TAU_KEY = "sensors.thermocouple_tau_s"
+KINDS = ("scale", "value")
+EXCITED_BY = ("level", "speed_range", "transient")
+
+RHO_FREE = 0.5          # posterior/prior SD at the prior above which a parameter is not determined
+FD_STEP = 1e-3          # forward-difference step, fraction of the bound range
+F_SCALE = float(os.environ.get("MGT_CAL_FSCALE", "1.0"))  # soft_l1 knee, in band units
+PRIOR_WEIGHT = 1.0      # prior pseudo-residual per prior half-width, band units
+AT_BOUND = 1e-3         # a value within this fraction of the range of a bound "ends on the bound"
+START_SETTLE_S = 20.0   # Jacobian engines: settle the start this long (x0.05 heat capacities: ~400 s)
+START_WALL_STEPS = 2    # ... with this many corrections of the recuperator wall
+MAX_NFEV = 12           # Gauss-Newton-like steps of least_squares (each one Jacobian)
+SPEED_SPAN_MIN = 0.10   # a run whose speed spans less than 10 % of design is "at one speed"
+TRANSIENT_MIN_K = 20.0  # ... whose temperatures move less than 20 K is "without transient"
+
+
+@dataclass(frozen=True)
+class Param:
+    name: str
+    target: str
+    kind: str
+    lower: float
+    upper: float
+    prior: float
+    excited_by: str
+    note: str
+
+    @property
+    def half_width(self) -> float:
+        return 0.5 * (self.upper - self.lower)
+
+
+def parameters(cfg: EngineConfig) -> list[Param]:
+    """The validated calibration set of the config (one-line ConfigError on a bad entry)."""
+    sec = cfg.calibration
+    if not sec:
+        raise ConfigError(cfg.path, "calibration", "a calibration: section declaring the parameters to fit "
+                          "(see config/micro10.yaml)", "missing")
+    known = set(SCHEMA) | set(OPTIONAL)
+    out = []
+    for name, d in sec.items():
+        where = f"calibration.{name}"
+        if not isinstance(d, dict):
+            raise ConfigError(cfg.path, where, "a mapping {target, kind, lower, upper, prior, excited_by, note}", d)
+        tgt = d.get("target")
+        if tgt not in known:
+            raise ConfigError(cfg.path, f"{where}.target", "a numeric engine-config key (e.g. recuperator.ua_bounded_w_k)",
+                              tgt)
+        if isinstance(cfg[tgt], str):
+            raise ConfigError(cfg.path, f"{where}.target", "a numeric engine-config key", tgt)
+        kind = d.get("kind", "scale")
+        if kind not in KINDS:
+            raise ConfigError(cfg.path, f"{where}.kind", "|".join(KINDS), kind)
+        vals = {}
+        for k in ("lower", "upper", "prior"):
+            v = d.get(k, (1.0 if kind == "scale" else cfg[tgt]) if k == "prior" else None)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+                raise ConfigError(cfg.path, f"{where}.{k}", "a finite number", v)
+            vals[k] = float(v)
+        if not vals["lower"] < vals["upper"] or not vals["lower"] <= vals["prior"] <= vals["upper"]:
+            raise ConfigError(cfg.path, where, "lower < upper and lower <= prior <= upper",
+                              f"{vals['lower']}, {vals['upper']}, {vals['prior']}")
+        exc = d.get("excited_by", "level")
+        if exc not in EXCITED_BY:
+            raise ConfigError(cfg.path, f"{where}.excited_by", "|".join(EXCITED_BY), exc)
+        out.append(Param(name, tgt, kind, vals["lower"], vals["upper"], vals["prior"], exc, str(d.get("note", ""))))
+    return out
+
+
+def apply(cfg: EngineConfig, params: list[Param], theta: np.ndarray, base: EngineConfig | None = None) -> EngineConfig:
+    """The config with the parameters at ``theta`` (scale parameters multiply the value of
+    ``base``, the uncalibrated config)."""
+    base = base or cfg
+    vals = dict(cfg.values)
+    for p, t in zip(params, theta):
+        vals[p.target] = float(base[p.target] * t) if p.kind == "scale" else float(t)
+    return EngineConfig(cfg.path, vals, dict(cfg.provenance), dict(cfg.instruments), dict(cfg.calibration),
+                        dict(cfg.extra))
+
+
+# --- the data ---------------------------------------------------------------------------
+@dataclass
+class Run:
+    """One bag prepared for the fit: inputs, scored outputs, bands."""
+
+    rec: BenchRecord
+    u: np.ndarray
+    names: list[str]            # scored output signals present in the bag
+    missing: list[str]          # contract outputs the bag does not carry
+    cols: list[int]
+    lagged: list[bool]
+    meas: np.ndarray            # (n_signals, n) SI, NaN where not used
+    band: np.ndarray            # (n_signals, n) absolute accuracy of the reading, SI
+    ok: np.ndarray              # (n_signals, n)
+    speed_span: float
+    temp_span_k: float
+
+
+def prepare(rec: BenchRecord, cfg: EngineConfig) -> Run:
+    from ..validation.compare import twin_inputs
+    con = load_contract()
+    u, in_ok = twin_inputs(rec, cfg)
+    names, missing, cols, lagged, meas, band, ok = [], [], [], [], [], [], []
+    for name, sig in con.signals.items():
+        if sig.role != "output":
+            continue
+        if name not in rec.signals or not rec.mask[name].any():
+            missing.append(name)
+            continue
+        m = rec.signals[name]
+        o = rec.mask[name] & in_ok & np.isfinite(m)
+        names.append(name)
+        cols.append(sig.column)
+        lagged.append(sig.tau(cfg) > 0 and sig.lag)
+        meas.append(np.where(o, m, 0.0))
+        band.append(np.where(o, sig.accuracy(cfg, np.where(o, m, 1.0)), 1.0))
+        ok.append(o)
+    if not names:
+        raise UserError(rec.source, "measured/*", "at least one output signal to calibrate against", "none")
+    n_ref = u[:, U.N_REF_RPM]
+    spd = rec.signals.get("shaft_speed")
+    speed = spd[np.isfinite(spd)] / RPM if spd is not None and np.isfinite(spd).any() else n_ref
+    temps = [rec.signals[n][np.isfinite(rec.signals[n])] for n in names if "temperature" in n]
+    t_span = max((float(np.ptp(t)) for t in temps if len(t)), default=0.0)
+    return Run(rec, u, names, missing, cols, lagged, np.array(meas), np.array(band), np.array(ok),
+               float(np.ptp(speed)) / cfg["design.speed_rpm"], t_span)
+
+
+# --- the model --------------------------------------------------------------------------
+class Model:
+    """theta -> residuals on every run; Jacobian from one ensemble call per map group."""
+
+    def __init__(self, cfg: EngineConfig, params: list[Param], runs: list[Run]) -> None:
+        self.cfg, self.params, self.runs = cfg, params, runs
+        self.free = np.ones(len(params), bool)
+        self.kernel_calls = 0
+        self.engines_run = 0
+        self._cache: tuple[bytes, np.ndarray, list] | None = None
+        self._jac: tuple[bytes, np.ndarray] | None = None
+        self.trace: list[float] = []
+        self.ts = 1.0 / cfg["sensors.sample_rate_hz"]
+
+    def _row(self, cfg_theta: EngineConfig, cfg_map: EngineConfig, gas) -> np.ndarray:
+        p = parameter_row(cfg_theta, gas)
+        for key, col in PER_ENGINE_MAP.items():
+            p[col] *= cfg_theta[key] / cfg_map[key]
+        return p
+
+    def _residual(self, run: Run, y: np.ndarray, tau: float) -> np.ndarray:
+        """Residual rows of one engine's outputs y (n, NY), band units, masked samples 0."""
+        out = np.empty(run.meas.shape)
+        a = 1.0 - math.exp(-self.ts / tau) if tau > 0 else 1.0
+        for i, col in enumerate(run.cols):
+            tw = y[:, col]
+            if run.lagged[i] and a < 1.0:
+                tw, _ = lfilter([a], [1.0, -(1.0 - a)], tw, zi=[(1.0 - a) * tw[0]])
+            out[i] = np.where(run.ok[i], (tw - run.meas[i]) / run.band[i], 0.0)
+        return out.ravel()
+
+    def _initial(self, cfg_theta: EngineConfig, run: Run) -> tuple[Plant, dict]:
+        from ..validation.compare import initial_plant
+        return initial_plant(run.rec, cfg_theta, run.u)
+
+    def prior_residual(self, theta: np.ndarray) -> np.ndarray:
+        return PRIOR_WEIGHT * np.array([(t - p.prior) / p.half_width for t, p in zip(theta, self.params)])
+
+    def _start(self, plant: Plant, x_base: np.ndarray, run: Run, info: dict) -> None:
+        """Initial states of an ensemble whose engines differ from the one ``x_base`` was
+        settled for: the same procedure as ``compare`` (fast states settled with the
+        recuperator wall held, wall chosen so the twin's recuperator outlets start at the
+        measured mean; or a steady state), as short settles from ``x_base``, so the
+        Jacobian sees how the start moves with each parameter (it moves the first minutes
+        of a hot start a lot).  The unperturbed engine goes through the same steps, so the
+        differences are consistent."""
+        from ..model.layout import MAX_CELLS, X, Y
+        from ..model.plant import inputs
+        from ..model.scenario import HOT_SETTLE_SCALE
+        from ..model.steady import STEADY_THERMAL_SCALE
+        plant.x[:] = x_base
+        u0 = run.u[0]
+        n_set = int(round(START_SETTLE_S * self.cfg["sensors.sample_rate_hz"]))
+        saved = plant.p[:, [P.WALL_FROZEN, P.THERMAL_SCALE, P.SPEED_HELD]].copy()
+        if info.get("kind") == "hot":
+            m_f = float(x_base[0, X.M_F])
+            u = inputs(n_set, n_ref_rpm=u0[U.N_REF_RPM], fuel_mode=0, m_f_open=m_f, t_in=u0[U.T_IN],
+                       p_in=u0[U.P_IN], p_amb=u0[U.P_AMB])
+            plant.p[:, P.WALL_FROZEN] = 1.0
+            plant.p[:, P.THERMAL_SCALE] = HOT_SETTLE_SCALE
+            present = [c for n, c in (("recuperator_cold_outlet_temperature", Y.T3),
+                                      ("recuperator_hot_outlet_temperature", Y.T6)) if run.rec.mask[n].any()]
+            target = None
+            for _ in range(START_WALL_STEPS):
+                y = plant.simulate(u).y[:, -1]
+                if not present:
+                    break
+                f = y[:, present].mean(axis=1)
+                target = f[0] if target is None else target     # engine 0 is the reference
+                plant.x[:, X.T_W0:X.T_W0 + MAX_CELLS] += (target - f)[:, None]
+            plant.simulate(u)
+        else:
+            m_f = float(x_base[0, X.M_F])
+            u = inputs(n_set, n_ref_rpm=u0[U.N_REF_RPM], fuel_mode=0, m_f_open=m_f, t_in=u0[U.T_IN],
+                       p_in=u0[U.P_IN], p_amb=u0[U.P_AMB])
+            plant.p[:, P.SPEED_HELD] = 1.0
+            plant.p[:, P.THERMAL_SCALE] = STEADY_THERMAL_SCALE
+            y = plant.simulate(u).y[:, -1]
+            plant.x[:, X.IRB_INT] = y[:, Y.P_EL]
+            plant.x[:, X.P_EL] = y[:, Y.P_EL]
+            plant.x[:, X.FUEL_INT] = m_f
+        plant.p[:, [P.WALL_FROZEN, P.THERMAL_SCALE, P.SPEED_HELD]] = saved
+        plant.x[:, X.TOT_MEAS] = plant.x[:, X.T_T_OUT]
+
+    def residuals(self, theta: np.ndarray) -> np.ndarray:
+        """Residuals at theta: the compare model exactly (its own initial state per run)."""
+        key = theta.tobytes()
+        if self._cache is not None and self._cache[0] == key:
+            return self._cache[1]
+        cfg_t = apply(self.cfg, self.params, theta)
+        res, states, infos = [], [], []
+        for run in self.runs:
+            pl, info = self._initial(cfg_t, run)
+            states.append(pl.x.copy())
+            infos.append(info)
+            self.kernel_calls += 1
+            self.engines_run += 1
+            y = pl.simulate(run.u).y[0]
+            res.append(self._residual(run, y, cfg_t[TAU_KEY]))
+        r = np.concatenate(res + [self.prior_residual(theta)])
+        self._cache = (key, r, states, infos)
+        self.trace.append(float(np.mean(np.abs(r[:-len(theta)]))))
+        if os.environ.get("MGT_TWIN_CAL_TRACE"):
+            import sys
+            print(f"calibrate: eval {len(self.trace)} mean |r| {self.trace[-1]:.4f} band", file=sys.stderr)
+        return r
+
+    def jacobian(self, theta: np.ndarray) -> np.ndarray:
+        """d residuals / d theta (columns of parameters not free are 0); the last one is kept."""
+        key = theta.tobytes()
+        if self._jac is not None and self._jac[0] == key:
+            return self._jac[1]
+        self.residuals(theta)
+        _, r_exact, states, infos = self._cache
+        cfg_t = apply(self.cfg, self.params, theta)
+        steps = np.array([FD_STEP * (p.upper - p.lower) for p in self.params])
+        steps = np.where(theta + steps > np.array([p.upper for p in self.params]), -steps, steps)
+        gas = gas_model(cfg_t)
+        jac = np.zeros((len(r_exact), len(theta)))
+        ks = [k for k in range(len(theta)) if self.free[k]]
+        base_group = [k for k in ks if self.params[k].target not in MAP_KEYS]
+        map_group = [k for k in ks if self.params[k].target in MAP_KEYS]
+        off = 0
+        for run, x0, info in zip(self.runs, states, infos):
+            n_r = run.meas.size
+            rows, taus, cfgs = [self._row(cfg_t, cfg_t, gas)], [cfg_t[TAU_KEY]], []
+            for k in ks:
+                th = theta.copy()
+                th[k] += steps[k]
+                c = apply(self.cfg, self.params, th)
+                cfgs.append(c)
+                if k in base_group:
+                    rows.append(self._row(c, cfg_t, gas))
+                    taus.append(c[TAU_KEY])
+            # one ensemble call: the unperturbed engine and one per per-engine parameter
+            pl = Plant(cfg_t, n=len(rows))
+            pl.p[:] = np.array(rows)
+            self._start(pl, x0, run, info)
+            self.kernel_calls += 1
+            self.engines_run += len(rows)
+            y = pl.simulate(run.u).y
+            r_base = self._residual(run, y[0], taus[0])
+            for i, k in enumerate(base_group):
+                jac[off:off + n_r, k] = (self._residual(run, y[i + 1], taus[i + 1]) - r_base) / steps[k]
+            # the map parameters: one engine each on its own map table
+            for k in map_group:
+                c = cfgs[ks.index(k)]
+                pm = Plant(c, n=1)
+                pm.p[:] = self._row(c, c, gas)[None, :]
+                self._start(pm, x0, run, info)
+                self.kernel_calls += 1
+                self.engines_run += 1
+                ym = pm.simulate(run.u).y[0]
+                jac[off:off + n_r, k] = (self._residual(run, ym, c[TAU_KEY]) - r_base) / steps[k]
+            off += n_r
+        for k in range(len(theta)):
+            jac[off + k, k] = PRIOR_WEIGHT / self.params[k].half_width
+        self._jac = (key, jac)
+        return jac
+
+
+# --- identifiability --------------------------------------------------------------------
+def information(model: Model, jac: np.ndarray, r: np.ndarray, sigma: float, cols: np.ndarray | None = None) -> dict:
+    """Posterior SD ratio, SE and correlations from a Jacobian (data rows only; parameters
+    ``cols``, default all)."""
+    n_all = len(model.params)
+    cols = np.arange(n_all) if cols is None else np.asarray(cols)
+    hw = np.array([model.params[k].half_width for k in cols])
+    n_p = len(cols)
+    jd = jac[:-n_all][:, cols] * hw     # per prior half-width
+    m = int(sum(run.ok.sum() for run in model.runs))
+    s = max(sigma, float(np.sqrt(np.sum(r[:-n_p] ** 2) / max(m - n_p, 1))))
+    F = jd.T @ jd / s ** 2
+    C = np.linalg.inv(F + np.eye(n_p))
+    sd = np.sqrt(np.diag(C))
+    corr = C / np.outer(sd, sd)
+    return {"rho": sd, "se": sd * hw, "corr": corr, "s": s}
+
+
+def _reason(p: Param, runs: list[Run]) -> str:
+    span = max(r.speed_span for r in runs)
+    tspan = max(r.temp_span_k for r in runs)
+    if p.excited_by == "speed_range" and span < SPEED_SPAN_MIN:
+        return (f"the run(s) stay at one speed (span {100 * span:.1f} % of design): no information on the "
+                "speed-line shape")
+    if p.excited_by == "transient" and tspan < TRANSIENT_MIN_K:
+        return f"no thermal transient (temperatures move {tspan:.1f} K): time constants are not seen"
+    sig = {n for r in runs for n in r.names}
+    miss = sorted({n for r in runs for n in r.missing} - sig)
+    if miss:
+        return f"the signals present do not separate it from the others (not measured: {', '.join(miss)})"
+    return "the run does not excite it enough to separate it from the others"
+
+
+# --- the fit ----------------------------------------------------------------------------
+def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progress=None) -> dict:
+    """Fit the calibration set to the bags; returns the result dict (see :func:`write_config`)."""
+    t_start = time.perf_counter()
+    params = parameters(cfg)
+    recs = [b if isinstance(b, BenchRecord) else read_bag(b, cfg, allow_nan=True) for b in bags]
+    runs = [prepare(r, cfg) for r in recs]
+    model = Model(cfg, params, runs)
+    sigma = float(cfg["sensors.sigma_per_accuracy"])
+    theta0 = np.array([p.prior for p in params])
+    lo = np.array([p.lower for p in params])
+    hi = np.array([p.upper for p in params])
+
+    # 1. what can these data determine at all?  (Jacobian at the prior)
+    r0 = model.residuals(theta0)
+    j0 = model.jacobian(theta0)
+    info0 = information(model, j0, r0, sigma)
+    free = info0["rho"] < RHO_FREE
+    model.free = free
+    if not free.any():
+        raise UserError(recs[0].source, "calibration",
+                        "a run that excites at least one calibration parameter (e.g. a hot start or speed steps); "
+                        "none is determined by these data: " + ", ".join(p.name for p in params),
+                        f"{recs[0].time[-1]:.0f} s")
+    if progress:
+        progress(0.1)
+
+    # 2. weighted robust least squares over the free parameters, the rest at the prior
+    idx = np.flatnonzero(free)
+
+    def full(z: np.ndarray) -> np.ndarray:
+        th = theta0.copy()
+        th[idx] = z
+        return th
+
+    nfev = [0]
+
+    def fun(z):
+        nfev[0] += 1
+        return model.residuals(full(z))
+
+    def jac(z):
+        if progress:
+            progress(min(0.9, 0.1 + 0.8 * nfev[0] / max_nfev))
+        return model.jacobian(full(z))[:, idx]
+
+    x_scale = np.array([params[k].half_width for k in idx])
+    z0 = np.clip(theta0[idx], lo[idx] + 1e-12, hi[idx] - 1e-12)
+    sol = least_squares(fun, z0, jac=jac, bounds=(lo[idx], hi[idx]), x_scale=x_scale,
+                        loss=os.environ.get("MGT_CAL_LOSS", "soft_l1"), f_scale=F_SCALE, method="trf",
+                        max_nfev=max_nfev, xtol=1e-6, ftol=1e-6,
+                        verbose=2 if os.environ.get("MGT_TWIN_CAL_TRACE") else 0)
+    theta = full(sol.x)
+
+    # 3. identifiability at the solution: the last Jacobian of the fit (at the last accepted
+    # step; at the solution itself when the fit ended there), free parameters
+    r1 = model.residuals(theta)
+    j1 = model._jac[1]
+    info_f = information(model, j1, r1, sigma, idx)
+    info1 = {"rho": info0["rho"].copy(), "se": np.full(len(params), np.nan), "corr": np.eye(len(params)),
+             "s": info_f["s"]}
+    info1["rho"][idx] = info_f["rho"]
+    info1["se"][idx] = info_f["se"]
+    info1["corr"][np.ix_(idx, idx)] = info_f["corr"]
+    undetermined = [(params[k], _reason(params[k], runs)) for k in range(len(params)) if not free[k]]
+    weak = [params[k].name for k in idx if info1["rho"][k] >= RHO_FREE]
+    at_bound = [params[k].name for k in idx
+                if min(theta[k] - lo[k], hi[k] - theta[k]) <= AT_BOUND * (hi[k] - lo[k])]
+    cfg_fit = apply(cfg, params, theta)
+    seconds = time.perf_counter() - t_start
+    table = []
+    for k, p in enumerate(params):
+        table.append({"name": p.name, "target": p.target, "kind": p.kind, "prior": p.prior,
+                      "value": float(theta[k]), "config_before": float(cfg[p.target]),
+                      "config_after": float(cfg_fit[p.target]),
+                      "standard_error": float(info1["se"][k]) if free[k] else None,
+                      "posterior_to_prior_sd": float(info1["rho"][k]),
+                      "determined": bool(free[k]), "at_bound": p.name in at_bound, "note": p.note})
+    if progress:
+        progress(1.0)
+    return {
+        "bags": [r.source for r in recs],
+        "parameters": table,
+        "undetermined": [{"name": p.name, "target": p.target, "kept_at_prior": p.prior, "reason": why}
+                         for p, why in undetermined],
+        "weakly_determined": weak,
+        "at_bound": at_bound,
+        "correlation": {"names": [p.name for p in params], "matrix": np.round(info1["corr"], 3).tolist()},
+        "signals_missing": sorted({n for r in runs for n in r.missing}),
+        "signals_used": sorted({n for r in runs for n in r.names}),
+        "fit": {"status": int(sol.status), "message": sol.message, "nfev": int(sol.nfev),
+                "njev": int(sol.njev or 0), "kernel_calls": model.kernel_calls, "engines_run": model.engines_run,
+                "cost_before": float(0.5 * np.sum(r0 ** 2)), "cost_after": float(0.5 * np.sum(r1 ** 2)),
+                "residual_rms_band": float(info1["s"])},
+        "calibrate_seconds": round(seconds, 2),
+        "_cfg": cfg_fit,
+    }
+
+
+# --- output -----------------------------------------------------------------------------
+def write_config(result: dict, base: EngineConfig, out: str | Path, j_before: float, j_after: float) -> Path:
+    """A complete engine config: the input config with the fitted values, each with its
+    provenance (``calibrated``, the bags, the date, J); map paths rewritten relative to
+    ``out``.  The written file is loaded back, so a config that fails validation gives the
+    usual one-line error (and no file)."""
+    import yaml
+
+    from ..atomic import write_text
+    from ..model.config import load_config
+    out = Path(out)
+    doc = yaml.safe_load(Path(base.path).read_text())
+    date = datetime.date.today().isoformat()
+    bags = ", ".join(Path(b).name for b in result["bags"])
+    for row in result["parameters"]:
+        sec, name = row["target"].split(".")
+        entry = doc.setdefault(sec, {}).get(name) or {"unit": "-"}
+        if not row["determined"]:
+            continue
+        old = entry.get("value", 0.0)
+        entry.update({"value": float(f"{row['config_after']:.6g}"), "source": "calibrated",
+                      "note": f"calibrated by mgt-twin calibrate from {bags} on {date} (J {j_before:.3f} -> "
+                              f"{j_after:.3f}; was {old}, parameter {row['name']}): {row['note']}"})
+        doc[sec][name] = entry
+    for key in ("compressor.map_file", "turbine.map_file"):
+        sec, name = key.split(".")
+        doc[sec][name]["value"] = os.path.relpath(base.file(key), out.resolve().parent)
+    doc["calibrated_from"] = {"bags": result["bags"], "date": date, "J_before": round(j_before, 4),
+                              "J_after": round(j_after, 4), "base_config": str(base.path),
+                              "undetermined": [u["name"] for u in result["undetermined"]],
+                              "at_bound": result["at_bound"]}
+    header = (f"# Engine config calibrated by `mgt-twin calibrate` from {bags} on {date}.\n"
+              f"# Base: {base.path}.  Fitted entries say source: calibrated.\n")
+    text = header + yaml.safe_dump(doc, sort_keys=False, width=120)
+    tmp = out.with_name(out.name + ".check.yaml")
+    tmp.write_text(text)
+    try:
+        load_config(tmp)
+    finally:
+        tmp.unlink(missing_ok=True)
+    write_text(out, text)
+    return out
