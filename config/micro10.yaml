@@ -158,6 +158,7 @@ calibration:
   speed_flow_c1:       {target: compressor.speed_flow_c1, kind: value, lower: -0.6, upper: 0.6, prior: 0.0, excited_by: speed_range, note: "speed-line shape: flow x (1 + c1 (n-1) + c2 (n-1)^2)"}
   speed_flow_c2:       {target: compressor.speed_flow_c2, kind: value, lower: -0.8, upper: 0.8, prior: 0.0, excited_by: speed_range, note: "speed-line shape, quadratic term"}
   speed_eta_c1:        {target: compressor.speed_eta_c1, kind: value, lower: -0.6, upper: 0.6, prior: 0.0, excited_by: speed_range, note: "efficiency island: eta x (1 + c1 (n-1) + c2 (n-1)^2)"}
+  speed_eta_c2:        {target: compressor.speed_eta_c2, kind: value, lower: -0.8, upper: 0.8, prior: 0.0, excited_by: speed_range, note: "efficiency island, quadratic term: how fast efficiency falls away from design speed"}
   turbine_flow:        {target: turbine.flow_design_kg_s, kind: scale, lower: 0.80, upper: 1.25, prior: 1.0, excited_by: level, note: "turbine swallowing capacity (Eq. 9): places the compressor operating point"}
   turbine_eta:         {target: turbine.eta_design, kind: scale, lower: 0.85, upper: 1.10, prior: 1.0, excited_by: level, note: "turbine efficiency level (Eq. 10): power and TOT"}
   recuperator_dp_cold: {target: recuperator.dp_cold_pa_per_kg_s, kind: scale, lower: 0.3, upper: 3.0, prior: 1.0, excited_by: level, note: "air-side pressure loss (Eq. 17): p2 - p3"}

@@ -443,10 +443,10 @@ def compressor_document(date: str) -> dict[str, Any]:
 # at the design point, so the file stays normalised there.
 BENCH_FLOW_CUBIC = 0.35        # flow_norm x (1 + 0.35 (n-1)^3 - 0.10 (n-1)): lines bunch at low speed
 BENCH_FLOW_LINEAR = -0.10
-BENCH_PR_SPEED = 0.12          # (PR-1) x (1 + 0.12 (n-1)) x (1 + 0.25 (beta - beta_d))
-BENCH_PR_TILT = 0.25
-BENCH_ETA_SPEED2 = 0.30        # eta_norm x (1 - 0.30 (n-1)^2) x (1 + 0.04 (beta - beta_d))
-BENCH_ETA_TILT = 0.04
+BENCH_PR_SPEED = 0.12          # (PR-1) x (1 + 0.12 (n-1)) x (1 + 0.08 (beta - beta_d))
+BENCH_PR_TILT = 0.08
+BENCH_ETA_SPEED2 = 0.30        # eta_norm x (1 - 0.30 (n-1)^2) x (1 + 0.02 (beta - beta_d))
+BENCH_ETA_TILT = 0.02
 
 
 def bench_compressor_document(date: str) -> dict[str, Any]:

@@ -134,16 +134,18 @@ def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.nda
     con = contract or load_contract()
     ts = typestore()
     path = Path(path)
-    missing = [s for s in con.signals if s not in measured_si]
+    missing = [s for s in REQUIRED_SIGNALS if s not in measured_si]
     if missing:
-        raise ValueError(f"write_bag: no data for signal {missing[0]}")
+        raise ValueError(f"write_bag: no data for signal {missing[0]} (the twin needs it)")
     n = len(next(iter(measured_si.values())))
     ts_ns = int(round(1e9 / cfg["sensors.sample_rate_hz"]))
     sigma_k = cfg["sensors.sigma_per_accuracy"]
-    cmd_vals = {"n_ref": np.asarray(commands["n_ref_rpm"], float),
-                "tot_ref": k_to_c(np.asarray(commands["tot_ref_k"], float)),
-                "fuel_mode": np.asarray(commands["fuel_closed_loop"], float),
-                "fuel_open_loop": np.asarray(commands["fuel_open_loop_kg_s"], float)}
+    def cmd(key):
+        return np.asarray(commands[key], float) if commands.get(key) is not None else None
+    cmd_vals = {"n_ref": cmd("n_ref_rpm"), "tot_ref": None if cmd("tot_ref_k") is None else k_to_c(cmd("tot_ref_k")),
+                "fuel_mode": cmd("fuel_closed_loop"), "fuel_open_loop": cmd("fuel_open_loop_kg_s")}
+    if cmd_vals["n_ref"] is None and "shaft_speed" not in measured_si:
+        raise ValueError("write_bag: neither n_ref nor shaft_speed (the twin needs one)")
     with atomic_dir(path, overwrite=overwrite, create=False) as tmp:
         writer = Writer(tmp, version=9, storage_plugin=StoragePlugin.MCAP)
         if compress:
@@ -152,6 +154,8 @@ def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.nda
         try:
             streams = []     # (connection, msg_type, wire values, variances)
             for name, sig in con.signals.items():
+                if name not in measured_si:      # not measured on this bench: no topic at all
+                    continue
                 si = np.asarray(measured_si[name], float)
                 if len(si) != n:
                     raise ValueError(f"write_bag: signal {name} has {len(si)} samples, expected {n}")
@@ -159,6 +163,8 @@ def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.nda
                 conn = writer.add_connection(sig.topic, sig.msg_type, typestore=ts)
                 streams.append((conn, sig.msg_type, sig.from_si(si), var))
             for key in COMMANDS:
+                if cmd_vals[key] is None:
+                    continue
                 top = con.commands[key]
                 conn = writer.add_connection(top.topic, top.msg_type, typestore=ts)
                 streams.append((conn, top.msg_type, cmd_vals[key], np.zeros(n)))

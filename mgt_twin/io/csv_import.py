@@ -10,7 +10,11 @@ Checks, each a one-line :class:`~mgt_twin.errors.UserError` (exit 2) naming the 
 column or map key, what is wrong and what to do:
 
 * every contract signal and command has a map entry with a ``column`` (or, for commands,
-  a constant ``value``) and a declared ``unit`` (no unit, no import: a number without a
+  a constant ``value``; or ``not_measured`` for a channel this bench does not log -- all but
+  fuel flow and inlet T and p, and N_ref or the speed; it is then absent from the bag,
+  listed, and never scored) and a declared ``unit``; a pressure says ``reference:
+  absolute`` or ``gauge`` (with ``gauge_reference: {value|column, unit}``, added to make it
+  absolute) (no unit, no import: a number without a
   unit is a guess), the unit is one this quantity can have, and a unit written in the
   column header (``"T2 [K]"``, ``"p2 (bar)"``) agrees with the declared one;
 * every mapped column exists in the CSV and holds numbers; the time column increases;
@@ -39,7 +43,7 @@ from ..errors import UserError
 from ..model.config import EngineConfig, load_config
 from ..model.contract import load_contract
 from ..units import RPM_TO_RAD_S, ZERO_CELSIUS_K
-from .bag import GAP_S, START_NS, write_bag
+from .bag import GAP_S, REQUIRED_SIGNALS, START_NS, write_bag
 
 SCHEMA = "mgt_twin/csv-columns/1"
 
@@ -126,17 +130,48 @@ class ColumnMap:
             if k not in con.commands:
                 raise UserError(self.path, f"commands.{k}", "one of " + ", ".join(con.commands), k)
         self.signals: dict[str, dict] = {}
+        self.not_measured: list[str] = []
         for name, sig in con.signals.items():
             if name not in sigs:
-                raise UserError(self.path, f"signals.{name}", "a column for every contract signal (the bag "
-                                "contract needs all of Table 2); add `{column: ..., unit: ...}`", "missing")
-            self.signals[name] = self._entry(f"signals.{name}", sigs[name], KIND_OF_WIRE[sig.unit])
+                raise UserError(self.path, f"signals.{name}", "a column for every contract signal, or "
+                                "`not_measured` for one the bench does not log; add `{column: ..., unit: ...}`",
+                                "missing")
+            if sigs[name] == "not_measured" or (isinstance(sigs[name], dict) and sigs[name].get("not_measured")):
+                if name in REQUIRED_SIGNALS:
+                    raise UserError(self.path, f"signals.{name}", "a column: the twin needs fuel flow and inlet "
+                                    "T and p to run", "not_measured")
+                self.not_measured.append(name)
+                continue
+            kind = KIND_OF_WIRE[sig.unit]
+            self.signals[name] = self._entry(f"signals.{name}", sigs[name], kind)
+            if kind == "pressure":
+                self.signals[name]["gauge"] = self._gauge(f"signals.{name}", sigs[name])
+        if "shaft_speed" in self.not_measured and cmds.get("n_ref") in (None, "not_measured"):
+            raise UserError(self.path, "commands.n_ref", "a speed reference column or value when shaft_speed is "
+                            "not measured (the twin's IRB needs one of them)", "neither")
         self.commands: dict[str, dict] = {}
         for name, kind in COMMAND_KIND.items():
+            if cmds.get(name) == "not_measured" and (name != "n_ref" or "shaft_speed" not in self.not_measured):
+                continue       # read_bag fills it in (N_ref from the measured speed, open-loop fuel)
             if name not in cmds:
                 raise UserError(self.path, f"commands.{name}", "a column or a constant `value` for every desk "
                                 "command (n_ref, tot_ref, fuel_mode, fuel_open_loop)", "missing")
             self.commands[name] = self._entry(f"commands.{name}", cmds[name], kind, constant_ok=True)
+
+    def _gauge(self, key: str, d: dict) -> dict | None:
+        """A pressure must say whether it is absolute or gauge (then with the reference it is
+        gauge to: a constant ``gauge_reference: {value, unit}`` or a ``{column, unit}``)."""
+        ref = d.get("reference")
+        if ref == "absolute":
+            return None
+        if ref != "gauge":
+            raise UserError(self.path, f"{key}.reference", "absolute | gauge (a pressure must say which; gauge "
+                            "needs gauge_reference: {value: ..., unit: ...} or {column: ..., unit: ...})", ref)
+        g = d.get("gauge_reference")
+        if not isinstance(g, dict):
+            raise UserError(self.path, f"{key}.gauge_reference", "{value: ..., unit: ...} or {column: ..., unit: ...}"
+                            " (the pressure the gauge reads against, e.g. the cell's barometer)", g)
+        return self._entry(f"{key}.gauge_reference", g, "pressure", constant_ok=True)
 
     def _entry(self, key: str, d, kind: str, constant_ok: bool = False) -> dict:
         if not isinstance(d, dict):
@@ -315,6 +350,14 @@ def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
         raw, unreadable = _column(csv_path, header, rows, e, f"signals.{name}", cmap)
         scale, off = UNITS[e["kind"]][e["unit"]]
         si = raw * scale + off
+        if e.get("gauge"):
+            g = e["gauge"]
+            gs, go = UNITS["pressure"][g["unit"]]
+            if "value" in g:
+                si = si + float(g["value"]) * gs + go
+            else:
+                gr, _ = _column(csv_path, header, rows, g, f"signals.{name}.gauge_reference", cmap)
+                si = si + gr * gs + go
         lo, hi = RANGE_OVERRIDE.get(name, RANGES[e["kind"]])
         finite = np.isfinite(si)
         empty = int((~finite).sum()) - unreadable
@@ -385,4 +428,5 @@ def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
                     contract=con)
     return {"bag": str(out), "rows": len(rows), "samples": n, "duration_s": round(float(grid[-1]), 3),
             "resampled_from_hz": meta["resampled_from_hz"], "signals": summary_sig,
+            "not_measured": list(cmap.not_measured),
             "samples_left_out": int(sum(v["samples_left_out"] for v in summary_sig.values()))}

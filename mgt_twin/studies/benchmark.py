@@ -64,3 +64,22 @@ def bench(cfg: EngineConfig | None = None, repeats: int = REPEATS, ensemble_n: i
         "repeats": repeats,
     }
     return out
+
+
+CALIBRATE_BAG = "bags/bench_hot_start"     # 400 s hot start of the bench engine (config/bench_engine.yaml)
+
+
+def calibrate_bench(bag: str | None = None, cfg: EngineConfig | None = None) -> dict:
+    """``calibrate_seconds``: ``mgt-twin calibrate`` of the shipped twin on the bench engine's
+    400 s hot start (read, fit, identifiability; the before/after comparison excluded),
+    one run (a fit takes tens of seconds; the kernel is compiled before the timing).
+    For the lead to wire into ``mgt-twin bench --json``."""
+    from ..paths import share_dir
+    from .calibration import calibrate
+    cfg = cfg if cfg is not None else load_config()
+    path = str(share_dir() / (bag or CALIBRATE_BAG))
+    Plant(cfg, n=1).simulate(build_inputs(load_scenario("hot_start"), cfg)[:2])     # compile outside
+    t = time.perf_counter()
+    res = calibrate([path], cfg)
+    return {"calibrate_seconds": round(time.perf_counter() - t, 2), "calibrate_bag": bag or CALIBRATE_BAG,
+            "calibrate_kernel_calls": res["fit"]["kernel_calls"], "calibrate_engines_run": res["fit"]["engines_run"]}

@@ -285,7 +285,7 @@ class Model:
         if self._cache is not None and self._cache[0] == key:
             return self._cache[1]
         cfg_t = apply(self.cfg, self.params, theta)
-        res, states, infos = [], [], []
+        res, states, infos, ys = [], [], [], []
         for run in self.runs:
             pl, info = self._initial(cfg_t, run)
             states.append(pl.x.copy())
@@ -293,7 +293,9 @@ class Model:
             self.kernel_calls += 1
             self.engines_run += 1
             y = pl.simulate(run.u).y[0]
+            ys.append(y)
             res.append(self._residual(run, y, cfg_t[TAU_KEY]))
+        self.last_y = ys
         r = np.concatenate(res + [self.prior_residual(theta)])
         self._cache = (key, r, states, infos)
         self.trace.append(float(np.mean(np.abs(r[:-len(theta)]))))
@@ -389,6 +391,57 @@ def _reason(p: Param, runs: list[Run]) -> str:
     return "the run does not excite it enough to separate it from the others"
 
 
+# --- the start point ----------------------------------------------------------------------
+HOLD_SPEED_FRAC = 0.95    # anchor samples: measured speed above 95 % of the run's top speed
+
+
+def anchor(model: Model, theta: np.ndarray) -> tuple[np.ndarray, dict]:
+    """A start point from the run's top-speed samples, as map scaling at a test point does
+    (GasTurb, GSP): the compressor flow scaler from measured / twin air flow, the pressure
+    ratio scaler from (PR - 1) measured / twin, and the turbine capacity from the corrected
+    gas flow m sqrt(T4) / p4 measured / twin (p3 when p4 is not measured, twin T4 when TIT
+    is not).  A least-squares start at the prior can be far from these (a PR 3.0 engine
+    seen by a PR 2.6 twin: pressures 25 bands off), and Gauss-Newton then walks a long
+    curved valley (raising the compressor flow first, because the pressures are the most
+    sensitive residuals); from the anchor it starts in the right valley.  Only parameters
+    whose signals are present are moved; each stays inside its bounds."""
+    from ..model.layout import Y
+    model.residuals(theta)
+    run = model.runs[0]
+    y = model.last_y[0]
+    rec = run.rec
+    spd = rec.signals["shaft_speed"] if rec.mask["shaft_speed"].any() else run.u[:, U.N_REF_RPM] * RPM
+    hold = np.isfinite(spd) & (spd >= HOLD_SPEED_FRAC * np.nanmax(spd))
+
+    def meas(name):
+        if name not in run.names:
+            return None
+        ok = run.ok[run.names.index(name)] & hold
+        return float(np.mean(rec.signals[name][ok])) if ok.sum() > 10 else None
+
+    twin = {n: float(np.mean(y[hold, c])) for n, c in (("air", Y.M_AIR), ("p1", Y.P1), ("p2", Y.P2), ("p3", Y.P3),
+                                                       ("p4", Y.P4), ("t4", Y.T4), ("mf", Y.M_F))}
+    m_air, p2, p3, p4, t4 = (meas(n) for n in ("air_mass_flow", "compressor_outlet_pressure",
+                                                 "recuperator_cold_outlet_pressure", "turbine_inlet_pressure",
+                                                 "turbine_inlet_temperature"))
+    factors = {}
+    if m_air:
+        factors["compressor.flow_design_kg_s"] = m_air / twin["air"]
+    if p2:
+        p1 = twin["p1"]
+        pr_d = model.cfg["compressor.pr_design"]
+        factors["compressor.pr_design"] = (1.0 + (pr_d - 1.0) * (p2 / p1 - 1.0) / (twin["p2"] / p1 - 1.0)) / pr_d
+    if m_air and (p4 or p3):
+        pm, pt = (p4, twin["p4"]) if p4 else (p3, twin["p3"])
+        tr = math.sqrt(t4 / twin["t4"]) if t4 else 1.0
+        factors["turbine.flow_design_kg_s"] = ((m_air + twin["mf"]) * tr / pm) / ((twin["air"] + twin["mf"]) / pt)
+    th = theta.copy()
+    for k, p in enumerate(model.params):
+        if p.kind == "scale" and p.target in factors:
+            th[k] = float(np.clip(theta[k] * factors[p.target], p.lower, p.upper))
+    return th, {p: round(f, 4) for p, f in factors.items()}
+
+
 # --- the fit ----------------------------------------------------------------------------
 def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progress=None) -> dict:
     """Fit the calibration set to the bags; returns the result dict (see :func:`write_config`)."""
@@ -402,12 +455,16 @@ def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progre
     lo = np.array([p.lower for p in params])
     hi = np.array([p.upper for p in params])
 
-    # 1. what can these data determine at all?  (Jacobian at the prior)
-    r0 = model.residuals(theta0)
-    j0 = model.jacobian(theta0)
+    # 0. the start point: map scaling at the run's top speed
+    r_prior = model.residuals(theta0)
+    theta_s, anchors = anchor(model, theta0)
+    # 1. what can these data determine at all?  (Jacobian at the start point)
+    r0 = model.residuals(theta_s)
+    j0 = model.jacobian(theta_s)
     info0 = information(model, j0, r0, sigma)
     free = info0["rho"] < RHO_FREE
     model.free = free
+    theta_s = np.where(free, theta_s, theta0)      # what the data cannot determine stays at its prior
     if not free.any():
         raise UserError(recs[0].source, "calibration",
                         "a run that excites at least one calibration parameter (e.g. a hot start or speed steps); "
@@ -420,7 +477,7 @@ def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progre
     idx = np.flatnonzero(free)
 
     def full(z: np.ndarray) -> np.ndarray:
-        th = theta0.copy()
+        th = theta_s.copy()
         th[idx] = z
         return th
 
@@ -436,8 +493,9 @@ def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progre
         return model.jacobian(full(z))[:, idx]
 
     x_scale = np.array([params[k].half_width for k in idx])
-    z0 = np.clip(theta0[idx], lo[idx] + 1e-12, hi[idx] - 1e-12)
-    sol = least_squares(fun, z0, jac=jac, bounds=(lo[idx], hi[idx]), x_scale=x_scale,
+    z0 = np.clip(theta_s[idx], lo[idx] + 1e-12, hi[idx] - 1e-12)
+    sol = least_squares(fun, z0, jac=jac, bounds=(lo[idx], hi[idx]),
+                        x_scale="jac" if os.environ.get("MGT_CAL_XJAC") else x_scale,
                         loss=os.environ.get("MGT_CAL_LOSS", "soft_l1"), f_scale=F_SCALE, method="trf",
                         max_nfev=max_nfev, xtol=1e-6, ftol=1e-6,
                         verbose=2 if os.environ.get("MGT_TWIN_CAL_TRACE") else 0)
@@ -481,7 +539,7 @@ def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progre
         "signals_used": sorted({n for r in runs for n in r.names}),
         "fit": {"status": int(sol.status), "message": sol.message, "nfev": int(sol.nfev),
                 "njev": int(sol.njev or 0), "kernel_calls": model.kernel_calls, "engines_run": model.engines_run,
-                "cost_before": float(0.5 * np.sum(r0 ** 2)), "cost_after": float(0.5 * np.sum(r1 ** 2)),
+                "cost_before": float(0.5 * np.sum(r_prior ** 2)), "anchor_factors": anchors, "cost_after": float(0.5 * np.sum(r1 ** 2)),
                 "residual_rms_band": float(info1["s"])},
         "calibrate_seconds": round(seconds, 2),
         "_cfg": cfg_fit,
