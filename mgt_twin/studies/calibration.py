@@ -78,7 +78,7 @@ PRIOR_WEIGHT = 1.0      # prior pseudo-residual per prior half-width, band units
 AT_BOUND = 1e-3         # a value within this fraction of the range of a bound "ends on the bound"
 START_SETTLE_S = 20.0   # Jacobian engines: settle the start this long (x0.05 heat capacities: ~400 s)
 START_WALL_STEPS = 2    # ... with this many corrections of the recuperator wall
-MAX_NFEV = 12           # Gauss-Newton-like steps of least_squares (each one Jacobian)
+MAX_NFEV = 30           # Gauss-Newton-like steps of least_squares (each one Jacobian)
 SPEED_SPAN_MIN = 0.10   # a run whose speed spans less than 10 % of design is "at one speed"
 TRANSIENT_MIN_K = 20.0  # ... whose temperatures move less than 20 K is "without transient"
 
@@ -359,16 +359,19 @@ class Model:
 
 
 # --- identifiability --------------------------------------------------------------------
-def information(model: Model, jac: np.ndarray, r: np.ndarray, sigma: float, cols: np.ndarray | None = None) -> dict:
+def information(model: Model, jac: np.ndarray, r: np.ndarray, sigma: float, cols: np.ndarray | None = None,
+                misfit: bool = True) -> dict:
     """Posterior SD ratio, SE and correlations from a Jacobian (data rows only; parameters
-    ``cols``, default all)."""
+    ``cols``, default all).  ``misfit`` False: the residual scale is the instrument noise
+    alone -- whether the run *excites* a parameter, independent of how far the start is
+    from the engine; True (the reported SE): at least the residual RMS of the fit."""
     n_all = len(model.params)
     cols = np.arange(n_all) if cols is None else np.asarray(cols)
     hw = np.array([model.params[k].half_width for k in cols])
     n_p = len(cols)
     jd = jac[:-n_all][:, cols] * hw     # per prior half-width
     m = int(sum(run.ok.sum() for run in model.runs))
-    s = max(sigma, float(np.sqrt(np.sum(r[:-n_p] ** 2) / max(m - n_p, 1))))
+    s = sigma if misfit is False else max(sigma, float(np.sqrt(np.sum(r[:-n_all] ** 2) / max(m - n_p, 1))))
     F = jd.T @ jd / s ** 2
     C = np.linalg.inv(F + np.eye(n_p))
     sd = np.sqrt(np.diag(C))
@@ -461,7 +464,7 @@ def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progre
     # 1. what can these data determine at all?  (Jacobian at the start point)
     r0 = model.residuals(theta_s)
     j0 = model.jacobian(theta_s)
-    info0 = information(model, j0, r0, sigma)
+    info0 = information(model, j0, r0, sigma, misfit=False)
     free = info0["rho"] < RHO_FREE
     model.free = free
     theta_s = np.where(free, theta_s, theta0)      # what the data cannot determine stays at its prior

@@ -1,0 +1,215 @@
+"""calibrate: the twin fitted to another engine (config/bench_engine.yaml) from its bags.
+
+The bench engine is not the twin: design PR 3.0, a differently shaped compressor map,
+other losses, heat paths and thermocouples.  The fit is tested on the bag it was fitted
+to and on a held-out run of the same engine it never saw (generalisation), on partial
+instrument sets and on a run that excites nothing.
+"""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+from conftest import ROOT
+
+from mgt_twin.diagnosis.search import noise_floor, objective
+from mgt_twin.io.bag import BenchRecord, read_bag, write_bag
+from mgt_twin.model.config import load_config
+from mgt_twin.model.contract import load_contract
+from mgt_twin.studies.calibration import calibrate
+from mgt_twin.validation.compare import compare
+
+HOT = ROOT / "bags" / "bench_hot_start"
+STEPS = ROOT / "bags" / "bench_speed_steps"
+NO_TIT_SET = ("turbine_inlet_temperature", "air_mass_flow", "turbine_inlet_pressure",
+              "recuperator_hot_outlet_pressure")
+
+
+def _cli(*argv, timeout=900):
+    return subprocess.run([sys.executable, "-m", "mgt_twin.cli.main", *argv], capture_output=True, text=True,
+                          cwd=ROOT, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def fitted(tmp_path_factory):
+    """`mgt-twin calibrate bags/bench_hot_start --out ENGINE.yaml --json --report DIR`, once."""
+    d = tmp_path_factory.mktemp("cal")
+    out, rep = d / "engine.yaml", d / "report"
+    p = _cli("calibrate", str(HOT), "--out", str(out), "--json", "--report", str(rep))
+    assert p.returncode == 0, p.stderr[-2000:]
+    return json.loads(p.stdout), out, rep, p.stderr
+
+
+def _subset(rec: BenchRecord, n: int | None = None, drop=()) -> tuple[dict, dict]:
+    cut = slice(0, n)
+    meas = {k: v[cut] for k, v in rec.signals.items() if k not in drop}
+    return meas, {k: v[cut] for k, v in rec.commands.items()}
+
+
+def test_bands_follow_the_declared_instruments(cfg):
+    """Table 2: pressures 0.2 % of full scale (wider relative band at part load), fuel flow
+    1 % of reading + 0.5 % of full scale; the emulator's noise follows the same numbers."""
+    from mgt_twin.model.sensors import SensorEmulator
+    con = load_contract()
+    p2, fuel = con.signals["compressor_outlet_pressure"], con.signals["fuel_mass_flow"]
+    fs = cfg.instruments["compressor_outlet_pressure"].full_scale
+    for reading in (1.1e5, 2.6e5):
+        assert p2.accuracy(cfg, reading) == pytest.approx(0.002 * fs)
+    # the issue's figure: at a hot start's 1.1 bar a 4 bar transducer's band is ~0.7 % of reading
+    assert 100 * p2.accuracy(cfg, 1.1e5) / 1.1e5 == pytest.approx(0.727, abs=0.01)
+    ffs = cfg.instruments["fuel_mass_flow"].full_scale
+    for m in (2e-4, 8e-4):
+        assert fuel.accuracy(cfg, m) == pytest.approx(0.01 * m + 0.005 * ffs)
+    sens = SensorEmulator(cfg, seed=3)
+    assert sens.sigma("compressor_outlet_pressure", 1.1e5) == pytest.approx(
+        cfg["sensors.sigma_per_accuracy"] * 0.002 * fs)
+    # a config without declarations keeps the legacy percentage of reading
+    bare = load_config()
+    bare.instruments.clear()
+    assert p2.accuracy(bare, 1.1e5) == pytest.approx(bare["sensors.pressure_accuracy"] * 1.1e5)
+
+
+def test_the_bench_engine_is_not_the_twin(cfg):
+    """The mismatch is real: the uncalibrated twin has >= 8 of 13 signals outside their band."""
+    for bag in (HOT, STEPS):
+        ev = objective(compare(bag, cfg))
+        assert ev.scored == 13
+        assert ev.scored - ev.within >= 8, (bag, ev.within)
+
+
+def test_calibrated_twin_is_within_band_on_the_fit_and_the_held_out_run(fitted):
+    res, out, rep, _ = fitted
+    cal = load_config(out)
+    floor = noise_floor(cal)
+    results = {}
+    for bag in (HOT, STEPS):            # STEPS was not used in the fit
+        ev = objective(compare(bag, cal))
+        results[bag.name] = (ev.within, round(ev.j, 3))
+    print("calibrated:", results, "noise floor", round(floor, 3), "seconds", res["calibrate_seconds"])
+    for name, (within, j) in results.items():
+        assert within >= 12, results
+        assert j <= 1.5 * floor, results
+
+
+def test_calibrated_config_is_complete_and_says_where_it_came_from(fitted, tmp_path):
+    res, out, rep, _ = fitted
+    doc = yaml.safe_load(out.read_text())
+    cal = load_config(out)                  # a complete, valid engine config
+    fitted_rows = [r for r in res["parameters"] if r["determined"]]
+    assert fitted_rows
+    for r in fitted_rows:
+        sec, name = r["target"].split(".")
+        assert doc[sec][name]["source"] == "calibrated"
+        assert HOT.name in doc[sec][name]["note"] and "J" in doc[sec][name]["note"]
+        assert cal[r["target"]] == pytest.approx(r["config_after"], rel=1e-5)
+    assert doc["calibrated_from"]["bags"] == res["bags"]
+    for r in res["parameters"]:
+        assert r["determined"] == (r["standard_error"] is not None)
+    c = np.array(res["correlation"]["matrix"])
+    assert np.allclose(np.diag(c), 1.0) and np.allclose(c, c.T)
+    assert (rep / "index.md").is_file() and (rep / HOT.name / "after" / "errors.png").is_file()
+    assert (rep / HOT.name / "before" / "compressor_outlet_pressure.png").is_file()
+    # every command takes it: steady runs on the calibrated engine
+    p = _cli("steady", "--config", str(out), "--json", timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)
+
+
+def test_fewer_instruments_still_calibrate_and_name_what_became_unidentifiable(fitted, tmp_path, cfg):
+    res_full = fitted[0]
+    rec = read_bag(HOT, cfg)
+    meas, cmds = _subset(rec, drop=NO_TIT_SET)
+    bag = write_bag(tmp_path / "partial", cfg, meas, cmds)
+    part = read_bag(bag, cfg)
+    assert sorted(part.missing) == sorted(NO_TIT_SET)
+    cmp = compare(part, cfg)
+    assert sorted(cmp["overall"]["signals_missing"]) == sorted(NO_TIT_SET)
+    assert cmp["overall"]["signals_scored"] == 13 - len(NO_TIT_SET)
+    res = calibrate([part], cfg, max_nfev=3)
+    assert sorted(res["signals_missing"]) == sorted(NO_TIT_SET)
+    und_full = {u["name"] for u in res_full["undetermined"]}
+    und = {u["name"]: u["reason"] for u in res["undetermined"]}
+    assert set(und) > und_full, (und, und_full)
+    for name in set(und) - und_full:
+        assert "not measured" in und[name]
+
+
+def test_a_run_that_excites_nothing_names_the_parameters(tmp_path, cfg):
+    """20 s at constant speed: no speed-line or time-constant information; said, per parameter."""
+    rec = read_bag(STEPS, cfg)
+    meas, cmds = _subset(rec, n=201)
+    bag = write_bag(tmp_path / "flat", cfg, meas, cmds)
+    doc = yaml.safe_load((ROOT / "config" / "micro10.yaml").read_text())
+    doc["calibration"]["compressor_pr"]["upper"] = 1.02          # the bench engine needs ~1.15
+    for k in ("compressor", "turbine"):
+        doc[k]["map_file"]["value"] = str(ROOT / "config" / doc[k]["map_file"]["value"])
+    tight = tmp_path / "tight.yaml"
+    tight.write_text(yaml.safe_dump(doc, sort_keys=False))
+    out = tmp_path / "e.yaml"
+    p = _cli("calibrate", str(bag), "--config", str(tight), "--out", str(out), "--json", "--max-steps", "4")
+    assert p.returncode == 0, p.stderr[-2000:]
+    res = json.loads(p.stdout)
+    und = {u["name"]: u["reason"] for u in res["undetermined"]}
+    for name in ("speed_pr_c1", "speed_flow_c1", "speed_eta_c1"):
+        assert "one speed" in und.get(name, ""), und
+        assert f"calibrate: {name} " in p.stderr
+    assert any("transient" in r for r in und.values())
+    assert "compressor_pr" in res["at_bound"]
+    assert "compressor_pr ended on a bound" in p.stderr
+
+
+def test_bad_calibration_entries_are_one_line_errors(tmp_path):
+    doc = yaml.safe_load((ROOT / "config" / "micro10.yaml").read_text())
+    for k in ("compressor", "turbine"):
+        doc[k]["map_file"]["value"] = str(ROOT / "config" / doc[k]["map_file"]["value"])
+    doc["calibration"]["recuperator_ua"]["lower"] = 2.0
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(doc, sort_keys=False))
+    p = _cli("calibrate", str(HOT), "--config", str(bad), "--out", str(tmp_path / "x.yaml"))
+    assert p.returncode == 2
+    assert p.stderr.count("\n") == 1 and "calibration.recuperator_ua" in p.stderr
+    assert not (tmp_path / "x.yaml").exists()
+    p = _cli("calibrate", str(HOT))
+    assert p.returncode == 2 and "--out" in p.stderr
+
+
+def test_csv_with_unmeasured_channels_and_gauge_pressure(tmp_path, cfg):
+    from mgt_twin.io.csv_import import import_csv
+    rec = read_bag(HOT, cfg)
+    n = 300
+    cmap = {"schema": "mgt_twin/csv-columns/1", "time": {"column": "t", "unit": "s"}, "signals": {},
+            "commands": {"n_ref": "not_measured", "tot_ref": "not_measured", "fuel_mode": "not_measured",
+                         "fuel_open_loop": "not_measured"}}
+    cols = {"t": rec.time[:n]}
+    con = load_contract()
+    for name, sig in con.signals.items():
+        if name in ("air_mass_flow", "turbine_inlet_temperature"):
+            cmap["signals"][name] = "not_measured"
+            continue
+        unit = {"degC": "K"}.get(sig.unit, sig.unit)
+        e = {"column": name, "unit": unit}
+        x = rec.signals[name][:n]
+        if sig.unit == "Pa":
+            e["reference"] = "absolute"
+        if name == "compressor_outlet_pressure":
+            e.update(reference="gauge", gauge_reference={"value": 1013.25, "unit": "mbar"})
+            x = x - 101325.0
+        cmap["signals"][name] = e
+        cols[name] = x
+    (tmp_path / "map.yaml").write_text(yaml.safe_dump(cmap, sort_keys=False))
+    lines = [",".join(cols)] + [",".join(f"{cols[c][k]:.9g}" for c in cols) for k in range(n)]
+    (tmp_path / "log.csv").write_text("\n".join(lines) + "\n")
+    import_csv(tmp_path / "log.csv", tmp_path / "map.yaml", tmp_path / "bag")
+    back = read_bag(tmp_path / "bag", cfg)
+    assert {"air_mass_flow", "turbine_inlet_temperature"} <= set(back.missing)
+    ok = back.mask["compressor_outlet_pressure"]
+    assert np.allclose(back.signals["compressor_outlet_pressure"][ok], rec.signals["compressor_outlet_pressure"][:n][ok],
+                       rtol=1e-6)
+    # N_ref came from the measured speed
+    assert np.allclose(back.commands["n_ref_rpm"][50:250] * 2 * np.pi / 60, rec.signals["shaft_speed"][50:250],
+                       rtol=0.01)
+    r = compare(back, cfg)
+    assert {"air_mass_flow", "turbine_inlet_temperature"} <= set(r["overall"]["signals_missing"])
+    assert r["overall"]["signals_scored"] == 11
