@@ -85,7 +85,7 @@ def run(args) -> int:
                                     for n in aa["signals"] if aa["signals"][n]["mean_rel_error_pct"] is not None}}
                        for r, b, e, bb, aa in zip(recs, ev_b, ev_a, before, after)]
         if args.report:
-            from ..studies.calibration_report import write_calibration_report
+            from ..validation.calibration_report import write_calibration_report
             res["report"] = str(write_calibration_report(res, before, after, args.report))
     for u in res["undetermined"]:
         print(f"calibrate: {u['name']} ({u['target']}) is not determined by these data and stays at its prior "

@@ -14,7 +14,7 @@ bounds of theta, ``prior`` (also the initial value), ``excited_by`` (``level``: 
 
 **Model of the data.** The bag's inputs drive the twin as in ``compare`` (measured fuel
 open loop, measured inlet T and p, N_ref through the IRB; initial state from the bag's
-first samples, :func:`mgt_twin.validation.compare.initial_plant`); the twin's outputs go
+first samples, :func:`mgt_twin.io.drive.initial_plant`); the twin's outputs go
 through each instrument's lag.  Residuals: (twin - measured) / accuracy of the reading,
 i.e. in units of each sensor's *declared band* (``instruments:``; % of reading + % of full
 scale), for every present output sample -- so a signal with a wide band at part load is
@@ -166,7 +166,7 @@ class Run:
 
 
 def prepare(rec: BenchRecord, cfg: EngineConfig) -> Run:
-    from ..validation.compare import twin_inputs
+    from ..io.drive import twin_inputs
     con = load_contract()
     u, in_ok = twin_inputs(rec, cfg)
     names, missing, cols, lagged, meas, band, ok = [], [], [], [], [], [], []
@@ -227,7 +227,7 @@ class Model:
         return out.ravel()
 
     def _initial(self, cfg_theta: EngineConfig, run: Run) -> tuple[Plant, dict]:
-        from ..validation.compare import initial_plant
+        from ..io.drive import initial_plant
         return initial_plant(run.rec, cfg_theta, run.u)
 
     def prior_residual(self, theta: np.ndarray) -> np.ndarray:
@@ -542,7 +542,8 @@ def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progre
         "signals_used": sorted({n for r in runs for n in r.names}),
         "fit": {"status": int(sol.status), "message": sol.message, "nfev": int(sol.nfev),
                 "njev": int(sol.njev or 0), "kernel_calls": model.kernel_calls, "engines_run": model.engines_run,
-                "cost_before": float(0.5 * np.sum(r_prior ** 2)), "anchor_factors": anchors, "cost_after": float(0.5 * np.sum(r1 ** 2)),
+                "cost_before": float(0.5 * np.sum(r_prior ** 2)), "anchor_factors": anchors,
+                "cost_after": float(0.5 * np.sum(r1 ** 2)),
                 "residual_rms_band": float(info1["s"])},
         "calibrate_seconds": round(seconds, 2),
         "_cfg": cfg_fit,
