@@ -88,7 +88,7 @@ def test_calibrated_twin_is_within_band_on_the_fit_and_the_held_out_run(fitted):
         ev = objective(compare(bag, cal))
         results[bag.name] = (ev.within, round(ev.j, 3))
     print("calibrated:", results, "noise floor", round(floor, 3), "seconds", res["calibrate_seconds"])
-    for name, (within, j) in results.items():
+    for within, j in results.values():
         assert within >= 12, results
         assert j <= 1.5 * floor, results
 
