@@ -75,10 +75,13 @@ RHO_FREE = 0.5          # posterior/prior SD at the prior above which a paramete
 FD_STEP = 1e-3          # forward-difference step, fraction of the bound range
 F_SCALE = float(os.environ.get("MGT_CAL_FSCALE", "1.0"))  # soft_l1 knee, in band units
 PRIOR_WEIGHT = 1.0      # prior pseudo-residual per prior half-width, band units
+REL_FLOOR = 0.02        # = mgt_twin.validation.scoring.REL_FLOOR (the band floor of compare; tested equal)
 AT_BOUND = 1e-3         # a value within this fraction of the range of a bound "ends on the bound"
 START_SETTLE_S = 20.0   # Jacobian engines: settle the start this long (x0.05 heat capacities: ~400 s)
 START_WALL_STEPS = 2    # ... with this many corrections of the recuperator wall
-MAX_NFEV = 30           # Gauss-Newton-like steps of least_squares (each one Jacobian)
+MAX_NFEV = 25           # at most this many evaluations of least_squares (a Jacobian per accepted step)
+BROYDEN_EVERY = 2       # a full Jacobian every 2nd accepted step, Broyden updates in between
+FTOL = 5e-3             # stop when a step lowers the cost by less than 0.5 % (converged at the noise floor)
 SPEED_SPAN_MIN = 0.10   # a run whose speed spans less than 10 % of design is "at one speed"
 TRANSIENT_MIN_K = 20.0  # ... whose temperatures move less than 20 K is "without transient"
 
@@ -182,7 +185,14 @@ def prepare(rec: BenchRecord, cfg: EngineConfig) -> Run:
         cols.append(sig.column)
         lagged.append(sig.tau(cfg) > 0 and sig.lag)
         meas.append(np.where(o, m, 0.0))
-        band.append(np.where(o, sig.accuracy(cfg, np.where(o, m, 1.0)), 1.0))
+        # a reading near zero (electrical power while the IRB motors the shaft at light-off)
+        # has a vanishing %-of-reading band: floored at the band of REL_FLOOR x the peak
+        # reading, as compare floors its denominator -- else a few such samples dominate
+        # the fit with residuals of thousands of bands
+        peak = float(np.max(np.abs(m[o]))) if o.any() else 1.0
+        acc = np.maximum(sig.accuracy(cfg, np.where(o, m, 1.0)), sig.accuracy(cfg, sig.to_si(
+            REL_FLOOR * np.abs(sig.from_si(peak)))))
+        band.append(np.where(o, acc, 1.0))
         ok.append(o)
     if not names:
         raise UserError(rec.source, "measured/*", "at least one output signal to calibrate against", "none")
@@ -490,17 +500,30 @@ def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progre
         nfev[0] += 1
         return model.residuals(full(z))
 
+    last: dict = {}
+
     def jac(z):
+        """Every BROYDEN_EVERY-th accepted step a full ensemble Jacobian, in between a
+        Broyden rank-one update from the step just taken (its residuals are known): the
+        fit's cost is the kernel runs, and near the solution the Jacobian changes little."""
         if progress:
             progress(min(0.9, 0.1 + 0.8 * nfev[0] / max_nfev))
-        return model.jacobian(full(z))[:, idx]
+        r = model.residuals(full(z))
+        if last and last["age"] + 1 < BROYDEN_EVERY:
+            dz = z - last["z"]
+            jb = last["J"] + np.outer(r - last["r"] - last["J"] @ dz, dz) / float(dz @ dz)
+            last.update(z=z.copy(), r=r, J=jb, age=last["age"] + 1)
+            return jb
+        jf = model.jacobian(full(z))[:, idx]
+        last.update(z=z.copy(), r=r, J=jf, age=0)
+        return jf
 
     x_scale = np.array([params[k].half_width for k in idx])
     z0 = np.clip(theta_s[idx], lo[idx] + 1e-12, hi[idx] - 1e-12)
     sol = least_squares(fun, z0, jac=jac, bounds=(lo[idx], hi[idx]),
                         x_scale="jac" if os.environ.get("MGT_CAL_XJAC") else x_scale,
                         loss=os.environ.get("MGT_CAL_LOSS", "soft_l1"), f_scale=F_SCALE, method="trf",
-                        max_nfev=max_nfev, xtol=1e-6, ftol=1e-6,
+                        max_nfev=max_nfev, xtol=1e-4, ftol=FTOL,
                         verbose=2 if os.environ.get("MGT_TWIN_CAL_TRACE") else 0)
     theta = full(sol.x)
 
