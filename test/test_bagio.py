@@ -186,7 +186,14 @@ def test_truncated(bag, tmp_path, cfg):
 
 
 def test_missing_topic(tmp_path, cfg):
-    _err(_write(tmp_path / "b", cfg, skip=P2), cfg, P2, "missing", "record it")
+    """A topic the twin needs (fuel flow, inlet T and p; N_ref or speed) is an error; any other
+    contract channel may be absent (a partial instrument set): masked and listed."""
+    fuel = "/mgt/measured/fuel_mass_flow"
+    _err(_write(tmp_path / "b", cfg, skip=fuel), cfg, fuel, "missing", "record it")
+    rec = bagio.read_bag(_write(tmp_path / "c", cfg, skip=P2), cfg)
+    assert rec.missing == ["compressor_outlet_pressure"]
+    assert not rec.mask["compressor_outlet_pressure"].any()
+    assert np.isnan(rec.signals["compressor_outlet_pressure"]).all()
 
 
 def test_wrong_type(tmp_path, cfg):

@@ -65,6 +65,10 @@ def test_bands_follow_the_declared_instruments(cfg):
     sens = SensorEmulator(cfg, seed=3)
     assert sens.sigma("compressor_outlet_pressure", 1.1e5) == pytest.approx(
         cfg["sensors.sigma_per_accuracy"] * 0.002 * fs)
+    # the fit floors near-zero readings' bands exactly as compare floors its denominator
+    from mgt_twin.studies import calibration
+    from mgt_twin.validation import scoring
+    assert calibration.REL_FLOOR == scoring.REL_FLOOR
     # a config without declarations keeps the legacy percentage of reading
     bare = load_config()
     bare.instruments.clear()
@@ -142,7 +146,7 @@ def test_a_run_that_excites_nothing_names_the_parameters(tmp_path, cfg):
     meas, cmds = _subset(rec, n=201)
     bag = write_bag(tmp_path / "flat", cfg, meas, cmds)
     doc = yaml.safe_load((ROOT / "config" / "micro10.yaml").read_text())
-    doc["calibration"]["compressor_pr"]["upper"] = 1.02          # the bench engine needs ~1.15
+    doc["calibration"]["compressor_flow"]["lower"] = 0.98        # the bench engine's is 0.94 x micro10's
     for k in ("compressor", "turbine"):
         doc[k]["map_file"]["value"] = str(ROOT / "config" / doc[k]["map_file"]["value"])
     tight = tmp_path / "tight.yaml"
@@ -156,8 +160,8 @@ def test_a_run_that_excites_nothing_names_the_parameters(tmp_path, cfg):
         assert "one speed" in und.get(name, ""), und
         assert f"calibrate: {name} " in p.stderr
     assert any("transient" in r for r in und.values())
-    assert "compressor_pr" in res["at_bound"]
-    assert "compressor_pr ended on a bound" in p.stderr
+    assert "compressor_flow" in res["at_bound"]
+    assert "compressor_flow ended on a bound" in p.stderr
 
 
 def test_bad_calibration_entries_are_one_line_errors(tmp_path):

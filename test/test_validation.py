@@ -76,7 +76,9 @@ def test_shipped_heat_bag_fails_on_compressor_outlet(heat_cli):
         assert not s[name]["within_uncertainty"], name
         assert len(s[name]["failing_windows"]) >= 1, name
     p2, t2 = s["compressor_outlet_pressure"], s["compressor_outlet_temperature"]
-    assert p2["mean_rel_error_pct"] > 2.0 > 10 * p2["uncertainty_pct"] - 0.01  # the paper's "> 2 %", band 0.2 %
+    # the paper's "> 2 %"; the band is 0.2 % of the transducer's 4 bar full scale (instruments:
+    # in the config), 0.39 % of reading averaged over the hot start, so the error is > 5 bands
+    assert p2["mean_rel_error_pct"] > 2.0 > 5 * p2["uncertainty_pct"]
     assert p2["bias"] > 0 and t2["bias"] < 0       # bench p2 low AND T2 high: heat into the compressor
     assert s["shaft_speed"]["within_uncertainty"] and s["shaft_speed"]["failing_windows"] == []
 

@@ -71,12 +71,14 @@ TAU_KEY = "sensors.thermocouple_tau_s"
 KINDS = ("scale", "value")
 EXCITED_BY = ("level", "speed_range", "transient")
 
-RHO_FREE = 0.5          # posterior/prior SD at the prior above which a parameter is not determined
+RHO_FREE = 0.35         # posterior/prior SD above which a parameter counts as not determined (a choice:
+                        # the data must narrow its prior to about a third)
+EFFECTIVE_RATE_HZ = 1.0  # independent samples per signal and second in the information (a choice, see information)
 FD_STEP = 1e-3          # forward-difference step, fraction of the bound range
 F_SCALE = float(os.environ.get("MGT_CAL_FSCALE", "1.0"))  # soft_l1 knee, in band units
 PRIOR_WEIGHT = 1.0      # prior pseudo-residual per prior half-width, band units
 REL_FLOOR = 0.02        # = mgt_twin.validation.scoring.REL_FLOOR (the band floor of compare; tested equal)
-AT_BOUND = 1e-3         # a value within this fraction of the range of a bound "ends on the bound"
+AT_BOUND = 0.01         # a value within 1 % of its range of a bound "ends on the bound" (trf stays interior)
 START_SETTLE_S = 20.0   # Jacobian engines: settle the start this long (x0.05 heat capacities: ~400 s)
 START_WALL_STEPS = 2    # ... with this many corrections of the recuperator wall
 MAX_NFEV = 25           # at most this many evaluations of least_squares (a Jacobian per accepted step)
@@ -382,7 +384,9 @@ def information(model: Model, jac: np.ndarray, r: np.ndarray, sigma: float, cols
     jd = jac[:-n_all][:, cols] * hw     # per prior half-width
     m = int(sum(run.ok.sum() for run in model.runs))
     s = sigma if misfit is False else max(sigma, float(np.sqrt(np.sum(r[:-n_all] ** 2) / max(m - n_p, 1))))
-    F = jd.T @ jd / s ** 2
+    # residuals of a 10 Hz log are not independent (smoothed inputs, lags, model error
+    # correlated over seconds): count one effective sample per signal per second
+    F = jd.T @ jd / s ** 2 * min(1.0, EFFECTIVE_RATE_HZ / model.cfg["sensors.sample_rate_hz"])
     C = np.linalg.inv(F + np.eye(n_p))
     sd = np.sqrt(np.diag(C))
     corr = C / np.outer(sd, sd)
