@@ -46,6 +46,13 @@ from ..units import c_to_k, k_to_c
 START_NS = 1_704_067_200 * 10**9     # 2024-01-01T00:00:00Z: fixed, so recordings are reproducible
 GAP_S = 1.0                          # a hole in a topic longer than this is a dropout (masked, reported)
 COMMANDS = ("n_ref", "tot_ref", "fuel_mode", "fuel_open_loop")
+# Partial instrument sets: a real bench does not log every contract channel.  The twin needs
+# only what drives it: fuel flow, inlet T and p, and the speed reference or the measured
+# speed (an absent N_ref is taken from the measured speed); every other channel may be
+# missing (it is then NaN, masked, listed in ``BenchRecord.missing`` and not scored).
+REQUIRED_SIGNALS = ("fuel_mass_flow", "compressor_inlet_temperature", "compressor_inlet_pressure")
+SPEED_SOURCES = ("cmd:n_ref", "shaft_speed")
+NREF_FROM_SPEED_S = 1.0     # an N_ref taken from the measured speed is its 1 s centred mean
 FRAME = "micro10"
 
 
@@ -78,6 +85,7 @@ class BenchRecord:
     start_ns: int = START_NS
     resampling: dict = field(default_factory=dict)
     integrity: dict = field(default_factory=dict)
+    missing: list[str] = field(default_factory=list)   # contract signals / commands the bag does not carry
 
     @property
     def n(self) -> int:
@@ -135,16 +143,18 @@ def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.nda
     con = contract or load_contract()
     ts = typestore()
     path = Path(path)
-    missing = [s for s in con.signals if s not in measured_si]
+    missing = [s for s in REQUIRED_SIGNALS if s not in measured_si]
     if missing:
-        raise ValueError(f"write_bag: no data for signal {missing[0]}")
+        raise ValueError(f"write_bag: no data for signal {missing[0]} (the twin needs it)")
     n = len(next(iter(measured_si.values())))
     ts_ns = int(round(1e9 / cfg["sensors.sample_rate_hz"]))
     sigma_k = cfg["sensors.sigma_per_accuracy"]
-    cmd_vals = {"n_ref": np.asarray(commands["n_ref_rpm"], float),
-                "tot_ref": k_to_c(np.asarray(commands["tot_ref_k"], float)),
-                "fuel_mode": np.asarray(commands["fuel_closed_loop"], float),
-                "fuel_open_loop": np.asarray(commands["fuel_open_loop_kg_s"], float)}
+    def cmd(key):
+        return np.asarray(commands[key], float) if commands.get(key) is not None else None
+    cmd_vals = {"n_ref": cmd("n_ref_rpm"), "tot_ref": None if cmd("tot_ref_k") is None else k_to_c(cmd("tot_ref_k")),
+                "fuel_mode": cmd("fuel_closed_loop"), "fuel_open_loop": cmd("fuel_open_loop_kg_s")}
+    if cmd_vals["n_ref"] is None and "shaft_speed" not in measured_si:
+        raise ValueError("write_bag: neither n_ref nor shaft_speed (the twin needs one)")
     with atomic_dir(path, overwrite=overwrite, create=False) as tmp:
         writer = Writer(tmp, version=9, storage_plugin=StoragePlugin.MCAP)
         if compress:
@@ -153,6 +163,8 @@ def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.nda
         try:
             streams = []     # (connection, msg_type, wire values, variances)
             for name, sig in con.signals.items():
+                if name not in measured_si:      # not measured on this bench: no topic at all
+                    continue
                 si = np.asarray(measured_si[name], float)
                 if len(si) != n:
                     raise ValueError(f"write_bag: signal {name} has {len(si)} samples, expected {n}")
@@ -160,6 +172,8 @@ def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.nda
                 conn = writer.add_connection(sig.topic, sig.msg_type, typestore=ts)
                 streams.append((conn, sig.msg_type, sig.from_si(si), var))
             for key in COMMANDS:
+                if cmd_vals[key] is None:
+                    continue
                 top = con.commands[key]
                 conn = writer.add_connection(top.topic, top.msg_type, typestore=ts)
                 streams.append((conn, top.msg_type, cmd_vals[key], np.zeros(n)))
@@ -513,15 +527,22 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
             lg.append(int(log_ns))
     if progress:
         progress(1.0)
-    for topic, (_key, mtype, _, _) in wanted.items():
-        if topic not in raw or not raw[topic][0]:
-            raise BagError(path, topic, f"a recorded topic of type {mtype} (required by the topic contract); "
-                           "record it (all measured/ and cmd/ topics)", "missing")
+    present = {key for topic, (key, _m, _f, _r) in wanted.items() if topic in raw and raw[topic][0]}
+    for topic, (key, mtype, _, _) in wanted.items():
+        if key in REQUIRED_SIGNALS and key not in present:
+            raise BagError(path, topic, f"a recorded topic of type {mtype} (the twin needs fuel flow and inlet "
+                           "T and p to run); record it", "missing")
+    if not present & set(SPEED_SOURCES):
+        raise BagError(path, f"{con.commands['n_ref'].topic} or {con.signals['shaft_speed'].topic}",
+                       "a speed reference or a measured shaft speed (the twin's IRB needs one)", "missing")
+    missing = [key for key in (k for k, _m, _f, _r in wanted.values()) if key not in present]
     fs = cfg["sensors.sample_rate_hz"]
     sample_ns = int(round(1e9 / fs))
     arrays: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     resampling: dict = {"method": RESAMPLING, "sample_rate_hz": fs, "topics": {}}
     for topic, (st, vs, lg) in raw.items():
+        if not st:
+            continue
         key, _mtype, _, rng = wanted[topic]
         stamps = np.asarray(st, np.int64)
         vals = np.asarray(vs, float)
@@ -585,6 +606,11 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
     commands: dict[str, np.ndarray] = {}
     gaps: list[dict] = []
     for topic, (key, _mtype, _, _) in wanted.items():
+        if key not in present:
+            if not key.startswith("cmd:"):
+                signals[key] = np.full(n, np.nan)
+                mask[key] = np.zeros(n, bool)
+            continue
         stamps, vals = arrays[topic]
         arr, cnt = _resample(stamps, vals, t0, sample_ns, n, hold=key.startswith("cmd:"))
         info = resampling["topics"][topic]
@@ -616,5 +642,24 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
     tops = resampling["topics"].values()
     resampling["samples_merged"] = int(sum(v["samples_merged"] for v in tops))
     resampling["duplicates_dropped"] = int(sum(v["duplicates_dropped"] for v in tops))
+    _default_commands(commands, signals, mask, n, cfg)
     return BenchRecord(str(path), time, signals, mask, commands, gaps, _custom_data(path), int(t0),
-                       resampling=resampling, integrity=integrity)
+                       resampling=resampling, integrity=integrity, missing=missing)
+
+
+def _default_commands(commands: dict, signals: dict, mask: dict, n: int, cfg: EngineConfig) -> None:
+    """Commands a partial bag does not carry: N_ref from the measured speed (1 s centred
+    mean, rpm), open-loop fuel (the measured fuel drives the twin), TOT_ref the config's
+    design value (used only by a closed-loop twin, which such a bag cannot ask for)."""
+    from ..units import RPM_TO_RAD_S
+    if "n_ref_rpm" not in commands:
+        w = signals["shaft_speed"]
+        ok = mask["shaft_speed"]
+        i = np.arange(n)
+        filled = np.interp(i, i[ok], w[ok])
+        k = max(1, int(round(NREF_FROM_SPEED_S * cfg["sensors.sample_rate_hz"])))
+        sm = np.convolve(filled, np.ones(k), "same") / np.convolve(np.ones(n), np.ones(k), "same")
+        commands["n_ref_rpm"] = sm / RPM_TO_RAD_S
+    commands.setdefault("fuel_closed_loop", np.zeros(n))
+    commands.setdefault("tot_ref_k", np.full(n, cfg["fuel_controller.tot_ref_design_k"]))
+    commands.setdefault("fuel_open_loop_kg_s", np.full(n, np.nan))

@@ -9,7 +9,7 @@ the shipped value in use without a word.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +19,7 @@ from ..errors import ConfigError
 from ..paths import default_config
 
 SOURCES = ("paper", "assumed", "calibrated")
-TOP_LEVEL = ("schema",)                                 # keys besides the sections
+TOP_LEVEL = ("schema", "effects", "instruments", "calibration", "calibrated_from")   # besides the sections
 ENTRY_KEYS = ("value", "unit", "source", "note")        # fields of one parameter
 
 # key -> expected form.  pos: > 0; nonneg: >= 0; frac: in (0, 1]; unit: in [0, 1];
@@ -67,15 +67,76 @@ SCHEMA: dict[str, str] = {
     "simulation.matching_tolerance": "pos",
 }
 
+# Optional keys (default when absent): the compressor map's speed-line corrections.  The map
+# file gives the shape of the speed lines; a real engine's lines bend differently, and one
+# constant scaler cannot bend a line, so the calibration may fit a quadratic in (n - 1):
+# PR-1, flow and efficiency of speed line n are multiplied by 1 + c1 (n - 1) + c2 (n - 1)^2.
+OPTIONAL: dict[str, str] = {
+    "compressor.speed_pr_c1": "real", "compressor.speed_pr_c2": "real",
+    "compressor.speed_flow_c1": "real", "compressor.speed_flow_c2": "real",
+    "compressor.speed_eta_c1": "real", "compressor.speed_eta_c2": "real",
+}
+OPTIONAL_DEFAULT: dict[str, Any] = {k: 0.0 for k in OPTIONAL}
+
 _EXPECT = {
+    "real": "a finite number",
     "pos": "a number > 0", "nonneg": "a number >= 0", "frac": "a number in (0, 1]",
     "unit": "a number in [0, 1]", "int": "a positive integer", "path": "a path to an existing file",
 }
 
 
+@dataclass(frozen=True)
+class Instrument:
+    """One bench channel's declared instrument (``instruments:`` section of the config).
+
+    Accuracy of a reading x (wire unit, e.g. degC, Pa, kg/s):
+    ``max(pct_reading/100 |x| + pct_full_scale/100 full_scale, floor)``.  Table 2 states
+    pressures as 0.2 % of full scale, fuel flow as 1 % of reading + 0.5 % of full scale and
+    the thermocouple classes as "x degC or y %, the larger" (the ``floor``); a %-of-full-scale
+    term makes the band *wider in relative terms at part load*, which is why the bands and
+    the fit weights must come from here rather than from a fixed percentage of reading.
+    ``tau_s``: first-order lag of the instrument (None: the thermocouple lag
+    ``sensors.thermocouple_tau_s`` if the contract says ``lag``, else none).
+    """
+
+    name: str
+    full_scale: float
+    pct_reading: float
+    pct_full_scale: float
+    floor: float
+    tau_s: float | None
+    note: str = ""
+
+    def accuracy(self, reading):
+        import numpy as np
+        acc = self.pct_reading / 100.0 * np.abs(reading) + self.pct_full_scale / 100.0 * self.full_scale
+        return np.maximum(acc, self.floor)
+
+    def describe(self) -> str:
+        parts = []
+        if self.pct_reading:
+            parts.append(f"{self.pct_reading:g} % of reading")
+        if self.pct_full_scale:
+            parts.append(f"{self.pct_full_scale:g} % of {self.full_scale:g} full scale")
+        out = " + ".join(parts) or "0"
+        if self.floor:
+            out += f", at least {self.floor:g}"
+        return out
+
+
+INSTRUMENT_KEYS = {"full_scale": "pos", "pct_reading": "nonneg", "pct_full_scale": "nonneg",
+                   "floor": "nonneg"}
+
+
 @dataclass
 class EngineConfig:
-    """Validated engine parameters: ``cfg["compressor.pr_design"]`` -> float (or str)."""
+    """Validated engine parameters: ``cfg["compressor.pr_design"]`` -> float (or str).
+
+    ``instruments``: the declared bench instruments by contract signal name (may be empty:
+    then the legacy ``sensors.*_accuracy`` figures apply as a percentage of reading).
+    ``calibration``: the raw ``calibration:`` section (parameters ``mgt-twin calibrate``
+    may fit), validated by :mod:`mgt_twin.studies.calibration`.
+    """
 
     path: Path
     values: dict[str, Any]
@@ -84,6 +145,9 @@ class EngineConfig:
     # line, ``name:key=value,...`` or ``CHANNEL.FORM:key=value``): every Plant built from this
     # config applies the plant effects, compare and the synthetic bench the instrument faults
     effects: tuple[str, ...] = ()
+    instruments: dict[str, Instrument] = field(default_factory=dict)
+    calibration: dict[str, Any] = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)     # map shape corrections etc. (see maps)
 
     def __getitem__(self, key: str) -> Any:
         return self.values[key]
@@ -100,7 +164,9 @@ class EngineConfig:
             if key not in vals:
                 raise KeyError(key)
             vals[key] = v
-        return EngineConfig(self.path, vals, dict(self.provenance), self.effects)
+        return EngineConfig(self.path, vals, dict(self.provenance), effects=self.effects,
+                            instruments=dict(self.instruments), calibration=dict(self.calibration),
+                            extra=dict(self.extra))
 
     def with_effects(self, specs) -> "EngineConfig":
         """Copy with effects (``--effect`` specs) added to the config's own (validated)."""
@@ -108,7 +174,9 @@ class EngineConfig:
         specs = tuple(specs or ())
         for spec in specs:
             parse_effect(spec)
-        return EngineConfig(self.path, dict(self.values), dict(self.provenance), self.effects + specs)
+        return EngineConfig(self.path, dict(self.values), dict(self.provenance), effects=self.effects + specs,
+                            instruments=dict(self.instruments), calibration=dict(self.calibration),
+                            extra=dict(self.extra))
 
     def write_with_effects(self, directory: str | Path) -> Path:
         """This config as a YAML file in ``directory`` with its effects in the ``effects:``
@@ -166,7 +234,7 @@ def _check(path: Path, key: str, form: str, entry: Any) -> Any:
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
         raise ConfigError(path, key, _EXPECT[form], v)
     v = float(v)
-    ok = {"pos": v > 0, "nonneg": v >= 0, "frac": 0 < v <= 1, "unit": 0 <= v <= 1,
+    ok = {"real": True, "pos": v > 0, "nonneg": v >= 0, "frac": 0 < v <= 1, "unit": 0 <= v <= 1,
           "int": v >= 1 and v == int(v)}[form]
     if not ok:
         raise ConfigError(path, key, _EXPECT[form], entry["value"])
@@ -187,11 +255,12 @@ def load_config(path: str | Path | None = None) -> EngineConfig:
     if not isinstance(doc, dict):
         raise ConfigError(path, "(top level)", "a mapping of sections")
     # unknown sections and keys are typos (a misspelt key would leave the shipped value in use)
-    sections = dict.fromkeys(k.split(".")[0] for k in SCHEMA)
+    known = [*SCHEMA, *OPTIONAL]
+    sections = dict.fromkeys(k.split(".")[0] for k in known)
     refuse_unknown(path, "", doc, [*sections, *TOP_LEVEL])
     for sec in sections:
         if isinstance(doc.get(sec), dict):
-            refuse_unknown(path, f"{sec}.", doc[sec], [k.split(".")[1] for k in SCHEMA if k.startswith(sec + ".")])
+            refuse_unknown(path, f"{sec}.", doc[sec], [k.split(".")[1] for k in known if k.startswith(sec + ".")])
     values: dict[str, Any] = {}
     prov: dict[str, str] = {}
     for key, form in SCHEMA.items():
@@ -201,7 +270,22 @@ def load_config(path: str | Path | None = None) -> EngineConfig:
             raise ConfigError(path, key, "a parameter here (missing)")
         values[key] = _check(path, key, form, sec[name])
         prov[key] = f"{sec[name].get('source')}: {sec[name].get('note', '')}"
-    return EngineConfig(path.resolve(), values, prov, _effects_section(path, doc.get("effects")))
+    extra: dict[str, Any] = {}
+    for key, form in OPTIONAL.items():
+        section, name = key.split(".")
+        sec = doc.get(section)
+        if isinstance(sec, dict) and name in sec:
+            extra[key] = _check(path, key, form, sec[name])
+            prov[key] = f"{sec[name].get('source')}: {sec[name].get('note', '')}"
+        else:
+            extra[key] = OPTIONAL_DEFAULT[key]
+    values.update(extra)
+    cal = doc.get("calibration") or {}
+    if not isinstance(cal, dict):
+        raise ConfigError(path, "calibration", "a mapping of parameter name -> {target, lower, upper, prior, note}",
+                          type(cal).__name__)
+    return EngineConfig(path.resolve(), values, prov, effects=_effects_section(path, doc.get("effects")),
+                        instruments=_instruments(path, doc.get("instruments")), calibration=cal)
 
 
 def _effects_section(path: Path, sec: Any) -> tuple[str, ...]:
@@ -228,3 +312,32 @@ def _effects_section(path: Path, sec: Any) -> tuple[str, ...]:
         except UserError as exc:
             raise ConfigError(path, f"effects[{i}]", f"a valid effect ({exc})", spec) from None
     return tuple(specs)
+
+
+
+def _instruments(path: Path, sec: Any) -> dict[str, Instrument]:
+    """The ``instruments:`` section: signal name -> Instrument (names checked by the contract)."""
+    if sec is None:
+        return {}
+    if not isinstance(sec, dict):
+        raise ConfigError(path, "instruments", "a mapping of contract signal name -> instrument", type(sec).__name__)
+    out = {}
+    for name, d in sec.items():
+        if not isinstance(d, dict):
+            raise ConfigError(path, f"instruments.{name}", "a mapping {full_scale, pct_reading, pct_full_scale, "
+                              "floor, tau_s, unit, source, note}", d)
+        if d.get("source") not in SOURCES:
+            raise ConfigError(path, f"instruments.{name}.source", "one of " + "|".join(SOURCES), d.get("source"))
+        vals = {}
+        for k, form in INSTRUMENT_KEYS.items():
+            v = d.get(k, 0.0 if k != "full_scale" else None)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)) \
+                    or (form == "pos" and v <= 0) or v < 0:
+                raise ConfigError(path, f"instruments.{name}.{k}", _EXPECT[form], v)
+            vals[k] = float(v)
+        tau = d.get("tau_s")
+        if tau is not None and (isinstance(tau, bool) or not isinstance(tau, (int, float)) or not tau >= 0):
+            raise ConfigError(path, f"instruments.{name}.tau_s", "a number >= 0 (s) or absent", tau)
+        out[name] = Instrument(name, vals["full_scale"], vals["pct_reading"], vals["pct_full_scale"], vals["floor"],
+                               None if tau is None else float(tau), str(d.get("note", "")))
+    return out

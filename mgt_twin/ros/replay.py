@@ -70,7 +70,8 @@ def head(rec: BenchRecord, duration_s: float | None) -> BenchRecord:
                        {k: v[:n].copy() for k, v in rec.mask.items()},
                        {k: v[:n].copy() for k, v in rec.commands.items()},
                        [g for g in rec.gaps if g.get("t_start", 0.0) <= rec.time[n - 1]], dict(rec.metadata),
-                       rec.start_ns)
+                       rec.start_ns, resampling=dict(rec.resampling), integrity=dict(rec.integrity),
+                       missing=list(rec.missing))
 
 
 def scenario_doc(rec: BenchRecord, cfg: EngineConfig) -> tuple[dict, dict, np.ndarray, np.ndarray]:
