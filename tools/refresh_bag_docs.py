@@ -8,7 +8,7 @@ Run from the repository root after a change of the model (a test,
 
 It
 
-1. records the three bags of ``bags/README.md`` with ``bench-record`` (the exact commands
+1. records the five bags of ``bags/README.md`` with ``bench-record`` (the exact commands
    listed there; recordings are deterministic);
 2. compares the twin with each (baseline twin, and with the hidden effect on the heat bag);
 3. rewrites the generated tables in ``bags/README.md`` and ``docs/validation.md`` (between
@@ -32,10 +32,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-BAGS = (  # name, scenario, effect spec or None, seed
-    ("hot_start_heat", "hot_start", "turbine_compressor_heat", 1),
-    ("speed_steps", "speed_steps", None, 5),
-    ("hot_start_clean", "hot_start", None, 2),
+BAGS = (  # name, scenario, effect spec or None, seed, engine config (None: config/micro10.yaml)
+    ("hot_start_heat", "hot_start", "turbine_compressor_heat", 1, None),
+    ("speed_steps", "speed_steps", None, 5, None),
+    ("hot_start_clean", "hot_start", None, 2, None),
+    ("bench_hot_start", "hot_start", None, 11, "config/bench_engine.yaml"),
+    ("bench_speed_steps", "speed_steps", None, 12, "config/bench_engine.yaml"),
 )
 COLUMNS = (  # column title, bag, effects
     ("`hot_start_heat`", "hot_start_heat", []),
@@ -50,8 +52,10 @@ END = "<!-- END GENERATED -->"
 
 def record() -> None:
     from mgt_twin.cli.main import main
-    for name, scenario, effect, seed in BAGS:
+    for name, scenario, effect, seed, config in BAGS:
         argv = ["bench-record", "--scenario", scenario, "--out", f"bags/{name}", "--seed", str(seed), "--force"]
+        if config:
+            argv += ["--config", config]
         if effect:
             argv += ["--effect", effect]
         print("mgt-twin " + " ".join(argv), flush=True)

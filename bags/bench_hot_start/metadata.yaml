@@ -4,7 +4,7 @@ rosbag2_bagfile_information:
   custom_data:
     mgt_twin: '{"config": "config/bench_engine.yaml", "config_sha256": "f06908f0aca140e7beb9afb264d5a3ee1dd9149c2140d5006ccc22b27b661c67",
       "effects": [], "generator": "mgt_twin.io.synthetic_bench.bench_record", "git_commit":
-      "97bdd65b64f58ce3937fc582493dd16ffb3199a4", "mgt_twin_version": "0.1.0", "noise":
+      "62bb93765d2b926b698dd087fcc41b0df175e846", "mgt_twin_version": "0.1.0", "noise":
       true, "scenario": "hot_start", "seed": 11}'
   duration:
     nanoseconds: 400000000000

@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    mgt_twin: '{"config": "config/micro10.yaml", "config_sha256": "58f5e83826467f4b5e0b5fcff91582c380f3fbc47fa1e143a83cc9c27e45392f",
+    mgt_twin: '{"config": "config/micro10.yaml", "config_sha256": "7c9993fe8988bbbb5ff72da0deb383697b9e840e7ed289827bd2e70de090d59b",
       "effects": [], "generator": "mgt_twin.io.synthetic_bench.bench_record", "git_commit":
-      "d578d33a779917a967f1ba7d476ce740c7514c4d", "mgt_twin_version": "0.1.0", "noise":
+      "62bb93765d2b926b698dd087fcc41b0df175e846", "mgt_twin_version": "0.1.0", "noise":
       true, "scenario": "hot_start", "seed": 2}'
   duration:
     nanoseconds: 400000000000
