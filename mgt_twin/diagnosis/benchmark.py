@@ -241,3 +241,21 @@ def metrics(rows: list[dict]) -> dict:
         "confusion": confusion,
     }
 
+
+
+DIAGNOSE_BAG = "bags/hot_start_heat"
+
+
+def diagnose_seconds(bag: str | None = None, cfg: EngineConfig | None = None) -> dict:
+    """``diagnose_seconds``: one ``mgt-twin diagnose`` of a 400 s shipped bag with the full
+    library (every plant effect and instrument fault), kernel compiled before the timing.
+    Reported by ``mgt-twin bench --json`` (skip with ``--no-studies``)."""
+    from ..model.scenario import build_inputs, load_scenario
+    from ..paths import share_dir
+    from .trusted import diagnose_trusted
+    cfg = cfg if cfg is not None else load_config()
+    Plant(cfg, n=1).simulate(build_inputs(load_scenario("hot_start"), cfg)[:2])     # compile outside
+    t = time.perf_counter()
+    res = diagnose_trusted(str(share_dir() / (bag or DIAGNOSE_BAG)), cfg, separate=True)
+    return {"diagnose_seconds": round(time.perf_counter() - t, 2), "diagnose_bag": bag or DIAGNOSE_BAG,
+            "diagnose_verdict": res.get("verdict")}

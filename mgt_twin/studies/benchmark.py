@@ -81,7 +81,7 @@ def calibrate_bench(bag: str | None = None, cfg: EngineConfig | None = None) -> 
     """``calibrate_seconds``: ``mgt-twin calibrate`` of the shipped twin on the bench engine's
     400 s hot start (read, fit, identifiability; the before/after comparison excluded),
     one run (a fit takes tens of seconds; the kernel is compiled before the timing).
-    For the lead to wire into ``mgt-twin bench --json``."""
+    Reported by ``mgt-twin bench --json`` (skip with ``--no-studies``)."""
     from ..paths import share_dir
     from .calibration import calibrate
     cfg = cfg if cfg is not None else load_config()
