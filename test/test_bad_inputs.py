@@ -136,8 +136,9 @@ BAGS = {
     "rosbag2 file compression": (_file_compressed_dir, ["not supported", "zstd -d"]),
     "bare .db3 file": (lambda p, b: _bare_db3(p, b), ["sqlite3", "give the folder"]),
     "wrong message type": (lambda p, b: _wrong_type(p, b), [P2, "FluidPressure", "Float64"]),
-    "missing topic": (lambda p, b: raw_bag(p, b, edit=lambda t, k, s, lg, v: [] if t == P2 else [(s, lg, v)]),
-                      [P2, "missing"]),
+    # a bench may lack an output (partial instrument sets), never an input the twin needs
+    "missing input topic": (lambda p, b: raw_bag(p, b, edit=lambda t, k, s, lg, v: [] if t == FUEL else [(s, lg, v)]),
+                            [FUEL, "missing"]),
     "NaN sample": (lambda p, b: raw_bag(p, b, edit=_on(P2, lambda k, s, lg, v: [(s, lg, np.nan if k == 30 else v)])),
                    [P2, "NaN", "t=3.0 s"]),
     "stamps go backwards at 5 s": (

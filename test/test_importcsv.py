@@ -182,7 +182,7 @@ BAD_LOGS = [
     ("header unit differs", _header_K, lambda d: d["signals"]["compressor_outlet_temperature"].update(column="T2 [K]"),
      ("T2 [K]", "degC", "header says K")),
     ("pressure in bar declared Pa", _bare("p2 [bar]"), _declare("compressor_outlet_pressure", "p2 [bar]", "Pa"),
-     ("'p2'", "check the unit", "Pa", "5e+04..1e+06 Pa", "got '1.1")),
+     ("'p2'", "check the unit", "Pa", "5e+04..1e+06 Pa", "got '1.")),     # a hot start's p2 in bar: 1.x
     ("speed in krpm declared rpm", _bare("N [krpm]"), _declare("shaft_speed", "N [krpm]", "rpm"),
      ("'N'", "shaft_speed reaching at least 9549 rpm", "check the unit")),
     ("inlet temperature in degC declared K", _bare("T1 [degC]"), _declare("compressor_inlet_temperature", "T1 [degC]", "K"),

@@ -63,6 +63,12 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def import_effect_library() -> None:
+    """Load the effect library (and its plugins) once the arguments are checked: every
+    engine config may name effects (``effects:``), which the model reads through it."""
+    importlib.import_module("mgt_twin.effects")
+
+
 def report(exc: MgtTwinError) -> int:
     """Print a user error as one line; its exit code."""
     print(f"error: {exc}", file=sys.stderr)
@@ -75,6 +81,7 @@ def main(argv: list[str] | None = None) -> int:
         if argv and argv[0] in COMMANDS and getattr(command_module(argv[0]), "OWN_PARSER", False):
             return command_module(argv[0]).run(argv[1:])
         args = build_parser().parse_args(argv)
+        import_effect_library()
         return int(args.module.run(args) or 0)
     except MgtTwinError as exc:
         return report(exc)

@@ -51,3 +51,9 @@ __all__ = ["Effect", "REGISTRY", "BUILTIN", "register", "available", "parse_effe
            "RecuperatorFouling", "RecuperatorLeak", "TurbineCasingHeatLoss", "CombustorInefficiency",
            "CombustorHeatLoss", "IntakePressureLoss", "ExhaustBackPressure", "GeneratorHeatToIntake",
            "BearingWindageLoss", "CompressorDeterioration", "TurbineDeterioration", "ThermalInertia"]
+
+# the model reads configs with an effects: section through this parser (the model sits
+# below the effect library and does not import it; see mgt_twin.model.config)
+from ..model.config import set_effect_parser as _set_effect_parser  # noqa: E402
+
+_set_effect_parser(parse_effect)

@@ -182,7 +182,10 @@ class ColumnMap:
     def _entry(self, key: str, d, kind: str, constant_ok: bool = False) -> dict:
         if not isinstance(d, dict):
             raise UserError(self.path, key, "{column: NAME, unit: UNIT}", d)
-        refuse_unknown(self.path, f"{key}.", d, ("column", "unit", "value") if constant_ok else ("column", "unit"))
+        keys = ["column", "unit", *(["value"] if constant_ok else [])]
+        if kind == "pressure" and key.startswith("signals."):
+            keys += ["reference", "gauge_reference"]      # absolute or gauge (with what it reads against)
+        refuse_unknown(self.path, f"{key}.", d, keys)
         unit = _canon(d.get("unit")) if kind != "bool" else "bool"
         allowed = UNITS[kind]
         if unit is None:

@@ -128,6 +128,27 @@ INSTRUMENT_KEYS = {"full_scale": "pos", "pct_reading": "nonneg", "pct_full_scale
                    "floor": "nonneg"}
 
 
+# The effect library (mgt_twin.effects) sits above the model: its effects are written
+# against the model's channels (model/layout.py).  So the model does not import it; the
+# library registers its spec parser here when it is imported (every command, node and
+# study that runs a config with effects imports it), and a config that names effects
+# before that is refused loudly -- never run without them.
+_EFFECT_PARSER: list = []
+
+
+def set_effect_parser(parse) -> None:
+    """Called by :mod:`mgt_twin.effects` on import: ``parse(spec) -> Effect``."""
+    _EFFECT_PARSER[:] = [parse]
+
+
+def effect_parser(source: object):
+    """The registered effect-spec parser, or a one-line error naming ``source``."""
+    if not _EFFECT_PARSER:
+        raise ConfigError(source, "effects", "the effect library loaded (import mgt_twin.effects) before effects "
+                          "are read", "not loaded")
+    return _EFFECT_PARSER[0]
+
+
 @dataclass
 class EngineConfig:
     """Validated engine parameters: ``cfg["compressor.pr_design"]`` -> float (or str).
@@ -170,10 +191,9 @@ class EngineConfig:
 
     def with_effects(self, specs) -> "EngineConfig":
         """Copy with effects (``--effect`` specs) added to the config's own (validated)."""
-        from ..effects import parse_effect
         specs = tuple(specs or ())
         for spec in specs:
-            parse_effect(spec)
+            effect_parser(self.path)(spec)
         return EngineConfig(self.path, dict(self.values), dict(self.provenance), effects=self.effects + specs,
                             instruments=dict(self.instruments), calibration=dict(self.calibration),
                             extra=dict(self.extra))
@@ -304,8 +324,8 @@ def _effects_section(path: Path, sec: Any) -> tuple[str, ...]:
     else:
         raise ConfigError(path, "effects", "a list of effect specs (name:key=value,...) or a mapping name: {key: value}",
                           sec)
-    from ..effects import parse_effect
     from ..errors import UserError
+    parse_effect = effect_parser(path)
     for i, spec in enumerate(specs):
         try:
             parse_effect(spec)

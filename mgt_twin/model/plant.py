@@ -25,7 +25,7 @@ from ..thermo.gas import GasModel
 from ..thermo.nasa7 import h as h_np
 from ..units import RPM_TO_RAD_S
 from . import jitcache, kernel
-from .config import EngineConfig, load_config
+from .config import EngineConfig, effect_parser, load_config
 from .layout import FX_NEUTRAL, MAX_CELLS, NP, NU, NX, NY, P, U, X, Y
 
 RPM = RPM_TO_RAD_S        # rad/s per rpm (kept as the short name callers use)
@@ -202,8 +202,8 @@ class Plant:
         self.effects = list(effects)
         # the config's own effects (its ``effects:`` section) first, then the given ones;
         # instrument faults do not touch the plant (compare and the bench apply them)
-        from ..effects.base import config_effects
-        for eff in config_effects(self.cfg) + self.effects:
+        own = [effect_parser(self.cfg.path)(s) for s in self.cfg.effects] if self.cfg.effects else []
+        for eff in own + self.effects:
             eff.apply(self.p)
         self._y = np.zeros(NY)
         self._c_gas = np.empty((2, 7))

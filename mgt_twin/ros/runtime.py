@@ -101,6 +101,7 @@ def run_node(factory, node_name: str, specs: Sequence[Param], argv: Sequence[str
             files = params_files(argv)
             raise ConfigError(files[0] if files else "--ros-args", "(arguments)",
                               "valid ROS arguments / parameter file", str(exc).split("\n")[0]) from None
+        import mgt_twin.effects  # noqa: F401 - engine configs may name effects (read through the library)
         node = factory()
         # everything built so far (numba, numpy, rclpy, maps) lives for the whole run: keep it out
         # of the cyclic collector, so a full collection cannot pause a 10 ms tick for milliseconds
