@@ -22,8 +22,9 @@ from mgt_twin.model.steady import steady_state
 # A deliberate change of the kernel's arithmetic (a new model version) re-records them:
 #   git worktree add /tmp/old <commit>; PYTHONPATH=/tmp/old python -c "..." (see _digest).
 BASELINE_COLS = 49
-HOT_START_SHA = "189464faea6edfa095d6da14c6771abbab7eebb14e571a44cd37039c4c0a5452"
-STEADY_SHA = "55c18bebac7ff8b5b78d88616a779b7244ec50a17b9bc46fdc3bd44d76627360"
+# recorded on commit dfd303e (issue 10's power meter and reference shaper, no effect channels yet)
+HOT_START_SHA = "04f6ccdfe08e2882bdbc7522c29d4068f1534fe682e0a7641420ada85d3c4a3e"
+STEADY_SHA = "0283573cbc390b55766e147b0bc56c6ecd58b52f742dbe151abed10869da2c8c"
 
 
 def _digest(y: np.ndarray) -> str:

@@ -98,8 +98,9 @@ def test_simulate_writes_csv_and_plot(tmp_path):
 
 
 def test_bench_json_keys():
-    proc = run_cli("bench", "--json", "--repeats", "1", "--ensemble-n", "8", "--no-live")
+    proc = run_cli("bench", "--json", "--repeats", "1", "--ensemble-n", "8", "--no-live", "--no-studies")
     assert proc.returncode == 0, proc.stderr
     res = json.loads(proc.stdout)
     assert res["realtime_factor"] > 0 and res["ensemble_sim_seconds_per_second"] > 0
     assert res["ensemble_n"] == 8
+    assert res["steady_point_ms"] > 0 and res["cli_help_seconds"] > 0 and "load_average_1min" in res

@@ -169,10 +169,10 @@ def test_clean_bag_no_candidate_explains_it(tmp_path):
     summary = json.loads(r.stdout)
     assert summary["verdict"] == "none" and summary["next_command"] is None
     full = json.loads(out.read_text())
-    assert full["verdict"] == "none" and not any(c["explains"] for c in full["candidates"])
-    assert {c["effect"] for c in full["candidates"]} == set(_shipped_candidates())
+    assert full["verdict"] == "none" and full["chosen"] is None
+    assert {e for row in full["ranking"] for e in row["effects"]} <= set(_shipped_candidates())
     assert full["baseline"]["J"] < 1.0
-    assert "no candidate effect explains the residuals" in r.stderr
+    assert "no effect is missing" in r.stderr
     assert not list(tmp_path.glob(".*.tmp"))
 
 

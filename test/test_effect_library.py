@@ -244,8 +244,9 @@ def test_out_of_tree_effect_through_the_entry_point_group(tmp_path):
     r = cli("diagnose", str(bag), "--effects", "casing_heater")
     assert r.returncode == 0, r.stderr
     res = json.loads(r.stdout)
-    assert res["candidates"][0]["effect"] == "casing_heater"
-    assert abs(res["candidates"][0]["value"] - 1200) <= 120
+    term = res["chosen"]["terms"][0]
+    assert term["effect"] == "casing_heater", res["message"]
+    assert abs(term["parameters"]["power_w"] - 1200) <= 120
     # without the plugin on the path the name is unknown: one line, exit 2
     r = run_cli("compare", str(bag), "--effect", "casing_heater:power_w=1200", timeout=120)
     assert r.returncode == 2 and "casing_heater" in r.stderr

@@ -44,6 +44,10 @@ def run(args) -> int:
     names = parse_names(getattr(args, "effects", None))
     cfg = a.load(args)
     given = parse_effects(getattr(args, "effect", None) or [])
+    both = sorted({e.name for e in given} & set(names or ()))
+    if both:
+        raise UserError("--effects", "names", "effects not already given with --effect (a given effect is part of the "
+                        "twin, not a candidate)", ",".join(both))
     if not getattr(args, "single_round", False):
         from ..diagnosis.trusted import run_cli
         return run_cli(args, cfg, names, given, out)

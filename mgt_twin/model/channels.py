@@ -93,9 +93,13 @@ def heat_sites(p, x, t_amb: float, t1: float, t2: float, t3: float, t4: float, t
                       - _temperature(int(p[c + 3]), x, t_amb, t1, t2, t3, t4, t5, t6, n_cells))
         if tau > 0.0:
             lag = X.Q_LAG_INLET + s
-            q_now = x[lag]
-            x[lag] += (1.0 - math.exp(-p[P.DT] / (tau * scale))) * (q - q_now)
-            q = q_now
+            if p[P.SPEED_HELD] != 0.0:
+                # a steady solve: a first-order lag at rest passes its input through
+                x[lag] = q
+            else:
+                q_now = x[lag]
+                x[lag] += (1.0 - math.exp(-p[P.DT] / (tau * scale))) * (q - q_now)
+                q = q_now
         y[Y.Q_HX_INLET + s] = q
         if int(p[c + 5]) == 0:
             env += q

@@ -161,6 +161,10 @@ def _converged(y: np.ndarray) -> bool:
     return max(abs(y[Y.DT2]), abs(y[Y.DT4]), abs(y[Y.DT5]), abs(y[Y.DTW])) / STEADY_THERMAL_SCALE < DERIVATIVE_TOL_K_S
 
 
+MEMORY_PASSES = 30     # fixed-point passes over the leak / conversion-loss memories (effects only)
+MEMORY_TOL = 1e-12     # relative change of those memories that counts as at rest
+
+
 def steady_state_settled(cfg: EngineConfig | None = None, *, speed_rpm: float | None = None,
                          tot_ref_k: float | None = None, m_f: float | None = None, t_in: float | None = None,
                          p_in: float | None = None, effects: Iterable = (), plant: Plant | None = None
@@ -313,21 +317,34 @@ def steady_state(cfg: EngineConfig | None = None, *, speed_rpm: float | None = N
         z_lo[_Z_V5], z_hi[_Z_V5] = 0.5 * lo_f, hi_f * 1.5
     m = pl.maps
     jitcache.notice_if_cold("steady.newton")
-    its, ok, st = newton(z, mode, target, x0, pr, pl.c_air, pl.c_nu, pl.r_air, pl.r_nu, m.ctab, m.cax, m.ttab,
-                         m.tax, t_in, p_in, p_amb, n_w, z_lo, z_hi)
-    where = f"{speed:.0f} rpm, " + (f"TOT {k_to_c(target):.1f} C" if mode == MODE_TOT else f"fuel {target:.6g} kg/s")
-    if not ok:
-        raise SteadyError(f"no steady state found at {where} (Newton: {its} iterations)")
-    if mode == MODE_TOT and not lo_f <= z[_Z_V5] <= hi_f:
-        raise SteadyError(f"no fuel flow in [{lo_f}, {hi_f}] kg/s gives TOT = {target:.1f} K at {speed:.0f} rpm "
-                          f"(needs {z[_Z_V5]:.6g} kg/s)")
-    # the converged state and its output row, through the kernel once more
-    xs = np.empty(pl.x.shape[1])
-    m_f_sol = _load_state(z, mode, target, x0, xs, n_w)
-    y = np.zeros(NY)
-    dtw = np.empty(pl.x.shape[1])
-    st = kernel.plant_step(xs, pr, pl.c_air, pl.c_nu, pl.r_air, pl.r_nu, m.ctab, m.cax, m.ttab, m.tax, t_in, p_in,
-                           p_amb, 0.0, m_f_sol, y, np.empty((2, 7)), dtw)
+    # Two effect memories are not Newton unknowns: the recuperator leak (set from the last
+    # step's pressures) and the conversion loss released into the intake.  Where they act,
+    # the solve is repeated with them taken from its own answer until they are at rest (a
+    # fixed point; they change the cycle only a little); elsewhere one solve, as before.
+    memories = pr[P.FX_LEAK] != 0.0 or pr[P.FX_GEN_TO_INLET] != 0.0
+    for _pass in range(MEMORY_PASSES if memories else 1):
+        its, ok, st = newton(z, mode, target, x0, pr, pl.c_air, pl.c_nu, pl.r_air, pl.r_nu, m.ctab, m.cax, m.ttab,
+                             m.tax, t_in, p_in, p_amb, n_w, z_lo, z_hi)
+        where = f"{speed:.0f} rpm, " + (f"TOT {k_to_c(target):.1f} C" if mode == MODE_TOT else f"fuel {target:.6g} kg/s")
+        if not ok:
+            raise SteadyError(f"no steady state found at {where} (Newton: {its} iterations)")
+        if mode == MODE_TOT and not lo_f <= z[_Z_V5] <= hi_f:
+            raise SteadyError(f"no fuel flow in [{lo_f}, {hi_f}] kg/s gives TOT = {target:.1f} K at {speed:.0f} rpm "
+                              f"(needs {z[_Z_V5]:.6g} kg/s)")
+        # the converged state and its output row, through the kernel once more
+        xs = np.empty(pl.x.shape[1])
+        m_f_sol = _load_state(z, mode, target, x0, xs, n_w)
+        y = np.zeros(NY)
+        dtw = np.empty(pl.x.shape[1])
+        st = kernel.plant_step(xs, pr, pl.c_air, pl.c_nu, pl.r_air, pl.r_nu, m.ctab, m.cax, m.ttab, m.tax, t_in,
+                               p_in, p_amb, 0.0, m_f_sol, y, np.empty((2, 7)), dtw)
+        if not memories:
+            break
+        moved = max(abs(xs[X.M_LEAK] - x0[X.M_LEAK]) / max(abs(xs[X.M_LEAK]), 1e-12),
+                    abs(xs[X.P_PE_LAST] - x0[X.P_PE_LAST]) / max(abs(xs[X.P_PE_LAST]), 1e-12))
+        x0[X.M_LEAK], x0[X.P_PE_LAST] = xs[X.M_LEAK], xs[X.P_PE_LAST]
+        if moved < MEMORY_TOL:
+            break
     _load_state(z, mode, target, x0, xs, n_w)
     xs[X.BETA_C] = y[Y.BETA_C]
     xs[X.M_F] = m_f_sol
