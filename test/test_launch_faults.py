@@ -170,6 +170,8 @@ def test_every_node_killed_and_respawned_under_mgt_twin_launch(mode, cfg, tmp_pa
                 pids = w.pids()
                 seen.update(pids.values())
                 w.spin(0.05)
+                # under load the first step stamps can still be on their way
+                assert w.until(lambda: w.step_ns is not None, 60.0), f"no plant step seen:\n{w.state()}"
                 bound = w.step_ns * 1e-9                         # the plant is at or past this step
                 ip, il = len(w.plant), len(w.launcher)
                 os.kill(pids[name], signal.SIGKILL)
