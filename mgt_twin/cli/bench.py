@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import json
 import os
+import subprocess
+import sys
 
 from . import args as a
 
@@ -29,12 +31,23 @@ def run(args) -> int:
         except Exception as exc:  # noqa: BLE001 - no ROS runtime here: say so, keep the core figures
             res["live_error"] = f"{type(exc).__name__}: {exc}"
     if not args.no_studies:
-        from ..diagnosis.benchmark import diagnose_seconds
-        from ..studies.benchmark import calibrate_bench
-        res.update(calibrate_bench(cfg=a.load(args)))
-        res.update(diagnose_seconds(cfg=a.load(args)))
+        # each study in a fresh process: a calibration after the ensemble benchmark in one
+        # process trips numba's cache loader (SystemError from _numba_unpickle, seen here)
+        for mod, fn in (("mgt_twin.studies.benchmark", "calibrate_bench"),
+                        ("mgt_twin.diagnosis.benchmark", "diagnose_seconds")):
+            res.update(_study(mod, fn, args.config))
     from .startup import startup_figures
     res.update(startup_figures())
     res["load_average_1min"] = round(os.getloadavg()[0], 2)      # how loaded the machine was
     print(json.dumps(res, indent=2) if args.json else res)
     return 0
+
+
+def _study(module: str, func: str, config: str | None) -> dict:
+    """``func(cfg=...)`` of ``module`` in a new interpreter; its JSON figures (or the error)."""
+    code = ("import json, mgt_twin.effects; from mgt_twin.model.config import load_config; "
+            f"from {module} import {func}; print(json.dumps({func}(cfg=load_config({config!r}))))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        return {f"{func}_error": (proc.stderr.strip().splitlines() or ["failed"])[-1]}
+    return json.loads(proc.stdout.strip().splitlines()[-1])
