@@ -94,3 +94,24 @@ def load_with_effects(args):
     """:func:`load` with the command's ``--effect`` specs added to the config's ``effects:``
     section (commands whose twin simply runs with them: steady, simulate, replay)."""
     return load(args).with_effects(getattr(args, "effect", None))
+
+
+def add_bag_out(p: argparse.ArgumentParser, required: bool = True) -> None:
+    """``--out DIR`` (a bag folder to create) and ``--force`` of the commands that write a bag."""
+    p.add_argument("--out", required=required, metavar="DIR", help="bag directory to create")
+    p.add_argument("--force", action="store_true", help="replace an existing --out folder")
+
+
+def bag_out(args):
+    """The checked ``--out`` bag folder (before any work): a rosbag2 folder name, writable,
+    not an existing non-empty folder unless ``--force``; None when not given."""
+    from pathlib import Path
+
+    from ..atomic import check_writable
+    from ..errors import OutputError
+    if not args.out:
+        return None
+    out = Path(args.out)
+    if out.suffix == ".mcap":
+        raise OutputError("--out", "path", "a bag directory name (rosbag2 layout), not a .mcap file", str(out))
+    return check_writable(out, "--out", kind="dir", overwrite=args.force)

@@ -2,9 +2,7 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
-from ..errors import OutputError
 from . import args as a
 
 HELP = "record a synthetic bench run (truth plant + effects + noise) as an MCAP bag"
@@ -13,20 +11,15 @@ HELP = "record a synthetic bench run (truth plant + effects + noise) as an MCAP 
 def add_arguments(p) -> None:
     a.add_config(p)
     p.add_argument("--scenario", required=True, help="hot_start, speed_steps or a scenario YAML")
-    p.add_argument("--out", required=True, help="bag directory to create")
     p.add_argument("--effect", action="append", default=None,
                    help="name[:key=value,...], repeatable (e.g. turbine_compressor_heat:conductance_w_k=2.5)")
     p.add_argument("--seed", type=a.non_negative_int, default=0)
     p.add_argument("--no-noise", action="store_true")
-    p.add_argument("--force", action="store_true", help="replace an existing --out folder")
+    a.add_bag_out(p)
 
 
 def run(args) -> int:
-    from ..atomic import check_writable
-    out = Path(args.out)
-    if out.suffix == ".mcap":
-        raise OutputError("--out", "path", "a bag directory name (rosbag2 layout), not a .mcap file", str(out))
-    check_writable(out, "--out", kind="dir", overwrite=args.force)
+    out = a.bag_out(args)
     from ..effects import parse_effects
     from ..io.synthetic_bench import bench_record
     cfg = a.load(args)

@@ -2,9 +2,7 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
-from ..errors import OutputError
 from . import args as a
 
 HELP = "convert a CSV bench log into a bench bag (units declared in a column map)"
@@ -14,17 +12,12 @@ def add_arguments(p) -> None:
     a.add_config(p)
     p.add_argument("file", help="CSV bench log")
     p.add_argument("--columns", required=True, help="column map YAML (see config/csv_columns_example.yaml)")
-    p.add_argument("--out", required=True, help="bag directory to create")
-    p.add_argument("--force", action="store_true", help="replace an existing --out folder")
+    a.add_bag_out(p)
 
 
 def run(args) -> int:
     """Print the import summary as JSON."""
-    from ..atomic import check_writable
-    out = Path(args.out)
-    if out.suffix == ".mcap":
-        raise OutputError("--out", "path", "a bag directory name (rosbag2 layout), not a .mcap file", str(out))
-    check_writable(out, "--out", kind="dir", overwrite=args.force)
+    out = a.bag_out(args)
     from ..io.csv_import import import_csv
     res = import_csv(args.file, args.columns, out, a.load(args), overwrite=args.force)
     print(json.dumps(res, indent=2))
