@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import re
 import shutil
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -104,3 +105,22 @@ def test_bench_json_keys():
     assert res["realtime_factor"] > 0 and res["ensemble_sim_seconds_per_second"] > 0
     assert res["ensemble_n"] == 8
     assert res["steady_point_ms"] > 0 and res["cli_help_seconds"] > 0 and "load_average_1min" in res
+
+
+def test_bench_against_refuses_a_bad_revision_before_any_work():
+    proc = run_cli("bench", "--json", "--no-live", "--no-studies", "--against", "no-such-rev-0123")
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert "--against" in proc.stderr and "no-such-rev-0123" in proc.stderr and not proc.stdout
+    proc = run_cli("bench", "--base", "HEAD")
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "--against" in proc.stderr, proc.stderr
+
+
+def test_bench_against_exports_the_tree_of_a_commit(tmp_path):
+    """The tree ``--against`` times is the commit's own (git archive), not the working copy."""
+    from mgt_twin.studies.revision_bench import export_revision
+    sha = export_revision("HEAD", tmp_path / "tree")
+    assert len(sha) == 40
+    head = subprocess.run(["git", "-C", str(ROOT), "show", "HEAD:mgt_twin/studies/benchmark.py"],
+                          capture_output=True, check=True).stdout
+    assert (tmp_path / "tree" / "mgt_twin" / "studies" / "benchmark.py").read_bytes() == head
+    assert (tmp_path / "tree" / "config" / "micro10.yaml").is_file() and not (tmp_path / "tree.tar").exists()

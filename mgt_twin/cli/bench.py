@@ -19,10 +19,23 @@ def add_arguments(p) -> None:
     p.add_argument("--no-live", action="store_true", help="skip the live ROS 2 graph figures")
     p.add_argument("--no-studies", action="store_true",
                    help="skip calibrate_seconds and diagnose_seconds (a calibration and a diagnosis, minutes)")
+    p.add_argument("--against", metavar="REV",
+                   help="also time the kernel step of git commit REV, alternately with this tree in fresh "
+                        "interpreters (kernel_step_us, kernel_step_us_against, step_cost_ratio)")
+    p.add_argument("--base", metavar="REV0",
+                   help="with --against: time commit REV0 instead of this tree (e.g. a change and its parent)")
+    p.add_argument("--against-rounds", type=a.positive_int, default=3, metavar="N",
+                   help="alternating rounds for --against (default 3)")
 
 
 def run(args) -> int:
     from ..studies.benchmark import bench
+    if args.base and not args.against:
+        from ..errors import UserError
+        raise UserError("--base", "REV0", "--against REV as well (--base names the tree compared with REV)", args.base)
+    if args.against:            # checked (and the tree exported) before the long figures
+        from ..studies.revision_bench import against
+        versus = against(args.against, repeats=args.repeats, rounds=args.against_rounds, base=args.base)
     res = bench(a.load(args), repeats=args.repeats, ensemble_n=args.ensemble_n)
     if not args.no_live:
         try:
@@ -36,6 +49,8 @@ def run(args) -> int:
         for mod, fn in (("mgt_twin.studies.benchmark", "calibrate_bench"),
                         ("mgt_twin.diagnosis.benchmark", "diagnose_seconds")):
             res.update(_study(mod, fn, args.config))
+    if args.against:
+        res.update(versus)
     from .startup import startup_figures
     res.update(startup_figures())
     res["load_average_1min"] = round(os.getloadavg()[0], 2)      # how loaded the machine was

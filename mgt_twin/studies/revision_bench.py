@@ -1,0 +1,105 @@
+"""``mgt-twin bench --against REV``: the kernel's per-step cost against another commit, in one run.
+
+A speed change of a few percent is invisible between two benchmark runs on a shared
+machine (issue 10: the same tree measured 1509-1849 x real time within one day).  What can
+be trusted is a ratio of the two trees measured *alternately*, in the same minutes, under
+the same load.  This module exports ``REV`` with ``git archive`` into a temporary folder,
+then times the ``hot_start`` scenario (one engine, plant + controllers + thermocouple, no
+ROS: :func:`mgt_twin.studies.benchmark.bench`, present in both trees) in a fresh
+interpreter per tree and round -- this tree, then ``REV``, ``rounds`` times -- and reports
+the medians and their ratio.
+
+Issue 11's cost acceptance reads this figure: with every effect channel neutral, the step
+of the commit that added the channels may cost at most 20 % more than its parent's.
+
+Each interpreter compiles the tree's kernel on its first use (numba's cache is keyed to the
+tree's sources, :mod:`mgt_twin.model.jitcache`), outside the timed runs.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tarfile
+import tempfile
+from pathlib import Path
+
+from ..errors import UserError
+from ..paths import PACKAGE_DIR
+
+ROUNDS = 3
+_SNIPPET = ("import json, sys; from mgt_twin.studies.benchmark import bench; "
+            "r = bench(repeats=int(sys.argv[1]), ensemble_n=2); "
+            "print(json.dumps({k: r[k] for k in ('wall_seconds_median', 'simulated_seconds', 'dt_s')}))")
+
+
+def _git(repo: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(["git", "-C", str(repo), *args], capture_output=True, check=False)
+
+
+def export_revision(rev: str, dest: Path) -> str:
+    """Unpack the tree of ``rev`` (of the checkout this package runs from) into ``dest``;
+    the full commit id."""
+    repo = PACKAGE_DIR.parent
+    if shutil.which("git") is None or _git(repo, "rev-parse", "--git-dir").returncode != 0:
+        raise UserError("--against", "REV", "a run from a git checkout of mgt_twin (the package here is not in one)",
+                        str(repo))
+    full = _git(repo, "rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}")
+    if full.returncode != 0:
+        raise UserError("--against", "REV", "a commit of this checkout", rev)
+    sha = full.stdout.decode().strip()
+    arch = _git(repo, "archive", "--format=tar", sha)
+    if arch.returncode != 0:
+        raise UserError("--against", "REV", "a commit git can archive", rev)
+    tar_path = dest.with_suffix(".tar")
+    tar_path.write_bytes(arch.stdout)
+    with tarfile.open(tar_path) as tf:
+        tf.extractall(dest, filter="data")
+    tar_path.unlink()
+    if not (dest / "mgt_twin" / "studies" / "benchmark.py").is_file():
+        raise UserError("--against", "REV", "a commit with mgt_twin/studies/benchmark.py (the layout of issue 8)", rev)
+    return sha
+
+
+def _time_tree(root: Path | None, repeats: int) -> float:
+    """Median wall seconds per 10 ms kernel step of ``hot_start`` in a fresh interpreter;
+    ``root`` None: this package."""
+    env = dict(os.environ)
+    if root is not None:
+        env["PYTHONPATH"] = str(root)
+    cwd = str(root) if root is not None else None
+    proc = subprocess.run([sys.executable, "-c", _SNIPPET, str(repeats)], capture_output=True, text=True,
+                          env=env, cwd=cwd, check=False)
+    if proc.returncode != 0:
+        last = (proc.stderr.strip().splitlines() or ["failed"])[-1]
+        raise UserError("--against", "REV", "a tree whose benchmark runs", last)
+    r = json.loads(proc.stdout.strip().splitlines()[-1])
+    steps = round(r["simulated_seconds"] / r["dt_s"])
+    return r["wall_seconds_median"] / steps
+
+
+def against(rev: str, repeats: int = 5, rounds: int = ROUNDS, base: str | None = None, log=None) -> dict:
+    """Per-step cost of this tree (or of commit ``base``) and of ``rev``, measured
+    alternately; JSON-ready dict."""
+    log = log if log is not None else (lambda s: print(s, file=sys.stderr, flush=True))
+    with tempfile.TemporaryDirectory(prefix="mgt_twin_rev_") as tmp:
+        tree = Path(tmp) / "tree"
+        sha = export_revision(rev, tree)
+        mine = None
+        if base is not None:
+            mine = Path(tmp) / "base"
+            base = export_revision(base, mine)
+        here, there = [], []
+        for i in range(rounds):
+            log(f"bench --against {sha[:10]}: round {i + 1} of {rounds} (a first run compiles a tree's kernel)")
+            here.append(_time_tree(mine, repeats))
+            there.append(_time_tree(tree, repeats))
+    h, t = statistics.median(here), statistics.median(there)
+    return {"against_rev": sha, "base_rev": base or "this tree",
+            "kernel_step_us": round(1e6 * h, 3), "kernel_step_us_against": round(1e6 * t, 3),
+            "step_cost_ratio": round(h / t, 4), "against_rounds": rounds,
+            "kernel_step_us_rounds": [round(1e6 * x, 3) for x in here],
+            "kernel_step_us_against_rounds": [round(1e6 * x, 3) for x in there]}
