@@ -31,9 +31,30 @@ from ..errors import UserError
 from ..paths import PACKAGE_DIR
 
 ROUNDS = 3
-_SNIPPET = ("import json, sys; from mgt_twin.studies.benchmark import bench; "
-            "r = bench(repeats=int(sys.argv[1]), ensemble_n=2); "
-            "print(json.dumps({k: r[k] for k in ('wall_seconds_median', 'simulated_seconds', 'dt_s')}))")
+# Times hot_start in the tree on sys.path: the same public objects exist in every tree of the
+# issue-8 layout.  The fastest of the repeats, not their median: on a shared machine the
+# other load only ever adds time, so the minimum is the estimate of the step's own cost.
+_SNIPPET = """
+import json, sys, time
+from mgt_twin.model.config import load_config
+from mgt_twin.model.plant import Plant
+from mgt_twin.model.scenario import build_inputs, initialise, load_scenario
+cfg = load_config()
+sc = load_scenario("hot_start")
+u = build_inputs(sc, cfg)
+pl = Plant(cfg, n=1)
+initialise(pl, sc, u[0])
+x0 = pl.x.copy()
+best = float("inf")
+for i in range(int(sys.argv[1]) + 1):          # the first run loads or compiles the kernel
+    pl.x[:] = x0
+    t = time.perf_counter()
+    pl.simulate(u)
+    if i:
+        best = min(best, time.perf_counter() - t)
+print(json.dumps({"wall_seconds_min": best, "steps": (len(u) - 1) * int(round(1.0 / cfg["sensors.sample_rate_hz"]
+                  / cfg["simulation.dt_s"]))}))
+"""
 
 
 def _git(repo: Path, *args: str) -> subprocess.CompletedProcess:
@@ -65,7 +86,7 @@ def export_revision(rev: str, dest: Path) -> str:
 
 
 def _time_tree(root: Path | None, repeats: int) -> float:
-    """Median wall seconds per 10 ms kernel step of ``hot_start`` in a fresh interpreter;
+    """Fastest wall seconds per 10 ms kernel step of ``hot_start`` in a fresh interpreter;
     ``root`` None: this package."""
     env = dict(os.environ)
     if root is not None:
@@ -77,8 +98,7 @@ def _time_tree(root: Path | None, repeats: int) -> float:
         last = (proc.stderr.strip().splitlines() or ["failed"])[-1]
         raise UserError("--against", "REV", "a tree whose benchmark runs", last)
     r = json.loads(proc.stdout.strip().splitlines()[-1])
-    steps = round(r["simulated_seconds"] / r["dt_s"])
-    return r["wall_seconds_median"] / steps
+    return r["wall_seconds_min"] / r["steps"]
 
 
 def against(rev: str, repeats: int = 5, rounds: int = ROUNDS, base: str | None = None, log=None) -> dict:
@@ -98,8 +118,9 @@ def against(rev: str, repeats: int = 5, rounds: int = ROUNDS, base: str | None =
             here.append(_time_tree(mine, repeats))
             there.append(_time_tree(tree, repeats))
     h, t = statistics.median(here), statistics.median(there)
+    ratio = statistics.median(a / b for a, b in zip(here, there))     # paired by round: load drifts
     return {"against_rev": sha, "base_rev": base or "this tree",
             "kernel_step_us": round(1e6 * h, 3), "kernel_step_us_against": round(1e6 * t, 3),
-            "step_cost_ratio": round(h / t, 4), "against_rounds": rounds,
+            "step_cost_ratio": round(ratio, 4), "against_rounds": rounds,
             "kernel_step_us_rounds": [round(1e6 * x, 3) for x in here],
             "kernel_step_us_against_rounds": [round(1e6 * x, 3) for x in there]}
