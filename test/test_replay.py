@@ -40,3 +40,33 @@ def test_replay_matches_compare(cfg, tmp_path):
     assert set(rep["diagnostics"]) == set(outputs)
     for name, d in rep["diagnostics"].items():
         assert d["level"] in ("OK", "WARN", "ERROR") and d["updates"] > 0, (name, d)
+
+
+def test_diagnostics_show_the_error_falling_with_the_found_effect(cfg, tmp_path):
+    """Issue 13, "for people": replayed with the config ``diagnose --write-config`` writes
+    (here the effect ``bags/hot_start_heat`` hides), the residual monitor's summary on
+    /diagnostics reports a J far below the baseline twin's, on the same span, and close to
+    what compare scores; its recent-window J is what an operator watches fall."""
+    from mgt_twin.diagnosis.search import objective
+    from mgt_twin.io.bag import read_bag
+    from mgt_twin.model.config import load_config
+    from mgt_twin.ros.replay import head, replay
+    from mgt_twin.validation.compare import compare
+
+    rec = head(read_bag(ROOT / "bags" / "hot_start_heat", cfg), SPAN_S)
+    found = load_config(cfg.with_effects(["turbine_compressor_heat:conductance_w_k=2.5"]).write_with_effects(tmp_path))
+    live = {}
+    for label, c in (("baseline", cfg), ("found", found)):
+        rep = replay(rec, rate=10.0, cfg=c, duration=SPAN_S)["overall"]["replay"]
+        rows = rep["live_J"]
+        assert rows and rows[-1]["t_s"] >= SPAN_S - 1.0, rows[-3:]
+        assert all(r2["t_s"] > r1["t_s"] for r1, r2 in zip(rows, rows[1:]))
+        assert all(d["error_bands"] >= 0 for d in rep["diagnostics"].values()), rep["diagnostics"]
+        live[label] = rows[-1]
+        j_cmp = objective(compare(rec, c)).j
+        # the live J is the per-sample mean of |error| / band: the same measure as compare's
+        # J up to the band being taken per sample, not as the mean band
+        assert abs(rows[-1]["J"] - j_cmp) <= 0.25 * j_cmp + 0.05, (label, rows[-1], j_cmp)
+    b, f = live["baseline"], live["found"]
+    assert f["J"] < 0.2 * b["J"] and f["J_recent"] < 0.2 * b["J_recent"], live
+    assert f["signals_within"] > b["signals_within"], live

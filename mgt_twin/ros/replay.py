@@ -133,7 +133,7 @@ class _Driver:
         from diagnostic_msgs.msg import DiagnosticArray
 
         from .messages import Encoder, loop_qos, msg_class
-        from .nodes.residual_monitor_node import bench_topic
+        from .nodes.residual_monitor_node import SUMMARY, bench_topic
         from .runtime import LocalNode
         self.c = c = load_contract()
         self.rec = rec
@@ -147,6 +147,8 @@ class _Driver:
         self.sent = -1
         self.diag: dict[str, dict] = {}
         self.plant_diag: dict = {}
+        self.live_j: list[list[float]] = []    # [t_s, J, J_recent, signals_within] per summary
+        self.summary_name = SUMMARY
         qos = loop_qos(latched=True)
         self.bench = {}
         for name, sig in c.signals.items():
@@ -185,8 +187,13 @@ class _Driver:
                 name = st.name.rsplit("/", 1)[1]
                 d = self.diag.setdefault(name, {"updates": 0, "worst": "OK"})
                 d.update(level=("OK", "WARN", "ERROR", "STALE")[lvl], message=st.message,
-                         samples=int(vals.get("samples", 0)), updates=d["updates"] + 1)
+                         samples=int(vals.get("samples", 0)), updates=d["updates"] + 1,
+                         error_bands=float(vals.get("error_bands", "nan")))
                 d["worst"] = vals.get("worst", d["worst"])
+            elif st.name == self.summary_name:
+                row = [float(vals.get(k, "nan")) for k in ("t_s", "J", "J_recent", "signals_within")]
+                if math.isfinite(row[0]) and (not self.live_j or row[0] > self.live_j[-1][0]):
+                    self.live_j.append(row)
             elif st.name == "mgt_twin/plant":
                 self.plant_diag = vals
 
@@ -271,6 +278,7 @@ def replay(bag, rate: float = 10.0, cfg: EngineConfig | None = None, out=None, d
     rep = {"rate": float(rate), "wall_s": round(wall, 3), "samples_recorded": counts,
            "all_samples": bool(all(c == n for c in counts.values())),
            "late_commands": int(drv.plant_diag.get("late_commands", 0) or 0), "diagnostics": drv.diag,
+           "live_J": _thin(drv.live_j, LIVE_J_EVERY_S),
            "inputs": "scenario table at each step's stamp (compare's twin_inputs), sensor noise off, /clock paced"}
     if out:
         measured = {name: y[:, sig.column] for name, sig in con.signals.items()}
@@ -285,3 +293,14 @@ def replay(bag, rate: float = 10.0, cfg: EngineConfig | None = None, out=None, d
 
 
 NODE_MON = "residual_monitor_node"
+LIVE_J_EVERY_S = 5.0      # the replay JSON keeps the monitor's summary once per this many simulated s
+
+
+def _thin(rows: list[list[float]], every_s: float) -> list[dict]:
+    """The monitor's summary history, one row per ``every_s`` (and the last)."""
+    out, t_next = [], -math.inf
+    for i, (t, j, jr, w) in enumerate(rows):
+        if t >= t_next - 1e-9 or i == len(rows) - 1:
+            out.append({"t_s": t, "J": j, "J_recent": jr, "signals_within": int(w) if math.isfinite(w) else None})
+            t_next = t + every_s
+    return out

@@ -10,6 +10,14 @@ Publishes   /diagnostics (DiagnosticArray), one status ``mgt_twin/residual/<name
             outside it, ERROR once outside for ``error_after_s`` (2 s, simulated) or more
             without a break.  Published on every change of a level and every
             ``publish_every`` samples of the TOT signal besides.
+            One summary status ``mgt_twin/residual`` besides, every ``publish_every`` TOT
+            samples: ``J`` -- compare's J of the samples so far, by compare's own
+            arithmetic (:func:`mgt_twin.validation.scoring.score_signal`: per signal the
+            mean relative error over the mean band, then the mean over the signals) --
+            ``J_recent`` (the same over the last ``recent_s`` simulated seconds: the figure
+            that *falls* when the twin runs with an effect it was missing, e.g. with the
+            config ``diagnose --write-config`` wrote) and the signals within their band
+            by compare's criterion (``signals_within`` of ``signals_scored``).
 
 Samples are paired by stamp (step) where the type has a header, by arrival order where it
 has not (std_msgs/Float64: both sides publish each sample exactly once, in order).  A NaN
@@ -19,11 +27,13 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
 from ...model.contract import load_contract
 from ...model.layout import Y
+from ...validation.scoring import band_ratio, score_signal
 from ..messages import decode, loop_qos, msg_class, step_of
 from ..params import Param, declare, engine_config
 from ..runtime import run_node
@@ -35,7 +45,9 @@ PARAMS = (
     Param("publish_every", 10, "publish all statuses every this many TOT samples (and on every change)", 1,
           100000),
     Param("bench_prefix", "replay", "the bench readings are on <namespace>/<bench_prefix>/<measured topic>"),
+    Param("recent_s", 30.0, "time constant of the recent error J_recent (simulated s)", 0.1, 3600.0),
 )
+SUMMARY = "mgt_twin/residual"
 OK, WARN, ERROR = 0, 1, 2
 LEVEL_NAME = ("OK", "WARN", "ERROR")
 
@@ -47,7 +59,7 @@ def bench_topic(contract, name: str, prefix: str = "replay") -> str:
 
 
 class _Channel:
-    def __init__(self, sig, cfg, error_after_s):
+    def __init__(self, sig, cfg, error_after_s, recent_s):
         self.sig, self.cfg, self.error_after_s = sig, cfg, error_after_s
         self.dt = cfg["simulation.dt_s"]                          # plant step: stamps are k dt
         self.sample_dt = 1.0 / cfg["sensors.sample_rate_hz"]      # the 10 Hz sample grid
@@ -61,6 +73,10 @@ class _Channel:
         self.outside = 0
         self.worst = OK
         self.last = (math.nan, math.nan, math.nan, math.nan)   # t, twin, bench, band (wire unit)
+        self.t_s: list[float] = []              # the paired samples (SI), for the summary's J
+        self.twin_si: list[float] = []
+        self.bench_si: list[float] = []
+        self.recent_s = recent_s
 
     def key(self, side, stamp):
         if stamp is not None:
@@ -79,6 +95,16 @@ class _Channel:
             return self._score(j, self.twin.pop(j), self.bench.pop(j))
         return False
 
+    def scores(self) -> tuple[dict, float, float]:
+        """compare's entry of the samples so far, its band ratio, and the band ratio of the
+        last ``recent_s`` seconds."""
+        t, tw, be = (np.asarray(v) for v in (self.t_s, self.twin_si, self.bench_si))
+        ok = np.ones(len(t), dtype=bool)
+        entry, _ = score_signal(self.sig, self.cfg, be, tw, ok, t)
+        last = t >= t[-1] - self.recent_s + 1e-9
+        recent, _ = score_signal(self.sig, self.cfg, be[last], tw[last], ok[last], t[last])
+        return entry, band_ratio(entry), band_ratio(recent)
+
     def _score(self, j, tw, be) -> bool:
         if not (math.isfinite(tw) and math.isfinite(be)):
             return False
@@ -86,6 +112,9 @@ class _Channel:
         band = float(self.sig.accuracy(self.cfg, self.sig.to_si(be)))
         self.samples += 1
         self.last = (t, tw, be, band)
+        self.t_s.append(t)
+        self.twin_si.append(self.sig.to_si(tw))
+        self.bench_si.append(self.sig.to_si(be))
         old = self.level
         if abs(tw - be) <= band:                 # wire and SI differ by an offset at most
             self.level, self.out_since = OK, None
@@ -108,9 +137,10 @@ class ResidualMonitorNode(Node):
         c = self.contract = load_contract()
         self.done = False
         self.tot_name = next(n for n, s in c.signals.items() if s.column == Y.T5)
-        self.ch = {n: _Channel(s, self.cfg, prm["error_after_s"]) for n, s in c.signals.items()
+        self.ch = {n: _Channel(s, self.cfg, prm["error_after_s"], prm["recent_s"]) for n, s in c.signals.items()
                    if s.role == "output"}
         self.n_tot = 0
+        self._summary, self._ratios = None, {}
         qos = loop_qos()
         for name, ch in self.ch.items():
             sig = ch.sig
@@ -128,6 +158,8 @@ class ResidualMonitorNode(Node):
         if name == self.tot_name and side == "twin":
             self.n_tot += 1
             periodic = self.n_tot % self.prm["publish_every"] == 0
+        if periodic:
+            self.update_summary()
         if changed or periodic:
             self.publish()
 
@@ -146,9 +178,34 @@ class ResidualMonitorNode(Node):
             vals = {"t_s": f"{t:.1f}", "twin": f"{tw:.6g}", "bench": f"{be:.6g}", "band": f"{band:.6g}",
                     "unit": ch.sig.unit, "samples": str(ch.samples), "samples_outside": str(ch.outside),
                     "worst": LEVEL_NAME[ch.worst]}
+            vals.update(self._ratios.get(name, {}))
             st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
             arr.status.append(st)
+        if self._summary is not None:
+            arr.status.append(self._summary)
         self.diag_pub.publish(arr)
+
+    def update_summary(self) -> None:
+        """Score the samples so far as compare would (see the module docstring); kept until
+        the next periodic publication."""
+        scored = {n: ch for n, ch in self.ch.items() if ch.samples >= 2}
+        if not scored:
+            return
+        res = {n: ch.scores() for n, ch in scored.items()}
+        self._ratios = {n: {"error_bands": f"{r[1]:.4g}", "error_bands_recent": f"{r[2]:.4g}"}
+                        for n, r in res.items()}
+        j = sum(r[1] for r in res.values()) / len(res)
+        jr = sum(r[2] for r in res.values()) / len(res)
+        within = sum(bool(r[0]["within_uncertainty"]) for r in res.values())
+        st = DiagnosticStatus(name=SUMMARY, hardware_id="MICRO-10")
+        st.level = bytes([OK if within == len(res) else WARN])
+        t = max(ch.last[0] for ch in scored.values())
+        st.message = (f"{within} of {len(res)} signals within their sensor band; J {j:.3g} so far, "
+                      f"{jr:.3g} over the last {self.prm['recent_s']:g} s")
+        vals = {"t_s": f"{t:.1f}", "J": f"{j:.4g}", "J_recent": f"{jr:.4g}", "signals_within": str(within),
+                "signals_scored": str(len(res))}
+        st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
+        self._summary = st
 
 
 def main(argv=None) -> int:
