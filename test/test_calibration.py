@@ -18,6 +18,7 @@ from mgt_twin.diagnosis.search import noise_floor, objective
 from mgt_twin.io.bag import BenchRecord, read_bag, write_bag
 from mgt_twin.model.config import load_config
 from mgt_twin.model.contract import load_contract
+from mgt_twin.model.layout import Y
 from mgt_twin.studies.calibration import calibrate
 from mgt_twin.validation.compare import compare
 
@@ -73,6 +74,23 @@ def test_bands_follow_the_declared_instruments(cfg):
     bare = load_config()
     bare.instruments.clear()
     assert p2.accuracy(bare, 1.1e5) == pytest.approx(bare["sensors.pressure_accuracy"] * 1.1e5)
+
+
+def test_speed_line_corrections_reach_the_engine(cfg):
+    """Each compressor.speed_* coefficient changes the engine away from design speed and
+    nothing at design speed.  (On the merged model the scaled map tables were cached per
+    design values without these keys: every speed_* parameter had a zero Jacobian column,
+    the fit left them at their prior and the calibration failed its acceptance.)"""
+    from mgt_twin.model.steady import steady_state
+    part = 0.8 * cfg["design.speed_rpm"]
+    base = steady_state(cfg, speed_rpm=part, m_f=6e-4).y
+    nom = steady_state(cfg, m_f=8e-4).y
+    for k in ("pr_c1", "pr_c2", "flow_c1", "flow_c2", "eta_c1", "eta_c2"):
+        bent = cfg.replace(**{f"compressor__speed_{k}": 0.5})       # at 80 % speed: factor 1 - 10 % / + 2 %
+        y = steady_state(bent, speed_rpm=part, m_f=6e-4).y
+        col = {"pr": Y.PR_C, "flow": Y.M_AIR, "eta": Y.ETA_C}[k[:-3]]
+        assert abs(y[col] / base[col] - 1.0) > 2e-3, k
+        assert steady_state(bent, m_f=8e-4).y[Y.P2] == pytest.approx(nom[Y.P2], rel=1e-4), k
 
 
 def test_the_bench_engine_is_not_the_twin(cfg):

@@ -29,6 +29,7 @@ from .config import EngineConfig, effect_parser, load_config
 from .layout import FX_NEUTRAL, MAX_CELLS, NP, NU, NX, NY, P, U, X, Y
 
 RPM = RPM_TO_RAD_S        # rad/s per rpm (kept as the short name callers use)
+SPEED_LINE_KEYS = ("pr_c1", "pr_c2", "flow_c1", "flow_c2", "eta_c1", "eta_c2")   # compressor.speed_*
 
 
 def gas_model(cfg: EngineConfig) -> GasModel:
@@ -105,7 +106,7 @@ def bend_speed_lines(cm, cfg: EngineConfig):
     differ from the public map's mostly away from design, which one constant scaler of
     Eq. 4 cannot express."""
     import dataclasses
-    c = {k: cfg[f"compressor.speed_{k}"] for k in ("pr_c1", "pr_c2", "flow_c1", "flow_c2", "eta_c1", "eta_c2")}
+    c = {k: cfg[f"compressor.speed_{k}"] for k in SPEED_LINE_KEYS}
     if not any(c.values()):
         return cm
     d = (np.asarray(cm.speed) - 1.0)[:, None]
@@ -150,6 +151,8 @@ def load_maps(cfg: EngineConfig) -> Maps:
             break
         key += [str(f), st.st_mtime_ns, st.st_size, cfg[f"{comp}.pr_design"], cfg[f"{comp}.flow_design_kg_s"],
                 cfg[f"{comp}.eta_design"]]
+    if key is not None:              # the speed-line corrections bend the compressor table too
+        key += [cfg[f"compressor.speed_{k}"] for k in SPEED_LINE_KEYS]
     if key is not None and tuple(key) in _MAPS_CACHE:
         return _MAPS_CACHE[tuple(key)]
     maps = _load_maps(cfg)
