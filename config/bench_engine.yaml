@@ -173,6 +173,7 @@ calibration:
   duct_dp:             {target: pipes.turbine_recuperator_a, kind: scale, lower: 0.3, upper: 3.0, prior: 1.0, excited_by: level, note: "turbine -> recuperator duct loss (Eq. 21)"}
   combustor_dp:        {target: combustor.dp_a, kind: scale, lower: 0.3, upper: 3.0, prior: 1.0, excited_by: level, note: "combustor pressure loss (Eq. 21 form): p3 - p4"}
   recuperator_ua:      {target: recuperator.ua_bounded_w_k, kind: scale, lower: 0.6, upper: 1.5, prior: 1.0, excited_by: level, note: "recuperator conductance: effectiveness, T3 and T6 (Eqs. 12-16)"}
+  recuperator_ua_exponent: {target: recuperator.ua_flow_exponent, kind: value, lower: -0.3, upper: 1.0, prior: 0.0, excited_by: speed_range, note: "UA x (m_gas / design flow)^n: film coefficients rise with flow (turbulent ~0.6-0.8, laminar microchannels ~0); needs several flows"}
   turbine_heat_loss:   {target: turbine.g_loss_w_k, kind: scale, lower: 0.2, upper: 5.0, prior: 1.0, excited_by: level, note: "turbine casing loss to ambient (Eq. 11)"}
   turbine_to_compressor: {target: compressor.g_turbine_to_compressor_w_k, kind: scale, lower: 0.2, upper: 5.0, prior: 1.0, excited_by: level, note: "conduction turbine -> compressor casing (Eq. 8): T2 above the adiabatic value"}
   compressor_capacity: {target: compressor.casing_heat_capacity_j_k, kind: scale, lower: 0.3, upper: 3.0, prior: 1.0, excited_by: transient, note: "compressor casing heat capacity (Eq. 8): T2 time constant"}

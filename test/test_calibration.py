@@ -90,7 +90,29 @@ def test_speed_line_corrections_reach_the_engine(cfg):
         y = steady_state(bent, speed_rpm=part, m_f=6e-4).y
         col = {"pr": Y.PR_C, "flow": Y.M_AIR, "eta": Y.ETA_C}[k[:-3]]
         assert abs(y[col] / base[col] - 1.0) > 2e-3, k
-        assert steady_state(bent, m_f=8e-4).y[Y.P2] == pytest.approx(nom[Y.P2], rel=1e-4), k
+        assert steady_state(bent, m_f=8e-4).y[Y.P2] == pytest.approx(nom[Y.P2], rel=1e-12), k
+
+
+def test_calibration_channels_are_set_from_the_config_and_neutral_by_default(cfg):
+    """The per-engine calibration channels (P.CAL_*, appended to the layout): every one is
+    written by parameter_row, at CAL_NEUTRAL for a config without the optional keys (the
+    all-neutral kernel is the baseline to the last bit: test_channels), from the config's
+    keys otherwise; a UA flow exponent changes the part-load recuperator."""
+    from mgt_twin.model.layout import CAL_NEUTRAL, P
+    from mgt_twin.model.plant import gas_model, parameter_row
+    from mgt_twin.model.steady import steady_state
+    assert set(CAL_NEUTRAL) == {m for m in P if m.name.startswith("CAL_")}
+    assert max(CAL_NEUTRAL) == max(P)                         # appended at the end of the layout
+    row = parameter_row(cfg, gas_model(cfg))
+    for m, v in CAL_NEUTRAL.items():
+        assert row[m] == v, m.name
+    c = cfg.replace(compressor__speed_flow_c2=-0.3, recuperator__ua_flow_exponent=0.6)
+    row = parameter_row(c, gas_model(c))
+    assert row[P.CAL_SPEED_FLOW_C2] == -0.3 and row[P.CAL_UA_FLOW_EXP] == 0.6
+    part = 0.7 * cfg["design.speed_rpm"]
+    e0 = steady_state(cfg, speed_rpm=part, m_f=5e-4).y[Y.EPS_REC]
+    e1 = steady_state(cfg.replace(recuperator__ua_flow_exponent=0.6), speed_rpm=part, m_f=5e-4).y[Y.EPS_REC]
+    assert e1 < e0 - 0.005                                    # less flow than the reference: smaller UA
 
 
 def test_the_bench_engine_is_not_the_twin(cfg):

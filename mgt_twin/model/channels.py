@@ -210,3 +210,36 @@ def end_step(p, x, m_leak: float, p_pe: float) -> None:
     x[X.P_PE_LAST] = p_pe
     if p[P.SPEED_HELD] == 0.0 and p[P.WALL_FROZEN] == 0.0:
         x[X.T_RUN] += p[P.DT]
+
+
+@njit(cache=True)
+def compressor_lines(p, cax, n_norm: float, pr: float, m: float, eta: float):
+    """Per-engine calibration of the compressor map (issue 12, ``P.CAL_*``): PR - 1 times
+    ``CAL_PR_SCALE`` (1 + c1 d + c2 d^2), corrected flow and efficiency times
+    (1 + c1 d + c2 d^2), d = n - 1 at the map's normalised corrected speed n (clamped to the
+    map's speed range, as the lookup clamps it).  Zero at design speed, so the design point
+    is untouched.  Why here and not in the table: the table is shared by every engine of an
+    ensemble, and the calibration's Jacobian needs one engine per perturbed coefficient."""
+    n = min(max(n_norm, cax[0]), cax[0] + cax[1] * (cax[2] - 1.0))
+    d = n - 1.0
+    f = p[P.CAL_PR_SCALE] * (1.0 + p[P.CAL_SPEED_PR_C1] * d + p[P.CAL_SPEED_PR_C2] * d * d)
+    if f != 1.0:
+        pr = 1.0 + (pr - 1.0) * f
+    f = 1.0 + p[P.CAL_SPEED_FLOW_C1] * d + p[P.CAL_SPEED_FLOW_C2] * d * d
+    if f != 1.0:
+        m = m * f
+    f = 1.0 + p[P.CAL_SPEED_ETA_C1] * d + p[P.CAL_SPEED_ETA_C2] * d * d
+    if f != 1.0:
+        eta = min(eta * f, 1.0)
+    return pr, m, eta
+
+
+@njit(cache=True)
+def ua_flow_factor(p, m_g: float) -> float:
+    """UA x (m_gas / M_REF)^n (issue 12, ``P.CAL_UA_FLOW_EXP``): the film coefficients of a
+    recuperator rise with flow (n ~ 0.6-0.8 turbulent, ~0 for laminar microchannels), so
+    one constant UA cannot hold both the part-load and the full-load effectiveness."""
+    n = p[P.CAL_UA_FLOW_EXP]
+    if n == 0.0:
+        return 1.0
+    return (max(m_g, 1e-4) / p[P.M_REF]) ** n

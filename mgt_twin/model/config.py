@@ -67,14 +67,17 @@ SCHEMA: dict[str, str] = {
     "simulation.matching_tolerance": "pos",
 }
 
-# Optional keys (default when absent): the compressor map's speed-line corrections.  The map
-# file gives the shape of the speed lines; a real engine's lines bend differently, and one
-# constant scaler cannot bend a line, so the calibration may fit a quadratic in (n - 1):
+# Optional keys (default when absent): the compressor map's speed-line corrections and the
+# recuperator UA's flow exponent.  The map file gives the shape of the speed lines; a real
+# engine's lines bend differently, and one constant scaler cannot bend a line, so the
+# calibration may fit a quadratic in (n - 1):
 # PR-1, flow and efficiency of speed line n are multiplied by 1 + c1 (n - 1) + c2 (n - 1)^2.
 OPTIONAL: dict[str, str] = {
     "compressor.speed_pr_c1": "real", "compressor.speed_pr_c2": "real",
     "compressor.speed_flow_c1": "real", "compressor.speed_flow_c2": "real",
     "compressor.speed_eta_c1": "real", "compressor.speed_eta_c2": "real",
+    # recuperator UA x (m_gas / design exhaust flow)^n: film coefficients rising with flow
+    "recuperator.ua_flow_exponent": "real",
 }
 OPTIONAL_DEFAULT: dict[str, Any] = {k: 0.0 for k in OPTIONAL}
 

@@ -50,6 +50,7 @@ def _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t
     dps = p[P.FX_DP_SCALE]
     pr_c, m_a, eta_c, nc, st_c = compressor.operating_point(
         ctab, cax, omega, p[P.OMEGA_NOM], t1, p1, beta, t_ref, p_ref, p[P.C_FLOW_SCALE] * p[P.FX_FLOW_C])
+    pr_c, m_a, eta_c = fx.compressor_lines(p, cax, nc, pr_c, m_a, eta_c)   # per-engine calibration (issue 12)
     m_c = m_a - p[P.FX_LEAK_NOW]        # effect channel: the leak bypasses cold side, combustor, turbine
     m_g = m_c + m_f
     m_x = m_a + m_f                     # exhaust pipe: turbine flow + leak
@@ -208,7 +209,8 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
 
     # recuperator, Eqs. (12)-(17)
     t3n, t6n, q_c, q_h, q_rl, crossed = recuperator.step(
-        int(p[P.REC_MODEL]), c_air, m_c, t2, c_gas, m_g, t5, x[X.T_W0:], int(p[P.N_CELLS]), p[P.UA] * p[P.FX_UA],
+        int(p[P.REC_MODEL]), c_air, m_c, t2, c_gas, m_g, t5, x[X.T_W0:], int(p[P.N_CELLS]),
+        p[P.UA] * p[P.FX_UA] * fx.ua_flow_factor(p, m_g),
         p[P.FX_G_REC_LOSS], p[P.T_AMB], scale * p[P.C_WALL] * p[P.FX_CAP_W], dtw)
     fx.wall_heat(p, y, dtw, scale * p[P.C_WALL] * p[P.FX_CAP_W])
     if crossed:

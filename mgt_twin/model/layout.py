@@ -122,6 +122,14 @@ class P(IntEnum):
     FX_RAMP_RATE = 114   # relative change of that multiplier per hour of running, 1/h
     FX_RAMP_BASE = 115   # value of that multiplier at the start of the run
     FX_LEAK_NOW = 116    # kernel-written each step: the leak flow the matching uses (X.M_LEAK), kg/s
+    # --- per-engine calibration channels (issue 12): set from the config by parameter_row,
+    # so the engines of one ensemble (the calibration's Jacobian) may differ in them although
+    # they share one compressor map table.  Neutral values: CAL_NEUTRAL below.
+    CAL_PR_SCALE = 117   # multiplier on PR - 1 of the compressor map (Eq. 4); the calibration's pr_design
+    CAL_SPEED_PR_C1 = 118; CAL_SPEED_PR_C2 = 119      # PR - 1 x (1 + c1 (n-1) + c2 (n-1)^2), n: map speed
+    CAL_SPEED_FLOW_C1 = 120; CAL_SPEED_FLOW_C2 = 121  # corrected flow x (1 + c1 (n-1) + c2 (n-1)^2)
+    CAL_SPEED_ETA_C1 = 122; CAL_SPEED_ETA_C2 = 123    # efficiency x (1 + c1 (n-1) + c2 (n-1)^2)
+    CAL_UA_FLOW_EXP = 124  # recuperator UA x (m_gas / M_REF)^n (Eqs. 12-16); 0 = constant UA
 
 
 NP = len(P)
@@ -161,6 +169,12 @@ FX_NEUTRAL: dict[P, float] = {
     P.FX_GEN_TO_INLET: 0.0,
     P.FX_RAMP_CH: 0.0, P.FX_RAMP_RATE: 0.0, P.FX_RAMP_BASE: 1.0,
     P.FX_LEAK_NOW: 0.0,
+}
+# The neutral value of every calibration channel (the map table as scaled, a constant UA);
+# parameter_row writes the config's values (compressor.speed_*, recuperator.ua_flow_exponent).
+CAL_NEUTRAL: dict[P, float] = {
+    P.CAL_PR_SCALE: 1.0, P.CAL_SPEED_PR_C1: 0.0, P.CAL_SPEED_PR_C2: 0.0, P.CAL_SPEED_FLOW_C1: 0.0,
+    P.CAL_SPEED_FLOW_C2: 0.0, P.CAL_SPEED_ETA_C1: 0.0, P.CAL_SPEED_ETA_C2: 0.0, P.CAL_UA_FLOW_EXP: 0.0,
 }
 # multiplier channels a ramp may act on (FX_RAMP_CH)
 RAMPABLE = (P.FX_ETA_C, P.FX_ETA_T, P.FX_FLOW_C, P.FX_FLOW_T, P.FX_UA, P.FX_ETA_CC, P.FX_BEARING,

@@ -86,6 +86,9 @@ def parameter_row(cfg: EngineConfig, gas: GasModel) -> np.ndarray:
         P.SPEED_HELD: 0.0, P.M_REF: cfg["design.exhaust_flow_kg_s"],
         P.IRB_B: 0.0,                # unused column (kept so no member moves)
         **FX_NEUTRAL,                # every effect channel at its neutral value (layout.py)
+        # the per-engine calibration channels (layout.CAL_NEUTRAL when the keys are absent)
+        P.CAL_PR_SCALE: 1.0, P.CAL_UA_FLOW_EXP: cfg["recuperator.ua_flow_exponent"],
+        **{P[f"CAL_SPEED_{k.upper()}"]: cfg[f"compressor.speed_{k}"] for k in SPEED_LINE_KEYS},
     }
     for k, v in vals.items():
         p[k] = v
@@ -98,24 +101,22 @@ def parameter_row(cfg: EngineConfig, gas: GasModel) -> np.ndarray:
     return p
 
 
-def bend_speed_lines(cm, cfg: EngineConfig):
+def check_speed_lines(cm, cfg: EngineConfig) -> None:
     """The optional speed-line corrections of the compressor map (config keys
     ``compressor.speed_{pr,flow,eta}_c{1,2}``, default 0): PR - 1, corrected flow and
-    efficiency of line n times 1 + c1 (n - 1) + c2 (n - 1)^2.  Zero at the design speed, so
+    efficiency at map speed n times 1 + c1 (n - 1) + c2 (n - 1)^2, applied per engine in the
+    kernel (``channels.compressor_lines``, ``P.CAL_SPEED_*``).  Zero at the design speed, so
     the design point (and the Table 1 calibration) is untouched; a real engine's lines
     differ from the public map's mostly away from design, which one constant scaler of
-    Eq. 4 cannot express."""
-    import dataclasses
+    Eq. 4 cannot express.  Every factor must stay > 0 over the map's speed range."""
     c = {k: cfg[f"compressor.speed_{k}"] for k in SPEED_LINE_KEYS}
     if not any(c.values()):
-        return cm
-    d = (np.asarray(cm.speed) - 1.0)[:, None]
+        return
+    d = np.asarray(cm.speed) - 1.0
     f = {k: 1.0 + c[f"{k}_c1"] * d + c[f"{k}_c2"] * d * d for k in ("pr", "flow", "eta")}
     if min(float(v.min()) for v in f.values()) <= 0.0:
         raise ConfigError(cfg.path, "compressor.speed_*", "speed-line corrections keeping every factor > 0",
                           {k: round(float(v.min()), 3) for k, v in f.items()})
-    return dataclasses.replace(cm, pr=1.0 + (cm.pr - 1.0) * f["pr"], wc=cm.wc * f["flow"],
-                               eta=np.minimum(cm.eta * f["eta"], 1.0))
 
 
 @dataclass
@@ -151,8 +152,6 @@ def load_maps(cfg: EngineConfig) -> Maps:
             break
         key += [str(f), st.st_mtime_ns, st.st_size, cfg[f"{comp}.pr_design"], cfg[f"{comp}.flow_design_kg_s"],
                 cfg[f"{comp}.eta_design"]]
-    if key is not None:              # the speed-line corrections bend the compressor table too
-        key += [cfg[f"compressor.speed_{k}"] for k in SPEED_LINE_KEYS]
     if key is not None and tuple(key) in _MAPS_CACHE:
         return _MAPS_CACHE[tuple(key)]
     maps = _load_maps(cfg)
@@ -166,7 +165,6 @@ def load_maps(cfg: EngineConfig) -> Maps:
 def _load_maps(cfg: EngineConfig) -> Maps:
     cm = build_table(load_map(cfg.file("compressor.map_file")), cfg["compressor.pr_design"],
                      cfg["compressor.flow_design_kg_s"], cfg["compressor.eta_design"])
-    cm = bend_speed_lines(cm, cfg)
     tm = build_table(load_map(cfg.file("turbine.map_file")), cfg["turbine.pr_design"],
                      cfg["turbine.flow_design_kg_s"], cfg["turbine.eta_design"])
     ctab, cax = pack(cm.speed, cm.beta, cm.pr, cm.wc, cm.eta)
@@ -200,6 +198,7 @@ class Plant:
         self.c_air, self.c_nu = ka["c_air"], ka["c_nu"]
         self.r_air, self.r_nu = float(ka["r_air"]), float(ka["r_nu"])
         self.maps = load_maps(self.cfg)
+        check_speed_lines(self.maps.compressor, self.cfg)
         self.p = np.tile(parameter_row(self.cfg, self.gas), (n, 1))
         self.x = np.zeros((n, NX))
         self.effects = list(effects)

@@ -25,13 +25,13 @@ do not see at their prior instead of letting them wander.
 
 **Jacobian.** Forward differences from ONE ensemble call of the kernel: a Plant with one
 engine per perturbed parameter, every engine starting from the same initial state (its
-parameter row differs).  Parameters that exist as per-engine columns of the kernel's
-parameter array (flow and efficiency scalers, UA, losses, conductances, capacities,
-bearing loss, and the thermocouple lag applied outside the kernel) share that call.  The
-compressor map's pressure-ratio scaler and speed-line corrections change the map table,
-which the kernel shares across an ensemble (no per-engine PR or speed-line channel
-exists), so each of those needs its own one-engine call: 1 + (number of map parameters)
-kernel calls per Jacobian.
+parameter row differs).  Every shipped parameter is a per-engine column of the kernel's
+parameter array (flow, pressure-ratio and efficiency scalers of the maps, the compressor
+speed-line corrections and the UA flow exponent through the ``P.CAL_*`` channels, UA,
+losses, conductances, capacities, bearing loss; the thermocouple lag is applied outside
+the kernel), so they all share that call.  A parameter that changes a map table itself
+(a map file, the turbine's pressure ratio: the table is shared by an ensemble) would need
+its own one-engine call.
 
 **Identifiability.** From the Jacobian at the prior and at the solution, in units of each
 parameter's prior half-width: information F = J^T J / s^2 (s: residual RMS, at least the
@@ -62,11 +62,15 @@ from ..model.layout import P, U
 from ..model.plant import RPM, Plant, gas_model, parameter_row
 
 # config keys that shape the map tables (shared by an ensemble) ...
-MAP_KEYS = {"compressor.pr_design", "compressor.map_file", "turbine.map_file", "turbine.pr_design",
-            *[k for k in OPTIONAL if k.startswith("compressor.speed_")]}
-# ... and map keys with an exact per-engine column: the table is linear in them (Eq. 4/9)
+MAP_KEYS = {"compressor.pr_design", "compressor.map_file", "turbine.map_file", "turbine.pr_design"}
+# ... and map keys with an exact per-engine column: the table is linear in them (Eq. 4/9);
+# pr_design scales PR - 1 (maps.build_table), so its column takes the ratio of PR - 1.  The
+# speed-line corrections (compressor.speed_*) and the UA flow exponent are per-engine
+# columns of their own (P.CAL_*, written by parameter_row): they need nothing here.
 PER_ENGINE_MAP = {"compressor.flow_design_kg_s": P.C_FLOW_SCALE, "compressor.eta_design": P.FX_ETA_C,
+                  "compressor.pr_design": P.CAL_PR_SCALE,
                   "turbine.flow_design_kg_s": P.T_FLOW_SCALE, "turbine.eta_design": P.FX_ETA_T}
+PR_MINUS_ONE = {"compressor.pr_design"}
 TAU_KEY = "sensors.thermocouple_tau_s"
 KINDS = ("scale", "value")
 EXCITED_BY = ("level", "speed_range", "transient")
@@ -224,7 +228,10 @@ class Model:
     def _row(self, cfg_theta: EngineConfig, cfg_map: EngineConfig, gas) -> np.ndarray:
         p = parameter_row(cfg_theta, gas)
         for key, col in PER_ENGINE_MAP.items():
-            p[col] *= cfg_theta[key] / cfg_map[key]
+            if key in PR_MINUS_ONE:
+                p[col] *= (cfg_theta[key] - 1.0) / (cfg_map[key] - 1.0)
+            else:
+                p[col] *= cfg_theta[key] / cfg_map[key]
         return p
 
     def _residual(self, run: Run, y: np.ndarray, tau: float) -> np.ndarray:
