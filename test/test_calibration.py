@@ -19,7 +19,7 @@ from mgt_twin.io.bag import BenchRecord, read_bag, write_bag
 from mgt_twin.model.config import load_config
 from mgt_twin.model.contract import load_contract
 from mgt_twin.model.layout import Y
-from mgt_twin.studies.calibration import calibrate
+from mgt_twin.studies.calibration import MAX_NFEV, calibrate
 from mgt_twin.validation.compare import compare
 
 HOT = ROOT / "bags" / "bench_hot_start"
@@ -132,15 +132,12 @@ def test_calibrated_twin_is_within_band_on_the_fit_and_the_held_out_run(fitted):
         ev = objective(compare(bag, cal))
         results[bag.name] = (ev.within, round(ev.j, 3))
     print("calibrated:", results, "noise floor", round(floor, 3), "seconds", res["calibrate_seconds"])
-    # Issue 12's acceptance is >= 12 of 13 within band and J <= 1.5 x the noise floor on both
-    # runs.  Measured before the merge with issue 10's model changes (exact isentropic default,
-    # power meter, reference shaper): 13/13, J 0.413 on both.  On the merged model: fit 11/13,
-    # J 0.755; held-out 6/13, J 1.043 (floor 0.40) -- the acceptance is NOT met (reported in
-    # the issue).  This test guards what holds now: a clear gain on the fit run and on the
-    # run the fit never saw (uncalibrated: 11 of 13 outside, J 9.6 / 11.5).
-    hot, steps = results["bench_hot_start"], results["bench_speed_steps"]
-    assert hot[0] >= 11 and hot[1] <= 2.0 * floor, results
-    assert steps[0] >= 6 and steps[1] <= 3.0 * floor, results
+    # issue 12's acceptance: >= 12 of 13 within band and J <= 1.5 x the noise floor, on the fit
+    # run and on the run the fit never saw (uncalibrated: 11 of 13 outside, J 9.6 / 11.5)
+    for name, (within, j) in results.items():
+        assert within >= 12 and j <= 1.5 * floor, (name, results, floor)
+    # the fit stopped because it converged, not on its evaluation budget
+    assert res["fit"]["status"] in (2, 3, 4) and res["fit"]["nfev"] < MAX_NFEV, res["fit"]
 
 
 def test_calibrated_config_is_complete_and_says_where_it_came_from(fitted, tmp_path):
@@ -181,13 +178,14 @@ def test_fewer_instruments_still_calibrate_and_name_what_became_unidentifiable(f
     assert sorted(res["signals_missing"]) == sorted(NO_TIT_SET)
     und_full = {u["name"] for u in res_full["undetermined"]}
     und = {u["name"]: u["reason"] for u in res["undetermined"]}
-    # acceptance: the result names the parameters that became unidentifiable.  On the merged
-    # model the full run already leaves the same set undetermined, so none is new (a gap,
-    # reported in the issue); every parameter named for the partial set must still say why
-    assert set(und) >= und_full, (und, und_full)
-    for name in set(und) - und_full:
-        assert "not measured" in und[name]
-    assert any("not measured" in r for r in und.values()), und
+    # acceptance: the result names the parameters that became unidentifiable.  The full
+    # instrument set determines every parameter of the hot start; without TIT, air flow, p4
+    # and p6 some are not, each named with the missing signals as the reason
+    assert not und_full, und_full
+    newly = set(und) - und_full
+    assert newly, und
+    for name in newly:
+        assert "not measured" in und[name] and "turbine_inlet_temperature" in und[name], (name, und[name])
 
 
 def test_a_run_that_excites_nothing_names_the_parameters(tmp_path, cfg):
@@ -196,7 +194,9 @@ def test_a_run_that_excites_nothing_names_the_parameters(tmp_path, cfg):
     meas, cmds = _subset(rec, n=201)
     bag = write_bag(tmp_path / "flat", cfg, meas, cmds)
     doc = yaml.safe_load((ROOT / "config" / "micro10.yaml").read_text())
-    doc["calibration"]["compressor_flow"]["lower"] = 0.98        # the bench engine's is 0.94 x micro10's
+    # a bound the data push against: the bench engine's turbine capacity is 0.83 x micro10's
+    # (the flat run alone fits 0.84 with this bound open)
+    doc["calibration"]["turbine_flow"]["lower"] = 0.95
     for k in ("compressor", "turbine"):
         doc[k]["map_file"]["value"] = str(ROOT / "config" / doc[k]["map_file"]["value"])
     tight = tmp_path / "tight.yaml"
@@ -210,8 +210,10 @@ def test_a_run_that_excites_nothing_names_the_parameters(tmp_path, cfg):
         assert "one speed" in und.get(name, ""), und
         assert f"calibrate: {name} " in p.stderr
     assert any("transient" in r for r in und.values())
-    # a parameter ending on a bound is named (the tight compressor-flow bound of this config
-    # no longer binds on the merged model; every parameter that does end on one is named)
+    # a parameter ending on a bound is named, in the result and on stderr
+    assert "turbine_flow" in res["at_bound"], res["at_bound"]
+    row = next(r for r in res["parameters"] if r["name"] == "turbine_flow")
+    assert row["at_bound"] and row["value"] == pytest.approx(0.95, abs=0.01 * (1.25 - 0.95))
     for name in res["at_bound"]:
         assert f"{name} ended on a bound" in p.stderr, (name, p.stderr[-2000:])
 

@@ -25,7 +25,7 @@ def add_arguments(p) -> None:
     p.add_argument("--report", default=None, metavar="DIR",
                    help="write a report: parameters, per signal before/after, plots of both")
     p.add_argument("--max-steps", type=a.positive_int, default=None,
-                   help="at most this many least-squares evaluations (default 12)")
+                   help="at most this many least-squares evaluations (default: studies.calibration.MAX_NFEV, 25)")
     p.add_argument("--table1", action="store_true", help="refit the config's calibrated numbers to Table 1")
     p.add_argument("--write", action="store_true", help="with --table1: write the values back into the config")
 

@@ -86,7 +86,8 @@ AT_BOUND = 0.01         # a value within 1 % of its range of a bound "ends on th
 START_SETTLE_S = 20.0   # Jacobian engines: settle the start this long (x0.05 heat capacities: ~400 s)
 START_WALL_STEPS = 2    # ... with this many corrections of the recuperator wall
 MAX_NFEV = 25           # at most this many evaluations of least_squares (a Jacobian per accepted step)
-BROYDEN_EVERY = 2       # a full Jacobian every 2nd accepted step, Broyden updates in between
+BROYDEN_EVERY = 3       # a full Jacobian every 3rd accepted step, Broyden updates in between (measured
+                        # on the bench hot start: 147 engine runs instead of 194 at every 2nd, same cost)
 FTOL = 5e-3             # stop when a step lowers the cost by less than 0.5 % (converged at the noise floor)
 SPEED_SPAN_MIN = 0.10   # a run whose speed spans less than 10 % of design is "at one speed"
 TRANSIENT_MIN_K = 20.0  # ... whose temperatures move less than 20 K is "without transient"
