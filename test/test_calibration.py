@@ -271,3 +271,55 @@ def test_csv_with_unmeasured_channels_and_gauge_pressure(tmp_path, cfg):
     r = compare(back, cfg)
     assert {"air_mass_flow", "turbine_inlet_temperature"} <= set(r["overall"]["signals_missing"])
     assert r["overall"]["signals_scored"] == 11
+
+
+# --- diagnosis on top of the calibration (issue 12): the bench engine is the truth, the
+# calibrated config the twin; short scenarios and small candidate sets keep these lean (the
+# full library runs in `mgt-twin bench-diagnosis`)
+BENCH = ROOT / "config" / "bench_engine.yaml"
+
+
+def test_diagnose_on_the_calibrated_engine_finds_turbine_compressor_heat(fitted, tmp_path):
+    """`bench-record --config config/bench_engine.yaml --effect turbine_compressor_heat`, then
+    `diagnose BAG --config CALIBRATED.yaml`: the hidden heat path is found and sized."""
+    cal = fitted[1]
+    bag = tmp_path / "heat"
+    p = _cli("bench-record", "--config", str(BENCH), "--scenario", "diag_hot_start", "--seed", "21",
+             "--effect", "turbine_compressor_heat:conductance_w_k=2.5", "--out", str(bag))
+    assert p.returncode == 0, p.stderr[-2000:]
+    p = _cli("diagnose", str(bag), "--config", str(cal), "--json", "--effects",
+             "turbine_compressor_heat,intake_heat_soak,compressor_deterioration,recuperator_fouling")
+    assert p.returncode == 0, p.stderr[-2000:]
+    res = json.loads(p.stdout)
+    assert res["baseline"]["signals_within"] < res["baseline"]["signals_scored"], res["baseline"]   # visible
+    assert res["verdict"] == "explained", res["message"]
+    assert res["chosen"]["effects"] == ["turbine_compressor_heat"], res["chosen"]
+    assert res["chosen"]["terms"][0]["parameters"]["conductance_w_k"] == pytest.approx(2.5, rel=0.15)
+
+
+@pytest.mark.parametrize("spec, key, true, candidates", [
+    ("recuperator_fouling:ua_scale=0.85", "ua_scale", 0.85,
+     "recuperator_fouling,recuperator_heat_loss,recuperator_leak,turbine_compressor_heat"),
+    ("combustor_inefficiency:eta_scale=0.97", "eta_scale", 0.97,
+     "combustor_inefficiency,bearing_windage_loss,efficiency_scale,recuperator_fouling"),
+])
+def test_diagnose_on_the_calibrated_engine_finds_other_library_effects(fitted, spec, key, true, candidates):
+    from mgt_twin.diagnosis.benchmark import record
+    from mgt_twin.diagnosis.trusted import diagnose_trusted
+    from mgt_twin.effects import parse_effect
+    cal = load_config(fitted[1])
+    rec, _ = record(load_config(BENCH), "diag_hot_start", [parse_effect(spec)], seed=7)
+    res = diagnose_trusted(rec, cal, candidates.split(","), separate=False)
+    name = spec.split(":")[0]
+    assert res["verdict"] == "explained", res["message"]
+    assert res["chosen"]["effects"] == [name], res["chosen"]
+    assert res["chosen"]["terms"][0]["parameters"][key] == pytest.approx(true, abs=0.03)
+
+
+def test_diagnose_reports_nothing_missing_on_the_effect_free_held_out_run(fitted):
+    """The held-out speed-step run of the bench engine hides no effect: verdict none."""
+    from mgt_twin.diagnosis.trusted import diagnose_trusted
+    res = diagnose_trusted(STEPS, load_config(fitted[1]), ["turbine_compressor_heat", "recuperator_fouling",
+                                                           "combustor_inefficiency"], separate=False)
+    assert res["verdict"] == "none", res["message"]
+    assert res["chosen"] is None or not res["chosen"]["effects"], res["chosen"]
