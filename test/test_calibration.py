@@ -206,7 +206,7 @@ def test_a_run_that_excites_nothing_names_the_parameters(tmp_path, cfg):
     assert p.returncode == 0, p.stderr[-2000:]
     res = json.loads(p.stdout)
     und = {u["name"]: u["reason"] for u in res["undetermined"]}
-    for name in ("speed_pr_c1", "speed_flow_c1", "speed_eta_c1"):
+    for name in ("speed_pr_c1", "speed_flow_c1", "speed_eta_c1", "recuperator_ua_exponent"):
         assert "one speed" in und.get(name, ""), und
         assert f"calibrate: {name} " in p.stderr
     assert any("transient" in r for r in und.values())
