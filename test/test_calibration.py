@@ -115,6 +115,30 @@ def test_calibration_channels_are_set_from_the_config_and_neutral_by_default(cfg
     assert e1 < e0 - 0.005                                    # less flow than the reference: smaller UA
 
 
+def test_ensemble_jacobian_columns_are_the_serial_differences(tmp_path, cfg):
+    """The Jacobian from one ensemble call (per-engine channels for the map scalers, the
+    speed-line corrections and the UA exponent; a short settle from the shared start) equals
+    the forward differences of serial re-runs through compare's own start, and no column is
+    zero on a run that spans speeds (120 s of the bench hot start)."""
+    from mgt_twin.studies import calibration as cal
+    rec = read_bag(HOT, cfg)
+    meas, cmds = _subset(rec, n=1200)
+    short = read_bag(write_bag(tmp_path / "short", cfg, meas, cmds), cfg)
+    params = cal.parameters(cfg)
+    model = cal.Model(cfg, params, [cal.prepare(short, cfg)])
+    theta = cal.anchor(model, np.array([p.prior for p in params]))[0]
+    jac = model.jacobian(theta)[:-len(params)]
+    r0 = model.residuals(theta)[:-len(params)]
+    names = [p.name for p in params]
+    assert all(np.linalg.norm(jac[:, k]) > 0 for k in range(len(params))), names
+    for name in ("compressor_pr", "speed_flow_c2", "speed_eta_c2", "recuperator_ua_exponent", "turbine_flow"):
+        k = names.index(name)
+        th = theta.copy()
+        th[k] += cal.FD_STEP * (params[k].upper - params[k].lower)
+        serial = (model.residuals(th)[:-len(params)] - r0) / (th[k] - theta[k])
+        assert np.linalg.norm(jac[:, k] - serial) < 1e-3 * np.linalg.norm(serial), name
+
+
 def test_the_bench_engine_is_not_the_twin(cfg):
     """The mismatch is real: the uncalibrated twin has >= 8 of 13 signals outside their band."""
     for bag in (HOT, STEPS):
