@@ -255,6 +255,12 @@ def test_bad_calibration_entries_are_one_line_errors(tmp_path):
     assert not (tmp_path / "x.yaml").exists()
     p = _cli("calibrate", str(HOT))
     assert p.returncode == 2 and "--out" in p.stderr
+    # a speed-line correction that turns a factor negative inside the map: one line, exit 2
+    doc["calibration"]["recuperator_ua"]["lower"] = 0.6
+    doc["compressor"]["speed_pr_c1"] = {"value": 2.0, "unit": "-", "source": "calibrated", "note": "test"}
+    bad.write_text(yaml.safe_dump(doc, sort_keys=False))
+    p = _cli("steady", "--config", str(bad), "--json")
+    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "compressor.speed_*" in p.stderr, p.stderr
 
 
 def test_csv_with_unmeasured_channels_and_gauge_pressure(tmp_path, cfg):
