@@ -18,7 +18,8 @@ from mgt_twin.diagnosis.search import noise_floor, objective
 from mgt_twin.io.bag import BenchRecord, read_bag, write_bag
 from mgt_twin.model.config import load_config
 from mgt_twin.model.contract import load_contract
-from mgt_twin.studies.calibration import calibrate
+from mgt_twin.model.layout import Y
+from mgt_twin.studies.calibration import MAX_NFEV, calibrate
 from mgt_twin.validation.compare import compare
 
 HOT = ROOT / "bags" / "bench_hot_start"
@@ -75,6 +76,69 @@ def test_bands_follow_the_declared_instruments(cfg):
     assert p2.accuracy(bare, 1.1e5) == pytest.approx(bare["sensors.pressure_accuracy"] * 1.1e5)
 
 
+def test_speed_line_corrections_reach_the_engine(cfg):
+    """Each compressor.speed_* coefficient changes the engine away from design speed and
+    nothing at design speed.  (On the merged model the scaled map tables were cached per
+    design values without these keys: every speed_* parameter had a zero Jacobian column,
+    the fit left them at their prior and the calibration failed its acceptance.)"""
+    from mgt_twin.model.steady import steady_state
+    part = 0.8 * cfg["design.speed_rpm"]
+    base = steady_state(cfg, speed_rpm=part, m_f=6e-4).y
+    nom = steady_state(cfg, m_f=8e-4).y
+    for k in ("pr_c1", "pr_c2", "flow_c1", "flow_c2", "eta_c1", "eta_c2"):
+        bent = cfg.replace(**{f"compressor__speed_{k}": 0.5})       # at 80 % speed: factor 1 - 10 % / + 2 %
+        y = steady_state(bent, speed_rpm=part, m_f=6e-4).y
+        col = {"pr": Y.PR_C, "flow": Y.M_AIR, "eta": Y.ETA_C}[k[:-3]]
+        assert abs(y[col] / base[col] - 1.0) > 2e-3, k
+        assert steady_state(bent, m_f=8e-4).y[Y.P2] == pytest.approx(nom[Y.P2], rel=1e-12), k
+
+
+def test_calibration_channels_are_set_from_the_config_and_neutral_by_default(cfg):
+    """The per-engine calibration channels (P.CAL_*, appended to the layout): every one is
+    written by parameter_row, at CAL_NEUTRAL for a config without the optional keys (the
+    all-neutral kernel is the baseline to the last bit: test_channels), from the config's
+    keys otherwise; a UA flow exponent changes the part-load recuperator."""
+    from mgt_twin.model.layout import CAL_NEUTRAL, P
+    from mgt_twin.model.plant import gas_model, parameter_row
+    from mgt_twin.model.steady import steady_state
+    assert set(CAL_NEUTRAL) == {m for m in P if m.name.startswith("CAL_")}
+    assert max(CAL_NEUTRAL) == max(P)                         # appended at the end of the layout
+    row = parameter_row(cfg, gas_model(cfg))
+    for m, v in CAL_NEUTRAL.items():
+        assert row[m] == v, m.name
+    c = cfg.replace(compressor__speed_flow_c2=-0.3, recuperator__ua_flow_exponent=0.6)
+    row = parameter_row(c, gas_model(c))
+    assert row[P.CAL_SPEED_FLOW_C2] == -0.3 and row[P.CAL_UA_FLOW_EXP] == 0.6
+    part = 0.7 * cfg["design.speed_rpm"]
+    e0 = steady_state(cfg, speed_rpm=part, m_f=5e-4).y[Y.EPS_REC]
+    e1 = steady_state(cfg.replace(recuperator__ua_flow_exponent=0.6), speed_rpm=part, m_f=5e-4).y[Y.EPS_REC]
+    assert e1 < e0 - 0.005                                    # less flow than the reference: smaller UA
+
+
+def test_ensemble_jacobian_columns_are_the_serial_differences(tmp_path, cfg):
+    """The Jacobian from one ensemble call (per-engine channels for the map scalers, the
+    speed-line corrections and the UA exponent; a short settle from the shared start) equals
+    the forward differences of serial re-runs through compare's own start, and no column is
+    zero on a run that spans speeds (120 s of the bench hot start)."""
+    from mgt_twin.studies import calibration as cal
+    rec = read_bag(HOT, cfg)
+    meas, cmds = _subset(rec, n=1200)
+    short = read_bag(write_bag(tmp_path / "short", cfg, meas, cmds), cfg)
+    params = cal.parameters(cfg)
+    model = cal.Model(cfg, params, [cal.prepare(short, cfg)])
+    theta = cal.anchor(model, np.array([p.prior for p in params]))[0]
+    jac = model.jacobian(theta)[:-len(params)]
+    r0 = model.residuals(theta)[:-len(params)]
+    names = [p.name for p in params]
+    assert all(np.linalg.norm(jac[:, k]) > 0 for k in range(len(params))), names
+    for name in ("compressor_pr", "speed_flow_c2", "speed_eta_c2", "recuperator_ua_exponent", "turbine_flow"):
+        k = names.index(name)
+        th = theta.copy()
+        th[k] += cal.FD_STEP * (params[k].upper - params[k].lower)
+        serial = (model.residuals(th)[:-len(params)] - r0) / (th[k] - theta[k])
+        assert np.linalg.norm(jac[:, k] - serial) < 1e-3 * np.linalg.norm(serial), name
+
+
 def test_the_bench_engine_is_not_the_twin(cfg):
     """The mismatch is real: the uncalibrated twin has >= 8 of 13 signals outside their band."""
     for bag in (HOT, STEPS):
@@ -92,15 +156,12 @@ def test_calibrated_twin_is_within_band_on_the_fit_and_the_held_out_run(fitted):
         ev = objective(compare(bag, cal))
         results[bag.name] = (ev.within, round(ev.j, 3))
     print("calibrated:", results, "noise floor", round(floor, 3), "seconds", res["calibrate_seconds"])
-    # Issue 12's acceptance is >= 12 of 13 within band and J <= 1.5 x the noise floor on both
-    # runs.  Measured before the merge with issue 10's model changes (exact isentropic default,
-    # power meter, reference shaper): 13/13, J 0.413 on both.  On the merged model: fit 11/13,
-    # J 0.755; held-out 6/13, J 1.043 (floor 0.40) -- the acceptance is NOT met (reported in
-    # the issue).  This test guards what holds now: a clear gain on the fit run and on the
-    # run the fit never saw (uncalibrated: 11 of 13 outside, J 9.6 / 11.5).
-    hot, steps = results["bench_hot_start"], results["bench_speed_steps"]
-    assert hot[0] >= 11 and hot[1] <= 2.0 * floor, results
-    assert steps[0] >= 6 and steps[1] <= 3.0 * floor, results
+    # issue 12's acceptance: >= 12 of 13 within band and J <= 1.5 x the noise floor, on the fit
+    # run and on the run the fit never saw (uncalibrated: 11 of 13 outside, J 9.6 / 11.5)
+    for name, (within, j) in results.items():
+        assert within >= 12 and j <= 1.5 * floor, (name, results, floor)
+    # the fit stopped because it converged, not on its evaluation budget
+    assert res["fit"]["status"] in (2, 3, 4) and res["fit"]["nfev"] < MAX_NFEV, res["fit"]
 
 
 def test_calibrated_config_is_complete_and_says_where_it_came_from(fitted, tmp_path):
@@ -141,13 +202,14 @@ def test_fewer_instruments_still_calibrate_and_name_what_became_unidentifiable(f
     assert sorted(res["signals_missing"]) == sorted(NO_TIT_SET)
     und_full = {u["name"] for u in res_full["undetermined"]}
     und = {u["name"]: u["reason"] for u in res["undetermined"]}
-    # acceptance: the result names the parameters that became unidentifiable.  On the merged
-    # model the full run already leaves the same set undetermined, so none is new (a gap,
-    # reported in the issue); every parameter named for the partial set must still say why
-    assert set(und) >= und_full, (und, und_full)
-    for name in set(und) - und_full:
-        assert "not measured" in und[name]
-    assert any("not measured" in r for r in und.values()), und
+    # acceptance: the result names the parameters that became unidentifiable.  The full
+    # instrument set determines every parameter of the hot start; without TIT, air flow, p4
+    # and p6 some are not, each named with the missing signals as the reason
+    assert not und_full, und_full
+    newly = set(und) - und_full
+    assert newly, und
+    for name in newly:
+        assert "not measured" in und[name] and "turbine_inlet_temperature" in und[name], (name, und[name])
 
 
 def test_a_run_that_excites_nothing_names_the_parameters(tmp_path, cfg):
@@ -156,7 +218,9 @@ def test_a_run_that_excites_nothing_names_the_parameters(tmp_path, cfg):
     meas, cmds = _subset(rec, n=201)
     bag = write_bag(tmp_path / "flat", cfg, meas, cmds)
     doc = yaml.safe_load((ROOT / "config" / "micro10.yaml").read_text())
-    doc["calibration"]["compressor_flow"]["lower"] = 0.98        # the bench engine's is 0.94 x micro10's
+    # a bound the data push against: the bench engine's turbine capacity is 0.83 x micro10's
+    # (the flat run alone fits 0.84 with this bound open)
+    doc["calibration"]["turbine_flow"]["lower"] = 0.95
     for k in ("compressor", "turbine"):
         doc[k]["map_file"]["value"] = str(ROOT / "config" / doc[k]["map_file"]["value"])
     tight = tmp_path / "tight.yaml"
@@ -166,12 +230,14 @@ def test_a_run_that_excites_nothing_names_the_parameters(tmp_path, cfg):
     assert p.returncode == 0, p.stderr[-2000:]
     res = json.loads(p.stdout)
     und = {u["name"]: u["reason"] for u in res["undetermined"]}
-    for name in ("speed_pr_c1", "speed_flow_c1", "speed_eta_c1"):
+    for name in ("speed_pr_c1", "speed_flow_c1", "speed_eta_c1", "recuperator_ua_exponent"):
         assert "one speed" in und.get(name, ""), und
         assert f"calibrate: {name} " in p.stderr
     assert any("transient" in r for r in und.values())
-    # a parameter ending on a bound is named (the tight compressor-flow bound of this config
-    # no longer binds on the merged model; every parameter that does end on one is named)
+    # a parameter ending on a bound is named, in the result and on stderr
+    assert "turbine_flow" in res["at_bound"], res["at_bound"]
+    row = next(r for r in res["parameters"] if r["name"] == "turbine_flow")
+    assert row["at_bound"] and row["value"] == pytest.approx(0.95, abs=0.01 * (1.25 - 0.95))
     for name in res["at_bound"]:
         assert f"{name} ended on a bound" in p.stderr, (name, p.stderr[-2000:])
 
@@ -189,6 +255,12 @@ def test_bad_calibration_entries_are_one_line_errors(tmp_path):
     assert not (tmp_path / "x.yaml").exists()
     p = _cli("calibrate", str(HOT))
     assert p.returncode == 2 and "--out" in p.stderr
+    # a speed-line correction that turns a factor negative inside the map: one line, exit 2
+    doc["calibration"]["recuperator_ua"]["lower"] = 0.6
+    doc["compressor"]["speed_pr_c1"] = {"value": 2.0, "unit": "-", "source": "calibrated", "note": "test"}
+    bad.write_text(yaml.safe_dump(doc, sort_keys=False))
+    p = _cli("steady", "--config", str(bad), "--json")
+    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "compressor.speed_*" in p.stderr, p.stderr
 
 
 def test_csv_with_unmeasured_channels_and_gauge_pressure(tmp_path, cfg):
@@ -229,3 +301,55 @@ def test_csv_with_unmeasured_channels_and_gauge_pressure(tmp_path, cfg):
     r = compare(back, cfg)
     assert {"air_mass_flow", "turbine_inlet_temperature"} <= set(r["overall"]["signals_missing"])
     assert r["overall"]["signals_scored"] == 11
+
+
+# --- diagnosis on top of the calibration (issue 12): the bench engine is the truth, the
+# calibrated config the twin; short scenarios and small candidate sets keep these lean (the
+# full library runs in `mgt-twin bench-diagnosis`)
+BENCH = ROOT / "config" / "bench_engine.yaml"
+
+
+def test_diagnose_on_the_calibrated_engine_finds_turbine_compressor_heat(fitted, tmp_path):
+    """`bench-record --config config/bench_engine.yaml --effect turbine_compressor_heat`, then
+    `diagnose BAG --config CALIBRATED.yaml`: the hidden heat path is found and sized."""
+    cal = fitted[1]
+    bag = tmp_path / "heat"
+    p = _cli("bench-record", "--config", str(BENCH), "--scenario", "diag_hot_start", "--seed", "21",
+             "--effect", "turbine_compressor_heat:conductance_w_k=2.5", "--out", str(bag))
+    assert p.returncode == 0, p.stderr[-2000:]
+    p = _cli("diagnose", str(bag), "--config", str(cal), "--json", "--effects",
+             "turbine_compressor_heat,intake_heat_soak,compressor_deterioration,recuperator_fouling")
+    assert p.returncode == 0, p.stderr[-2000:]
+    res = json.loads(p.stdout)
+    assert res["baseline"]["signals_within"] < res["baseline"]["signals_scored"], res["baseline"]   # visible
+    assert res["verdict"] == "explained", res["message"]
+    assert res["chosen"]["effects"] == ["turbine_compressor_heat"], res["chosen"]
+    assert res["chosen"]["terms"][0]["parameters"]["conductance_w_k"] == pytest.approx(2.5, rel=0.15)
+
+
+@pytest.mark.parametrize("spec, key, true, candidates", [
+    ("recuperator_fouling:ua_scale=0.85", "ua_scale", 0.85,
+     "recuperator_fouling,recuperator_heat_loss,recuperator_leak,turbine_compressor_heat"),
+    ("combustor_inefficiency:eta_scale=0.97", "eta_scale", 0.97,
+     "combustor_inefficiency,bearing_windage_loss,efficiency_scale,recuperator_fouling"),
+])
+def test_diagnose_on_the_calibrated_engine_finds_other_library_effects(fitted, spec, key, true, candidates):
+    from mgt_twin.diagnosis.benchmark import record
+    from mgt_twin.diagnosis.trusted import diagnose_trusted
+    from mgt_twin.effects import parse_effect
+    cal = load_config(fitted[1])
+    rec, _ = record(load_config(BENCH), "diag_hot_start", [parse_effect(spec)], seed=7)
+    res = diagnose_trusted(rec, cal, candidates.split(","), separate=False)
+    name = spec.split(":")[0]
+    assert res["verdict"] == "explained", res["message"]
+    assert res["chosen"]["effects"] == [name], res["chosen"]
+    assert res["chosen"]["terms"][0]["parameters"][key] == pytest.approx(true, abs=0.03)
+
+
+def test_diagnose_reports_nothing_missing_on_the_effect_free_held_out_run(fitted):
+    """The held-out speed-step run of the bench engine hides no effect: verdict none."""
+    from mgt_twin.diagnosis.trusted import diagnose_trusted
+    res = diagnose_trusted(STEPS, load_config(fitted[1]), ["turbine_compressor_heat", "recuperator_fouling",
+                                                           "combustor_inefficiency"], separate=False)
+    assert res["verdict"] == "none", res["message"]
+    assert res["chosen"] is None or not res["chosen"]["effects"], res["chosen"]
