@@ -48,6 +48,8 @@ from ..validation.scoring import score_signal
 from .search import Evaluation, objective
 
 MAX_BATCH = 24        # engines per kernel call (24 x 4000 samples x NY doubles ~ 50 MB)
+FLOOR_SEEDS = (9001, 9002, 9003)   # noise seeds of the measured noise floor (three draws: single draws
+                                   # on bags/hot_start_heat spread by 0.04 of J, 0.423-0.462)
 DECORR_S = 5.0        # s: model error is correlated over the casing/thermocouple time scales
                       # (tens of s); one residual per 5 s per signal counts as independent
 
@@ -189,6 +191,44 @@ class EnsembleEvaluator:
             z[name] = zz[::self.decim]
         ev.z = z
         return ev
+
+    def measured_floor(self, seeds=FLOOR_SEEDS) -> dict:
+        """J of a *perfect* twin on this bag: the baseline twin's own run taken as the truth,
+        recorded through this bag's instruments (the config's lags and noise, the bag's masks,
+        the config's instrument faults), then compared with the twin as ``compare`` does it
+        (inputs read from the noisy record and smoothed, initial state estimated from it).
+
+        Why: ``search.noise_floor`` (sqrt(2/pi) x sigma per band, 0.40) counts only the
+        output noise.  The twin is driven by *measured* inputs: the noise on the fuel flow
+        and inlet readings and the initial state estimated from noisy first samples move its
+        TOT and P_el by more than their own noise (``bags/hot_start_clean``, the truth's own
+        model: J 0.457, TOT 0.72 and P_el 0.62 bands; ``hot_start_heat`` with its true
+        effect: 0.478).  A verdict threshold of 1.2 x 0.40 = 0.48 then sits inside the
+        spread of a perfect twin and turns a found effect into ``partial``.  The mean J of
+        ``seeds`` draws is what a perfect twin scores on *this* bag."""
+        from ..effects.instrument import faulted_outputs
+        from ..model.layout import Y
+        y = self._simulate([[]])[0]
+        if y is None:
+            return {"J": math.nan, "draws": []}
+        t = self.rec.time
+        yf = faulted_outputs(self.g_faults, y, y[:, Y.TIME])
+        js = []
+        for seed in seeds:
+            meas = SensorEmulator(self.cfg, seed=seed, noise=True).measure_batch(yf)
+            sig, mask = {}, {}
+            for name, v in meas.items():
+                ok = self.rec.mask[name].copy() if name in self.rec.mask else np.ones(len(t), bool)
+                sig[name] = np.where(ok, v, np.nan)
+                mask[name] = ok
+            syn = BenchRecord(f"{self.rec.source} (noise-floor draw {seed})", t.copy(), sig, mask,
+                              dict(self.rec.commands), metadata={})
+            try:
+                js.append(objective(compare(syn, self.cfg, self.given, closed_loop=self.closed_loop)).j)
+            except SteadyError:
+                continue
+            self.runs += 1
+        return {"J": float(np.mean(js)) if js else math.nan, "draws": [round(j, 4) for j in js]}
 
     def evaluate(self, settings: list[list[Effect]]) -> list[Evaluation]:
         """One :class:`Evaluation` per effect set (on top of the given effects)."""

@@ -1,23 +1,33 @@
 """Joint fits and greedy forward selection of up to three effects, by a penalised criterion.
 
 Fit.  A *model* is a set of effects (each a class with parameter values).  Its free
-parameters are fitted by a batched coordinate zoom: for each free parameter in turn, a
-grid of ``GRID_POINTS`` over its plausible ``search`` range (the effect's ClassVar), then
-``ZOOM_ROUNDS`` rounds that test the two points half a spacing either side of the best
-value and halve the spacing (final resolution: range / (GRID_POINTS - 1) / 2^ZOOM_ROUNDS,
-1.6 % of the range).  Every model being fitted proposes its points of a round together, and
-the whole round is one call of :class:`~mgt_twin.diagnosis.ensemble.EnsembleEvaluator`
-(one engine per setting).  An effect with several parameters is first fitted one parameter
-at a time (the others neutral), then all together from the best of those (one more
-coordinate sweep, ``JOINT_ROUNDS`` zoom rounds per parameter): its parameters are fitted
-jointly, not one at a time.
+parameters are fitted one coordinate at a time: for each free parameter, a grid of
+``GRID_POINTS`` over its plausible ``search`` range (the effect's ClassVar), then up to
+``ZOOM_ROUNDS`` rounds of safeguarded successive parabolic interpolation (one evaluation
+per round; bisection of the wider half-bracket when the parabola is no use; stops when the
+bracket is down to the value grid, 0.1-0.2 % of the range).  Every model being fitted
+proposes its points of a round together, and the whole round is one call of
+:class:`~mgt_twin.diagnosis.ensemble.EnsembleEvaluator` (one engine per setting).  An
+effect with several parameters is first fitted one parameter at a time (the others
+neutral; a *shape* parameter such as a lag from the best fit of the others, since alone it
+does nothing), then all together from the best of those (one more local coordinate sweep,
+``JOINT_ROUNDS`` zoom rounds per parameter: two points half a spacing either side, the
+spacing halved each round): its parameters are fitted jointly, not one at a time.
 
 Objective and criterion.  The fit minimises ``J`` (mean over signals of the mean error in
 bands, as ``compare`` reports it).  Which model to prefer is decided by the Bayesian
-information criterion on the residuals in units of one instrument sigma (``z``, decimated
-to one sample per ``DECORR_S`` of :mod:`~mgt_twin.diagnosis.ensemble`):
-``BIC = n ln(mean z^2) + k ln(n)`` (Gaussian errors of unknown variance; ``k`` the number of
-parameters moved from neutral; Schwarz 1978).  An extra effect or parameter has to earn
+information criterion of Laplace errors of unknown scale, the likelihood whose maximum
+the fit of J finds: ``BIC = 2 n ln(J) + k ln(n)`` (Schwarz 1978; the Laplace ML scale is
+the mean |residual|, which J is in band units), ``n`` the number of effectively
+independent residuals (one per signal and ``DECORR_S`` of
+:mod:`~mgt_twin.diagnosis.ensemble`), ``k`` the number of parameters moved from neutral.
+Why not the Gaussian form ``n ln(mean z^2)``: the residuals are heavy-tailed -- a hot
+start's first seconds (initial-state estimate, P_el at light-off) give single residuals of
+20-30 sigma, and mean z^2 is decided by them.  Measured on ``bags/hot_start_heat``: the
+true ``turbine_compressor_heat`` (J 0.473) had mean z^2 2.30, a wrong lagged
+``intake_heat_soak`` at its 5 s bound (J 0.476) 1.60, because its lag shaved the one
+P_el outlier at 10 s; the Gaussian BIC chose the wrong effect against the objective the
+fit minimises.  An extra effect or parameter has to earn
 its place: it must lower the BIC, and -- the margins ``search.py`` measured on the shipped
 bags -- lower ``J`` by more than ``MIN_REL_REDUCTION`` of the model's ``J`` and by more than
 the noise floor.  Two models are *indistinguishable* when their BIC differ by less than
@@ -42,7 +52,7 @@ from ..effects.base import Effect
 from .search import MIN_REL_REDUCTION, Evaluation, _cls, default_names
 
 GRID_POINTS = 5
-ZOOM_ROUNDS = 4
+ZOOM_ROUNDS = 4          # parabolic refinement rounds after the grid
 JOINT_ROUNDS = 2
 MAX_EFFECTS = 3
 ROUND2_CANDIDATES = 6
@@ -101,16 +111,15 @@ class Model:
 
 
 def bic(ev: Evaluation, k: int) -> float:
-    """Schwarz's criterion on the decimated sigma-unit residuals of ``ev``."""
+    """Schwarz's criterion of Laplace errors (see the module docstring): ``2 n ln J + k ln n``,
+    ``n`` the decimated residuals of ``ev`` (``ev.z``)."""
     z = getattr(ev, "z", None) or {}
-    if not z or not math.isfinite(ev.j):
+    if not z or not math.isfinite(ev.j) or ev.j <= 0.0:
         return math.inf
-    zz = np.concatenate([v[np.isfinite(v)] for v in z.values()])
-    n = len(zz)
+    n = int(sum(np.isfinite(v).sum() for v in z.values()))
     if n == 0:
         return math.inf
-    mse = max(float(np.mean(zz ** 2)), 1e-300)
-    return n * math.log(mse) + k * math.log(n)
+    return 2.0 * n * math.log(ev.j) + k * math.log(n)
 
 
 def _quantum(lo: float, hi: float) -> float:
@@ -153,30 +162,41 @@ class Fitter:
 
     def zoom(self, models: list[Model], coords: list[list[tuple[int, str]]], rounds: int,
              full_grid: bool = True) -> None:
-        """Fit ``coords`` (per model: (term index, parameter) in order) by coordinate zoom;
-        models are updated in place (``ev`` the best evaluation)."""
+        """Fit ``coords`` (per model: (term index, parameter) in order) by a coordinate
+        search; models are updated in place (``ev`` the best evaluation).
+
+        ``full_grid``: a grid of ``GRID_POINTS`` over the search range, then ``rounds``
+        rounds of safeguarded parabolic interpolation (:meth:`_parabola_props`: one
+        evaluation per model and round).  Otherwise (a joint sweep from a start point) a
+        local zoom: a start spacing of range / 8, two points either side, halved each round."""
         for m in models:
             if m.ev is None:
                 m.ev = self._eval_all([m])[0]
         n_coord = max((len(c) for c in coords), default=0)
         for ci in range(n_coord):
             active = [(m, c[ci]) for m, c in zip(models, coords) if ci < len(c)]
+            if full_grid:
+                pts: dict[int, dict[float, float]] = {}
+                props: list[tuple[Model, Model]] = []
+                for m, (ti, key) in active:
+                    lo, hi = m.terms[ti].cls.search[key]
+                    pts[id(m)] = {m.terms[ti].values[key]: m.ev.j}
+                    for x in np.linspace(lo, hi, GRID_POINTS):
+                        mm = m.copy()
+                        mm.terms[ti].values[key] = _snap(mm.terms[ti].cls, key, x)
+                        props.append((m, mm))
+                self._accept(props, pts, active)
+                for _ in range(rounds):
+                    props = [pr for m, (ti, key) in active
+                             if (pr := self._parabola_props(m, ti, key, pts[id(m)])) is not None]
+                    if not props:
+                        break
+                    self._accept(props, pts, active)
+                continue
             spacing = {}
-            # grid (or, for a joint sweep, a local start spacing of range / 8)
-            props: list[tuple[Model, Model]] = []
             for m, (ti, key) in active:
                 lo, hi = m.terms[ti].cls.search[key]
-                if full_grid:
-                    xs = np.linspace(lo, hi, GRID_POINTS)
-                    spacing[id(m)] = (hi - lo) / (GRID_POINTS - 1)
-                else:
-                    spacing[id(m)] = (hi - lo) / 8.0
-                    xs = []
-                for x in xs:
-                    mm = m.copy()
-                    mm.terms[ti].values[key] = _snap(mm.terms[ti].cls, key, x)
-                    props.append((m, mm))
-            self._accept(props)
+                spacing[id(m)] = (hi - lo) / 8.0
             for _ in range(rounds):
                 props = []
                 for m, (ti, key) in active:
@@ -189,30 +209,90 @@ class Fitter:
                         props.append((m, mm))
                 self._accept(props)
 
-    def _accept(self, props: list[tuple[Model, Model]]) -> None:
+    @staticmethod
+    def _parabola_props(m: Model, ti: int, key: str, pts: dict[float, float]) -> tuple[Model, Model] | None:
+        """The next point of a one-parameter fit: the vertex of the parabola through the best
+        evaluated value and its evaluated neighbours (Brent's successive parabolic
+        interpolation), safeguarded -- a vertex outside the bracket, of a concave triple or
+        already evaluated is replaced by the midpoint of the wider half of the bracket
+        (bisection).  None when the bracket is down to the value grid (nothing to gain).
+        Why not the zoom of the joint sweep: J(theta) is smooth near its minimum (mean
+        |error + noise|), so a parabola lands within a few value quanta in two or three
+        steps, where halving needs two evaluations per halving (measured on
+        ``bags/hot_start_heat``: the zoom's 4 rounds stopped at 2.58 W/K, J 0.485, for a true
+        2.5 W/K, J 0.478)."""
+        cls = m.terms[ti].cls
+        lo_r, hi_r = cls.search[key]
+        q = _quantum(lo_r, hi_r)
+        xs = sorted(pts)
+        finite = [x for x in xs if math.isfinite(pts[x])]
+        if not finite:
+            return None
+        xb = min(finite, key=lambda x: pts[x])
+        i = xs.index(xb)
+        left = xs[i - 1] if i > 0 else None
+        right = xs[i + 1] if i + 1 < len(xs) else None
+        cand = None
+        if left is not None and right is not None and all(math.isfinite(pts[v]) for v in (left, right)):
+            fa, fb, fc = pts[left], pts[xb], pts[right]
+            a, b, c = left, xb, right
+            den = (b - a) * (fb - fc) - (b - c) * (fb - fa)
+            if den != 0.0:
+                v = b - 0.5 * ((b - a) ** 2 * (fb - fc) - (b - c) ** 2 * (fb - fa)) / den
+                if a < v < c and den < 0.0:      # den < 0: a convex triple
+                    cand = _snap(cls, key, v)
+        if cand is None or cand in pts:
+            sides = [(xb - left, 0.5 * (left + xb)) if left is not None else (0.0, None),
+                     (right - xb, 0.5 * (xb + right)) if right is not None else (0.0, None)]
+            width, mid = max(sides, key=lambda w: w[0])
+            if mid is None or width <= 1.5 * q:
+                return None
+            cand = _snap(cls, key, mid)
+            if cand in pts:
+                return None
+        mm = m.copy()
+        mm.terms[ti].values[key] = cand
+        return m, mm
+
+    def _accept(self, props: list[tuple[Model, Model]], pts: dict | None = None, active=None) -> None:
         if not props:
             return
         evs = self._eval_all([p for _, p in props])
+        coord = {id(m): c for m, c in (active or [])}
         for (m, mm), ev in zip(props, evs):
             m.history.append(ev)
+            if pts is not None:
+                ti, key = coord[id(m)]
+                pts[id(m)][mm.terms[ti].values[key]] = ev.j
             if ev.j < m.ev.j:
                 m.terms, m.ev = mm.terms, ev
 
     def fit_terms(self, fixed: list[Term], cands: list[type]) -> list[Model]:
-        """Each candidate class fitted on top of ``fixed`` (held): singles, then jointly."""
+        """Each candidate class fitted on top of ``fixed`` (held): singles, then jointly.
+
+        A *shape* parameter (``shape_params`` of the effect, e.g. a heat-soak lag) does
+        nothing while the effect's amplitude is neutral, so its single fit starts from the
+        best single fit of the other parameters instead of from neutral (fitted alone it
+        would be a dozen runs of the baseline twin)."""
         models = [Model([t.copy() for t in fixed] + [Term.neutral(c)]) for c in cands]
-        # one parameter at a time (the others neutral), each as its own start model
-        starts, coords = [], []
-        for m in models:
-            ti = len(m.terms) - 1
-            for key in m.terms[ti].free():
-                starts.append((m, key))
-                coords.append([(ti, key)])
-        singles = [Model([t.copy() for t in m.terms]) for m, _ in starts]
-        self.zoom(singles, coords, ZOOM_ROUNDS)
         by_model: dict[int, list[tuple[str, Model]]] = {}
-        for (m, key), s in zip(starts, singles):
-            by_model.setdefault(id(m), []).append((key, s))
+        # one parameter at a time (the others neutral), each as its own start model
+        for stage in ("amplitude", "shape"):
+            starts, coords, singles = [], [], []
+            for m in models:
+                ti = len(m.terms) - 1
+                shape = set(getattr(m.terms[ti].cls, "shape_params", ()))
+                for key in m.terms[ti].free():
+                    if (key in shape) != (stage == "shape"):
+                        continue
+                    prev = [s for _, s in by_model.get(id(m), [])]
+                    start = min(prev, key=lambda s: s.ev.j) if prev else m
+                    starts.append((m, key))
+                    coords.append([(ti, key)])
+                    singles.append(Model([t.copy() for t in start.terms], start.ev if prev else None))
+            self.zoom(singles, coords, ZOOM_ROUNDS)
+            for (m, key), s in zip(starts, singles):
+                by_model.setdefault(id(m), []).append((key, s))
         joint, jcoords = [], []
         for m in models:
             fits = by_model.get(id(m), [])

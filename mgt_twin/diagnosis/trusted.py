@@ -61,7 +61,12 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
     ev = EnsembleEvaluator(rec, cfg, given, closed_loop)
     base = ev.evaluate([[]])[0]
     adv(1.0)
-    j_noise = noise_floor(cfg)
+    # the noise floor: what a perfect twin scores on this bag (input noise and the initial
+    # state estimate included, EnsembleEvaluator.measured_floor), never below the output-noise
+    # floor of search.noise_floor
+    j_theory = noise_floor(cfg)
+    floor = ev.measured_floor()
+    j_noise = max(j_theory, floor["J"]) if math.isfinite(floor["J"]) else j_theory
     adv = prog.stage("fitting")
     done = [0]
 
@@ -83,6 +88,8 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
         "baseline": {"J": round(base.j, 4), "signals_within": base.within, "signals_scored": base.scored,
                      "BIC": round(bic(base, 0), 2)},
         "noise_floor_J": round(j_noise, 4),
+        "noise_floor": {"used_J": round(j_noise, 4), "output_noise_J": round(j_theory, 4),
+                        "perfect_twin_J": floor["draws"]},
         "verdict": verdict, "message": message,
         "chosen": _row(chosen, base) if chosen else None,
         "selection_path": [_row(m, base) for m in sel.path],

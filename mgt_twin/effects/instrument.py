@@ -191,6 +191,19 @@ def _design_band(sig, cfg) -> float:
     return float(sig.accuracy(cfg, v))
 
 
+def _default_config():
+    """The shipped config, read once (the ranges scale with its instrument bands; reading the
+    YAML per fault class cost 0.27 s each, 18 s of a full-library diagnose under load)."""
+    global _DEFAULT_CFG
+    if _DEFAULT_CFG is None:
+        from ..model.config import load_config
+        _DEFAULT_CFG = load_config()
+    return _DEFAULT_CFG
+
+
+_DEFAULT_CFG = None
+
+
 def fault_class(name: str) -> type[InstrumentFault] | None:
     """The fault class of ``CHANNEL.FORM`` (None if the name is not one)."""
     if name in _CACHE:
@@ -198,14 +211,13 @@ def fault_class(name: str) -> type[InstrumentFault] | None:
     channel, dot, form = name.rpartition(".")
     if not dot or form not in _FORM_CLASSES:
         return None
-    from ..model.config import load_config
     from ..model.contract import load_contract
     con = load_contract()
     if channel not in con.signals:
         return None
     sig = con.signals[channel]
     base = _FORM_CLASSES[form]
-    bounds, search, why, unit = _ranges(sig, load_config())[form]
+    bounds, search, why, unit = _ranges(sig, _default_config())[form]
     neutral = 1.0 if form == "scale" else 0.0
     cls = type(f"Fault_{channel}_{form}", (base,), {
         "name": name, "channel": channel, "defaults": {base.key: neutral}, "neutral": {base.key: neutral},
