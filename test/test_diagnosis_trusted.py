@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from mgt_twin.diagnosis import benchmark
-from mgt_twin.diagnosis.benchmark import metrics, record, truth_config
+from mgt_twin.diagnosis.benchmark import metrics, near_engine, record
 from mgt_twin.diagnosis.search import Evaluation
 from mgt_twin.diagnosis.trusted import diagnose_trusted
 from mgt_twin.diagnosis.verdict import at_noise, decide
@@ -25,7 +25,7 @@ from mgt_twin.model.layout import P
 
 @pytest.fixture(scope="module")
 def truth(cfg):
-    return truth_config(cfg)
+    return near_engine(cfg)
 
 
 def _sig(within: bool, err: float = 0.1) -> dict:

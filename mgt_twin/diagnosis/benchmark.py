@@ -8,12 +8,17 @@ drawn uniformly between ``STRENGTH_LO`` and ``STRENGTH_HI`` of the way from the 
 neutral value to the far end of its plausible ``search`` range (the near-neutral part is
 undetectable by construction and would only test the noise).
 
-Truth engine: **not the twin**.  Until the calibration issue ships ``config/bench_engine.yaml``
-and ``mgt-twin calibrate``, the truth is the shipped config with ``TRUTH_CHANGES`` (UA,
-bearing loss, turbine loss, compressor map flow scale slightly changed: a different engine
-of the same type, within what the Table 1 refit leaves uncertain) and the twin is the
-shipped config as calibrated to Table 1.  The truth's bag is recorded with instrument noise
-(:class:`~mgt_twin.model.sensors.SensorEmulator`), in memory.
+Truth engine: **not the twin**: ``config/bench_engine.yaml`` (``TRUTH_CONFIG``; design PR 3.0,
+a distorted compressor map, other losses, heat paths and thermocouples).  Each case first
+records an effect-free *reference run* of the truth engine (``REF_SCENARIO``, a 90 s hot
+start that moves speed, fuel and every temperature; its own noise seed, the case's seed +
+1, so no two cases share a reference run) and calibrates the shipped twin to it in process
+(:func:`mgt_twin.studies.calibration.calibrate`, ``REF_MAX_NFEV`` evaluations), then
+diagnoses the case's run against that calibrated config -- the gas-path practice of
+adapting the model to a reference run before diagnosing later runs.  Every bag is
+recorded with instrument noise (:class:`~mgt_twin.model.sensors.SensorEmulator`), in
+memory.  ``near_engine`` (the shipped config with ``TRUTH_CHANGES``) is a cheap stand-in
+for the lean tests, which cannot afford a calibration per case.
 
 Metrics (ProDiMES, Simon et al. 2008): detection rate (a verdict other than ``none`` on a
 case with a hidden effect), false-alarm rate (any other verdict than ``none`` on the
@@ -45,7 +50,10 @@ from .separating import SCENARIOS
 
 P_NONE, P_TWO, P_INSTRUMENT = 0.2, 0.1, 0.1
 STRENGTH_LO, STRENGTH_HI = 0.3, 0.9
-# the truth engine (until config/bench_engine.yaml exists): small, Table-1-compatible changes
+TRUTH_CONFIG = "bench_engine.yaml"      # config/ : the truth engine of the benchmark
+REF_SCENARIO = "diag_hot_start"         # the effect-free reference run each case calibrates on
+REF_MAX_NFEV = 12                       # least-squares evaluations of that calibration (calibrate: 25 on 400 s)
+# a nearby engine for the lean tests: small, Table-1-compatible changes of the shipped config
 TRUTH_CHANGES = {"recuperator__ua_w_k": 1.01, "shaft__bearing_loss_nominal_w": 1.03, "turbine__g_loss_w_k": 1.05}
 INSTRUMENT_CASES = (("fuel_mass_flow.scale", "factor", (0.95, 0.98)),
                     ("compressor_outlet_pressure.scale", "factor", (0.97, 0.99)),
@@ -53,7 +61,14 @@ INSTRUMENT_CASES = (("fuel_mass_flow.scale", "factor", (0.95, 0.98)),
                     ("electrical_power.scale", "factor", (0.93, 0.97)))
 
 
-def truth_config(cfg: EngineConfig) -> EngineConfig:
+def truth_engine() -> EngineConfig:
+    """The benchmark's truth: ``config/bench_engine.yaml``."""
+    from ..paths import share_dir
+    return load_config(share_dir() / "config" / TRUTH_CONFIG)
+
+
+def near_engine(cfg: EngineConfig) -> EngineConfig:
+    """The shipped config with ``TRUTH_CHANGES`` (the lean tests' stand-in truth)."""
     return cfg.replace(**{k: cfg[k.replace("__", ".")] * f for k, f in TRUTH_CHANGES.items()})
 
 
@@ -186,26 +201,35 @@ def score_case(case: dict, res: dict, j_noise: float) -> dict:
 
 
 def bench_diagnosis(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None = None, progress=None) -> dict:
+    from ..studies.calibration import calibrate
     from .trusted import diagnose_trusted
     cfg = cfg if cfg is not None else load_config()
-    truth = truth_config(cfg)
+    truth = truth_engine()
     j_noise = noise_floor(cfg)
     rows = []
     for case in make_cases(n_cases, seed):
         t0 = time.perf_counter()
+        ref, _ = record(truth, REF_SCENARIO, [], case["noise_seed"] + 1)
+        cal = calibrate([ref], cfg, max_nfev=REF_MAX_NFEV)
+        twin = cal["_cfg"]
+        t_cal = time.perf_counter() - t0
         rec, sig = record(truth, case["scenario"], case["effects"], case["noise_seed"])
-        res = diagnose_trusted(rec, cfg, separate=False)
+        res = diagnose_trusted(rec, twin, separate=False)
         row = score_case(case, res, j_noise)
         row["signature_J"] = round(sig, 3)
         row["strong"] = bool(sig > 2.0 * j_noise)
+        row["noise_floor_J"] = res["noise_floor_J"]
+        row["calibrate_seconds"] = round(t_cal, 2)
+        row["calibrated"] = {p["name"]: round(p["value"], 4) for p in cal["parameters"] if p["determined"]}
         row["seconds"] = round(time.perf_counter() - t0, 2)
         rows.append(row)
         if progress:
             progress(row)
     return {"cases": rows, "metrics": metrics(rows), "noise_floor_J": round(j_noise, 4),
-            "truth_engine": {"base": str(cfg.path), "changes": TRUTH_CHANGES,
-                             "note": "config/bench_engine.yaml and calibrate not yet available: truth = shipped "
-                                     "config with TRUTH_CHANGES, twin = shipped config (Table 1 calibration)"},
+            "truth_engine": {"config": f"config/{TRUTH_CONFIG}", "reference_run": REF_SCENARIO,
+                             "reference_seed": "case noise seed + 1 (one reference run per case)",
+                             "calibration": f"mgt_twin.studies.calibration.calibrate, max_nfev {REF_MAX_NFEV}",
+                             "twin_base": str(cfg.path)},
             "seed": seed}
 
 
@@ -237,6 +261,8 @@ def metrics(rows: list[dict]) -> dict:
         "two_effects_both_found": rate([r["top1_correct"] for r in rows if r["kind"] == "two"]),
         "median_magnitude_error": None if not mags else round(float(np.median(mags)), 4),
         "seconds_per_case": round(float(np.mean([r["seconds"] for r in rows])), 2) if rows else None,
+        "calibrate_seconds_per_case": (round(float(np.mean([r["calibrate_seconds"] for r in rows])), 2)
+                                       if rows and all("calibrate_seconds" in r for r in rows) else None),
         "verdicts": {v: sum(r["verdict"] == v for r in rows) for v in sorted({r["verdict"] for r in rows})},
         "confusion": confusion,
     }
