@@ -20,7 +20,9 @@ parameter rows.  :class:`EnsembleEvaluator` therefore
   of each setting is simulated once per distinct plant part.
 
 Settings with an *input*-channel fault (fuel flow, inlet T/p read wrong) change the input
-table, so they are run through ``compare`` one by one (with the corrected inputs).
+table, which the kernel shares across an ensemble, so they are run one engine at a time
+with the corrected inputs and ``compare``'s initial-state estimate (same J as ``compare``
+to the last digit, without its chunked run and report bookkeeping).
 
 Each :class:`~mgt_twin.diagnosis.search.Evaluation` also carries ``z``: the residuals of
 every scored signal in units of one instrument sigma (``sensors.sigma_per_accuracy`` x the
@@ -151,18 +153,20 @@ class EnsembleEvaluator:
             return ev
         return self._score_all(y, faults)
 
-    def _score_all(self, y: np.ndarray, faults, only=None) -> Evaluation:
+    def _score_all(self, y: np.ndarray, faults, only=None, rec=None, in_ok=None) -> Evaluation:
         out_faults = {f.channel: f for f in [*self.g_faults, *faults] if not f.input}
+        rec = rec if rec is not None else self.rec_c
+        in_ok = in_ok if in_ok is not None else self.in_ok
         t = self.rec.time
         signals, z = {}, {}
         for name, sig in self.outputs:
             if only is not None and name not in only:
                 continue
-            meas = self.rec_c.signals[name]
+            meas = rec.signals[name]
             twin = self.lag.lag_batch(name, y[:, sig.column])
             if name in out_faults:
                 twin = out_faults[name].reading(twin, t)
-            ok = self.rec_c.mask[name] & self.in_ok & np.isfinite(meas)
+            ok = rec.mask[name] & in_ok & np.isfinite(meas)
             entry, ser = score_signal(sig, self.cfg, meas, twin, ok, t)
             signals[name] = entry
             if ser is not None:
@@ -176,21 +180,22 @@ class EnsembleEvaluator:
         return ev
 
     def _fallback(self, fx: list[Effect]) -> Evaluation:
-        """A setting with an input fault: a compare run with the corrected inputs."""
+        """A setting with an input fault: the twin driven by the corrected inputs, its
+        initial state estimated from them as ``compare`` does (one engine, one kernel call
+        for the run; ``compare`` itself would add its chunked run and report bookkeeping)."""
+        plant_fx, faults = split_faults(fx)
+        rec_f = corrected_inputs(self.g_faults + faults, self.rec)
+        u, in_ok = twin_inputs(rec_f, self.cfg, None, self.closed_loop)
         try:
-            res = compare(self.rec, self.cfg, self.given + fx, closed_loop=self.closed_loop, return_series=True)
+            pl, _ = initial_plant(rec_f, self.cfg, u, self.g_plant + plant_fx)
         except SteadyError:
             return Evaluation(None, math.inf, 0, 0, {})
+        y = pl.simulate(u).y[0]
         self.runs += 1
-        ev = objective(res)
-        z = {}
-        for name, ser in res["_series"].items():
-            if name == "time":
-                continue
-            zz = ser["err_pct"] / np.maximum(ser["band_pct"] * self.sigma_per_band, 1e-12)
-            z[name] = zz[::self.decim]
-        ev.z = z
-        return ev
+        self.calls += 1
+        if not np.isfinite(y).all():
+            return Evaluation(None, math.inf, 0, 0, {})
+        return self._score_all(y, faults, rec=rec_f, in_ok=in_ok)
 
     def measured_floor(self, seeds=FLOOR_SEEDS) -> dict:
         """J of a *perfect* twin on this bag: the baseline twin's own run taken as the truth,
