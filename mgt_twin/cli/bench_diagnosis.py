@@ -26,6 +26,7 @@ def run(args) -> int:
         print(f"case {row['case']:3d} {row['kind']:10s} {row['scenario']:17s} {row['verdict']:15s} "
               f"top1 {'ok ' if row['top1_correct'] else '-- '} {row['seconds']:6.1f} s  {', '.join(row['truth'])}",
               file=sys.stderr, flush=True)
+        print("row " + json.dumps(row), file=sys.stderr, flush=True)     # the cases so far, if the run is cut
     res = bench_diagnosis(args.cases, args.seed, a.load(args), progress=show)
     text = json.dumps(res, indent=2)
     if out is not None:

@@ -52,7 +52,8 @@ P_NONE, P_TWO, P_INSTRUMENT = 0.2, 0.1, 0.1
 STRENGTH_LO, STRENGTH_HI = 0.3, 0.9
 TRUTH_CONFIG = "bench_engine.yaml"      # config/ : the truth engine of the benchmark
 REF_SCENARIO = "diag_hot_start"         # the effect-free reference run each case calibrates on
-REF_MAX_NFEV = 12                       # least-squares evaluations of that calibration (calibrate: 25 on 400 s)
+REF_MAX_NFEV = 8                        # least-squares evaluations of that calibration (calibrate: 25 on 400 s;
+                                        # 8 keeps a case near a minute on this machine)
 # a nearby engine for the lean tests: small, Table-1-compatible changes of the shipped config
 TRUTH_CHANGES = {"recuperator__ua_w_k": 1.01, "shaft__bearing_loss_nominal_w": 1.03, "turbine__g_loss_w_k": 1.05}
 INSTRUMENT_CASES = (("fuel_mass_flow.scale", "factor", (0.95, 0.98)),
