@@ -77,7 +77,7 @@ def test_unregistered_effect_is_never_explained(cfg, truth):
     res = diagnose_trusted(rec, cfg, ["recuperator_fouling", "recuperator_heat_loss", "bearing_windage_loss",
                                       "turbine_compressor_heat", "combustor_inefficiency"], separate=False)
     assert res["baseline"]["signals_within"] < res["baseline"]["signals_scored"]     # it is visible
-    assert res["verdict"] in ("outside_library", "ambiguous", "partial"), res["message"]
+    assert res["verdict"] in ("outside_library", "ambiguous"), res["message"]
     assert res["verdict"] != "explained"
     if res["verdict"] == "outside_library":
         assert "bands" in res["signature"]["paragraph"]
