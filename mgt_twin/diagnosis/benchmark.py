@@ -15,7 +15,12 @@ start that moves speed, fuel and every temperature; its own noise seed, the case
 1, so no two cases share a reference run) and calibrates the shipped twin to it in process
 (:func:`mgt_twin.studies.calibration.calibrate`, ``REF_MAX_NFEV`` evaluations), then
 diagnoses the case's run against that calibrated config -- the gas-path practice of
-adapting the model to a reference run before diagnosing later runs.  Every bag is
+adapting the model to a reference run before diagnosing later runs.  The calibration leaves
+model error (J 0.7-1.0 on the other scenarios against a noise floor of 0.42: every healthy
+case was a detection, 3 of 3 in the first run), so each case also records a healthy
+*baseline run* on its own schedule (noise seed + 2, ``USE_BASELINE``) whose residual is
+added to the twin (``diagnose_trusted(reference=...)``): the diagnosis explains the change
+since that run, as ProDiMES's engine baseline model does.  Every bag is
 recorded with instrument noise (:class:`~mgt_twin.model.sensors.SensorEmulator`), in
 memory.  ``near_engine`` (the shipped config with ``TRUTH_CHANGES``) is a cheap stand-in
 for the lean tests, which cannot afford a calibration per case.
@@ -52,6 +57,8 @@ P_NONE, P_TWO, P_INSTRUMENT = 0.2, 0.1, 0.1
 STRENGTH_LO, STRENGTH_HI = 0.3, 0.9
 TRUTH_CONFIG = "bench_engine.yaml"      # config/ : the truth engine of the benchmark
 REF_SCENARIO = "diag_hot_start"         # the effect-free reference run each case calibrates on
+USE_BASELINE = True                     # also a healthy run on the case's own schedule (seed + 2): the
+                                        # twin's remaining model error, see EnsembleEvaluator._reference_offset
 REF_MAX_NFEV = 8                        # least-squares evaluations of that calibration (calibrate: 25 on 400 s;
                                         # 8 keeps a case near a minute on this machine)
 # a nearby engine for the lean tests: small, Table-1-compatible changes of the shipped config
@@ -215,7 +222,10 @@ def bench_diagnosis(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None =
         twin = cal["_cfg"]
         t_cal = time.perf_counter() - t0
         rec, sig = record(truth, case["scenario"], case["effects"], case["noise_seed"])
-        res = diagnose_trusted(rec, twin, separate=False)
+        base_ref = None
+        if USE_BASELINE:
+            base_ref, _ = record(truth, case["scenario"], [], case["noise_seed"] + 2)
+        res = diagnose_trusted(rec, twin, separate=False, reference=base_ref)
         row = score_case(case, res, j_noise)
         row["signature_J"] = round(sig, 3)
         row["strong"] = bool(sig > 2.0 * j_noise)
@@ -229,6 +239,8 @@ def bench_diagnosis(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None =
     return {"cases": rows, "metrics": metrics(rows), "noise_floor_J": round(j_noise, 4),
             "truth_engine": {"config": f"config/{TRUTH_CONFIG}", "reference_run": REF_SCENARIO,
                              "reference_seed": "case noise seed + 1 (one reference run per case)",
+                             "baseline_run": ("the case's scenario, healthy, noise seed + 2: its residual is the "
+                                              "calibrated twin's model error" if USE_BASELINE else None),
                              "calibration": f"mgt_twin.studies.calibration.calibrate, max_nfev {REF_MAX_NFEV}",
                              "twin_base": str(cfg.path)},
             "seed": seed}

@@ -50,6 +50,7 @@ from ..validation.scoring import score_signal
 from .search import Evaluation, objective
 
 MAX_BATCH = 24        # engines per kernel call (24 x 4000 samples x NY doubles ~ 50 MB)
+REF_SMOOTH_S = 5.0    # s: centred mean of the reference run's residual (1/sqrt(50) of its noise left)
 FLOOR_SEEDS = (9001, 9002, 9003)   # noise seeds of the measured noise floor (three draws: single draws
                                    # on bags/hot_start_heat spread by 0.04 of J, 0.423-0.462)
 DECORR_S = 5.0        # s: model error is correlated over the casing/thermocouple time scales
@@ -64,8 +65,10 @@ def _plant_key(fx: list[Effect]) -> tuple:
 class EnsembleEvaluator:
     """Evaluate lists of effect sets on one bag (see the module docstring)."""
 
-    def __init__(self, rec: BenchRecord, cfg: EngineConfig, given=(), closed_loop: bool = False) -> None:
+    def __init__(self, rec: BenchRecord, cfg: EngineConfig, given=(), closed_loop: bool = False,
+                 reference: BenchRecord | None = None, start_kind: str | None = None) -> None:
         self.rec, self.cfg, self.closed_loop = rec, cfg, closed_loop
+        self.offset: dict[str, np.ndarray] = {}
         self.given = list(given)
         g_plant, g_faults = split_faults(self.given)
         self.g_plant = g_plant
@@ -73,6 +76,8 @@ class EnsembleEvaluator:
         self.rec_c = corrected_inputs(self.g_faults, rec)
         self.u, self.in_ok = twin_inputs(self.rec_c, cfg, None, closed_loop)
         pl, self.info = initial_plant(self.rec_c, cfg, self.u, g_plant)
+        if start_kind == "steady" and self.info.get("kind") != "steady":
+            pl, self.info = self._steady_start(g_plant)
         self.x0 = pl.x[0].copy()
         self.con = load_contract()
         self.lag = SensorEmulator(cfg, noise=False)
@@ -86,6 +91,66 @@ class EnsembleEvaluator:
         self.calls = 0         # kernel calls
         self._cache: dict[tuple, np.ndarray | None] = {}
         self._scored: dict[tuple, Evaluation] = {}
+        if reference is not None:
+            self.offset = self._reference_offset(reference)
+
+    def _steady_start(self, effects) -> tuple[Plant, dict]:
+        """The steady start of ``drive.initial_plant`` (speed and TOT averaged over its 10 s
+        check window), for a reference run of a schedule that starts steady but whose noise
+        draw failed the drift check (a 1 K drift of 25-sample means is a 3-sigma event of
+        the TOT noise; it happened in the benchmark and put the reference on a hot start)."""
+        from ..io.drive import STEADY_CHECK_S
+        from ..model.plant import RPM
+        rec, u0 = self.rec_c, self.u[0]
+        n10 = min(rec.n, int(round(STEADY_CHECK_S / (rec.time[1] - rec.time[0]))))
+
+        def mean(name: str) -> float:
+            x = rec.signals[name][:n10]
+            return float(np.mean(x[np.isfinite(x)]))
+        speed = mean("shaft_speed") / RPM
+        tot = mean("turbine_outlet_temperature")
+        pt = steady_state(self.cfg, speed_rpm=speed, tot_ref_k=tot, t_in=u0[U.T_IN], p_in=u0[U.P_IN],
+                          effects=list(effects))
+        pl = Plant(self.cfg, n=1, effects=list(effects))
+        pl.x[:] = pt.plant.x[0]
+        return pl, {"kind": "steady", "speed_rpm": speed, "tot_k": tot}
+
+    def _reference_offset(self, ref: BenchRecord) -> dict[str, np.ndarray]:
+        """The healthy engine's own residual on this schedule: (reading - twin) of the
+        reference run per output signal, smoothed over ``REF_SMOOTH_S`` (its noise averaged
+        out), added to every twin output before scoring.
+
+        Why: a calibration leaves model error -- the bench engine calibrated on a 90 s hot
+        start still has J 0.7-1.0 (TOT 2 bands, P_el 1.2) on other short runs, against a noise
+        floor of 0.42, so without this every healthy run is a "detection".  Gas-path
+        diagnosis (ProDiMES's baseline model, GSP adaptive modelling) judges a run against
+        the engine's own healthy baseline on the same schedule; this is that baseline: what
+        the diagnosis then explains is the *change* since the reference run."""
+        from ..errors import UserError
+        from ..io.drive import _fill, _smooth
+        if ref.n != self.rec.n:
+            raise UserError(str(ref.source), "reference", f"a run of the same schedule ({self.rec.n} samples)",
+                            f"{ref.n} samples")
+        ev = EnsembleEvaluator(ref, self.cfg, self.given, self.closed_loop, start_kind=self.info.get("kind"))
+        y = ev._simulate([[]])[0]
+        self.runs += ev.runs
+        self.calls += ev.calls
+        out = {}
+        if y is None:
+            return out
+        t = ref.time
+        faults = {f.channel: f for f in self.g_faults if not f.input}
+        n = max(1, int(round(REF_SMOOTH_S * float(self.cfg["sensors.sample_rate_hz"]))))
+        for name, sig in self.outputs:
+            twin = self.lag.lag_batch(name, y[:, sig.column])
+            if name in faults:
+                twin = faults[name].reading(twin, t)
+            meas = ev.rec_c.signals[name]
+            ok = ev.rec_c.mask[name] & np.isfinite(meas)
+            if not ok.any():
+                continue
+            out[name] = _smooth(_fill(np.where(ok, meas - twin, 0.0), ok), n)
+        return out
 
     # --- one plant part per row --------------------------------------------------------
     def _initial_states(self, pl: Plant, plants: list[list[Effect]]) -> np.ndarray:
@@ -166,6 +231,8 @@ class EnsembleEvaluator:
             twin = self.lag.lag_batch(name, y[:, sig.column])
             if name in out_faults:
                 twin = out_faults[name].reading(twin, t)
+            if name in self.offset:
+                twin = twin + self.offset[name]
             ok = rec.mask[name] & in_ok & np.isfinite(meas)
             entry, ser = score_signal(sig, self.cfg, meas, twin, ok, t)
             signals[name] = entry

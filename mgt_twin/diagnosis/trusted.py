@@ -49,8 +49,14 @@ def _row(m: Model, base: Evaluation) -> dict:
 
 def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None,
                      effects: list[str] | None = None, *, closed_loop: bool = False,
-                     progress: Progress | None = None, given=(), separate: bool = True) -> dict:
-    """Diagnose ``bag``; JSON-ready dict (``verdict``, ``chosen``, ``ranking``, ...)."""
+                     progress: Progress | None = None, given=(), separate: bool = True,
+                     reference: str | Path | BenchRecord | None = None) -> dict:
+    """Diagnose ``bag``; JSON-ready dict (``verdict``, ``chosen``, ``ranking``, ...).
+
+    ``reference``: a run of the healthy engine on the same schedule (same samples); its
+    residual is the twin's known model error and is added to the twin before scoring
+    (:meth:`EnsembleEvaluator._reference_offset`), so the diagnosis explains what changed
+    since that run."""
     t0 = time.perf_counter()
     cfg = cfg if cfg is not None else load_config()
     prog = progress if progress is not None else Progress(enabled=False)
@@ -58,7 +64,10 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
     bag_name = str(rec.source)
     given = list(given)
     adv = prog.stage("baseline")
-    ev = EnsembleEvaluator(rec, cfg, given, closed_loop)
+    ref = None
+    if reference is not None:
+        ref = reference if isinstance(reference, BenchRecord) else read_bag(reference, cfg)
+    ev = EnsembleEvaluator(rec, cfg, given, closed_loop, reference=ref)
     base = ev.evaluate([[]])[0]
     adv(1.0)
     # the noise floor: what a perfect twin scores on this bag (input noise and the initial
@@ -84,7 +93,8 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
     alts = [_row(m, base) for m in sel.alternatives]
     verdict, message = decide(base, chosen.ev if chosen else None, _terms(chosen) if chosen else [], alts, j_noise)
     res = {
-        "bag": bag_name, "closed_loop": bool(closed_loop), "given_effects": [e.spec() for e in given],
+        "bag": bag_name, "closed_loop": bool(closed_loop),
+        "reference": str(ref.source) if ref is not None else None, "given_effects": [e.spec() for e in given],
         "baseline": {"J": round(base.j, 4), "signals_within": base.within, "signals_scored": base.scored,
                      "BIC": round(bic(base, 0), 2)},
         "noise_floor_J": round(j_noise, 4),
