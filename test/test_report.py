@@ -138,14 +138,24 @@ def test_progress_bar_on_stderr(capsys):
 
 
 def test_demo_hook(cfg, tmp_path, capsys, monkeypatch):
+    """The demo's flow on the shipped data: calibrate (bench engine), compare, diagnose with
+    --write-config, compare with the written config.  Lean: three candidates instead of the
+    library and a 3-step calibration (the full demo runs both in full)."""
     from mgt_twin.cli import demo
+    from mgt_twin.model.config import load_config
 
     def stub(res, name, path):             # the plots themselves are tested above; keep this one fast
         path.write_bytes(PNG)
     monkeypatch.setattr(report, "plot_signal", stub)
-    out = demo.demo_hook(cfg, tmp_path)
+    out = demo.demo_hook(cfg, tmp_path, effects=["turbine_compressor_heat", "intake_heat_soak",
+                                                 "compressor_deterioration"], max_nfev=3)
     lines = capsys.readouterr().out.strip().splitlines()
-    assert len(lines) == 3, lines
+    assert len(lines) == 4, lines
+    # 1. calibration lowers J on the bench engine's run and writes a loadable config
+    assert lines[0].startswith("calibrate bags/bench_hot_start: J "), lines[0]
+    j_before, j_after = (float(x) for x in lines[0].split(": J ")[1].split(",")[0].split(" -> "))
+    assert j_after < 0.5 * j_before
+    assert load_config(out["calibrated_config"]).provenance
     base_sig = out["baseline"]["signals"]
     inside = {k for k, v in base_sig.items() if v["within_uncertainty"]}
     # Why these three (not the code's own output): heat into the compressor, the effect hidden in
@@ -154,15 +164,17 @@ def test_demo_hook(cfg, tmp_path, capsys, monkeypatch):
     # outlet) and heats the cycle; the speed is held by the IRB on the measured N_ref ("the
     # lowest error"), and the two pressures after the turbine sit at ambient plus the exhaust loss
     assert inside == {"shaft_speed", "turbine_outlet_pressure", "recuperator_hot_outlet_pressure"}, inside
-    assert lines[0].startswith(f"compare bags/hot_start_heat (baseline): inside {len(inside)}/{len(base_sig)}")
-    assert "compressor_outlet_pressure 2." in lines[0] and "OUT" in lines[0] and "--effect turbine_compressor_heat" in lines[0]
-    # the diagnosis finds the hidden effect by itself; the second compare uses its fit
-    assert lines[1].startswith("diagnose bags/hot_start_heat: turbine_compressor_heat explains"), lines[1]
-    spec = out["diagnosis"]["suggestion"]
-    assert spec.startswith("turbine_compressor_heat:conductance_w_k=")
-    assert f"(+{spec}): inside 13/13" in lines[2] and "OUT" not in lines[2], lines[2]
+    assert lines[1].startswith(f"compare bags/hot_start_heat (baseline): inside {len(inside)}/{len(base_sig)}")
+    assert "compressor_outlet_pressure 2." in lines[1] and "OUT" in lines[1]
+    # the diagnosis finds the hidden effect by itself and writes it into a config; the second
+    # compare runs that config
+    assert lines[2].startswith("diagnose bags/hot_start_heat: explained: turbine_compressor_heat:"), lines[2]
+    found = load_config(tmp_path / "micro10_diagnosed.yaml")
+    assert [e.split(":")[0] for e in found.effects] == ["turbine_compressor_heat"]
+    assert "(--config micro10_diagnosed.yaml): inside 13/13" in lines[3] and "OUT" not in lines[3], lines[3]
     assert (tmp_path / "report_hot_start_heat" / "index.md").is_file()
     assert (tmp_path / "report_hot_start_heat_effect" / "index.md").is_file()
-    assert json.loads((tmp_path / "compare_hot_start_heat.json").read_text()).keys() == {"baseline", "+" + spec}
+    assert json.loads((tmp_path / "compare_hot_start_heat.json").read_text()).keys() == {
+        "baseline", "with micro10_diagnosed.yaml"}
     assert json.loads((tmp_path / "diagnosis_hot_start_heat.json").read_text())["verdict"] == "explained"
     assert out["baseline"]["overall"]["bag"] == "bags/hot_start_heat"

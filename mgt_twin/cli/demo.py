@@ -1,17 +1,22 @@
 """``mgt-twin demo``: the main job on the shipped data.
 
 First the model: the steady point (Table 1), the sensitivity study and both scenarios
-(CSV and plot).  Then the user's loop, :func:`demo_hook`: on the shipped
-``bags/hot_start_heat`` (a hot start recorded with heat flowing from the turbine into
-the compressor, see bags/README.md; the twin is not told) it runs the user's loop:
+(CSV and plot).  Then the user's loop, :func:`demo_hook`:
 
-1. compare the baseline twin with the bag -> report ``out_dir/report_hot_start_heat/``;
-2. diagnose (:func:`mgt_twin.diagnosis.diagnose`): fit every candidate effect to the bag
-   and rank them -> ``out_dir/diagnosis_hot_start_heat.json`` and a table;
-3. compare again with the effect the diagnosis found, at its fitted strength -> report
-   ``out_dir/report_hot_start_heat_effect/``,
+1. **calibrate** the twin to another engine from one of its runs: ``bags/bench_hot_start``
+   (the bench engine, ``config/bench_engine.yaml``) -> ``out_dir/bench_engine_calibrated.yaml``
+   (:func:`mgt_twin.studies.calibration.calibrate`, J before and after);
+2. on ``bags/hot_start_heat`` (a hot start recorded with heat flowing from the turbine into
+   the compressor, see bags/README.md; the twin is not told): **compare** the twin with the
+   bag -> report ``out_dir/report_hot_start_heat/``;
+3. **diagnose** (:func:`mgt_twin.diagnosis.trusted.diagnose_trusted`, the full library:
+   joint fits, forward selection, verdict) -> ``out_dir/diagnosis_hot_start_heat.json``, and
+   ``--write-config``: the engine config with the found effects ->
+   ``out_dir/micro10_diagnosed.yaml``;
+4. **compare again** with that config -> report ``out_dir/report_hot_start_heat_effect/``,
 
-and prints one line for each with the headline numbers.
+and prints one line for each with the headline numbers (about a minute on a quiet 2-core
+machine; the older one-effect search took five).
 """
 from __future__ import annotations
 
@@ -88,29 +93,53 @@ def _write_json(path: Path, doc: dict) -> None:
     write_text(path, json.dumps(doc, indent=2))
 
 
-def demo_hook(cfg, out_dir) -> dict:
-    """Baseline compare, diagnosis, compare with the diagnosed effect; reports and JSON."""
-    from ..diagnosis import diagnose
-    from ..diagnosis.search import progress_stages
-    from ..effects import parse_effects
+CALIBRATE_BAG = "bags/bench_hot_start"
+
+
+def demo_hook(cfg, out_dir, effects: list[str] | None = None, max_nfev: int | None = None) -> dict:
+    """Calibrate, compare, diagnose (``--write-config``), compare with the written config.
+    ``effects`` (default: the full library) and ``max_nfev`` (default: calibrate's) exist
+    for the lean test of this flow."""
+    from ..diagnosis.search import objective
+    from ..diagnosis.trusted import diagnose_trusted, write_found_config
     from ..io.bag import read_bag
+    from ..model.config import load_config
     from ..paths import share_dir
+    from ..studies.calibration import MAX_NFEV, calibrate, write_config
+    from ..validation.compare import compare
     from ..validation.progress import Progress
     out = Path(out_dir)
+    # 1. the twin calibrated to the bench engine from one of its runs
+    rec_b = read_bag(share_dir() / CALIBRATE_BAG, cfg, allow_nan=True)
+    rec_b.source = CALIBRATE_BAG
+    with Progress() as prog:
+        cal = calibrate([rec_b], cfg, max_nfev=max_nfev or MAX_NFEV, progress=prog.stage("calibrating"))
+    fitted = cal.pop("_cfg")
+    ev_b, ev_a = objective(compare(rec_b, cfg)), objective(compare(rec_b, fitted))
+    cal_path = write_config(cal, cfg, out / "bench_engine_calibrated.yaml", ev_b.j, ev_a.j)
+    print(f"calibrate {CALIBRATE_BAG}: J {ev_b.j:.2f} -> {ev_a.j:.2f}, within band {ev_b.within} -> {ev_a.within} "
+          f"of {ev_a.scored}, {len(cal['undetermined'])} parameters not determined -> {cal_path}")
+    # 2-4. what is the twin missing on the heat bag?
     bag = share_dir() / BAG
     rec = read_bag(bag, cfg)
     rec.source = BAG                  # reports name the shipped bag, not this machine's path
-    results = {"baseline": _compare(rec, cfg, [], "baseline", out / "report_hot_start_heat")}
-    with Progress(stages=progress_stages()) as prog:
-        diag = diagnose(rec, cfg, progress=prog)
+    results = {"calibration": {k: cal[k] for k in ("parameters", "undetermined", "at_bound")},
+               "baseline": _compare(rec, cfg, [], "baseline", out / "report_hot_start_heat")}
+    with Progress() as prog:
+        diag = diagnose_trusted(rec, cfg, effects, progress=prog)
+    found = None
+    if diag["chosen"]:
+        found = write_found_config(diag, cfg, out / "micro10_diagnosed.yaml")
+        diag["written_config"] = str(found)
     _write_json(out / "diagnosis_hot_start_heat.json", diag)
-    best = diag["candidates"][0]
-    print(f"diagnose {BAG}: {diag['message']}; best {best['effect']}.{best['parameter']} = {best['value']:.4g} "
-          f"-> {out / 'diagnosis_hot_start_heat.json'}")
-    if diag["suggestion"]:
-        results["+" + diag["suggestion"]] = _compare(rec, cfg, parse_effects([diag["suggestion"]]),
-                                                     "+" + diag["suggestion"], out / "report_hot_start_heat_effect")
+    print(f"diagnose {BAG}: {diag['verdict']}: {diag['message']} ({diag['wall_time_s']:.0f} s) -> "
+          f"{out / 'diagnosis_hot_start_heat.json'}" + (f", config {found}" if found else ""))
+    if found:
+        cfg_found = load_config(found)
+        results["with " + found.name] = _compare(rec, cfg_found, [], "--config " + found.name,
+                                                 out / "report_hot_start_heat_effect")
     _write_json(out / "compare_hot_start_heat.json",
-                {k: {"signals": v["signals"], "overall": v["overall"]} for k, v in results.items()})
+                {k: {"signals": v["signals"], "overall": v["overall"]} for k, v in results.items() if k != "calibration"})
     results["diagnosis"] = diag
+    results["calibrated_config"] = str(cal_path)
     return results

@@ -23,6 +23,9 @@ def add_arguments(p) -> None:
     p.add_argument("--closed-loop", action="store_true", help="passed to compare: fuel from the twin's TOT controller")
     p.add_argument("--single-round", action="store_true",
                    help="the older one-effect search (explained/partial/instrument/none only)")
+    p.add_argument("--reference", default=None, metavar="BAG",
+                   help="a run of the healthy engine on the same schedule: its residual is the twin's known "
+                        "model error, so the diagnosis explains what changed since that run")
     p.add_argument("--report", default=None, metavar="DIR",
                    help="write the ranking, before/after reports of the chosen effects and the verdict paragraph")
     p.add_argument("--write-config", default=None, metavar="OUT.yaml",
@@ -38,6 +41,8 @@ def run(args) -> int:
     out = check_writable(args.out, "--out") if args.out else None
     if not Path(args.bag).exists():
         raise UserError(str(args.bag), "BAG", "an existing bag directory or .mcap file")
+    if getattr(args, "reference", None) and not Path(args.reference).exists():
+        raise UserError(str(args.reference), "--reference", "an existing bag directory or .mcap file")
     from ..diagnosis.search import diagnose, parse_names, progress_stages, render_table
     from ..effects import parse_effects
     from ..validation.progress import Progress

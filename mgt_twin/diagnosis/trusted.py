@@ -163,14 +163,11 @@ def run_cli(args, cfg: EngineConfig, names, given, out) -> int:
     report = check_writable(args.report, "--report", kind="dir") if args.report else None
     wcfg = check_writable(args.write_config, "--write-config", suffix=".yaml") if args.write_config else None
     with Progress() as prog:
-        res = diagnose_trusted(args.bag, cfg, names, closed_loop=bool(args.closed_loop), progress=prog, given=given)
+        res = diagnose_trusted(args.bag, cfg, names, closed_loop=bool(args.closed_loop), progress=prog, given=given,
+                               reference=getattr(args, "reference", None))
     specs = [*res["given_effects"], *((t["spec"] for t in res["chosen"]["terms"]) if res["chosen"] else ())]
     if wcfg is not None:
-        import tempfile
-        with tempfile.TemporaryDirectory(prefix="mgt_twin_cfg_") as d:
-            path = cfg.with_effects(specs).write_with_effects(d)
-            write_text(wcfg, path.read_text())
-        res["written_config"] = str(wcfg)
+        res["written_config"] = str(write_found_config(res, cfg, wcfg))
     if report is not None:
         res["report"] = str(write_diagnosis_report(res, args.bag, cfg, specs, report, bool(args.closed_loop)))
     text = json.dumps(res, indent=2)
@@ -182,6 +179,20 @@ def run_cli(args, cfg: EngineConfig, names, given, out) -> int:
         print(text)
     print(render(res), file=sys.stderr)
     return 0
+
+
+def write_found_config(res: dict, cfg: EngineConfig, out) -> Path:
+    """``--write-config``: ``cfg`` with the given and the found effects in its ``effects:``
+    section (map paths absolute), written atomically; compare, replay and the nodes then
+    run with them."""
+    import tempfile
+
+    from ..atomic import write_text
+    specs = [*res["given_effects"], *((t["spec"] for t in res["chosen"]["terms"]) if res["chosen"] else ())]
+    with tempfile.TemporaryDirectory(prefix="mgt_twin_cfg_") as d:
+        path = cfg.with_effects(specs).write_with_effects(d)
+        write_text(Path(out), path.read_text())
+    return Path(out)
 
 
 def write_diagnosis_report(res: dict, bag, cfg: EngineConfig, specs: list[str], out_dir, closed_loop: bool) -> Path:
