@@ -19,6 +19,8 @@ def add_arguments(p) -> None:
     p.add_argument("--no-live", action="store_true", help="skip the live ROS 2 graph figures")
     p.add_argument("--no-studies", action="store_true",
                    help="skip calibrate_seconds and diagnose_seconds (a calibration and a diagnosis, minutes)")
+    p.add_argument("--diagnosis-cases", type=a.non_negative_int, default=0, metavar="N",
+                   help="also run bench-diagnosis with N cases and report its metrics (40 cases: ~20 min here)")
 
 
 def run(args) -> int:
@@ -36,6 +38,8 @@ def run(args) -> int:
         for mod, fn in (("mgt_twin.studies.benchmark", "calibrate_bench"),
                         ("mgt_twin.diagnosis.benchmark", "diagnose_seconds")):
             res.update(_study(mod, fn, args.config))
+    if args.diagnosis_cases:
+        res.update(_study("mgt_twin.diagnosis.benchmark", "bench_figures", args.config, n_cases=args.diagnosis_cases))
     from .startup import startup_figures
     res.update(startup_figures())
     res["load_average_1min"] = round(os.getloadavg()[0], 2)      # how loaded the machine was
@@ -43,10 +47,11 @@ def run(args) -> int:
     return 0
 
 
-def _study(module: str, func: str, config: str | None) -> dict:
-    """``func(cfg=...)`` of ``module`` in a new interpreter; its JSON figures (or the error)."""
+def _study(module: str, func: str, config: str | None, **kw) -> dict:
+    """``func(cfg=..., **kw)`` of ``module`` in a new interpreter; its JSON figures (or the error)."""
+    extra = "".join(f", {k}={v!r}" for k, v in kw.items())
     code = ("import json, mgt_twin.effects; from mgt_twin.model.config import load_config; "
-            f"from {module} import {func}; print(json.dumps({func}(cfg=load_config({config!r}))))")
+            f"from {module} import {func}; print(json.dumps({func}(cfg=load_config({config!r}){extra})))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         return {f"{func}_error": (proc.stderr.strip().splitlines() or ["failed"])[-1]}

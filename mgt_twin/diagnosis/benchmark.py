@@ -282,6 +282,12 @@ def metrics(rows: list[dict]) -> dict:
 
 
 
+def bench_figures(cfg: EngineConfig | None = None, n_cases: int = 40, seed: int = 0) -> dict:
+    """``mgt-twin bench --json --diagnosis-cases N``: the metrics of :func:`bench_diagnosis`."""
+    res = bench_diagnosis(n_cases, seed, cfg)
+    return {"bench_diagnosis": res["metrics"], "bench_diagnosis_seed": seed}
+
+
 DIAGNOSE_BAG = "bags/hot_start_heat"
 
 
