@@ -20,7 +20,9 @@ parameter rows.  :class:`EnsembleEvaluator` therefore
   of each setting is simulated once per distinct plant part.
 
 Settings with an *input*-channel fault (fuel flow, inlet T/p read wrong) change the input
-table, so they are run through ``compare`` one by one (with the corrected inputs).
+table, which the kernel shares across an ensemble, so they are run one engine at a time
+with the corrected inputs and ``compare``'s initial-state estimate (same J as ``compare``
+to the last digit, without its chunked run and report bookkeeping).
 
 Each :class:`~mgt_twin.diagnosis.search.Evaluation` also carries ``z``: the residuals of
 every scored signal in units of one instrument sigma (``sensors.sigma_per_accuracy`` x the
@@ -48,6 +50,9 @@ from ..validation.scoring import score_signal
 from .search import Evaluation, objective
 
 MAX_BATCH = 24        # engines per kernel call (24 x 4000 samples x NY doubles ~ 50 MB)
+REF_SMOOTH_S = 5.0    # s: centred mean of the reference run's residual (1/sqrt(50) of its noise left)
+FLOOR_SEEDS = (9001, 9002, 9003)   # noise seeds of the measured noise floor (three draws: single draws
+                                   # on bags/hot_start_heat spread by 0.04 of J, 0.423-0.462)
 DECORR_S = 5.0        # s: model error is correlated over the casing/thermocouple time scales
                       # (tens of s); one residual per 5 s per signal counts as independent
 
@@ -60,8 +65,10 @@ def _plant_key(fx: list[Effect]) -> tuple:
 class EnsembleEvaluator:
     """Evaluate lists of effect sets on one bag (see the module docstring)."""
 
-    def __init__(self, rec: BenchRecord, cfg: EngineConfig, given=(), closed_loop: bool = False) -> None:
+    def __init__(self, rec: BenchRecord, cfg: EngineConfig, given=(), closed_loop: bool = False,
+                 reference: BenchRecord | None = None, start_kind: str | None = None) -> None:
         self.rec, self.cfg, self.closed_loop = rec, cfg, closed_loop
+        self.offset: dict[str, np.ndarray] = {}
         self.given = list(given)
         g_plant, g_faults = split_faults(self.given)
         self.g_plant = g_plant
@@ -69,6 +76,8 @@ class EnsembleEvaluator:
         self.rec_c = corrected_inputs(self.g_faults, rec)
         self.u, self.in_ok = twin_inputs(self.rec_c, cfg, None, closed_loop)
         pl, self.info = initial_plant(self.rec_c, cfg, self.u, g_plant)
+        if start_kind == "steady" and self.info.get("kind") != "steady":
+            pl, self.info = self._steady_start(g_plant)
         self.x0 = pl.x[0].copy()
         self.con = load_contract()
         self.lag = SensorEmulator(cfg, noise=False)
@@ -82,6 +91,66 @@ class EnsembleEvaluator:
         self.calls = 0         # kernel calls
         self._cache: dict[tuple, np.ndarray | None] = {}
         self._scored: dict[tuple, Evaluation] = {}
+        if reference is not None:
+            self.offset = self._reference_offset(reference)
+
+    def _steady_start(self, effects) -> tuple[Plant, dict]:
+        """The steady start of ``drive.initial_plant`` (speed and TOT averaged over its 10 s
+        check window), for a reference run of a schedule that starts steady but whose noise
+        draw failed the drift check (a 1 K drift of 25-sample means is a 3-sigma event of
+        the TOT noise; it happened in the benchmark and put the reference on a hot start)."""
+        from ..io.drive import STEADY_CHECK_S
+        from ..model.plant import RPM
+        rec, u0 = self.rec_c, self.u[0]
+        n10 = min(rec.n, int(round(STEADY_CHECK_S / (rec.time[1] - rec.time[0]))))
+
+        def mean(name: str) -> float:
+            x = rec.signals[name][:n10]
+            return float(np.mean(x[np.isfinite(x)]))
+        speed = mean("shaft_speed") / RPM
+        tot = mean("turbine_outlet_temperature")
+        pt = steady_state(self.cfg, speed_rpm=speed, tot_ref_k=tot, t_in=u0[U.T_IN], p_in=u0[U.P_IN],
+                          effects=list(effects))
+        pl = Plant(self.cfg, n=1, effects=list(effects))
+        pl.x[:] = pt.plant.x[0]
+        return pl, {"kind": "steady", "speed_rpm": speed, "tot_k": tot}
+
+    def _reference_offset(self, ref: BenchRecord) -> dict[str, np.ndarray]:
+        """The healthy engine's own residual on this schedule: (reading - twin) of the
+        reference run per output signal, smoothed over ``REF_SMOOTH_S`` (its noise averaged
+        out), added to every twin output before scoring.
+
+        Why: a calibration leaves model error -- the bench engine calibrated on a 90 s hot
+        start still has J 0.7-1.0 (TOT 2 bands, P_el 1.2) on other short runs, against a noise
+        floor of 0.42, so without this every healthy run is a "detection".  Gas-path
+        diagnosis (ProDiMES's baseline model, GSP adaptive modelling) judges a run against
+        the engine's own healthy baseline on the same schedule; this is that baseline: what
+        the diagnosis then explains is the *change* since the reference run."""
+        from ..errors import UserError
+        from ..io.drive import _fill, _smooth
+        if ref.n != self.rec.n:
+            raise UserError(str(ref.source), "reference", f"a run of the same schedule ({self.rec.n} samples)",
+                            f"{ref.n} samples")
+        ev = EnsembleEvaluator(ref, self.cfg, self.given, self.closed_loop, start_kind=self.info.get("kind"))
+        y = ev._simulate([[]])[0]
+        self.runs += ev.runs
+        self.calls += ev.calls
+        out = {}
+        if y is None:
+            return out
+        t = ref.time
+        faults = {f.channel: f for f in self.g_faults if not f.input}
+        n = max(1, int(round(REF_SMOOTH_S * float(self.cfg["sensors.sample_rate_hz"]))))
+        for name, sig in self.outputs:
+            twin = self.lag.lag_batch(name, y[:, sig.column])
+            if name in faults:
+                twin = faults[name].reading(twin, t)
+            meas = ev.rec_c.signals[name]
+            ok = ev.rec_c.mask[name] & np.isfinite(meas)
+            if not ok.any():
+                continue
+            out[name] = _smooth(_fill(np.where(ok, meas - twin, 0.0), ok), n)
+        return out
 
     # --- one plant part per row --------------------------------------------------------
     def _initial_states(self, pl: Plant, plants: list[list[Effect]]) -> np.ndarray:
@@ -149,18 +218,22 @@ class EnsembleEvaluator:
             return ev
         return self._score_all(y, faults)
 
-    def _score_all(self, y: np.ndarray, faults, only=None) -> Evaluation:
+    def _score_all(self, y: np.ndarray, faults, only=None, rec=None, in_ok=None) -> Evaluation:
         out_faults = {f.channel: f for f in [*self.g_faults, *faults] if not f.input}
+        rec = rec if rec is not None else self.rec_c
+        in_ok = in_ok if in_ok is not None else self.in_ok
         t = self.rec.time
         signals, z = {}, {}
         for name, sig in self.outputs:
             if only is not None and name not in only:
                 continue
-            meas = self.rec_c.signals[name]
+            meas = rec.signals[name]
             twin = self.lag.lag_batch(name, y[:, sig.column])
             if name in out_faults:
                 twin = out_faults[name].reading(twin, t)
-            ok = self.rec_c.mask[name] & self.in_ok & np.isfinite(meas)
+            if name in self.offset:
+                twin = twin + self.offset[name]
+            ok = rec.mask[name] & in_ok & np.isfinite(meas)
             entry, ser = score_signal(sig, self.cfg, meas, twin, ok, t)
             signals[name] = entry
             if ser is not None:
@@ -174,21 +247,60 @@ class EnsembleEvaluator:
         return ev
 
     def _fallback(self, fx: list[Effect]) -> Evaluation:
-        """A setting with an input fault: a compare run with the corrected inputs."""
+        """A setting with an input fault: the twin driven by the corrected inputs, its
+        initial state estimated from them as ``compare`` does (one engine, one kernel call
+        for the run; ``compare`` itself would add its chunked run and report bookkeeping)."""
+        plant_fx, faults = split_faults(fx)
+        rec_f = corrected_inputs(self.g_faults + faults, self.rec)
+        u, in_ok = twin_inputs(rec_f, self.cfg, None, self.closed_loop)
         try:
-            res = compare(self.rec, self.cfg, self.given + fx, closed_loop=self.closed_loop, return_series=True)
+            pl, _ = initial_plant(rec_f, self.cfg, u, self.g_plant + plant_fx)
         except SteadyError:
             return Evaluation(None, math.inf, 0, 0, {})
+        y = pl.simulate(u).y[0]
         self.runs += 1
-        ev = objective(res)
-        z = {}
-        for name, ser in res["_series"].items():
-            if name == "time":
+        self.calls += 1
+        if not np.isfinite(y).all():
+            return Evaluation(None, math.inf, 0, 0, {})
+        return self._score_all(y, faults, rec=rec_f, in_ok=in_ok)
+
+    def measured_floor(self, seeds=FLOOR_SEEDS) -> dict:
+        """J of a *perfect* twin on this bag: the baseline twin's own run taken as the truth,
+        recorded through this bag's instruments (the config's lags and noise, the bag's masks,
+        the config's instrument faults), then compared with the twin as ``compare`` does it
+        (inputs read from the noisy record and smoothed, initial state estimated from it).
+
+        Why: ``search.noise_floor`` (sqrt(2/pi) x sigma per band, 0.40) counts only the
+        output noise.  The twin is driven by *measured* inputs: the noise on the fuel flow
+        and inlet readings and the initial state estimated from noisy first samples move its
+        TOT and P_el by more than their own noise (``bags/hot_start_clean``, the truth's own
+        model: J 0.457, TOT 0.72 and P_el 0.62 bands; ``hot_start_heat`` with its true
+        effect: 0.478).  A verdict threshold of 1.2 x 0.40 = 0.48 then sits inside the
+        spread of a perfect twin and turns a found effect into ``partial``.  The mean J of
+        ``seeds`` draws is what a perfect twin scores on *this* bag."""
+        from ..effects.instrument import faulted_outputs
+        from ..model.layout import Y
+        y = self._simulate([[]])[0]
+        if y is None:
+            return {"J": math.nan, "draws": []}
+        t = self.rec.time
+        yf = faulted_outputs(self.g_faults, y, y[:, Y.TIME])
+        js = []
+        for seed in seeds:
+            meas = SensorEmulator(self.cfg, seed=seed, noise=True).measure_batch(yf)
+            sig, mask = {}, {}
+            for name, v in meas.items():
+                ok = self.rec.mask[name].copy() if name in self.rec.mask else np.ones(len(t), bool)
+                sig[name] = np.where(ok, v, np.nan)
+                mask[name] = ok
+            syn = BenchRecord(f"{self.rec.source} (noise-floor draw {seed})", t.copy(), sig, mask,
+                              dict(self.rec.commands), metadata={})
+            try:
+                js.append(objective(compare(syn, self.cfg, self.given, closed_loop=self.closed_loop)).j)
+            except SteadyError:
                 continue
-            zz = ser["err_pct"] / np.maximum(ser["band_pct"] * self.sigma_per_band, 1e-12)
-            z[name] = zz[::self.decim]
-        ev.z = z
-        return ev
+            self.runs += 1
+        return {"J": float(np.mean(js)) if js else math.nan, "draws": [round(j, 4) for j in js]}
 
     def evaluate(self, settings: list[list[Effect]]) -> list[Evaluation]:
         """One :class:`Evaluation` per effect set (on top of the given effects)."""

@@ -49,8 +49,14 @@ def _row(m: Model, base: Evaluation) -> dict:
 
 def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None,
                      effects: list[str] | None = None, *, closed_loop: bool = False,
-                     progress: Progress | None = None, given=(), separate: bool = True) -> dict:
-    """Diagnose ``bag``; JSON-ready dict (``verdict``, ``chosen``, ``ranking``, ...)."""
+                     progress: Progress | None = None, given=(), separate: bool = True,
+                     reference: str | Path | BenchRecord | None = None) -> dict:
+    """Diagnose ``bag``; JSON-ready dict (``verdict``, ``chosen``, ``ranking``, ...).
+
+    ``reference``: a run of the healthy engine on the same schedule (same samples); its
+    residual is the twin's known model error and is added to the twin before scoring
+    (:meth:`EnsembleEvaluator._reference_offset`), so the diagnosis explains what changed
+    since that run."""
     t0 = time.perf_counter()
     cfg = cfg if cfg is not None else load_config()
     prog = progress if progress is not None else Progress(enabled=False)
@@ -58,10 +64,18 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
     bag_name = str(rec.source)
     given = list(given)
     adv = prog.stage("baseline")
-    ev = EnsembleEvaluator(rec, cfg, given, closed_loop)
+    ref = None
+    if reference is not None:
+        ref = reference if isinstance(reference, BenchRecord) else read_bag(reference, cfg)
+    ev = EnsembleEvaluator(rec, cfg, given, closed_loop, reference=ref)
     base = ev.evaluate([[]])[0]
     adv(1.0)
-    j_noise = noise_floor(cfg)
+    # the noise floor: what a perfect twin scores on this bag (input noise and the initial
+    # state estimate included, EnsembleEvaluator.measured_floor), never below the output-noise
+    # floor of search.noise_floor
+    j_theory = noise_floor(cfg)
+    floor = ev.measured_floor()
+    j_noise = max(j_theory, floor["J"]) if math.isfinite(floor["J"]) else j_theory
     adv = prog.stage("fitting")
     done = [0]
 
@@ -79,10 +93,13 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
     alts = [_row(m, base) for m in sel.alternatives]
     verdict, message = decide(base, chosen.ev if chosen else None, _terms(chosen) if chosen else [], alts, j_noise)
     res = {
-        "bag": bag_name, "closed_loop": bool(closed_loop), "given_effects": [e.spec() for e in given],
+        "bag": bag_name, "closed_loop": bool(closed_loop),
+        "reference": str(ref.source) if ref is not None else None, "given_effects": [e.spec() for e in given],
         "baseline": {"J": round(base.j, 4), "signals_within": base.within, "signals_scored": base.scored,
                      "BIC": round(bic(base, 0), 2)},
         "noise_floor_J": round(j_noise, 4),
+        "noise_floor": {"used_J": round(j_noise, 4), "output_noise_J": round(j_theory, 4),
+                        "perfect_twin_J": floor["draws"]},
         "verdict": verdict, "message": message,
         "chosen": _row(chosen, base) if chosen else None,
         "selection_path": [_row(m, base) for m in sel.path],
@@ -146,14 +163,11 @@ def run_cli(args, cfg: EngineConfig, names, given, out) -> int:
     report = check_writable(args.report, "--report", kind="dir") if args.report else None
     wcfg = check_writable(args.write_config, "--write-config", suffix=".yaml") if args.write_config else None
     with Progress() as prog:
-        res = diagnose_trusted(args.bag, cfg, names, closed_loop=bool(args.closed_loop), progress=prog, given=given)
+        res = diagnose_trusted(args.bag, cfg, names, closed_loop=bool(args.closed_loop), progress=prog, given=given,
+                               reference=getattr(args, "reference", None))
     specs = [*res["given_effects"], *((t["spec"] for t in res["chosen"]["terms"]) if res["chosen"] else ())]
     if wcfg is not None:
-        import tempfile
-        with tempfile.TemporaryDirectory(prefix="mgt_twin_cfg_") as d:
-            path = cfg.with_effects(specs).write_with_effects(d)
-            write_text(wcfg, path.read_text())
-        res["written_config"] = str(wcfg)
+        res["written_config"] = str(write_found_config(res, cfg, wcfg))
     if report is not None:
         res["report"] = str(write_diagnosis_report(res, args.bag, cfg, specs, report, bool(args.closed_loop)))
     text = json.dumps(res, indent=2)
@@ -165,6 +179,20 @@ def run_cli(args, cfg: EngineConfig, names, given, out) -> int:
         print(text)
     print(render(res), file=sys.stderr)
     return 0
+
+
+def write_found_config(res: dict, cfg: EngineConfig, out) -> Path:
+    """``--write-config``: ``cfg`` with the given and the found effects in its ``effects:``
+    section (map paths absolute), written atomically; compare, replay and the nodes then
+    run with them."""
+    import tempfile
+
+    from ..atomic import write_text
+    specs = [*res["given_effects"], *((t["spec"] for t in res["chosen"]["terms"]) if res["chosen"] else ())]
+    with tempfile.TemporaryDirectory(prefix="mgt_twin_cfg_") as d:
+        path = cfg.with_effects(specs).write_with_effects(d)
+        write_text(Path(out), path.read_text())
+    return Path(out)
 
 
 def write_diagnosis_report(res: dict, bag, cfg: EngineConfig, specs: list[str], out_dir, closed_loop: bool) -> Path:
