@@ -38,9 +38,10 @@ import numpy as np
 from ..effects.base import Effect, config_effects
 from ..effects.instrument import corrected_inputs, split_faults
 from ..io.bag import BenchRecord
+from ..io.drive import WALL_SIGNALS, _head_mean
 from ..model.config import EngineConfig
 from ..model.contract import load_contract
-from ..model.layout import U
+from ..model.layout import U, Y
 from ..model.plant import Plant
 from ..model.scenario import Scenario, initialise
 from ..model.sensors import SensorEmulator
@@ -49,6 +50,8 @@ from ..validation.compare import compare, initial_plant, twin_inputs
 from ..validation.scoring import score_signal
 from .search import Evaluation, objective
 
+WALL_ITERATIONS = 3   # secant steps of the per-row wall match (drive.initial_plant: 1 + 2)
+WALL_TOL_K = 0.05     # K: outlets within this of the bag's first samples need no step (as drive)
 MAX_BATCH = 24        # engines per kernel call (24 x 4000 samples x NY doubles ~ 50 MB)
 REF_SMOOTH_S = 5.0    # s: centred mean of the reference run's residual (1/sqrt(50) of its noise left)
 FLOOR_SEEDS = (9001, 9002, 9003)   # noise seeds of the measured noise floor (three draws: single draws
@@ -178,7 +181,53 @@ class EnsembleEvaluator:
                        "fuel_frac": self.info["fuel_kg_s"] / cfg["fuel_controller.fuel_nominal_kg_s"],
                        "recuperator_wall_k": float(self.info["recuperator_wall_k"])}, {}, rec.source)
         initialise(pl, sc, u0)
+        self._match_walls(pl, plants, sc, u0)
         return ok
+
+    def _match_walls(self, pl: Plant, plants: list[list[Effect]], sc: Scenario, u0: np.ndarray) -> None:
+        """Per row with effects, the wall temperature that puts the row's recuperator outlets
+        at the bag's first samples -- the secant of :func:`~mgt_twin.io.drive.initial_plant`,
+        batched over the rows.
+
+        Why: an effect that changes the recuperator's streams at a given wall (a cold-to-hot
+        leak, fouling, a heat loss) moves the outlets the start is matched to; the
+        baseline's wall then starts that twin off the bag, and the fit of the effect absorbs
+        the offset (measured: the true 3 g/s leak scored J 0.68 and 11 of 13 in band with the
+        baseline's wall, 0.42 and 13 of 13 with its own, as ``compare`` gives).  Rows
+        without effects keep the baseline's start bit for bit."""
+        present = [n for n in WALL_SIGNALS if self.rec_c.mask[n].any()]
+        rows = np.array([bool(fx) for fx in plants])
+        if not present or not rows.any():
+            return
+        target = float(np.mean([_head_mean(self.rec_c, n) for n in present]))
+        cols = [{"recuperator_cold_outlet_temperature": Y.T3, "recuperator_hot_outlet_temperature": Y.T6}[n]
+                for n in present]
+
+        def outlets() -> np.ndarray:
+            probe = Plant.__new__(Plant)
+            probe.__dict__.update(pl.__dict__)
+            probe.x = pl.x.copy()
+            y = probe.simulate(u0[None, :]).y[:, 0]
+            return y[:, cols].mean(axis=1)
+        tw = np.full(pl.n, float(self.info["recuperator_wall_k"]))
+        f = outlets()
+        prev = None
+        for _ in range(WALL_ITERATIONS):
+            move = rows & np.isfinite(f) & (np.abs(target - f) >= WALL_TOL_K)
+            if not move.any():
+                break
+            slope = np.ones(pl.n)
+            if prev is not None:              # secant from the last two points, else slope 1
+                dtw = tw - prev[0]
+                ok = dtw != 0.0
+                slope[ok] = (f[ok] - prev[1][ok]) / dtw[ok]
+                slope = np.where(np.abs(slope) > 1e-3, slope, 1.0)
+            prev = (tw, f)
+            tw = np.where(move, tw + (target - f) / slope, tw)
+            x_keep = pl.x[~rows].copy()
+            initialise(pl, sc, u0, wall_k=tw)
+            pl.x[~rows] = x_keep                       # the baseline rows exactly as before
+            f = outlets()
 
     def _simulate(self, plants: list[list[Effect]]) -> list[np.ndarray | None]:
         """Outputs (n, NY) per plant part (None: no initial state), cached by spec."""

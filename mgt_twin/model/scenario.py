@@ -135,8 +135,12 @@ def build_inputs(sc: Scenario, cfg: EngineConfig) -> np.ndarray:
     )
 
 
-def initialise(plant: Plant, sc: Scenario, u0: np.ndarray) -> None:
-    """Put every engine of ``plant`` at the scenario's initial state (consistent with u0)."""
+def initialise(plant: Plant, sc: Scenario, u0: np.ndarray, wall_k: np.ndarray | None = None) -> None:
+    """Put every engine of ``plant`` at the scenario's initial state (consistent with u0).
+
+    ``wall_k`` (hot start only): a recuperator wall temperature per engine instead of the
+    scenario's one -- for an ensemble whose engines carry different effects, each matched
+    to the same measured recuperator outlets (:mod:`mgt_twin.diagnosis.ensemble`)."""
     from .steady import steady_state
     cfg = plant.cfg
     speed = sc.initial["speed_frac"] * cfg["design.speed_rpm"]
@@ -147,8 +151,13 @@ def initialise(plant: Plant, sc: Scenario, u0: np.ndarray) -> None:
         return
     m_f = sc.initial["fuel_frac"] * cfg["fuel_controller.fuel_nominal_kg_s"]
     t_w = sc.initial["recuperator_wall_k"]
-    plant.set_state(speed, m_f, 0.0, t_wall=t_w, tot=t_w + 50.0, tit=t_w + 150.0,
-                    t_c_out=u0[U.T_IN] * 1.1)
+    if wall_k is None:
+        plant.set_state(speed, m_f, 0.0, t_wall=t_w, tot=t_w + 50.0, tit=t_w + 150.0,
+                        t_c_out=u0[U.T_IN] * 1.1)
+    else:
+        for k, tw in enumerate(np.broadcast_to(np.asarray(wall_k, dtype=float), (plant.n,))):
+            plant.set_state(speed, m_f, 0.0, t_wall=float(tw), tot=float(tw) + 50.0, tit=float(tw) + 150.0,
+                            t_c_out=u0[U.T_IN] * 1.1, engine=k)
     saved = plant.p[:, [P.WALL_FROZEN, P.THERMAL_SCALE]].copy()
     plant.p[:, P.WALL_FROZEN] = 1.0
     plant.p[:, P.THERMAL_SCALE] = HOT_SETTLE_SCALE
