@@ -83,6 +83,35 @@ def wall_stream_h(c: np.ndarray, m: float, t_in: float, h_in: float, t_w: float,
 
 
 @njit(cache=True)
+def _wall_pair_h(c1: np.ndarray, m1: float, t1_in: float, h1_in: float, tw1: float, c2: np.ndarray, m2: float,
+                 t2_in: float, h2_in: float, tw2: float, ua: float):
+    """:func:`wall_stream_h` for two independent streams at once: (T1_out, h1_out, T2_out, h2_out).
+
+    The same arithmetic in the same order per stream (so the results are bit for bit those
+    of two calls), interleaved so that the two serial exp -> h -> divide chains overlap.
+    """
+    if m1 < _M_MIN or m2 < _M_MIN:
+        a, b = wall_stream_h(c1, m1, t1_in, h1_in, tw1, ua)
+        c, d = wall_stream_h(c2, m2, t2_in, h2_in, tw2, ua)
+        return a, b, c, d
+    cp1 = cp_scalar(c1, t1_in)
+    cp2 = cp_scalar(c2, t2_in)
+    t1 = t1_in
+    t2 = t2_in
+    h1 = h1_in
+    h2 = h2_in
+    for it in range(_WALL_ITER):
+        t1 = tw1 + (t1_in - tw1) * np.exp(-ua / (m1 * cp1))
+        t2 = tw2 + (t2_in - tw2) * np.exp(-ua / (m2 * cp2))
+        h1 = h_scalar(c1, t1)
+        h2 = h_scalar(c2, t2)
+        if it < _WALL_ITER - 1:
+            cp1 = (h1 - h1_in) / (t1 - t1_in) if abs(t1 - t1_in) >= 1e-6 else cp_scalar(c1, t1_in)
+            cp2 = (h2 - h2_in) / (t2 - t2_in) if abs(t2 - t2_in) >= 1e-6 else cp_scalar(c2, t2_in)
+    return t1, h1, t2, h2
+
+
+@njit(cache=True)
 def wall_stream(c: np.ndarray, m: float, t_in: float, t_w: float, ua: float):
     """:func:`wall_stream_h` from a temperature alone: (T_out, Q gained)."""
     h_in = h_scalar(c, t_in)
@@ -112,31 +141,34 @@ def step(model: int, c_cold: np.ndarray, m_c: float, t_c_in: float, c_hot: np.nd
         return t_c_out, t_h_out, q_c, q_h, q_loss, x_c or x_h
     ua_cell = ua / n_cells
     cap_cell = capacity / n_cells
+    gl_cell = g_loss / n_cells
     q_c = 0.0
     q_h = 0.0
     q_loss = 0.0
     for k in range(n_cells):
         dtw[k] = 0.0
-    t = t_c_in
-    hh = h_scalar(c_cold, t)
-    for k in range(n_cells):                   # cold stream: cell 0 -> n-1
-        t, h_next = wall_stream_h(c_cold, m_c, t, hh, t_w[k], ua_cell)
-        q = m_c * (h_next - hh) if m_c >= _M_MIN else 0.0
-        hh = h_next
-        q_c += q
-        dtw[k] -= q / cap_cell
-    t_c_out = t
-    t = t_h_in
-    hh = h_scalar(c_hot, t)
-    for k in range(n_cells - 1, -1, -1):       # hot stream: cell n-1 -> 0 (counterflow)
-        t, h_next = wall_stream_h(c_hot, m_h, t, hh, t_w[k], ua_cell)
-        q = m_h * (h_next - hh) if m_h >= _M_MIN else 0.0
-        hh = h_next
-        q_h -= q
-        ql = g_loss / n_cells * (t_w[k] - t_amb)
+    tc = t_c_in
+    hc = h_scalar(c_cold, tc)
+    th = t_h_in
+    hh = h_scalar(c_hot, th)
+    for i in range(n_cells):
+        # Both streams see last step's walls, so the cold walk (cell 0 -> n-1) and the hot
+        # walk (cell n-1 -> 0, counterflow) are independent: stepping them in one loop lets
+        # the CPU overlap the two dependency chains (each cell is exp -> h -> divide, a
+        # serial chain of ~100 cycles).  Same operations as two walks, bit for bit.
+        k = n_cells - 1 - i
+        tc, hc_next, th, hh_next = _wall_pair_h(c_cold, m_c, tc, hc, t_w[i], c_hot, m_h, th, hh, t_w[k], ua_cell)
+        qc = m_c * (hc_next - hc) if m_c >= _M_MIN else 0.0
+        qh = m_h * (hh_next - hh) if m_h >= _M_MIN else 0.0
+        hc = hc_next
+        hh = hh_next
+        q_c += qc
+        q_h -= qh
+        ql = gl_cell * (t_w[k] - t_amb)
         q_loss += ql
-        dtw[k] += (-q - ql) / cap_cell
-    return t_c_out, t, q_c, q_h, q_loss, False
+        dtw[i] -= qc / cap_cell                # (-a) + b == b - a: the order of the two walks is free
+        dtw[k] += (-qh - ql) / cap_cell
+    return tc, th, q_c, q_h, q_loss, False
 
 
 @njit(cache=True)
