@@ -83,32 +83,47 @@ def wall_stream_h(c: np.ndarray, m: float, t_in: float, h_in: float, t_w: float,
 
 
 @njit(cache=True)
-def _wall_pair_h(c1: np.ndarray, m1: float, t1_in: float, h1_in: float, tw1: float, c2: np.ndarray, m2: float,
-                 t2_in: float, h2_in: float, tw2: float, ua: float):
-    """:func:`wall_stream_h` for two independent streams at once: (T1_out, h1_out, T2_out, h2_out).
+def _wall_pair_h(c1: np.ndarray, m1: float, t1_in: float, h1_in: float, tw1: float, e1: float, c2: np.ndarray,
+                 m2: float, t2_in: float, h2_in: float, tw2: float, e2: float, ua: float):
+    """:func:`wall_stream_h` for two independent streams at once: (T1_out, h1_out, E1, T2_out, h2_out, E2).
 
-    The same arithmetic in the same order per stream (so the results are bit for bit those
-    of two calls), interleaved so that the two serial exp -> h -> divide chains overlap.
+    Interleaved so that the two serial exp -> h -> divide chains overlap.  ``e1``, ``e2``
+    are predictions of each stream's factor E = exp(-UA/(m c_p,mean)) (the neighbouring
+    cell's, <= 0 for none).  Without one, the mean c_p starts at c_p(T_in) and takes
+    ``_WALL_ITER`` passes, as in :func:`wall_stream_h`.  With one, the outlet it predicts
+    gives the first mean c_p as a secant (no exponential), which is ~1e-5 of c_p off
+    instead of ~1e-2, so ``_WALL_ITER - 1`` passes reach the same ~1e-8 K.  Returns the
+    factors E used last, the next cell's predictions.
     """
     if m1 < _M_MIN or m2 < _M_MIN:
         a, b = wall_stream_h(c1, m1, t1_in, h1_in, tw1, ua)
         c, d = wall_stream_h(c2, m2, t2_in, h2_in, tw2, ua)
-        return a, b, c, d
-    cp1 = cp_scalar(c1, t1_in)
-    cp2 = cp_scalar(c2, t2_in)
+        return a, b, 0.0, c, d, 0.0
+    n_pass = _WALL_ITER
+    if e1 > 0.0 and e2 > 0.0:
+        n_pass = _WALL_ITER - 1
+        t1 = tw1 + (t1_in - tw1) * e1
+        t2 = tw2 + (t2_in - tw2) * e2
+        cp1 = (h_scalar(c1, t1) - h1_in) / (t1 - t1_in) if abs(t1 - t1_in) >= 1e-6 else cp_scalar(c1, t1_in)
+        cp2 = (h_scalar(c2, t2) - h2_in) / (t2 - t2_in) if abs(t2 - t2_in) >= 1e-6 else cp_scalar(c2, t2_in)
+    else:
+        cp1 = cp_scalar(c1, t1_in)
+        cp2 = cp_scalar(c2, t2_in)
     t1 = t1_in
     t2 = t2_in
     h1 = h1_in
     h2 = h2_in
-    for it in range(_WALL_ITER):
-        t1 = tw1 + (t1_in - tw1) * np.exp(-ua / (m1 * cp1))
-        t2 = tw2 + (t2_in - tw2) * np.exp(-ua / (m2 * cp2))
+    for it in range(n_pass):
+        e1 = np.exp(-ua / (m1 * cp1))
+        e2 = np.exp(-ua / (m2 * cp2))
+        t1 = tw1 + (t1_in - tw1) * e1
+        t2 = tw2 + (t2_in - tw2) * e2
         h1 = h_scalar(c1, t1)
         h2 = h_scalar(c2, t2)
-        if it < _WALL_ITER - 1:
+        if it < n_pass - 1:
             cp1 = (h1 - h1_in) / (t1 - t1_in) if abs(t1 - t1_in) >= 1e-6 else cp_scalar(c1, t1_in)
             cp2 = (h2 - h2_in) / (t2 - t2_in) if abs(t2 - t2_in) >= 1e-6 else cp_scalar(c2, t2_in)
-    return t1, h1, t2, h2
+    return t1, h1, e1, t2, h2, e2
 
 
 @njit(cache=True)
@@ -151,13 +166,16 @@ def step(model: int, c_cold: np.ndarray, m_c: float, t_c_in: float, c_hot: np.nd
     hc = h_scalar(c_cold, tc)
     th = t_h_in
     hh = h_scalar(c_hot, th)
+    ec = 0.0
+    eh = 0.0
     for i in range(n_cells):
         # Both streams see last step's walls, so the cold walk (cell 0 -> n-1) and the hot
         # walk (cell n-1 -> 0, counterflow) are independent: stepping them in one loop lets
         # the CPU overlap the two dependency chains (each cell is exp -> h -> divide, a
         # serial chain of ~100 cycles).  Same operations as two walks, bit for bit.
         k = n_cells - 1 - i
-        tc, hc_next, th, hh_next = _wall_pair_h(c_cold, m_c, tc, hc, t_w[i], c_hot, m_h, th, hh, t_w[k], ua_cell)
+        tc, hc_next, ec, th, hh_next, eh = _wall_pair_h(c_cold, m_c, tc, hc, t_w[i], ec, c_hot, m_h, th, hh, t_w[k],
+                                                       eh, ua_cell)
         qc = m_c * (hc_next - hc) if m_c >= _M_MIN else 0.0
         qh = m_h * (hh_next - hh) if m_h >= _M_MIN else 0.0
         hc = hc_next
