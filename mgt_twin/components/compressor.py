@@ -13,20 +13,31 @@ from numba import njit
 
 from ..thermo.isentropic import compression
 from ..thermo.nasa7 import h_scalar
-from .map_lookup import lookup
+from .map_lookup import lookup_d
 
 
 @njit(cache=True)
-def operating_point(tab, ax, omega: float, omega_nom: float, t_in: float, p_in: float, beta: float,
-                    t_ref: float, p_ref: float, flow_scale: float):
-    """Eq. (4): (pr, m_air, eta_is, n_norm, status) at ``beta``.
+def operating_point_d(tab, ax, omega: float, omega_nom: float, t_in: float, p_in: float, beta: float,
+                      t_ref: float, p_ref: float, flow_scale: float):
+    """Eq. (4) with the slopes along the speed line: (pr, m_air, eta_is, n_norm, status, dpr/dbeta,
+    dm_air/dbeta).  The slopes give the matching's Newton step its exact derivative.
 
     ``n_norm`` = (N / sqrt(T_in/T_ref)) / N_nom, the map's normalised corrected speed.
     """
     theta = t_in / t_ref
     n_norm = omega / omega_nom / theta ** 0.5
-    pr, wc, eta, status = lookup(tab, ax, n_norm, beta)
-    m = wc * flow_scale * (p_in / p_ref) / theta ** 0.5
+    pr, wc, eta, status, dpr, dwc = lookup_d(tab, ax, n_norm, beta)
+    k = flow_scale * (p_in / p_ref) / theta ** 0.5
+    m = wc * k
+    return pr, m, eta, n_norm, status, dpr, dwc * k
+
+
+@njit(cache=True)
+def operating_point(tab, ax, omega: float, omega_nom: float, t_in: float, p_in: float, beta: float,
+                    t_ref: float, p_ref: float, flow_scale: float):
+    """Eq. (4): (pr, m_air, eta_is, n_norm, status) at ``beta``."""
+    pr, m, eta, n_norm, status, _, _ = operating_point_d(tab, ax, omega, omega_nom, t_in, p_in, beta, t_ref,
+                                                         p_ref, flow_scale)
     return pr, m, eta, n_norm, status
 
 

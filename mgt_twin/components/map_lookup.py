@@ -43,17 +43,24 @@ def _speed_cell(ax: np.ndarray, speed: float):
 
 
 @njit(cache=True)
-def lookup(tab: np.ndarray, ax: np.ndarray, speed: float, beta: float):
-    """(pr, wc, eta, status) at normalised corrected speed and beta, bilinear."""
+def lookup_d(tab: np.ndarray, ax: np.ndarray, speed: float, beta: float):
+    """:func:`lookup` with the slopes along the speed line: (pr, wc, eta, status, dpr/dbeta, dwc/dbeta).
+
+    The bilinear cell is linear in beta, so the slopes are exact (0 where beta is clamped
+    to an edge); the matching's Newton iteration uses them instead of a finite difference.
+    """
     i, fs, status = _speed_cell(ax, speed)
     nb = int(ax[5])
     b = (beta - ax[3]) / ax[4]
+    inside = 1.0
     if b < 0.0:
         b = 0.0
         status |= BETA_LOW
+        inside = 0.0
     elif b > nb - 1:
         b = nb - 1.0
         status |= BETA_HIGH
+        inside = 0.0
     j = min(int(b), nb - 2)
     fb = b - j
     w00 = (1 - fs) * (1 - fb)
@@ -63,6 +70,16 @@ def lookup(tab: np.ndarray, ax: np.ndarray, speed: float, beta: float):
     pr = w00 * tab[0, i, j] + w01 * tab[0, i, j + 1] + w10 * tab[0, i + 1, j] + w11 * tab[0, i + 1, j + 1]
     wc = w00 * tab[1, i, j] + w01 * tab[1, i, j + 1] + w10 * tab[1, i + 1, j] + w11 * tab[1, i + 1, j + 1]
     eta = w00 * tab[2, i, j] + w01 * tab[2, i, j + 1] + w10 * tab[2, i + 1, j] + w11 * tab[2, i + 1, j + 1]
+    k = inside / ax[4]
+    dpr = k * ((1 - fs) * (tab[0, i, j + 1] - tab[0, i, j]) + fs * (tab[0, i + 1, j + 1] - tab[0, i + 1, j]))
+    dwc = k * ((1 - fs) * (tab[1, i, j + 1] - tab[1, i, j]) + fs * (tab[1, i + 1, j + 1] - tab[1, i + 1, j]))
+    return pr, wc, eta, status, dpr, dwc
+
+
+@njit(cache=True)
+def lookup(tab: np.ndarray, ax: np.ndarray, speed: float, beta: float):
+    """(pr, wc, eta, status) at normalised corrected speed and beta, bilinear."""
+    pr, wc, eta, status, _, _ = lookup_d(tab, ax, speed, beta)
     return pr, wc, eta, status
 
 
@@ -73,14 +90,21 @@ def beta_from_pr(tab: np.ndarray, ax: np.ndarray, speed: float, pr: float):
     The paper's turbine model finds beta from the pressure ratio, then flow and
     efficiency from beta and corrected speed (Eq. 9).
     """
+    beta, status, _ = beta_from_pr_d(tab, ax, speed, pr)
+    return beta, status
+
+
+@njit(cache=True)
+def beta_from_pr_d(tab: np.ndarray, ax: np.ndarray, speed: float, pr: float):
+    """:func:`beta_from_pr` with its exact slope: (beta, status, dbeta/dpr), 0 where clamped."""
     i, fs, status = _speed_cell(ax, speed)
     nb = int(ax[5])
     lo_pr = (1 - fs) * tab[0, i, 0] + fs * tab[0, i + 1, 0]
     hi_pr = (1 - fs) * tab[0, i, nb - 1] + fs * tab[0, i + 1, nb - 1]
     if pr <= lo_pr:
-        return ax[3], status | (BETA_LOW if pr < lo_pr else 0)
+        return ax[3], status | (BETA_LOW if pr < lo_pr else 0), 0.0
     if pr >= hi_pr:
-        return ax[3] + ax[4] * (nb - 1), status | (BETA_HIGH if pr > hi_pr else 0)
+        return ax[3] + ax[4] * (nb - 1), status | (BETA_HIGH if pr > hi_pr else 0), 0.0
     lo = 0
     hi = nb - 1
     while hi - lo > 1:
@@ -92,4 +116,4 @@ def beta_from_pr(tab: np.ndarray, ax: np.ndarray, speed: float, pr: float):
             hi = mid
     v0 = (1 - fs) * tab[0, i, lo] + fs * tab[0, i + 1, lo]
     v1 = (1 - fs) * tab[0, i, hi] + fs * tab[0, i + 1, hi]
-    return ax[3] + ax[4] * (lo + (pr - v0) / (v1 - v0)), status
+    return ax[3] + ax[4] * (lo + (pr - v0) / (v1 - v0)), status, ax[4] / (v1 - v0)

@@ -29,3 +29,27 @@ def inlet_pressure(p_out: float, t_in: float, m: float, a: float, b: float, t_re
         mc = corrected_flow(m, t_in, p_in, t_ref, p_ref)
         p_in = p_out / (1.0 - (a * mc * mc + b * mc))
     return p_in
+
+
+@njit(cache=True)
+def outlet_pressure_d(p_in: float, dp_in: float, t_in: float, m: float, dm: float, a: float, b: float,
+                      t_ref: float, p_ref: float):
+    """:func:`outlet_pressure` and its differential: (p_out, dp_out) for changes (dp_in, dm).
+
+    With k = sqrt(T_in/T_ref) p_ref, Eq. (21) reads p_out = p_in - a (k m)^2 / p_in - b k m, so
+    dp_out = (1 + a m_corr^2) dp_in - (2 a m_corr + b) k dm.
+    """
+    mc = corrected_flow(m, t_in, p_in, t_ref, p_ref)
+    k = (t_in / t_ref) ** 0.5 * p_ref
+    return p_in * (1.0 - (a * mc * mc + b * mc)), (1.0 + a * mc * mc) * dp_in - (2.0 * a * mc + b) * k * dm
+
+
+@njit(cache=True)
+def inlet_pressure_d(p_out: float, dp_out: float, t_in: float, m: float, dm: float, a: float, b: float,
+                     t_ref: float, p_ref: float):
+    """:func:`inlet_pressure` and its differential: (p_in, dp_in), by the implicit function of
+    :func:`outlet_pressure_d` at the inlet pressure found."""
+    p_in = inlet_pressure(p_out, t_in, m, a, b, t_ref, p_ref)
+    mc = corrected_flow(m, t_in, p_in, t_ref, p_ref)
+    k = (t_in / t_ref) ** 0.5 * p_ref
+    return p_in, (dp_out + (2.0 * a * mc + b) * k * dm) / (1.0 + a * mc * mc)

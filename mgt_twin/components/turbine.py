@@ -14,22 +14,33 @@ from numba import njit
 
 from ..thermo.isentropic import expansion
 from ..thermo.nasa7 import h_scalar
-from .map_lookup import beta_from_pr, lookup
+from .map_lookup import beta_from_pr_d, lookup_d
+
+
+@njit(cache=True)
+def operating_point_d(tab, ax, omega: float, omega_nom: float, tit_design: float, t_in: float, p_in: float,
+                      pr: float, t_ref: float, p_ref: float, flow_scale: float):
+    """Eq. (9) with its slopes: (m_gas, eta_is, beta, n_norm, status, dm/dpr at fixed p_in, m/p_in).
+
+    ``n_norm`` is the corrected speed relative to its design value
+    N_nom / sqrt(TIT_design/T_ref), the normalisation of the map file.  The swallowed flow
+    is linear in p_in, so dm = (dm/dpr) dpr + (m/p_in) dp_in: the matching's exact slope.
+    """
+    n_norm = (omega / omega_nom) / (t_in / tit_design) ** 0.5
+    beta, st_b, dbeta = beta_from_pr_d(tab, ax, n_norm, pr)
+    _, wc, eta, st, _, dwc = lookup_d(tab, ax, n_norm, beta)
+    k = flow_scale / p_ref / (t_in / t_ref) ** 0.5
+    m = wc * flow_scale * (p_in / p_ref) / (t_in / t_ref) ** 0.5
+    return m, eta, beta, n_norm, st | st_b, dwc * dbeta * k * p_in, wc * k
 
 
 @njit(cache=True)
 def operating_point(tab, ax, omega: float, omega_nom: float, tit_design: float, t_in: float, p_in: float,
                     pr: float, t_ref: float, p_ref: float, flow_scale: float):
-    """Eq. (9): (m_gas, eta_is, beta, n_norm, status) at expansion ratio ``pr``.
-
-    ``n_norm`` is the corrected speed relative to its design value
-    N_nom / sqrt(TIT_design/T_ref), the normalisation of the map file.
-    """
-    n_norm = (omega / omega_nom) / (t_in / tit_design) ** 0.5
-    beta, st_b = beta_from_pr(tab, ax, n_norm, pr)
-    _, wc, eta, st = lookup(tab, ax, n_norm, beta)
-    m = wc * flow_scale * (p_in / p_ref) / (t_in / t_ref) ** 0.5
-    return m, eta, beta, n_norm, st | st_b
+    """Eq. (9): (m_gas, eta_is, beta, n_norm, status) at expansion ratio ``pr``."""
+    m, eta, beta, n_norm, st, _, _ = operating_point_d(tab, ax, omega, omega_nom, tit_design, t_in, p_in, pr,
+                                                       t_ref, p_ref, flow_scale)
+    return m, eta, beta, n_norm, st
 
 
 @njit(cache=True)

@@ -29,7 +29,7 @@ from numba import njit, prange
 
 from ..components import combustor, compressor, recuperator, shaft, turbine
 from ..components.map_lookup import BETA_HIGH, BETA_LOW, SPEED_HIGH, SPEED_LOW
-from ..components.pipe import inlet_pressure, outlet_pressure
+from ..components.pipe import inlet_pressure_d, outlet_pressure_d
 from ..control import fuel as fuel_ctl
 from ..control import irb as irb_ctl
 from ..thermo.nasa7 import h_scalar, t_from_h_scalar
@@ -38,41 +38,57 @@ from . import jitcache  # noqa: F401  (first: the cache of everything below is k
 from .layout import NY, P, S, U, X, Y
 
 _NEWTON_MAX = 30
-_FD_BETA = 1e-5
 
 
 @njit(cache=True)
 def _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta):
     """Matching residual at compressor ``beta``: (residual, pr_c, m_a, eta_c, nc, st_c,
-    p2, p3, p4, p5, p6, pr_t, m_t, eta_t, beta_t, nt, st_t)."""
+    p2, p3, p4, p5, p6, pr_t, m_t, eta_t, beta_t, nt, st_t, d residual / d beta).
+
+    The slope is carried along the chain exactly (forward differentiation: every pressure
+    with its d/dbeta, the map slopes of the bilinear cells, the pipe losses of Eq. 21 and
+    their inverses by the implicit function), so the Newton step of :func:`match` needs no
+    second evaluation of the cycle for a finite difference.
+    """
     t_ref = p[P.T_REF]
     p_ref = p[P.P_REF]
     dps = p[P.FX_DP_SCALE]
-    pr_c, m_a, eta_c, nc, st_c = compressor.operating_point(
+    pr_c, m_a, eta_c, nc, st_c, dpr_c, dm = compressor.operating_point_d(
         ctab, cax, omega, p[P.OMEGA_NOM], t1, p1, beta, t_ref, p_ref, p[P.C_FLOW_SCALE] * p[P.FX_FLOW_C])
     m_c = m_a - p[P.FX_LEAK_NOW]        # effect channel: the leak bypasses cold side, combustor, turbine
     m_g = m_c + m_f
     m_x = m_a + m_f                     # exhaust pipe: turbine flow + leak
+    # every flow moves with m_a: d m_c = d m_g = d m_x = dm
     p2 = p1 * pr_c
+    dp2 = p1 * dpr_c
     d = dps * p[P.FX_DP_CR]
-    p2a = outlet_pressure(p2, t2, m_c, d * p[P.PIPE_CR_A], d * p[P.PIPE_CR_B], t_ref, p_ref)
-    p3 = recuperator.cold_outlet_pressure(p2a, m_c, dps * p[P.FX_DP_REC_C] * p[P.DP_COLD])
+    p2a, dp2a = outlet_pressure_d(p2, dp2, t2, m_c, dm, d * p[P.PIPE_CR_A], d * p[P.PIPE_CR_B], t_ref, p_ref)
+    k_cold = dps * p[P.FX_DP_REC_C] * p[P.DP_COLD]
+    p3 = recuperator.cold_outlet_pressure(p2a, m_c, k_cold)
+    dp3 = dp2a - k_cold * dm
     d = dps * p[P.FX_DP_RC]
-    p3a = outlet_pressure(p3, t3, m_c, d * p[P.PIPE_RC_A], d * p[P.PIPE_RC_B], t_ref, p_ref)
+    p3a, dp3a = outlet_pressure_d(p3, dp3, t3, m_c, dm, d * p[P.PIPE_RC_A], d * p[P.PIPE_RC_B], t_ref, p_ref)
     d = dps * p[P.FX_DP_CC]
-    p4 = outlet_pressure(p3a, t4, m_g, d * p[P.CC_A], d * p[P.CC_B], t_ref, p_ref)
+    p4, dp4 = outlet_pressure_d(p3a, dp3a, t4, m_g, dm, d * p[P.CC_A], d * p[P.CC_B], t_ref, p_ref)
     d = dps * p[P.FX_DP_EX]
-    p6 = inlet_pressure(p_amb, t6, m_x, d * p[P.PIPE_EX_A], d * p[P.PIPE_EX_B], t_ref, p_ref)
+    p6, dp6 = inlet_pressure_d(p_amb, 0.0, t6, m_x, dm, d * p[P.PIPE_EX_A], d * p[P.PIPE_EX_B], t_ref, p_ref)
     d = dps * p[P.FX_DP_REC_H]
-    p5a = recuperator.hot_inlet_pressure(p6, m_g, d * p[P.DP_HOT_A], d * p[P.DP_HOT_B])
+    ha = d * p[P.DP_HOT_A]
+    hb = d * p[P.DP_HOT_B]
+    p5a = recuperator.hot_inlet_pressure(p6, m_g, ha, hb)
+    dp5a = dp6 + (2.0 * ha * m_g + hb) * dm
     d = dps * p[P.FX_DP_TR]
-    p5 = inlet_pressure(p5a, t5, m_g, d * p[P.PIPE_TR_A], d * p[P.PIPE_TR_B], t_ref, p_ref)
+    p5, dp5 = inlet_pressure_d(p5a, dp5a, t5, m_g, dm, d * p[P.PIPE_TR_A], d * p[P.PIPE_TR_B], t_ref, p_ref)
     pr_t = p4 / p5
-    m_t, eta_t, beta_t, nt, st_t = turbine.operating_point(
+    dpr_t = (dp4 - pr_t * dp5) / p5
+    m_t, eta_t, beta_t, nt, st_t, dmt_dpr, dmt_dp4 = turbine.operating_point_d(
         ttab, tax, omega, p[P.OMEGA_NOM], p[P.T_TIT_DESIGN], t4, p4, pr_t, t_ref, p_ref,
         p[P.T_FLOW_SCALE] * p[P.FX_FLOW_T])
-    return ((m_t - m_g) / max(m_g, 1e-6), pr_c, m_a, eta_c, nc, st_c, p2, p3, p4, p5, p6,
-            pr_t, m_t, eta_t, beta_t, nt, st_t)
+    dm_t = dmt_dpr * dpr_t + dmt_dp4 * dp4
+    mg = max(m_g, 1e-6)
+    slope = (dm_t - dm) / mg - ((m_t - m_g) * dm / (mg * mg) if m_g > 1e-6 else 0.0)
+    return ((m_t - m_g) / mg, pr_c, m_a, eta_c, nc, st_c, p2, p3, p4, p5, p6,
+            pr_t, m_t, eta_t, beta_t, nt, st_t, slope)
 
 
 @njit(cache=True)
@@ -94,9 +110,7 @@ def match(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f
             hi = beta
         else:
             lo = beta
-        bp = beta + _FD_BETA if beta + _FD_BETA <= 1.0 else beta - _FD_BETA
-        rp = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, bp)[0]
-        slope = (rp - r) / (bp - beta)
+        slope = cyc[17]                               # exact d residual / d beta of this cell
         nb = beta - r / slope if slope > 0.0 else 0.5 * (lo + hi)
         if nb <= lo or nb >= hi:                      # keep inside the bracket (bisection)
             nb = 0.5 * (lo + hi)
@@ -178,7 +192,7 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
     beta, ok, edge, cyc = match(p, ctab, cax, ttab, tax, omega, t1e, p1e, p_ex, t2, t3, t4, t5, t6, m_f,
                                 x[X.BETA_C])
     status |= edge
-    (res, pr_c, m_a, eta_c, nc, st_c, p2, p3, p4, p5, p6, pr_t, m_t, eta_t, beta_t, nt, st_t) = cyc
+    (res, pr_c, m_a, eta_c, nc, st_c, p2, p3, p4, p5, p6, pr_t, m_t, eta_t, beta_t, nt, st_t, _) = cyc
     if st_c & SPEED_LOW:
         status |= S.C_SPEED_LOW
     if st_c & SPEED_HIGH:
