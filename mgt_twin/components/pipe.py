@@ -19,16 +19,17 @@ def outlet_pressure(p_in: float, t_in: float, m: float, a: float, b: float, t_re
 
 @njit(cache=True)
 def inlet_pressure(p_out: float, t_in: float, m: float, a: float, b: float, t_ref: float, p_ref: float) -> float:
-    """Inverse of Eq. (21): the inlet pressure that gives ``p_out`` (fixed point, 4 passes).
+    """Inverse of Eq. (21): the inlet pressure that gives ``p_out``, exactly.
 
     Needed downstream of the turbine, where the matching knows the discharge pressure
-    and walks the losses back upstream.
+    and walks the losses back upstream.  With k m = m sqrt(T_in/T_ref) p_ref (the corrected
+    flow times p_in), Eq. (21) is p_out = p_in - a (k m)^2 / p_in - b k m, a quadratic in
+    p_in whose positive root is taken (one square root, where a fixed point took 4 passes
+    of 3 divisions each on the matching's serial chain and stopped ~1e-9 short).
     """
-    p_in = p_out
-    for _ in range(4):
-        mc = corrected_flow(m, t_in, p_in, t_ref, p_ref)
-        p_in = p_out / (1.0 - (a * mc * mc + b * mc))
-    return p_in
+    km = m * (t_in / t_ref) ** 0.5 * p_ref
+    q = p_out + b * km
+    return 0.5 * (q + (max(q * q + 4.0 * a * km * km, 0.0)) ** 0.5)
 
 
 @njit(cache=True)
