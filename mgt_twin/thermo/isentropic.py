@@ -37,7 +37,8 @@ def compression(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, met
         t_is = t_from_s0_scalar(c, s0_scalar(c, t_in) + r * np.log(pr), t_in * pr ** 0.2857)
         h_is = h_scalar(c, t_is)
         h_ss = h_in + (h_is - h_in) / eta
-        return t_from_h_scalar(c, h_ss, t_is), h_ss, h_is
+        # guess: the outlet with c_p constant, T_in + (T_is - T_in)/eta (~1 K off; T_is was ~30 K off)
+        return t_from_h_scalar(c, h_ss, t_in + (t_is - t_in) / eta), h_ss, h_is
     t_ss = t_in * pr ** 0.2857 + 10.0
     h_is = h_in
     h_ss = h_in
@@ -66,7 +67,7 @@ def expansion(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, metho
         t_is = t_from_s0_scalar(c, s0_scalar(c, t_in) - r * np.log(pr), t_in * pr ** -0.25)
         h_is = h_scalar(c, t_is)
         h_ss = h_in - (h_in - h_is) * eta
-        return t_from_h_scalar(c, h_ss, t_is), h_ss, h_is
+        return t_from_h_scalar(c, h_ss, t_in - (t_in - t_is) * eta), h_ss, h_is   # c_p-constant guess
     t_ss = t_in * pr ** -0.25 - 10.0
     h_is = h_in
     h_ss = h_in

@@ -117,6 +117,16 @@ def s0_scalar(c: np.ndarray, t: float) -> float:
             + c[r, 6])
 
 
+# Newton's stop for the two scalar inversions below.  Newton converges quadratically:
+# after a step dT the error left is about K dT^2, with K = |f''/2f'| = |c_p'|/(2 c_p) < 2e-4 /K
+# for T(h) and |c_p'/c_p - 1/T|/2 < 1/T for T(s0).  Stopping after the first step with
+# |dT| < 1e-6 T therefore leaves at most ~1e-12 T (relative 1e-12), and saves the one extra
+# confirming step a 1e-9 T stop needed (the scalar kernels run four of these per plant step).
+# At T_MID the two NASA ranges do not meet exactly (h jumps ~0.1 J/kg); there the root is
+# ambiguous by jump / c_p ~ 1e-4 K whatever the stop.
+_NEWTON_STOP = 1e-6
+
+
 @njit(cache=True)
 def t_from_h_scalar(c: np.ndarray, h: float, t_guess: float) -> float:
     """Invert h(T) = h by Newton steps (dh/dT = c_p > 0, so it converges monotonically)."""
@@ -124,7 +134,7 @@ def t_from_h_scalar(c: np.ndarray, h: float, t_guess: float) -> float:
     for _ in range(30):
         dt = (h - h_scalar(c, t)) / cp_scalar(c, t)
         t = min(max(t + dt, T_SOLVE_MIN), T_SOLVE_MAX)
-        if abs(dt) < 1e-9 * t:
+        if abs(dt) < _NEWTON_STOP * t:
             break
     return t
 
@@ -136,7 +146,7 @@ def t_from_s0_scalar(c: np.ndarray, s0: float, t_guess: float) -> float:
     for _ in range(30):
         dt = (s0 - s0_scalar(c, t)) * t / cp_scalar(c, t)
         t = min(max(t + dt, T_SOLVE_MIN), T_SOLVE_MAX)
-        if abs(dt) < 1e-9 * t:
+        if abs(dt) < _NEWTON_STOP * t:
             break
     return t
 
