@@ -99,30 +99,33 @@ def _wall_pair_h(c1: np.ndarray, m1: float, t1_in: float, h1_in: float, tw1: flo
         a, b = wall_stream_h(c1, m1, t1_in, h1_in, tw1, ua)
         c, d = wall_stream_h(c2, m2, t2_in, h2_in, tw2, ua)
         return a, b, 0.0, c, d, 0.0
+    # the exponent -UA/(m c_p,mean) with c_p,mean = dh/dT as one division, a dT/dh
+    a1 = -ua / m1
+    a2 = -ua / m2
     n_pass = _WALL_ITER
     if e1 > 0.0 and e2 > 0.0:
         n_pass = _WALL_ITER - 1
         t1 = tw1 + (t1_in - tw1) * e1
         t2 = tw2 + (t2_in - tw2) * e2
-        cp1 = (h_scalar(c1, t1) - h1_in) / (t1 - t1_in) if abs(t1 - t1_in) >= 1e-6 else cp_scalar(c1, t1_in)
-        cp2 = (h_scalar(c2, t2) - h2_in) / (t2 - t2_in) if abs(t2 - t2_in) >= 1e-6 else cp_scalar(c2, t2_in)
+        x1 = a1 * (t1 - t1_in) / (h_scalar(c1, t1) - h1_in) if abs(t1 - t1_in) >= 1e-6 else a1 / cp_scalar(c1, t1_in)
+        x2 = a2 * (t2 - t2_in) / (h_scalar(c2, t2) - h2_in) if abs(t2 - t2_in) >= 1e-6 else a2 / cp_scalar(c2, t2_in)
     else:
-        cp1 = cp_scalar(c1, t1_in)
-        cp2 = cp_scalar(c2, t2_in)
+        x1 = a1 / cp_scalar(c1, t1_in)
+        x2 = a2 / cp_scalar(c2, t2_in)
     t1 = t1_in
     t2 = t2_in
     h1 = h1_in
     h2 = h2_in
     for it in range(n_pass):
-        e1 = np.exp(-ua / (m1 * cp1))
-        e2 = np.exp(-ua / (m2 * cp2))
+        e1 = np.exp(x1)
+        e2 = np.exp(x2)
         t1 = tw1 + (t1_in - tw1) * e1
         t2 = tw2 + (t2_in - tw2) * e2
         h1 = h_scalar(c1, t1)
         h2 = h_scalar(c2, t2)
         if it < n_pass - 1:
-            cp1 = (h1 - h1_in) / (t1 - t1_in) if abs(t1 - t1_in) >= 1e-6 else cp_scalar(c1, t1_in)
-            cp2 = (h2 - h2_in) / (t2 - t2_in) if abs(t2 - t2_in) >= 1e-6 else cp_scalar(c2, t2_in)
+            x1 = a1 * (t1 - t1_in) / (h1 - h1_in) if abs(t1 - t1_in) >= 1e-6 else a1 / cp_scalar(c1, t1_in)
+            x2 = a2 * (t2 - t2_in) / (h2 - h2_in) if abs(t2 - t2_in) >= 1e-6 else a2 / cp_scalar(c2, t2_in)
     return t1, h1, e1, t2, h2, e2
 
 
