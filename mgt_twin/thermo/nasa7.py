@@ -28,6 +28,10 @@ T_STD = 298.15          # K, reference temperature of formation enthalpies and o
 P_STD = 101325.0        # Pa, standard-state pressure of the NASA data (1 atm in Cantera's copy)
 T_SOLVE_MIN = 150.0     # K, bracket of the T-from-h inversion (well outside the cycle)
 T_SOLVE_MAX = 3500.0    # K, upper end of the data's validity
+# h and s° integrate c_p term by term (a_k T^k / (k+1)); the 1/3 and 1/5 as multipliers, not
+# divisions: a division sits on every serial chain of enthalpies in the kernel (~1 ulp apart)
+_THIRD = 1.0 / 3.0
+_FIFTH = 0.2
 
 
 @dataclass(frozen=True)
@@ -92,7 +96,7 @@ def mass_coeffs(mass_fractions: Mapping[str, float], sensible: bool = False) -> 
 # --- formula functions: one implementation for floats (numba) and arrays (numpy) ---------
 
 def _h_over_r(a: np.ndarray, t: float) -> float:
-    return t * (a[0] + t * (a[1] / 2 + t * (a[2] / 3 + t * (a[3] / 4 + t * a[4] / 5)))) + a[5]
+    return t * (a[0] + t * (a[1] * 0.5 + t * (a[2] * _THIRD + t * (a[3] * 0.25 + t * (a[4] * _FIFTH))))) + a[5]
 
 
 @njit(cache=True)
@@ -106,14 +110,15 @@ def cp_scalar(c: np.ndarray, t: float) -> float:
 def h_scalar(c: np.ndarray, t: float) -> float:
     """Specific enthalpy h(T) in J/kg (Eq. 1)."""
     r = 0 if t < T_MID else 1
-    return t * (c[r, 0] + t * (c[r, 1] / 2 + t * (c[r, 2] / 3 + t * (c[r, 3] / 4 + t * c[r, 4] / 5)))) + c[r, 5]
+    return (t * (c[r, 0] + t * (c[r, 1] * 0.5 + t * (c[r, 2] * _THIRD + t * (c[r, 3] * 0.25 + t * (c[r, 4] * _FIFTH)))))
+            + c[r, 5])
 
 
 @njit(cache=True)
 def s0_scalar(c: np.ndarray, t: float) -> float:
     """Standard-state specific entropy s°(T) in J/kg/K (Eq. 3, no mixing or pressure term)."""
     r = 0 if t < T_MID else 1
-    return (c[r, 0] * np.log(t) + t * (c[r, 1] + t * (c[r, 2] / 2 + t * (c[r, 3] / 3 + t * c[r, 4] / 4)))
+    return (c[r, 0] * np.log(t) + t * (c[r, 1] + t * (c[r, 2] * 0.5 + t * (c[r, 3] * _THIRD + t * (c[r, 4] * 0.25))))
             + c[r, 6])
 
 
@@ -170,14 +175,14 @@ def h(c: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Vectorised h(T), J/kg."""
     t = np.asarray(t, dtype=float)
     a = _rows(c, t)
-    return t * (a[0] + t * (a[1] / 2 + t * (a[2] / 3 + t * (a[3] / 4 + t * a[4] / 5)))) + a[5]
+    return t * (a[0] + t * (a[1] * 0.5 + t * (a[2] * _THIRD + t * (a[3] * 0.25 + t * (a[4] * _FIFTH))))) + a[5]
 
 
 def s0(c: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Vectorised s°(T), J/kg/K."""
     t = np.asarray(t, dtype=float)
     a = _rows(c, t)
-    return a[0] * np.log(t) + t * (a[1] + t * (a[2] / 2 + t * (a[3] / 3 + t * a[4] / 4))) + a[6]
+    return a[0] * np.log(t) + t * (a[1] + t * (a[2] * 0.5 + t * (a[3] * _THIRD + t * (a[4] * 0.25)))) + a[6]
 
 
 def t_from_h(c: np.ndarray, hh: np.ndarray, t_guess: float | np.ndarray = 800.0) -> np.ndarray:
