@@ -105,15 +105,17 @@ def beta_from_pr_d(tab: np.ndarray, ax: np.ndarray, speed: float, pr: float):
         return ax[3], status | (BETA_LOW if pr < lo_pr else 0), 0.0
     if pr >= hi_pr:
         return ax[3] + ax[4] * (nb - 1), status | (BETA_HIGH if pr > hi_pr else 0), 0.0
-    lo = 0
-    hi = nb - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        v = (1 - fs) * tab[0, i, mid] + fs * tab[0, i + 1, mid]
-        if v <= pr:
-            lo = mid
-        else:
-            hi = mid
+    # the cell with v(lo) <= pr < v(lo + 1) is unique on a rising line; start where a straight
+    # line would put pr and walk (0-2 cells on the smooth lines; a bisection took 7
+    # unpredictable branches), which finds the same cell and so the same value
+    lo = min(max(int((pr - lo_pr) / (hi_pr - lo_pr) * (nb - 1)), 0), nb - 2)
     v0 = (1 - fs) * tab[0, i, lo] + fs * tab[0, i + 1, lo]
-    v1 = (1 - fs) * tab[0, i, hi] + fs * tab[0, i + 1, hi]
+    while lo > 0 and v0 > pr:
+        lo -= 1
+        v0 = (1 - fs) * tab[0, i, lo] + fs * tab[0, i + 1, lo]
+    v1 = (1 - fs) * tab[0, i, lo + 1] + fs * tab[0, i + 1, lo + 1]
+    while lo < nb - 2 and v1 <= pr:
+        lo += 1
+        v0 = v1
+        v1 = (1 - fs) * tab[0, i, lo + 1] + fs * tab[0, i + 1, lo + 1]
     return ax[3] + ax[4] * (lo + (pr - v0) / (v1 - v0)), status, ax[4] / (v1 - v0)
