@@ -1,0 +1,148 @@
+"""The fast core's shortcuts (issue 10, throughput) against slow, independent references.
+
+Each cheaper form in the kernel is checked here against the plain form it replaced, written
+out in Python: the exact matching slope against a central difference, the closed-form inverse
+of the pipe loss against Eq. 21 itself, the walked beta(pr) against a bisection, the bounded
+recuperator (2 passes, neighbour-predicted mean c_p) against cells iterated to convergence,
+and the Newton stop of T(h) against a bisection of h(T).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mgt_twin.components import pipe, recuperator
+from mgt_twin.components.map_lookup import beta_from_pr
+from mgt_twin.model import kernel
+from mgt_twin.model.layout import MAX_CELLS, NX, P, U, X, Y
+from mgt_twin.model.plant import Plant
+from mgt_twin.model.scenario import build_inputs, initialise, load_scenario
+from mgt_twin.thermo.nasa7 import cp as cp_np
+from mgt_twin.thermo.nasa7 import h as h_np
+from mgt_twin.thermo.nasa7 import t_from_h_scalar
+
+
+@pytest.fixture(scope="module")
+def ramp_states(cfg):
+    """(plant, inputs, states, outputs) at 12 sample instants of the hot-start ramp and hold."""
+    sc = load_scenario("hot_start")
+    u = build_inputs(sc, cfg)
+    pl = Plant(cfg, n=1)
+    initialise(pl, sc, u[0])
+    xs, ys, us = [], [], []
+    for j in range(0, 2400, 200):            # 0-240 s: light ramp, end of ramp, hold
+        xs.append(pl.x[0].copy())
+        us.append(u[j])
+        ys.append(pl.simulate(u[j:j + 1], t0=0.1 * j).y[0, 0])
+        pl.simulate(u[j + 1:j + 200], t0=0.1 * (j + 1))
+    return pl, np.array(us), np.array(xs), np.array(ys)
+
+
+def _cycle_args(pl, uj, x):
+    m = pl.maps
+    return (pl.p[0], m.ctab, m.cax, m.ttab, m.tax, x[X.OMEGA], uj[U.T_IN], uj[U.P_IN], uj[U.P_AMB], x[X.T_C_OUT],
+            x[X.T_REC_C_OUT], x[X.T_CC_OUT], x[X.T_T_OUT], x[X.T_REC_H_OUT], x[X.M_F])
+
+
+def test_matching_slope_is_the_derivative_of_the_residual(ramp_states):
+    pl, us, xs, ys = ramp_states
+    for uj, x, y in zip(us, xs, ys):
+        args = _cycle_args(pl, uj, x)
+        beta, h = y[Y.BETA_C], 1e-7
+        slope = kernel._cycle_residual(*args, beta)[-1]
+        fd = (kernel._cycle_residual(*args, beta + h)[0] - kernel._cycle_residual(*args, beta - h)[0]) / (2 * h)
+        assert slope > 0.0 and slope == pytest.approx(fd, rel=1e-6)
+        # and the matching converges on it: residual below the tolerance at the returned beta
+        b, ok, edge, cyc = kernel.match(*args, x[X.BETA_C])
+        assert ok and edge == 0 and abs(cyc[0]) < pl.p[0, P.MATCH_TOL]
+
+
+def test_inlet_pressure_inverts_eq21_exactly():
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        p_out, t, m = rng.uniform(0.9e5, 4e5), rng.uniform(280.0, 1300.0), rng.uniform(0.005, 0.2)
+        a, b = rng.uniform(0.0, 30.0), rng.uniform(0.0, 0.5)
+        p_in = pipe.inlet_pressure(p_out, t, m, a, b, 288.15, 101325.0)
+        assert pipe.outlet_pressure(p_in, t, m, a, b, 288.15, 101325.0) == pytest.approx(p_out, rel=1e-13)
+        # the differential of the inverse, used by the matching's slope
+        dm = 1e-6 * m
+        _, d = pipe.inlet_pressure_d(p_out, 0.0, t, m, dm, a, b, 288.15, 101325.0)
+        fd = pipe.inlet_pressure(p_out, t, m + dm, a, b, 288.15, 101325.0) - p_in
+        assert d == pytest.approx(fd, rel=1e-4, abs=1e-9)
+
+
+def test_walked_beta_from_pr_equals_a_bisection(ramp_states):
+    pl = ramp_states[0]
+    tab, ax = pl.maps.ttab, pl.maps.tax
+    nb = int(ax[5])
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        speed = rng.uniform(ax[0], ax[0] + ax[1] * (ax[2] - 1))
+        i = min(int((speed - ax[0]) / ax[1]), int(ax[2]) - 2)
+        fs = (speed - ax[0]) / ax[1] - i
+        line = (1 - fs) * tab[0, i] + fs * tab[0, i + 1]
+        pr = rng.uniform(line[0], line[-1])
+        lo, hi = 0, nb - 1                      # the bisection the walk replaced
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            lo, hi = (mid, hi) if line[mid] <= pr else (lo, mid)
+        expected = ax[3] + ax[4] * (lo + (pr - line[lo]) / (line[hi] - line[lo]))
+        assert beta_from_pr(tab, ax, speed, pr)[0] == expected
+
+
+def _converged_cells(c, m, t_in, t_walls, ua_cell):
+    """Cell by cell, each mean-c_p fixed point iterated until it stops moving (the reference)."""
+    t, out = t_in, []
+    for tw in t_walls:
+        h_in, t_out = float(h_np(c, t)), t
+        cp = float(cp_np(c, t))
+        for _ in range(50):
+            new = tw + (t - tw) * np.exp(-ua_cell / (m * cp))
+            if abs(new - t_out) < 1e-13 * new:
+                break
+            t_out = new
+            cp = (float(h_np(c, t_out)) - h_in) / (t_out - t) if abs(t_out - t) > 1e-6 else float(cp_np(c, t))
+        out.append(t_out)
+        t = t_out
+    return np.array(out)
+
+
+@pytest.mark.parametrize("profile", ["flat", "ramp"])
+def test_bounded_recuperator_matches_converged_cells(cfg, ramp_states, profile):
+    """Within 1e-6 K of fully converged cells (the sensors' bands are ~1 K), inside its walls, exact energy."""
+    pl, _, xs, ys = ramp_states
+    n = int(pl.p[0, P.N_CELLS])
+    ua = pl.p[0, P.UA]
+    c_gas = np.empty((2, 7))
+    for x, y in zip(xs[::3], ys[::3]):
+        tw = np.full(MAX_CELLS, 700.0) if profile == "flat" else x[X.T_W0:X.T_W0 + MAX_CELLS].copy()
+        kernel.combustor.products_coeffs(pl.c_air, pl.c_nu, y[Y.FAR], c_gas)
+        m_c, m_h, t2, t5 = y[Y.M_AIR], y[Y.M_GAS], y[Y.T2], y[Y.T5]
+        dtw = np.empty(NX)
+        t3, t6, q_c, q_h, q_loss, crossed = recuperator.step(recuperator.BOUNDED, pl.c_air, m_c, t2, c_gas, m_h, t5,
+                                                              tw, n, ua, 0.0, 288.15, 1e4, dtw)
+        cold = _converged_cells(pl.c_air, m_c, t2, tw[:n], ua / n)
+        hot = _converged_cells(c_gas, m_h, t5, tw[:n][::-1], ua / n)
+        assert abs(t3 - cold[-1]) < 1e-6 and abs(t6 - hot[-1]) < 1e-6
+        assert min(t2, tw[:n].min()) <= t3 <= max(t2, tw[:n].max())          # second law: never past its walls
+        assert min(t5, tw[:n].min()) <= t6 <= max(t5, tw[:n].max())
+        assert q_c == pytest.approx(m_c * (float(h_np(pl.c_air, t3)) - float(h_np(pl.c_air, t2))), rel=1e-9)
+        assert q_h == pytest.approx(m_h * (float(h_np(c_gas, t5)) - float(h_np(c_gas, t6))), rel=1e-9)
+        assert np.sum(dtw[:n]) * 1e4 / n == pytest.approx(q_h - q_c - q_loss, rel=1e-9, abs=1e-6)
+        assert not crossed
+
+
+def test_t_from_h_stop_is_within_1e12_of_the_root(cfg):
+    pl = Plant(cfg, n=1)
+    rng = np.random.default_rng(11)
+    for _ in range(100):
+        t = rng.uniform(260.0, 1400.0)
+        if abs(t - 1000.0) < 0.01:            # the NASA ranges' own seam (test_thermo bounds it)
+            continue
+        hh = float(h_np(pl.c_air, t))
+        lo, hi = t - 60.0, t + 60.0              # bisection of h(T) = hh to the last bit
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if float(h_np(pl.c_air, mid)) < hh else (lo, mid)
+        for guess in (t - 40.0, t + 1.0, t + 35.0):
+            assert t_from_h_scalar(pl.c_air, hh, guess) == pytest.approx(0.5 * (lo + hi), rel=1e-12)
