@@ -22,9 +22,17 @@ from mgt_twin.model.steady import steady_state
 # A deliberate change of the kernel's arithmetic (a new model version) re-records them:
 #   git worktree add /tmp/old <commit>; PYTHONPATH=/tmp/old python -c "..." (see _digest).
 BASELINE_COLS = 49
-# recorded on commit dfd303e (issue 10's power meter and reference shaper, no effect channels yet)
-HOT_START_SHA = "04f6ccdfe08e2882bdbc7522c29d4068f1534fe682e0a7641420ada85d3c4a3e"
-STEADY_SHA = "0283573cbc390b55766e147b0bc56c6ecd58b52f742dbe151abed10869da2c8c"
+# recorded on commit dfd303e (issue 10's power meter and reference shaper, no effect channels yet):
+#   hot start 04f6ccdf..., steady 0283573c...
+# Re-recorded on branch core3 (issue 10 throughput), whose kernel arithmetic changed on purpose:
+# exact matching slope, closed-form Eq. 21 inverse, 2-pass recuperator cells, 1e-6 T Newton stop,
+# multipliers for 1/3 and 1/5 in h and s°.  Against dfd303e's arithmetic (with neutral channels,
+# i.e. main 427e256) its hot_start and speed_steps move by < 1.3e-6 K, 1.1e-4 W of P_el and 3e-9 in
+# beta (test_kernel_core checks each shortcut against its slow reference); no pre-channel kernel
+# exists with the new arithmetic, so the first two digests are the neutral-channel kernel of core3
+# and the check that stays exact is the one below: every library effect at neutral = that run.
+HOT_START_SHA = "b6b292dbffc283f4a0f3b75c7abce1585e9052f793cfacfcbc2ecda8a1290ece"
+STEADY_SHA = "ecd60f8382754aadd9dc7c9aa1a313f3cd6305a219b20aa719aaab240762fb24"
 
 
 def _digest(y: np.ndarray) -> str:
