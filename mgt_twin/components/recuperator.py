@@ -57,7 +57,9 @@ def paper_stream(c: np.ndarray, m: float, t_in: float, t_w: float, ua: float):
     return t_out, q, crossed
 
 
-_WALL_ITER = 3         # fixed-point passes of the mean c_p in the exponential law (error ~2e-9 K; 4 passes: 1e-10 K, 27 % slower)
+# passes of the mean-c_p fixed point in a cell without a prediction (the first of each walk); 2 with one.
+# Over hot_start the outlets stay within 8e-7 K of fully converged cells (test/test_kernel_core.py).
+_WALL_ITER = 3
 
 
 @njit(cache=True)
