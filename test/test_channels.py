@@ -26,13 +26,14 @@ BASELINE_COLS = 49
 #   hot start 04f6ccdf..., steady 0283573c...
 # Re-recorded on branch core3 (issue 10 throughput), whose kernel arithmetic changed on purpose:
 # exact matching slope, closed-form Eq. 21 inverse, 2-pass recuperator cells, 1e-6 T Newton stop,
-# multipliers for 1/3 and 1/5 in h and s°.  Against dfd303e's arithmetic (with neutral channels,
+# multipliers for 1/3 and 1/5 in h and s°, a quadratic Taylor factor for the last pass's exp.
+# Against dfd303e's arithmetic (with neutral channels,
 # i.e. main 427e256) its hot_start and speed_steps move by < 1.3e-6 K, 1.1e-4 W of P_el and 3e-9 in
 # beta (test_kernel_core checks each shortcut against its slow reference); no pre-channel kernel
 # exists with the new arithmetic, so the first two digests are the neutral-channel kernel of core3
 # and the check that stays exact is the one below: every library effect at neutral = that run.
-HOT_START_SHA = "b6b292dbffc283f4a0f3b75c7abce1585e9052f793cfacfcbc2ecda8a1290ece"
-STEADY_SHA = "ecd60f8382754aadd9dc7c9aa1a313f3cd6305a219b20aa719aaab240762fb24"
+HOT_START_SHA = "d08d84261136a69332d76371342e6014be38680d4f3d8a5d3d8d24be4c24659e"
+STEADY_SHA = "75ad3d8ff9fe591e841a86fbe191d41fa264c033635e2d212f69a58d808a7ea4"
 
 
 def _digest(y: np.ndarray) -> str:

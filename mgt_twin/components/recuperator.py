@@ -60,6 +60,7 @@ def paper_stream(c: np.ndarray, m: float, t_in: float, t_w: float, ua: float):
 # passes of the mean-c_p fixed point in a cell without a prediction (the first of each walk); 2 with one.
 # Over hot_start the outlets stay within 8e-7 K of fully converged cells (test/test_kernel_core.py).
 _WALL_ITER = 3
+_SMALL_DX = 1e-3       # change of exponent below which a pass updates exp by its quadratic Taylor factor
 
 
 @njit(cache=True)
@@ -118,9 +119,17 @@ def _wall_pair_h(c1: np.ndarray, m1: float, t1_in: float, h1_in: float, tw1: flo
     t2 = t2_in
     h1 = h1_in
     h2 = h2_in
+    xp1 = 1.0                            # last pass's exponent (none yet: exp is taken)
+    xp2 = 1.0
     for it in range(n_pass):
-        e1 = np.exp(x1)
-        e2 = np.exp(x2)
+        # a later pass moves the exponent by ~1e-5: exp(x) = exp(x_prev) (1 + d + d^2/2) to
+        # d^3/6 < 2e-10 relative (< 1e-11 K on the outlet), off the libm call on the chain
+        d1 = x1 - xp1
+        d2 = x2 - xp2
+        e1 = e1 * (1.0 + d1 * (1.0 + 0.5 * d1)) if abs(d1) < _SMALL_DX else np.exp(x1)
+        e2 = e2 * (1.0 + d2 * (1.0 + 0.5 * d2)) if abs(d2) < _SMALL_DX else np.exp(x2)
+        xp1 = x1
+        xp2 = x2
         t1 = tw1 + (t1_in - tw1) * e1
         t2 = tw2 + (t2_in - tw2) * e2
         h1 = h_scalar(c1, t1)
