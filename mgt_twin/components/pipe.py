@@ -19,13 +19,38 @@ def outlet_pressure(p_in: float, t_in: float, m: float, a: float, b: float, t_re
 
 @njit(cache=True)
 def inlet_pressure(p_out: float, t_in: float, m: float, a: float, b: float, t_ref: float, p_ref: float) -> float:
-    """Inverse of Eq. (21): the inlet pressure that gives ``p_out`` (fixed point, 4 passes).
+    """Inverse of Eq. (21): the inlet pressure that gives ``p_out``, exactly.
 
     Needed downstream of the turbine, where the matching knows the discharge pressure
-    and walks the losses back upstream.
+    and walks the losses back upstream.  With k m = m sqrt(T_in/T_ref) p_ref (the corrected
+    flow times p_in), Eq. (21) is p_out = p_in - a (k m)^2 / p_in - b k m, a quadratic in
+    p_in whose positive root is taken (one square root, where a fixed point took 4 passes
+    of 3 divisions each on the matching's serial chain and stopped ~1e-9 short).
     """
-    p_in = p_out
-    for _ in range(4):
-        mc = corrected_flow(m, t_in, p_in, t_ref, p_ref)
-        p_in = p_out / (1.0 - (a * mc * mc + b * mc))
-    return p_in
+    km = m * (t_in / t_ref) ** 0.5 * p_ref
+    q = p_out + b * km
+    return 0.5 * (q + (max(q * q + 4.0 * a * km * km, 0.0)) ** 0.5)
+
+
+@njit(cache=True)
+def outlet_pressure_d(p_in: float, dp_in: float, t_in: float, m: float, dm: float, a: float, b: float,
+                      t_ref: float, p_ref: float):
+    """:func:`outlet_pressure` and its differential: (p_out, dp_out) for changes (dp_in, dm).
+
+    With k = sqrt(T_in/T_ref) p_ref, Eq. (21) reads p_out = p_in - a (k m)^2 / p_in - b k m, so
+    dp_out = (1 + a m_corr^2) dp_in - (2 a m_corr + b) k dm.
+    """
+    mc = corrected_flow(m, t_in, p_in, t_ref, p_ref)
+    k = (t_in / t_ref) ** 0.5 * p_ref
+    return p_in * (1.0 - (a * mc * mc + b * mc)), (1.0 + a * mc * mc) * dp_in - (2.0 * a * mc + b) * k * dm
+
+
+@njit(cache=True)
+def inlet_pressure_d(p_out: float, dp_out: float, t_in: float, m: float, dm: float, a: float, b: float,
+                     t_ref: float, p_ref: float):
+    """:func:`inlet_pressure` and its differential: (p_in, dp_in), by the implicit function of
+    :func:`outlet_pressure_d` at the inlet pressure found."""
+    p_in = inlet_pressure(p_out, t_in, m, a, b, t_ref, p_ref)
+    mc = corrected_flow(m, t_in, p_in, t_ref, p_ref)
+    k = (t_in / t_ref) ** 0.5 * p_ref
+    return p_in, (dp_out + (2.0 * a * mc + b) * k * dm) / (1.0 + a * mc * mc)
