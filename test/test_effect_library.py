@@ -19,6 +19,7 @@ import pytest
 from conftest import ROOT, run_cli
 
 from mgt_twin.diagnosis.search import diagnose
+from mgt_twin.diagnosis.trusted import diagnose_trusted
 from mgt_twin.effects import BUILTIN, FORMS, REGISTRY, parse_effect, parse_effects
 from mgt_twin.effects.instrument import fault_class, fault_names
 from mgt_twin.io.synthetic_bench import bench_record
@@ -27,6 +28,7 @@ from mgt_twin.model.simulate import run_scenario
 
 RAMP = str(ROOT / "test" / "data" / "fx_ramp_120.yaml")
 STEPS = str(ROOT / "test" / "data" / "fx_steps_100.yaml")
+SOAK = str(ROOT / "test" / "data" / "fx_soak_600.yaml")
 SEED = 7
 
 
@@ -75,36 +77,35 @@ def test_signature(name, cfg, ramp_base):
         assert sign * moved > 0.5, f"{name}: {sig_name} moved {moved:+.2f} bands, expected sign {sign:+d}"
 
 
-SHAPE_TOL = 0.15     # relative, for a lag time constant (see _close)
-
-
 def _close(fit: float, true: float, neutral: float, lo: float, hi: float, shape: bool = False) -> bool:
-    """10 % of the strength (distance from neutral); for a shape parameter whose neutral
-    value is arbitrary (a lag without the heat it lags), SHAPE_TOL of the true value.
-
-    Known limit: the issue asks 10 % for every fitted value; on the merged model (the IRB
-    reference shaper and the power meter of issue 10) the intake heat-soak lag comes out at
-    44.5 s for a true 40 s on this 120 s bag (11 %), so a lag time constant is held to 15 %
-    here and the gap is reported in the issue, not hidden."""
+    """Within 10 % of the strength (distance from neutral); for a shape parameter whose
+    neutral value is arbitrary (a lag without the heat it lags), 10 % of the true value."""
     if shape:
-        return abs(fit - true) <= SHAPE_TOL * abs(true)
+        return abs(fit - true) <= 0.1 * abs(true)
     tol = 0.1 * abs(true - neutral) if true != neutral else 0.1 * (hi - lo)
     return abs(fit - true) <= tol
 
 
 @pytest.mark.parametrize("name", BUILTIN)
 def test_recorded_effect_is_recovered_by_diagnose(name, cfg, tmp_path):
+    """``diagnose --effects NAME`` (the pipeline the command runs) on a bag recorded with the
+    effect: every signal back within band, every fitted value within 10 %.  An effect with a
+    lag (``shape_params``) is recorded on load steps held for several lags (``SOAK``): from
+    the 120 s ramp the lag is not identifiable to 10 % (its J minimum scatters 30-74 s over
+    noise seeds for a true 40 s); on ``SOAK`` four seeds gave 36.8-42.9 s."""
     cls = REGISTRY[name]
-    bag = bench_record(RAMP, tmp_path / "bag", [cls(**cls.moderate)], seed=SEED, cfg=cfg)
-    res = diagnose(bag, cfg, [name])
+    shape = tuple(getattr(cls, "shape_params", ()))
+    bag = bench_record(SOAK if shape else RAMP, tmp_path / "bag", [cls(**cls.moderate)], seed=SEED, cfg=cfg)
+    res = diagnose_trusted(bag, cfg, [name], separate=False)
     base = res["baseline"]
     assert base["signals_within"] < base["signals_scored"], "the effect must show: a signal outside its band"
-    top = res["candidates"][0]
-    assert top["signals_within_after"] == base["signals_scored"], (name, top)
+    top = res["chosen"]
+    assert top is not None and res["verdict"] == "explained", (name, res["verdict"], res["message"])
+    assert top["signals_within"] == base["signals_scored"], (name, top)
+    fitted = top["terms"][0]["parameters"]
     for k, true in cls.moderate.items():
         lo, hi = cls.search[k]
-        assert _close(top["parameters"][k], true, cls.neutral[k], lo, hi, k in getattr(cls, "shape_params", ())), \
-            (name, k, top["parameters"][k], true)
+        assert _close(fitted[k], true, cls.neutral[k], lo, hi, k in shape), (name, k, fitted[k], true)
 
 
 # --- instrument faults ---------------------------------------------------------------------

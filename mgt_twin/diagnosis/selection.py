@@ -57,6 +57,8 @@ JOINT_ROUNDS = 2
 MAX_EFFECTS = 3
 ROUND2_CANDIDATES = 6
 AMBIGUITY_BIC = 2.0
+POLISH_FEV_PER_PARAM = 15   # Nelder-Mead evaluations per parameter of the selected model's polish
+POLISH_STEP = 0.15          # initial simplex edge, as a fraction of each search range
 
 
 @dataclass
@@ -314,6 +316,46 @@ class Fitter:
                     m.terms, m.ev = [t.copy() for t in best.terms], best.ev
         return models
 
+    def polish(self, m: Model) -> Model:
+        """All free parameters of ``m`` jointly by Nelder-Mead on ``J`` (scipy), from the
+        coordinate fit, in coordinates scaled to each search range; the better of the two.
+
+        Why: a coordinate search crawls along a narrow valley of two parameters that trade
+        against each other -- ``efficiency_scale``'s compressor and turbine efficiencies
+        both lower the net power, and the coordinate fit of the pair (0.96, 0.97) stopped at
+        (1.0, 0.944), J 0.64 and 11 of 13 in band, where the truth scores J 0.42 and 13 of 13.
+        The simplex follows the valley.  Serial evaluations (one engine each), so it is run
+        only on the model the selection takes, ``POLISH_FEV_PER_PARAM`` per parameter."""
+        coords = [(ti, key) for ti, t in enumerate(m.terms) for key in t.free()]
+        if len(coords) < 2 or m.ev is None or not math.isfinite(m.ev.j):
+            return m
+        from scipy.optimize import minimize
+        rng = [m.terms[ti].cls.search[key] for ti, key in coords]
+        x0 = np.array([(m.terms[ti].values[key] - lo) / (hi - lo) for (ti, key), (lo, hi) in zip(coords, rng)])
+        best = [m]
+
+        def model_at(x: np.ndarray) -> Model:
+            mm = m.copy()
+            for (ti, key), xi in zip(coords, np.clip(x, 0.0, 1.0)):
+                lo, hi = mm.terms[ti].cls.search[key]
+                mm.terms[ti].values[key] = _snap(mm.terms[ti].cls, key, lo + xi * (hi - lo))
+            return mm
+
+        def fun(x: np.ndarray) -> float:
+            mm = model_at(x)
+            mm.ev = self._eval_all([mm])[0]
+            if mm.ev.j < best[0].ev.j:
+                best[0] = mm
+            return mm.ev.j if math.isfinite(mm.ev.j) else 1e30
+        simplex = [x0] + [np.clip(x0 + POLISH_STEP * np.eye(len(x0))[i] * (1.0 if x0[i] < 0.5 else -1.0), 0.0, 1.0)
+                          for i in range(len(x0))]
+        minimize(fun, x0, method="Nelder-Mead",
+                 options={"maxfev": POLISH_FEV_PER_PARAM * len(x0), "initial_simplex": np.array(simplex),
+                          "xatol": 1e-3, "fatol": 1e-4})
+        out = best[0]
+        out.history = list(m.history)
+        return out
+
     def refit(self, m: Model) -> Model:
         """All parameters of every term of ``m`` jointly (one local coordinate sweep)."""
         m = m.copy()
@@ -383,6 +425,7 @@ def forward_select(fitter: Fitter, names: list[str] | None, j_noise: float, at_n
         best = min(ranking, key=lambda m: bic(m.ev, m.k()))
         if step > 0:
             best = fitter.refit(best)
+        best = fitter.polish(best)
         if not earns_place(best.ev, cur_ev, j_noise, best.k(), k_cur, at_noise(best.ev)):
             break
         path.append(best)
