@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    mgt_twin: '{"config": "config/bench_engine.yaml", "config_sha256": "f06908f0aca140e7beb9afb264d5a3ee1dd9149c2140d5006ccc22b27b661c67",
+    mgt_twin: '{"config": "config/bench_engine.yaml", "config_sha256": "c9d0e09cb238b77a8b22ed79565fa78266abb6e08145d2c0e1f604bc98ed5a48",
       "effects": [], "generator": "mgt_twin.io.synthetic_bench.bench_record", "git_commit":
-      "62bb93765d2b926b698dd087fcc41b0df175e846", "mgt_twin_version": "0.1.0", "noise":
+      "e645b66e5fe5a1d1a89f31fe8c9a1cbfe650ef1b", "mgt_twin_version": "0.1.0", "noise":
       true, "scenario": "hot_start", "seed": 11}'
   duration:
     nanoseconds: 400000000000

@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    mgt_twin: '{"config": "config/micro10.yaml", "config_sha256": "7c9993fe8988bbbb5ff72da0deb383697b9e840e7ed289827bd2e70de090d59b",
+    mgt_twin: '{"config": "config/micro10.yaml", "config_sha256": "334e5a98b1f92352fab40d1f0a8267867330d4e12fe9f2683b745c5d9fc66798",
       "effects": [], "generator": "mgt_twin.io.synthetic_bench.bench_record", "git_commit":
-      "62bb93765d2b926b698dd087fcc41b0df175e846", "mgt_twin_version": "0.1.0", "noise":
+      "e645b66e5fe5a1d1a89f31fe8c9a1cbfe650ef1b", "mgt_twin_version": "0.1.0", "noise":
       true, "scenario": "speed_steps", "seed": 5}'
   duration:
     nanoseconds: 780000000000
