@@ -325,7 +325,11 @@ class Fitter:
         both lower the net power, and the coordinate fit of the pair (0.96, 0.97) stopped at
         (1.0, 0.944), J 0.64 and 11 of 13 in band, where the truth scores J 0.42 and 13 of 13.
         The simplex follows the valley.  Serial evaluations (one engine each), so it is run
-        only on the model the selection takes, ``POLISH_FEV_PER_PARAM`` per parameter."""
+        only on the model the selection takes, ``POLISH_FEV_PER_PARAM`` per parameter.  The
+        simplex minimises J, but a point replaces the start only if it lowers the BIC: a
+        parameter nudged off neutral for a sliver of J is one more parameter (measured: the
+        J-only polish moved a neutral compressor efficiency to 0.998 and turned the exact
+        alias of ``turbine_deterioration.efficiency`` into a two-parameter rival)."""
         coords = [(ti, key) for ti, t in enumerate(m.terms) for key in t.free()]
         if len(coords) < 2 or m.ev is None or not math.isfinite(m.ev.j):
             return m
@@ -344,7 +348,7 @@ class Fitter:
         def fun(x: np.ndarray) -> float:
             mm = model_at(x)
             mm.ev = self._eval_all([mm])[0]
-            if mm.ev.j < best[0].ev.j:
+            if bic(mm.ev, mm.k()) < bic(best[0].ev, best[0].k()):
                 best[0] = mm
             return mm.ev.j if math.isfinite(mm.ev.j) else 1e30
         simplex = [x0] + [np.clip(x0 + POLISH_STEP * np.eye(len(x0))[i] * (1.0 if x0[i] < 0.5 else -1.0), 0.0, 1.0)
