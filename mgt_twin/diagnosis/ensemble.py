@@ -38,7 +38,7 @@ import numpy as np
 from ..effects.base import Effect, config_effects
 from ..effects.instrument import corrected_inputs, split_faults
 from ..io.bag import BenchRecord
-from ..io.drive import WALL_SIGNALS, _head_mean
+from ..io.drive import WALL_TOL_K, outlet_mean, wall_thermocouples
 from ..model.config import EngineConfig
 from ..model.contract import load_contract
 from ..model.layout import U, Y
@@ -51,7 +51,6 @@ from ..validation.scoring import score_signal
 from .search import Evaluation, objective
 
 WALL_ITERATIONS = 3   # secant steps of the per-row wall match (drive.initial_plant: 1 + 2)
-WALL_TOL_K = 0.05     # K: outlets within this of the bag's first samples need no step (as drive)
 MAX_BATCH = 24        # engines per kernel call (24 x 4000 samples x NY doubles ~ 50 MB)
 REF_SMOOTH_S = 5.0    # s: centred mean of the reference run's residual (1/sqrt(50) of its noise left)
 FLOOR_SEEDS = (9001, 9002, 9003)   # noise seeds of the measured noise floor (three draws: single draws
@@ -195,22 +194,12 @@ class EnsembleEvaluator:
         the offset (measured: the true 3 g/s leak scored J 0.68 and 11 of 13 in band with the
         baseline's wall, 0.42 and 13 of 13 with its own, as ``compare`` gives).  Rows
         without effects keep the baseline's start bit for bit."""
-        present = [n for n in WALL_SIGNALS if self.rec_c.mask[n].any()]
+        cols, target = wall_thermocouples(self.rec_c)
         rows = np.array([bool(fx) for fx in plants])
-        if not present or not rows.any():
+        if target is None or not rows.any():
             return
-        target = float(np.mean([_head_mean(self.rec_c, n) for n in present]))
-        cols = [{"recuperator_cold_outlet_temperature": Y.T3, "recuperator_hot_outlet_temperature": Y.T6}[n]
-                for n in present]
-
-        def outlets() -> np.ndarray:
-            probe = Plant.__new__(Plant)
-            probe.__dict__.update(pl.__dict__)
-            probe.x = pl.x.copy()
-            y = probe.simulate(u0[None, :]).y[:, 0]
-            return y[:, cols].mean(axis=1)
         tw = np.full(pl.n, float(self.info["recuperator_wall_k"]))
-        f = outlets()
+        f = outlet_mean(pl, u0, cols)
         prev = None
         for _ in range(WALL_ITERATIONS):
             move = rows & np.isfinite(f) & (np.abs(target - f) >= WALL_TOL_K)
@@ -227,7 +216,7 @@ class EnsembleEvaluator:
             x_keep = pl.x[~rows].copy()
             initialise(pl, sc, u0, wall_k=tw)
             pl.x[~rows] = x_keep                       # the baseline rows exactly as before
-            f = outlets()
+            f = outlet_mean(pl, u0, cols)
 
     def _simulate(self, plants: list[list[Effect]]) -> list[np.ndarray | None]:
         """Outputs (n, NY) per plant part (None: no initial state), cached by spec."""
@@ -328,7 +317,6 @@ class EnsembleEvaluator:
         spread of a perfect twin and turns a found effect into ``partial``.  The mean J of
         ``seeds`` draws is what a perfect twin scores on *this* bag."""
         from ..effects.instrument import faulted_outputs
-        from ..model.layout import Y
         y = self._simulate([[]])[0]
         if y is None:
             return {"J": math.nan, "draws": []}

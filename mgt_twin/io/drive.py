@@ -87,14 +87,33 @@ def _head_mean(rec: BenchRecord, name: str, seconds: float = INIT_FIT_S) -> floa
     return float(icpt)
 
 
+def wall_thermocouples(rec: BenchRecord) -> tuple[list[int], float | None]:
+    """Kernel output columns of the recuperator outlet thermocouples the bag logs, and the
+    mean of their t = 0 values (None when it logs neither): what a hot start's wall
+    temperature is matched to."""
+    present = [n for n in WALL_COLUMNS if rec.mask[n].any()]
+    if not present:
+        return [], None
+    return [WALL_COLUMNS[n] for n in present], float(np.mean([_head_mean(rec, n) for n in present]))
+
+
+def outlet_mean(pl: Plant, u0: np.ndarray, cols: list[int]) -> np.ndarray:
+    """Per engine, the mean of the output columns ``cols`` at the first sample from ``pl``'s
+    state; ``pl`` itself is not advanced."""
+    probe = Plant.__new__(Plant)
+    probe.__dict__.update(pl.__dict__)
+    probe.x = pl.x.copy()
+    return probe.simulate(u0[None, :]).y[:, 0][:, cols].mean(axis=1)
+
+
 def initial_plant(rec: BenchRecord, cfg: EngineConfig, u: np.ndarray, effects=()) -> tuple[Plant, dict]:
     """A twin put at the bag's first samples (see the module docstring); returns (plant, info)."""
-    present = [n for n in WALL_SIGNALS if rec.mask[n].any()]
+    cols, wall_target = wall_thermocouples(rec)
     speed_rpm = (_head_mean(rec, "shaft_speed") / RPM if rec.mask["shaft_speed"].any()
                  else float(rec.commands["n_ref_rpm"][0]))
     m_f = _head_mean(rec, "fuel_mass_flow")
-    if present:
-        target = float(np.mean([_head_mean(rec, n) for n in present]))
+    if wall_target is not None:
+        target = wall_target
     elif rec.mask["turbine_outlet_temperature"].any():
         target = _head_mean(rec, "turbine_outlet_temperature") - WALL_BELOW_TOT_K
     else:
@@ -109,13 +128,7 @@ def initial_plant(rec: BenchRecord, cfg: EngineConfig, u: np.ndarray, effects=()
                        "recuperator_wall_k": float(t_wall)}, {}, rec.source)
         pl = Plant(cfg, n=1, effects=list(effects))
         initialise(pl, sc, u0)
-        probe = Plant.__new__(Plant)
-        probe.__dict__.update(pl.__dict__)
-        probe.x = pl.x.copy()
-        y = probe.simulate(u0[None, :]).y[0, 0]
-        cols = [{"recuperator_cold_outlet_temperature": Y.T3, "recuperator_hot_outlet_temperature": Y.T6}[n]
-                for n in present]
-        return pl, float(np.mean([y[c] for c in cols])) if cols else target
+        return pl, float(outlet_mean(pl, u0, cols)[0]) if cols else target
 
     n10 = min(rec.n, int(round(STEADY_CHECK_S / (rec.time[1] - rec.time[0]))))
     drift = next((n for n in ("recuperator_hot_outlet_temperature", "turbine_outlet_temperature",
@@ -147,7 +160,7 @@ def initial_plant(rec: BenchRecord, cfg: EngineConfig, u: np.ndarray, effects=()
     info = {"kind": "hot", "speed_rpm": speed_rpm, "fuel_kg_s": m_f, "recuperator_wall_first_guess_k": tw0}
     tw1 = tw0 + (target - f0)
     for _ in range(2):
-        if abs(target - f0) < 0.05:
+        if abs(target - f0) < WALL_TOL_K:
             break
         pl1, f1 = settled(tw1)
         slope = (f1 - f0) / (tw1 - tw0) if tw1 != tw0 else 1.0
@@ -158,5 +171,7 @@ def initial_plant(rec: BenchRecord, cfg: EngineConfig, u: np.ndarray, effects=()
     return pl, info
 
 
-WALL_SIGNALS = ("recuperator_cold_outlet_temperature", "recuperator_hot_outlet_temperature")
+WALL_COLUMNS = {"recuperator_cold_outlet_temperature": Y.T3, "recuperator_hot_outlet_temperature": Y.T6}
+WALL_SIGNALS = tuple(WALL_COLUMNS)
+WALL_TOL_K = 0.05         # K: a start whose recuperator outlets are this close to the bag's needs no secant step
 WALL_BELOW_TOT_K = 30.0   # no recuperator thermocouple: wall start guess this far below the TOT (then the secant)
