@@ -180,7 +180,7 @@ def score_case(case: dict, res: dict, j_noise: float) -> dict:
                                     or (len(truth) == 1 and truth <= chosen_names and len(chosen_names) == 1))
     top3 = any(truth <= s for s in ranked[:3]) or top1
     if case["kind"] == "two":
-        top1 = bool(res["chosen"]) and chosen_names == truth
+        top1 = bool(res["chosen"]) and (chosen_names == truth or any(a == truth for a in aliases))
         top3 = top1 or (bool(res["chosen"]) and len(truth & chosen_names) >= 1)
     ambiguous_lists = verdict == "ambiguous" and any(truth <= _names(r) for r in [res["chosen"], *res["alternatives"]]
                                                     if r)

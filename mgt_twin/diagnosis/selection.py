@@ -57,6 +57,13 @@ JOINT_ROUNDS = 2
 MAX_EFFECTS = 3
 ROUND2_CANDIDATES = 6
 AMBIGUITY_BIC = 2.0
+GN_ITERATIONS = 3          # Gauss-Newton iterations of the joint refit in rounds 2 and 3
+GN_STEP = 0.02             # finite-difference step, fraction of each search range
+GN_ALPHAS = (0.5, 1.0)     # points along each Gauss-Newton step
+GN_DAMPING = 1e-3          # Levenberg damping, relative to the mean diagonal
+GN_IRLS = 6                # reweighting passes of the least-absolute-deviation step
+GN_IRLS_FLOOR = 0.3        # sigma: residuals below it weigh as 0.3 (the L1 weight 1/|r| bounded)
+ADDED_EXCESS_SHARE = 0.5   # an added effect removes at least half of the excess above the floor (earns_place)
 POLISH_FEV_PER_PARAM = 15   # Nelder-Mead evaluations per parameter of the selected model's polish
 POLISH_STEP = 0.15          # initial simplex edge, as a fraction of each search range
 
@@ -362,10 +369,100 @@ class Fitter:
 
     def refit(self, m: Model) -> Model:
         """All parameters of every term of ``m`` jointly (one local coordinate sweep)."""
-        m = m.copy()
-        coords = [(ti, key) for ti, t in enumerate(m.terms) for key in t.free()]
-        self.zoom([m], [coords], JOINT_ROUNDS, full_grid=False)
-        return m
+        return self.refit_many([m])[0]
+
+    def gauss_newton(self, models: list[Model], iterations: int = GN_ITERATIONS) -> None:
+        """All free parameters of each model jointly by damped Gauss-Newton steps on the
+        decimated residuals ``ev.z``, batched over the models; models updated in place.
+
+        Per iteration: one finite-difference point per parameter (``GN_STEP`` of its search
+        range, away from the nearer bound), the linearised least-absolute-deviation step
+        (IRLS on the residuals, each signal weighted by 1 / its sample count as J weights it,
+        Levenberg damping ``GN_DAMPING`` in range-scaled coordinates, clipped to the search
+        ranges), then the step at ``GN_ALPHAS`` -- all models' points of a stage in one call --
+        and a point kept if it lowers the BIC (as :meth:`polish`: a neutral parameter nudged
+        off neutral for a sliver of J is one more parameter).
+
+        Why: a coordinate search holds the first effect while it fits the second, and when the
+        first effect's fit has absorbed part of the second, the pair's optimum lies along a
+        valley both must move along together (bench-diagnosis seed 1, case 5: compressor
+        efficiency 0.904 alone, with the true 2.18 x bearing loss the pair's optimum is 0.93;
+        the held fit of the bearing loss stopped at 1.15, J 0.63, where the true pair scores
+        0.45).  The linearised step moves all parameters at once, from finite differences
+        that cost one run per parameter."""
+        for _ in range(iterations):
+            live = [m for m in models if m.ev is not None and math.isfinite(m.ev.j) and getattr(m.ev, "z", None)]
+            coords = {id(m): [(ti, key) for ti, t in enumerate(m.terms) for key in t.free()] for m in live}
+            fd, meta = [], []
+            for m in live:
+                for ti, key in coords[id(m)]:
+                    lo, hi = m.terms[ti].cls.search[key]
+                    x = m.terms[ti].values[key]
+                    h = GN_STEP * (hi - lo)
+                    mm = m.copy()
+                    mm.terms[ti].values[key] = _snap(mm.terms[ti].cls, key, x + h if x + h <= hi else x - h)
+                    fd.append(mm)
+                    meta.append((m, mm.terms[ti].values[key] - x))
+            evs = self._eval_all(fd)
+            sens: dict[int, list] = {}
+            for (m, dx), ev in zip(meta, evs):
+                sens.setdefault(id(m), []).append((dx, ev))
+            props = []
+            for m in live:
+                d = self._gn_step(m, coords[id(m)], sens[id(m)])
+                if d is None:
+                    continue
+                for a in GN_ALPHAS:
+                    mm = m.copy()
+                    for (ti, key), di in zip(coords[id(m)], d):
+                        mm.terms[ti].values[key] = _snap(mm.terms[ti].cls, key, m.terms[ti].values[key] + a * di)
+                    if self.key(mm) != self.key(m):
+                        props.append((m, mm))
+            if not props:
+                return
+            for (m, mm), ev in zip(props, self._eval_all([p for _, p in props])):
+                m.history.append(ev)
+                if bic(ev, mm.k()) < bic(m.ev, m.k()):     # one more parameter moved must pay for itself
+                    m.terms, m.ev = mm.terms, ev
+
+    @staticmethod
+    def _gn_step(m: Model, coords, sens) -> np.ndarray | None:
+        """The damped, clipped least-absolute-deviation step of :meth:`gauss_newton`."""
+        z0 = m.ev.z
+        names = [n for n in z0 if all(n in (getattr(ev, "z", None) or {}) and len(ev.z[n]) == len(z0[n])
+                                      for _, ev in sens)]
+        if not names or any(dx == 0.0 or not math.isfinite(ev.j) for dx, ev in sens):
+            return None
+        r = np.concatenate([z0[n] for n in names])
+        wsig = np.concatenate([np.full(len(z0[n]), 1.0 / max(len(z0[n]), 1)) for n in names])
+        cols = [np.concatenate([(ev.z[n] - z0[n]) / dx for n in names]) for dx, ev in sens]
+        jac = np.column_stack(cols)
+        ok = np.isfinite(r) & np.isfinite(jac).all(axis=1)
+        if ok.sum() <= jac.shape[1]:
+            return None
+        r, jac, wsig = r[ok], jac[ok], wsig[ok]
+        scale = np.array([m.terms[ti].cls.search[key][1] - m.terms[ti].cls.search[key][0] for ti, key in coords])
+        js = jac * scale                                # per unit of each search range
+        d = np.zeros(len(coords))
+        for _ in range(GN_IRLS):
+            res = r + js @ d
+            w = wsig / np.maximum(np.abs(res), GN_IRLS_FLOOR)
+            a = js.T @ (w[:, None] * js)
+            a += GN_DAMPING * np.trace(a) / len(d) * np.eye(len(d))
+            d = np.linalg.solve(a, -(js.T @ (w * r)))
+        step = d * scale
+        for i, (ti, key) in enumerate(coords):
+            lo, hi = m.terms[ti].cls.search[key]
+            x = m.terms[ti].values[key]
+            step[i] = min(max(x + step[i], lo), hi) - x
+        return step if np.any(step != 0.0) else None
+
+    def refit_many(self, models: list[Model]) -> list[Model]:
+        """:meth:`refit` of several models at once (their points of a round in one call)."""
+        models = [m.copy() for m in models]
+        coords = [[(ti, key) for ti, t in enumerate(m.terms) for key in t.free()] for m in models]
+        self.zoom(models, coords, JOINT_ROUNDS, full_grid=False)
+        return models
 
 
 def p_row(effects: list[Effect]) -> np.ndarray:
@@ -390,15 +487,78 @@ def _same(a: list[Effect], b: list[Effect]) -> bool:
                                p_row([e for e in b if type(e).kind != "instrument"])))
 
 
+def _alias_term(t: Term, other: type) -> Term | None:
+    """``t`` written as an effect of class ``other`` with the same kernel row, or None.
+
+    Tried: each free parameter of ``other`` at its neutral value or at one of ``t``'s values
+    (aliases such as ``efficiency_scale.turbine`` and ``turbine_deterioration.efficiency``
+    write one value into one ``P`` entry)."""
+    if other is t.cls or getattr(other, "kind", "plant") == "instrument" or getattr(t.cls, "kind", "plant") == "instrument":
+        return None
+    keys = [k for k in other.defaults if k in other.search]
+    if not keys or len(keys) > 3:
+        return None
+    import itertools
+    target = p_row([t.effect()])
+    base = Term.neutral(other)
+    vals = sorted(set(t.values.values()))
+    for combo in itertools.product(*[[None, *vals] for _ in keys]):
+        cand = base.copy()
+        for k, v in zip(keys, combo):
+            if v is not None:
+                lo, hi = other.search[k]
+                if not lo <= v <= hi:
+                    break
+                cand.values[k] = float(v)
+        else:
+            try:
+                if np.array_equal(p_row([cand.effect()]), target):
+                    return cand
+            except (ValueError, TypeError):
+                continue
+    return None
+
+
+def term_aliases(m: Model, classes: list[type]) -> list[Model]:
+    """The models that are ``m`` with one or more terms replaced by a kernel alias from
+    ``classes`` (same ``P`` row, so the same evaluation).  Why: the selection takes one name
+    of an alias pair in round 1 (``efficiency_scale.turbine`` for a turbine deterioration)
+    and keeps it in the later rounds, whose pool then holds no model under the other name;
+    a two-effect answer is still the same hypothesis under either name."""
+    import itertools
+    options = []
+    for t in m.terms:
+        alts = [t] + [a for c in classes if (a := _alias_term(t, c)) is not None]
+        options.append(alts)
+    out = []
+    for combo in itertools.product(*options):
+        if all(a is b for a, b in zip(combo, m.terms)):
+            continue
+        if len({a.name for a in combo}) < len(combo):
+            continue
+        out.append(Model([a.copy() for a in combo], m.ev))
+    return out
+
+
 def earns_place(new: Evaluation, old: Evaluation, j_noise: float, k_new: int, k_old: int,
-                full: bool = False) -> bool:
+                full: bool = False, added: bool = False) -> bool:
     """The penalised test of an extra effect: BIC falls, J falls by more than
     ``MIN_REL_REDUCTION`` of the model's J, and by more than the noise floor -- unless the
     new model is ``full`` (explained: at noise, every signal in band), which a weak effect
-    can be with a drop below one noise floor (a 3 % flowmeter error: J 0.69 -> 0.42)."""
+    can be with a drop below one noise floor (a 3 % flowmeter error: J 0.69 -> 0.42).
+
+    ``added`` (a second or third effect on top of accepted ones): the absolute part asks for
+    a drop of ``ADDED_EXCESS_SHARE`` of what the current model leaves above the floor when
+    that is less than one floor.  Why: a model at J 0.82 against a floor of 0.42 cannot fall
+    by a whole floor however right the second effect is (bench-diagnosis seed 2, case 30:
+    thermal inertia alone 0.82, with the true generator heat 0.53, 13 of 13 in band but just
+    above 1.2 x floor); the relative part (25 % of J) still holds."""
     drop = old.j - new.j
+    need = j_noise
+    if added:
+        need = min(j_noise, ADDED_EXCESS_SHARE * max(old.j - j_noise, 0.0))
     return (bic(new, k_new) < bic(old, k_old) and drop > MIN_REL_REDUCTION * old.j
-            and (drop > j_noise or full))
+            and (drop > need or full))
 
 
 @dataclass
@@ -409,6 +569,7 @@ class Selection:
     alternatives: list[Model]         # same-size models within AMBIGUITY_BIC of the chosen one
     aliases: list[Model]
     evaluations: int
+    rounds: list[list[Model]] = field(default_factory=list)   # each round's fitted candidates (diagnostics)
 
 
 def forward_select(fitter: Fitter, names: list[str] | None, j_noise: float, at_noise: Callable[[Evaluation], bool],
@@ -422,15 +583,14 @@ def forward_select(fitter: Fitter, names: list[str] | None, j_noise: float, at_n
     path: list[Model] = []
     current, k_cur, cur_ev = [], 0, base
     ranking = round1
+    rounds = [round1]
     last_pool: list[Model] = []
     for step in range(MAX_EFFECTS):
         if not ranking:
             break
         best = min(ranking, key=lambda m: bic(m.ev, m.k()))
-        if step > 0:
-            best = fitter.refit(best)
         best = fitter.polish(best)
-        if not earns_place(best.ev, cur_ev, j_noise, best.k(), k_cur, at_noise(best.ev)):
+        if not earns_place(best.ev, cur_ev, j_noise, best.k(), k_cur, at_noise(best.ev), added=step > 0):
             break
         path.append(best)
         last_pool = ranking
@@ -438,9 +598,17 @@ def forward_select(fitter: Fitter, names: list[str] | None, j_noise: float, at_n
         if at_noise(cur_ev) or step == MAX_EFFECTS - 1:
             break
         chosen = {t.name for t in current}
-        nxt = [m.terms[-1].cls for m in round1 if m.terms[-1].name not in chosen][:ROUND2_CANDIDATES]
+        nxt = [m.terms[-1].cls for m in round1 if m.terms[-1].name not in chosen]
         ranking = fitter.fit_terms(current, nxt)
+        ranking.sort(key=lambda m: bic(m.ev, m.k()))
+        # refitted jointly (all parameters of every term) before one is taken: every plant
+        # candidate and the best ROUND2_CANDIDATES instrument faults of the held fits
+        inst = [m for m in ranking if getattr(m.terms[-1].cls, "kind", "plant") == "instrument"]
+        joint = [m for m in ranking if getattr(m.terms[-1].cls, "kind", "plant") != "instrument"]
+        joint += inst[:ROUND2_CANDIDATES]
+        fitter.gauss_newton(joint)
         ranking.sort(key=lambda m: m.ev.j)
+        rounds.append(ranking)
     alternatives, aliases = [], []
     if path:
         chosen = path[-1]
@@ -452,4 +620,9 @@ def forward_select(fitter: Fitter, names: list[str] | None, j_noise: float, at_n
                 aliases.append(m)
             elif bic(m.ev, m.k()) - b0 < AMBIGUITY_BIC and m.ev.j - chosen.ev.j < j_noise:
                 alternatives.append(m)
-    return Selection(base, round1, path, alternatives, aliases, fitter.evaluations)
+        have = [set(m.names) for m in aliases]
+        for a in term_aliases(chosen, classes):
+            if set(a.names) not in have:
+                aliases.append(a)
+                have.append(set(a.names))
+    return Selection(base, round1, path, alternatives, aliases, fitter.evaluations, rounds)
