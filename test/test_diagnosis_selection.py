@@ -1,0 +1,107 @@
+"""Forward selection's later rounds (issue 13, two effects at once): the joint Gauss-Newton
+refit, the added-effect margin and the kernel aliases of a chosen set.
+
+The fits run on a synthetic evaluator (no kernel): residuals linear in two effects'
+parameters whose signatures nearly coincide, so a coordinate fit that holds the first
+effect cannot reach the pair's optimum -- the situation of bench-diagnosis seed 1, case 5
+(compressor efficiency 0.904 alone; with the true 2.18 x bearing loss the pair's optimum is
+0.93).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mgt_twin.diagnosis.search import Evaluation
+from mgt_twin.diagnosis.selection import Fitter, Model, Term, bic, earns_place, forward_select, term_aliases
+from mgt_twin.effects import REGISTRY
+
+COMP, BEAR = REGISTRY["compressor_deterioration"], REGISTRY["bearing_windage_loss"]
+TRUE = {"efficiency": 0.92, "scale": 2.2}
+T = np.linspace(0.0, 1.0, 60)
+rng = np.random.default_rng(4)
+NOISE = {s: rng.normal(0.0, 1.0, T.size) for s in ("p_el", "tot", "speed")}
+# per unit of each parameter's deviation from the truth: the two signatures differ only a little
+SIG = {"p_el": (90.0, 3.5), "tot": (-36.0, 0.2), "speed": (24.0, 0.4 + 0.8 * T)}
+
+
+def _evaluate(settings):
+    out = []
+    for fx in settings:
+        eff, scale = 1.0, 1.0
+        for e in fx:
+            if type(e) is COMP:
+                eff = e.params["efficiency"]
+            elif type(e) is BEAR:
+                scale = e.params["scale"]
+        z = {s: NOISE[s] + a * (eff - TRUE["efficiency"]) + b * (scale - TRUE["scale"]) for s, (a, b) in SIG.items()}
+        per = {s: float(np.mean(np.abs(v))) * 0.8 for s, v in z.items()}      # J in bands (0.8 band per sigma)
+        signals = {s: {"mean_rel_error_pct": j, "uncertainty_pct": 1.0, "within_uncertainty": j <= 1.0}
+                   for s, j in per.items()}
+        ev = Evaluation(None, float(np.mean(list(per.values()))), sum(j <= 1.0 for j in per.values()), 3, signals)
+        ev.z = z
+        out.append(ev)
+    return out
+
+
+def _model(eff: float, scale: float | None) -> Model:
+    terms = [Term(COMP, {"efficiency": eff, "flow": 1.0})]
+    if scale is not None:
+        terms.append(Term(BEAR, {"scale": scale}))
+    m = Model(terms)
+    m.ev = _evaluate([m.effects()])[0]
+    return m
+
+
+def test_gauss_newton_moves_both_effects_along_their_valley():
+    fitter = Fitter(_evaluate, _evaluate([[]])[0])
+    # the first effect alone (it absorbed part of the second), the second fitted on top of it
+    first = fitter.fit_terms([], [COMP])[0]
+    eff_alone = first.terms[0].values["efficiency"]
+    held = fitter.fit_terms(first.terms, [BEAR])[0]
+    assert abs(eff_alone - TRUE["efficiency"]) > 0.01           # the first effect's fit is biased
+    truth = _model(TRUE["efficiency"], TRUE["scale"])
+    assert held.ev.j > truth.ev.j + 0.05                         # and the held fit cannot repair it,
+    assert fitter.refit(held).ev.j > truth.ev.j + 0.02           # nor a joint coordinate sweep
+    joint = held.copy()
+    fitter.gauss_newton([joint])
+    assert joint.ev.j < truth.ev.j + 0.02
+    assert joint.terms[0].values["efficiency"] == pytest.approx(TRUE["efficiency"], abs=0.008)
+    assert joint.terms[1].values["scale"] == pytest.approx(TRUE["scale"], rel=0.05)
+    assert joint.terms[0].values["flow"] == 1.0                  # a parameter that buys nothing stays neutral
+    assert bic(joint.ev, joint.k()) < bic(held.ev, held.k())
+
+
+def test_forward_selection_finds_both():
+    fitter = Fitter(_evaluate, _evaluate([[]])[0])
+    floor = 0.8 * math.sqrt(2.0 / math.pi)
+    sel = forward_select(fitter, ["compressor_deterioration", "bearing_windage_loss", "thermal_inertia"], floor,
+                         lambda e: e.j <= 1.2 * floor and e.within == e.scored)
+    assert set(sel.path[-1].names) == {"compressor_deterioration", "bearing_windage_loss"}
+    assert len(sel.rounds) >= 2
+
+
+def _ev(j: float, n: int = 247) -> Evaluation:
+    e = Evaluation(None, j, 13, 13, {})
+    e.z = {"s": np.zeros(n)}
+    return e
+
+
+def test_an_added_effect_needs_half_the_excess_not_a_whole_floor():
+    # bench-diagnosis seed 2, case 30: thermal inertia alone J 0.82, with the true second effect 0.52
+    old, new, floor = _ev(0.823), _ev(0.52), 0.416
+    assert not earns_place(new, old, floor, 2, 1)               # as a first effect: a whole floor
+    assert earns_place(new, old, floor, 2, 1, added=True)
+    assert not earns_place(_ev(0.63), old, floor, 2, 1, added=True)    # 0.19 < half of 0.41 excess
+    assert not earns_place(_ev(0.49), _ev(0.5278), floor, 3, 2, added=True)   # < 25 % of J
+
+
+def test_a_chosen_pair_is_listed_under_its_kernel_aliases():
+    es, ti, td = REGISTRY["efficiency_scale"], REGISTRY["thermal_inertia"], REGISTRY["turbine_deterioration"]
+    m = Model([Term(es, {"compressor": 1.0, "turbine": 0.9122}), Term(ti, {"scale": 2.4})])
+    names = [set(a.names) for a in term_aliases(m, [es, ti, td, COMP])]
+    assert names == [{"turbine_deterioration", "thermal_inertia"}]
+    moved = Model([Term(es, {"compressor": 0.99, "turbine": 0.9122})])    # two entries: no one-class alias
+    assert term_aliases(moved, [es, ti, td, COMP]) == []
