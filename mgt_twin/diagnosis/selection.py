@@ -35,10 +35,19 @@ the noise floor.  Two models are *indistinguishable* when their BIC differ by le
 
 Forward selection (greedy, up to ``MAX_EFFECTS``).  Round 1 fits every candidate alone.
 If the best one earns its place and the residual is still above the noise, round 2 fits
-the ``ROUND2_CANDIDATES`` next best candidates on top of it, then refits the pair jointly
-(all parameters of both); round 3 likewise.  Candidates identical in the kernel (the same
-``P`` row: ``efficiency_scale.compressor`` and ``compressor_deterioration.efficiency``) are
-*aliases*: one hypothesis under two names, not an ambiguity.
+*every* other candidate on top of it (held), then refits every plant candidate and the
+``ROUND2_CANDIDATES`` best instrument faults jointly -- all parameters of every term -- by
+batched Gauss-Newton steps (:meth:`Fitter.gauss_newton`), and takes the best by BIC; round
+3 likewise.  Why both (bench-diagnosis, the two-effect cases of seeds 0-2, 10 cases; both
+effects found in 4 of 10 before): a second effect's single fit can rank low in round 1
+because the first effect dominates the residual (combustor inefficiency under an exhaust
+back pressure ranked 10th and 12th of 84, outside the 6 then fitted in round 2); and the
+first effect's fit absorbs part of the second, so a fit that holds it cannot find the pair
+(compressor deterioration + bearing loss: held J 0.63, the truth 0.45).  An added effect
+also needs a smaller absolute margin (``added`` in :func:`earns_place`).  Candidates
+identical in the kernel (the same ``P`` row: ``efficiency_scale.compressor`` and
+``compressor_deterioration.efficiency``) are *aliases*: one hypothesis under two names, not
+an ambiguity; a chosen set is also listed under its term-wise aliases (:func:`term_aliases`).
 """
 from __future__ import annotations
 
