@@ -64,7 +64,7 @@ GRID_POINTS = 5
 ZOOM_ROUNDS = 4          # parabolic refinement rounds after the grid
 JOINT_ROUNDS = 2
 MAX_EFFECTS = 3
-ROUND2_CANDIDATES = 6
+ROUND2_CANDIDATES = 6     # instrument faults (best held fits) refitted jointly in rounds 2-3, beside every plant effect
 AMBIGUITY_BIC = 2.0
 GN_ITERATIONS = 3          # Gauss-Newton iterations of the joint refit in rounds 2 and 3
 GN_STEP = 0.02             # finite-difference step, fraction of each search range
@@ -378,7 +378,10 @@ class Fitter:
 
     def refit(self, m: Model) -> Model:
         """All parameters of every term of ``m`` jointly (one local coordinate sweep)."""
-        return self.refit_many([m])[0]
+        m = m.copy()
+        coords = [(ti, key) for ti, t in enumerate(m.terms) for key in t.free()]
+        self.zoom([m], [coords], JOINT_ROUNDS, full_grid=False)
+        return m
 
     def gauss_newton(self, models: list[Model], iterations: int = GN_ITERATIONS) -> None:
         """All free parameters of each model jointly by damped Gauss-Newton steps on the
@@ -465,13 +468,6 @@ class Fitter:
             x = m.terms[ti].values[key]
             step[i] = min(max(x + step[i], lo), hi) - x
         return step if np.any(step != 0.0) else None
-
-    def refit_many(self, models: list[Model]) -> list[Model]:
-        """:meth:`refit` of several models at once (their points of a round in one call)."""
-        models = [m.copy() for m in models]
-        coords = [[(ti, key) for ti, t in enumerate(m.terms) for key in t.free()] for m in models]
-        self.zoom(models, coords, JOINT_ROUNDS, full_grid=False)
-        return models
 
 
 def p_row(effects: list[Effect]) -> np.ndarray:
