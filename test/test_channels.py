@@ -32,7 +32,11 @@ BASELINE_COLS = 49
 # beta (test_kernel_core checks each shortcut against its slow reference); no pre-channel kernel
 # exists with the new arithmetic, so the first two digests are the neutral-channel kernel of core3
 # and the check that stays exact is the one below: every library effect at neutral = that run.
-HOT_START_SHA = "d08d84261136a69332d76371342e6014be38680d4f3d8a5d3d8d24be4c24659e"
+# Re-recorded on branch core4 (issue 10, ensemble): the matching starts from beta extrapolated over
+# the last three steps (kernel._beta_start) and remembers its Newton-refined beta, so the accepted
+# root moves inside the matching tolerance: hot_start and speed_steps within 1.3e-7 K, 6.4e-6 W of
+# P_el, 1.3e-9 in beta, 1.1e-4 Pa (core3's hot start d08d8426...; the steady digest is unchanged).
+HOT_START_SHA = "5b1fb3422a9941dd1e68062d0baa19202a81e0529f1df610ecf2e1c469538adc"
 STEADY_SHA = "75ad3d8ff9fe591e841a86fbe191d41fa264c033635e2d212f69a58d808a7ea4"
 
 

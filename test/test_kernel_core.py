@@ -146,3 +146,47 @@ def test_t_from_h_stop_is_within_1e12_of_the_root(cfg):
             lo, hi = (mid, hi) if float(h_np(pl.c_air, mid)) < hh else (lo, mid)
         for guess in (t - 40.0, t + 1.0, t + 35.0):
             assert t_from_h_scalar(pl.c_air, hh, guess) == pytest.approx(0.5 * (lo + hi), rel=1e-12)
+
+
+def _step_by_step(cfg, scenario, seconds, no_history):
+    """Run ``scenario`` step by step through control_tick + plant_step; with ``no_history`` the
+    beta predictor's history is wiped before each step (the matching then starts from the last
+    beta, the kernel before the predictor).  Returns (outputs per step, steps whose first cycle
+    evaluation was already inside the matching tolerance)."""
+    sc = load_scenario(scenario)
+    u = build_inputs(sc, cfg)
+    pl = Plant(cfg, n=1)
+    initialise(pl, sc, u[0])
+    assert pl.x[0, X.BETA_HIST] == 0.0          # a start state carries no history
+    x, p, m = pl.x[0], pl.p[0], pl.maps
+    y = np.zeros(len(Y))
+    c_gas, dtw = np.empty((2, 7)), np.empty(NX)
+    rows, first_hit = [], 0
+    for j in range(int(round(seconds / p[P.SAMPLE_DT]))):
+        for k in range(pl.steps_per_sample):
+            p_el, m_f, _ = kernel.control_tick(x, p, u[j], x[X.T_T_OUT], k == 0)
+            if no_history:
+                x[X.BETA_HIST] = 0.0
+            args = (p, m.ctab, m.cax, m.ttab, m.tax, x[X.OMEGA], u[j, U.T_IN], u[j, U.P_IN], u[j, U.P_AMB],
+                    x[X.T_C_OUT], x[X.T_REC_C_OUT], x[X.T_CC_OUT], x[X.T_T_OUT], x[X.T_REC_H_OUT], m_f)
+            first_hit += abs(kernel._cycle_residual(*args, kernel._beta_start(x))[0]) < p[P.MATCH_TOL]
+            kernel.plant_step(x, p, pl.c_air, pl.c_nu, pl.r_air, pl.r_nu, m.ctab, m.cax, m.ttab, m.tax,
+                              u[j, U.T_IN], u[j, U.P_IN], u[j, U.P_AMB], p_el, m_f, y, c_gas, dtw)
+            rows.append(y.copy())
+    return np.array(rows), first_hit
+
+
+def test_beta_predictor_skips_the_newton_step_and_keeps_the_root(cfg):
+    """The matching starts from beta extrapolated over the last three steps (kernel._beta_start):
+    in more than half the steps of the hot-start ramp (0-60 s) the first cycle evaluation is already
+    converged, where from the last beta almost none is; the answers are the same root, to the
+    matching tolerance."""
+    with_pred, hits = _step_by_step(cfg, "hot_start", 60.0, no_history=False)
+    without, hits0 = _step_by_step(cfg, "hot_start", 60.0, no_history=True)
+    n = len(with_pred)
+    assert hits > 0.5 * n and hits0 < 0.01 * n, (hits, hits0, n)     # 56 % and 0.05 % measured
+    assert np.abs(with_pred[:, Y.MATCH_RESIDUAL]).max() < cfg["simulation.matching_tolerance"]
+    for col in (Y.T3, Y.T4, Y.T5, Y.T6):
+        assert np.abs(with_pred[:, col] - without[:, col]).max() < 1e-6          # K
+    assert np.abs(with_pred[:, Y.P_EL_INST] - without[:, Y.P_EL_INST]).max() < 1e-3   # W
+    assert np.abs(with_pred[:, Y.BETA_C] - without[:, Y.BETA_C]).max() < 1e-8

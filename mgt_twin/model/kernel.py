@@ -137,6 +137,26 @@ def match_beta(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6
 
 
 @njit(cache=True)
+def _beta_start(x):
+    """Where the matching's Newton starts: beta extrapolated from the last matched betas.
+
+    The quadratic through the last three (3 b0 - 3 b1 + b2) lands within the matching
+    tolerance in most steps, so the first cycle evaluation already converges and the
+    Newton step -- the second evaluation of :func:`_cycle_residual` -- is skipped (hot start:
+    86 % of steps, speed steps 55 %; from the last beta alone: < 0.1 % and 8 %).  The answer
+    is the same root to within that tolerance.  With less history (a start state,
+    ``X.BETA_HIST`` = 0, or after a failed match): linear, then the last beta.
+    """
+    b0 = x[X.BETA_C]
+    hist = x[X.BETA_HIST]
+    if hist >= 2.0:
+        return 3.0 * (b0 - x[X.BETA_C1]) + x[X.BETA_C2]
+    if hist >= 1.0:
+        return 2.0 * b0 - x[X.BETA_C1]
+    return b0
+
+
+@njit(cache=True)
 def _power_meter(x, p, p_el):
     """Record P_el as the bench's power meter does: the mean over its sample period.
 
@@ -191,7 +211,7 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
     p_ex = fx.exhaust_pressure(p, x, m_f, p_amb, y)
 
     beta, ok, edge, cyc = match(p, ctab, cax, ttab, tax, omega, t1e, p1e, p_ex, t2, t3, t4, t5, t6, m_f,
-                                x[X.BETA_C])
+                                _beta_start(x))
     status |= edge
     (res, pr_c, m_a, eta_c, nc, st_c, p2, p3, p4, p5, p6, pr_t, m_t, eta_t, beta_t, nt, st_t, _) = cyc
     if st_c & SPEED_LOW:
@@ -284,7 +304,17 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
         n = int(p[P.N_CELLS]) if int(p[P.REC_MODEL]) == recuperator.BOUNDED else 1
         for k in range(n):
             x[X.T_W0 + k] += dt * dtw[k]
-    x[X.BETA_C] = beta
+    if ok:                                   # the predictor's history (a failed match restarts it)
+        x[X.BETA_C2] = x[X.BETA_C1]
+        x[X.BETA_C1] = x[X.BETA_C]
+        x[X.BETA_HIST] = min(x[X.BETA_HIST] + 1.0, 2.0)
+        # remembered: the accepted beta refined by its own Newton step (free: r and the slope
+        # are in hand).  A predictor accepted within the tolerance would otherwise be carried
+        # on while the residual drifts up to it, a 1e-9 sawtooth in the flows at rest.
+        x[X.BETA_C] = min(max(beta - res / cyc[17], 0.0), 1.0) if cyc[17] > 0.0 else beta
+    else:
+        x[X.BETA_HIST] = 0.0
+        x[X.BETA_C] = beta
     x[X.T_REC_C_OUT] = t3n
     x[X.T_REC_H_OUT] = t6n
     x[X.M_AIR] = m_a

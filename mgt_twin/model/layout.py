@@ -49,6 +49,10 @@ class X(IntEnum):
     PEL_COUNT = 51       # steps summed so far in the current sample period
     PEL_MEAN = 52        # mean P_el of the last complete sample period, W
     PEL_HAVE = 53        # 1 once PEL_MEAN holds a complete period (0: report the step's P_el)
+    # --- matching predictor memory (issue 10): the start of the next step's Newton on beta ---
+    BETA_C1 = 54         # beta matched one step before X.BETA_C
+    BETA_C2 = 55         # beta matched two steps before X.BETA_C
+    BETA_HIST = 56       # how many of BETA_C1, BETA_C2 hold matched betas (0 in a start state, then 1, 2)
 
 
 assert X.Q_LAG_INLET == X.T_W0 + MAX_CELLS, "effect states must follow the wall cells"
