@@ -25,7 +25,9 @@ def gas():
 def _rec(model, c_air, c_gas, m_c, m_h, t_w, ua, cells=1):
     tw = np.full(MAX_CELLS, t_w) if np.isscalar(t_w) else np.asarray(t_w, float)
     dtw = np.zeros(MAX_CELLS)
-    out = recuperator.step(model, c_air, m_c, 440.0, c_gas, m_h, 850.0, tw, cells, ua, 0.0, 288.15, 2e4, dtw)
+    mem = np.zeros(4 * MAX_CELLS + 3)          # no memory of a last step
+    out = recuperator.step(model, c_air, m_c, 440.0, c_gas, m_h, 850.0, tw, cells, ua, 0.0, 288.15, 2e4, dtw, mem,
+                           MAX_CELLS)
     return out, dtw, tw
 
 

@@ -3,7 +3,8 @@
 Each cheaper form in the kernel is checked here against the plain form it replaced, written
 out in Python: the exact matching slope against a central difference, the closed-form inverse
 of the pipe loss against Eq. 21 itself, the walked beta(pr) against a bisection, the bounded
-recuperator (2 passes, neighbour-predicted mean c_p) against cells iterated to convergence,
+recuperator (2 passes, neighbour-predicted mean c_p; or one division from each cell's memory
+of the last step) against cells iterated to convergence,
 and the Newton stop of T(h) against a bisection of h(T).
 """
 from __future__ import annotations
@@ -107,20 +108,32 @@ def _converged_cells(c, m, t_in, t_walls, ua_cell):
     return np.array(out)
 
 
+@pytest.mark.parametrize("memory", ["none", "run", "stale"])
 @pytest.mark.parametrize("profile", ["flat", "ramp"])
-def test_bounded_recuperator_matches_converged_cells(cfg, ramp_states, profile):
-    """Within 1e-6 K of fully converged cells (the sensors' bands are ~1 K), inside its walls, exact energy."""
+def test_bounded_recuperator_matches_converged_cells(cfg, ramp_states, profile, memory):
+    """Within 1e-6 K of fully converged cells (the sensors' bands are ~1 K), inside its walls, exact energy.
+
+    memory "run": each cell starts from its own memory of the step before, as in the run (the
+    one-division path of recuperator._own_stream); "none": a start state's first step; "stale":
+    the memory of a state 20 s earlier (its prediction is far off: the full passes must take over)."""
     pl, _, xs, ys = ramp_states
     n = int(pl.p[0, P.N_CELLS])
     ua = pl.p[0, P.UA]
     c_gas = np.empty((2, 7))
-    for x, y in zip(xs[::3], ys[::3]):
+    for j, (x, y) in enumerate(zip(xs[::3], ys[::3])):
         tw = np.full(MAX_CELLS, 700.0) if profile == "flat" else x[X.T_W0:X.T_W0 + MAX_CELLS].copy()
+        mem = x[X.REC_E_C0:X.REC_HAVE + 1].copy()
+        if memory == "none":
+            mem[:] = 0.0
+        elif memory == "stale":
+            mem = xs[max(3 * j - 1, 1), X.REC_E_C0:X.REC_HAVE + 1].copy()
+        else:
+            assert mem[-1] == (1.0 if j > 0 else 0.0)      # the run's states carry it, the start state not
         kernel.combustor.products_coeffs(pl.c_air, pl.c_nu, y[Y.FAR], c_gas)
         m_c, m_h, t2, t5 = y[Y.M_AIR], y[Y.M_GAS], y[Y.T2], y[Y.T5]
         dtw = np.empty(NX)
         t3, t6, q_c, q_h, q_loss, crossed = recuperator.step(recuperator.BOUNDED, pl.c_air, m_c, t2, c_gas, m_h, t5,
-                                                              tw, n, ua, 0.0, 288.15, 1e4, dtw)
+                                                              tw, n, ua, 0.0, 288.15, 1e4, dtw, mem, MAX_CELLS)
         cold = _converged_cells(pl.c_air, m_c, t2, tw[:n], ua / n)
         hot = _converged_cells(c_gas, m_h, t5, tw[:n][::-1], ua / n)
         assert abs(t3 - cold[-1]) < 1e-6 and abs(t6 - hot[-1]) < 1e-6

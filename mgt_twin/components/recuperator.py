@@ -18,6 +18,8 @@ with the NASA enthalpies, and the wall integrates their difference, Eq. (16).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -140,6 +142,58 @@ def _wall_pair_h(c1: np.ndarray, m1: float, t1_in: float, h1_in: float, tw1: flo
     return t1, h1, e1, t2, h2, e2
 
 
+# A cell's own factor E and dT/dh from the last step (``step``'s memory) predict its mean c_p
+# to ~1e-7 (only the temperatures move it; the flow's share of the exponent is known exactly).
+# When the first pass's secant moves the exponent by less than _OWN_DX, that pass is the last:
+# the fixed point contracts ~5e-4 per pass and dT_out/dX <= ~10 K, so the outlet is then within
+# ~5e-9 K of the converged cell (test/test_kernel_core.py holds 1e-6 K).
+_OWN_DX = 1e-6
+
+
+@njit(cache=True)
+def _taylor_exp(e: float, d: float) -> float:
+    """exp(x + d) from e = exp(x) for |d| < _SMALL_DX: the cubic Taylor factor, d^4/24 < 5e-14
+    relative (a cell's factor is carried from step to step through this, so it must not drift)."""
+    return e * (1.0 + d * (1.0 + 0.5 * d * (1.0 + d * (1.0 / 3.0))))
+
+
+@njit(cache=True)
+def _own_stream(c: np.ndarray, a: float, t_in: float, h_in: float, t_w: float, em: float, km: float, am: float):
+    """One stream through one cell from the cell's own memory of the last step: (T_out, h_out, E, k).
+
+    ``a`` = -UA_cell/m of this step, ``am``, ``em``, ``km`` those of the last step (E and
+    k = dT/dh = 1/c_p,mean): the exponent X = a k.  The predicted exponent a km differs from
+    the last one only by the flow's change (exact), so E_p is carried by a Taylor factor, off
+    the serial chain of cells (it needs neither this cell's inlet nor its neighbour).  The
+    predicted outlet T_p's secant gives k and the exponent's correction d.  When |d| < _OWN_DX
+    the outlet is T_p moved by (T_in - T_w) E_p (e^d - 1) and its enthalpy by c_p(T_p) times
+    that (the moves are < 1e-5 K: the neglected c_p' term is < 1e-11 J/kg), so the chain of a
+    cell is one enthalpy and one division.  Otherwise full passes, as without memory.
+    """
+    x = a * km
+    d = x - am * km
+    e = _taylor_exp(em, d) if abs(d) < _SMALL_DX else np.exp(x)
+    t = t_w + (t_in - t_w) * e
+    h = h_scalar(c, t)
+    k = (t - t_in) / (h - h_in) if abs(t - t_in) >= 1e-6 else 1.0 / cp_scalar(c, t_in)
+    xn = a * k
+    d = xn - x
+    if abs(d) < _OWN_DX:
+        f = d * (1.0 + 0.5 * d)              # e^d - 1 to d^3/6 < 2e-19
+        g = (t_in - t_w) * e * f
+        return t + g, h + cp_scalar(c, t) * g, e + e * f, k
+    for it in range(2):
+        e = _taylor_exp(e, d) if abs(d) < _SMALL_DX else np.exp(xn)
+        x = xn
+        t = t_w + (t_in - t_w) * e
+        h = h_scalar(c, t)
+        if it == 0:
+            k = (t - t_in) / (h - h_in) if abs(t - t_in) >= 1e-6 else 1.0 / cp_scalar(c, t_in)
+            xn = a * k
+            d = xn - x
+    return t, h, e, k
+
+
 @njit(cache=True)
 def wall_stream(c: np.ndarray, m: float, t_in: float, t_w: float, ua: float):
     """:func:`wall_stream_h` from a temperature alone: (T_out, Q gained)."""
@@ -153,15 +207,22 @@ def wall_stream(c: np.ndarray, m: float, t_in: float, t_w: float, ua: float):
 @njit(cache=True)
 def step(model: int, c_cold: np.ndarray, m_c: float, t_c_in: float, c_hot: np.ndarray, m_h: float,
          t_h_in: float, t_w: np.ndarray, n_cells: int, ua: float, g_loss: float, t_amb: float,
-         capacity: float, dtw: np.ndarray):
+         capacity: float, dtw: np.ndarray, mem: np.ndarray, stride: int):
     """Outlets and wall rates: (T_c,out, T_h,out, Q_c, Q_h, Q_loss, crossed_wall).
 
     ``t_w`` holds the wall temperature(s) from the previous step (the paper's T_w);
     ``dtw`` receives dT_w/dt of Eq. (16) for each cell, with an optional heat loss of
     conductance ``g_loss`` to ambient (an effect channel; the paper's recuperator is
     adiabatic behind its insulation).
+
+    ``mem`` is the bounded form's memory of the last step, read and rewritten here (it only
+    predicts each cell's fixed point, the answer is the same to ~1e-8 K): per cell the factor
+    E and k = dT/dh of the cold stream (``mem[i]``, ``mem[stride + i]``) and of the hot stream
+    (``2 stride``, ``3 stride``), then -UA_cell/m of each stream (``4 stride``, ``4 stride + 1``)
+    and a flag (``4 stride + 2``): 0 in a start state, where the cells start as without memory.
     """
     if model == PAPER:
+        mem[4 * stride + 2] = 0.0
         t_c_out, q_c, x_c = paper_stream(c_cold, m_c, t_c_in, t_w[0], ua)
         t_h_out, q_h_neg, x_h = paper_stream(c_hot, m_h, t_h_in, t_w[0], ua)
         q_h = -q_h_neg
@@ -182,14 +243,30 @@ def step(model: int, c_cold: np.ndarray, m_c: float, t_c_in: float, c_hot: np.nd
     hh = h_scalar(c_hot, th)
     ec = 0.0
     eh = 0.0
+    a_c = -ua_cell / m_c if m_c >= _M_MIN else 0.0
+    a_h = -ua_cell / m_h if m_h >= _M_MIN else 0.0
+    own = mem[4 * stride + 2] != 0.0 and a_c < 0.0 and a_h < 0.0
+    a_c_mem = mem[4 * stride]
+    a_h_mem = mem[4 * stride + 1]
     for i in range(n_cells):
         # Both streams see last step's walls, so the cold walk (cell 0 -> n-1) and the hot
         # walk (cell n-1 -> 0, counterflow) are independent: stepping them in one loop lets
-        # the CPU overlap the two dependency chains (each cell is exp -> h -> divide, a
+        # the CPU overlap the two dependency chains (each cell is h -> divide -> h, a
         # serial chain of ~100 cycles).  Same operations as two walks, bit for bit.
         k = n_cells - 1 - i
-        tc, hc_next, ec, th, hh_next, eh = _wall_pair_h(c_cold, m_c, tc, hc, t_w[i], ec, c_hot, m_h, th, hh, t_w[k],
-                                                       eh, ua_cell)
+        if own and mem[i] > 0.0 and mem[2 * stride + k] > 0.0:
+            tc, hc_next, ec, kc = _own_stream(c_cold, a_c, tc, hc, t_w[i], mem[i], mem[stride + i], a_c_mem)
+            th, hh_next, eh, kh = _own_stream(c_hot, a_h, th, hh, t_w[k], mem[2 * stride + k],
+                                              mem[3 * stride + k], a_h_mem)
+        else:
+            tc, hc_next, ec, th, hh_next, eh = _wall_pair_h(c_cold, m_c, tc, hc, t_w[i], ec, c_hot, m_h, th, hh,
+                                                           t_w[k], eh, ua_cell)
+            kc = math.log(ec) / a_c if ec > 0.0 else 0.0        # the dT/dh behind E (once, off the chain)
+            kh = math.log(eh) / a_h if eh > 0.0 else 0.0
+        mem[i] = ec
+        mem[stride + i] = kc
+        mem[2 * stride + k] = eh
+        mem[3 * stride + k] = kh
         qc = m_c * (hc_next - hc) if m_c >= _M_MIN else 0.0
         qh = m_h * (hh_next - hh) if m_h >= _M_MIN else 0.0
         hc = hc_next
@@ -200,6 +277,9 @@ def step(model: int, c_cold: np.ndarray, m_c: float, t_c_in: float, c_hot: np.nd
         q_loss += ql
         dtw[i] -= qc / cap_cell                # (-a) + b == b - a: the order of the two walks is free
         dtw[k] += (-qh - ql) / cap_cell
+    mem[4 * stride] = a_c
+    mem[4 * stride + 1] = a_h
+    mem[4 * stride + 2] = 1.0 if a_c < 0.0 and a_h < 0.0 else 0.0
     return tc, th, q_c, q_h, q_loss, False
 
 

@@ -35,7 +35,7 @@ from ..control import irb as irb_ctl
 from ..thermo.nasa7 import h_scalar, t_from_h_scalar
 from . import channels as fx
 from . import jitcache  # noqa: F401  (first: the cache of everything below is keyed to the layout)
-from .layout import NY, P, S, U, X, Y
+from .layout import MAX_CELLS, NY, P, S, U, X, Y
 
 _NEWTON_MAX = 30
 
@@ -245,7 +245,7 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
     t3n, t6n, q_c, q_h, q_rl, crossed = recuperator.step(
         int(p[P.REC_MODEL]), c_air, m_c, t2, c_gas, m_g, t5, x[X.T_W0:], int(p[P.N_CELLS]),
         p[P.UA] * p[P.FX_UA] * fx.ua_flow_factor(p, m_g),
-        p[P.FX_G_REC_LOSS], p[P.T_AMB], scale * p[P.C_WALL] * p[P.FX_CAP_W], dtw)
+        p[P.FX_G_REC_LOSS], p[P.T_AMB], scale * p[P.C_WALL] * p[P.FX_CAP_W], dtw, x[X.REC_E_C0:], MAX_CELLS)
     fx.wall_heat(p, y, dtw, scale * p[P.C_WALL] * p[P.FX_CAP_W])
     if crossed:
         status |= S.REC_SECOND_LAW

@@ -53,9 +53,19 @@ class X(IntEnum):
     BETA_C1 = 54         # beta matched one step before X.BETA_C
     BETA_C2 = 55         # beta matched two steps before X.BETA_C
     BETA_HIST = 56       # how many of BETA_C1, BETA_C2 hold matched betas (0 in a start state, then 1, 2)
+    # --- bounded recuperator's memory of the last step (issue 10; recuperator.step's ``mem``) ---
+    REC_E_C0 = 57        # cold stream's factor E = exp(-UA_cell/(m c_p,mean)) per cell, REC_E_C0 .. +MAX_CELLS-1
+    REC_K_C0 = 81        # cold stream's dT/dh = 1/c_p,mean per cell
+    REC_E_H0 = 105       # hot stream's factor E per cell
+    REC_K_H0 = 129       # hot stream's dT/dh per cell
+    REC_A_C = 153        # -UA_cell/m of the cold stream in that step
+    REC_A_H = 154        # -UA_cell/m of the hot stream
+    REC_HAVE = 155       # 1 once the memory holds a step (0 in a start state: cells start without it)
 
 
 assert X.Q_LAG_INLET == X.T_W0 + MAX_CELLS, "effect states must follow the wall cells"
+assert X.REC_K_C0 == X.REC_E_C0 + MAX_CELLS and X.REC_A_C == X.REC_E_C0 + 4 * MAX_CELLS, "recuperator.step's mem"
+assert X.REC_HAVE == X.REC_A_C + 2
 NX = max(int(m) for m in X) + 1
 
 
