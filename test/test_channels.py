@@ -37,9 +37,9 @@ BASELINE_COLS = 49
 # root moves inside the matching tolerance: hot_start and speed_steps within 1.3e-7 K, 6.4e-6 W of
 # P_el, 1.3e-9 in beta, 1.1e-4 Pa (core3's hot start d08d8426...; the steady digest is unchanged).
 # Then (core4 too) each bounded-recuperator cell starts from its own memory of the last step
-# (recuperator._own_stream): hot_start and speed_steps within 2.5e-7 K, 4.7e-6 W, 1.1e-10 in beta
+# (recuperator._own_stream): hot_start and speed_steps within 4.1e-7 K, 4.7e-6 W, 1.1e-10 in beta
 # of the predictor commit (its hot start 5b1fb342...); steady unchanged (a steady solve has no memory).
-HOT_START_SHA = "57df2a15ad0447f3221ff480e8e27ed0d86617f838028afccbc62c99f2af9281"
+HOT_START_SHA = "c37d3b419baa5e9148d220c96d3fb14d2aa69dc9bbe9ac183ec8274e08a42449"
 STEADY_SHA = "75ad3d8ff9fe591e841a86fbe191d41fa264c033635e2d212f69a58d808a7ea4"
 
 

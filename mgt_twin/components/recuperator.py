@@ -143,11 +143,13 @@ def _wall_pair_h(c1: np.ndarray, m1: float, t1_in: float, h1_in: float, tw1: flo
 
 
 # A cell's own factor E and dT/dh from the last step (``step``'s memory) predict its mean c_p
-# to ~1e-7 (only the temperatures move it; the flow's share of the exponent is known exactly).
-# When the first pass's secant moves the exponent by less than _OWN_DX, that pass is the last:
-# the fixed point contracts ~5e-4 per pass and dT_out/dX <= ~10 K, so the outlet is then within
-# ~5e-9 K of the converged cell (test/test_kernel_core.py holds 1e-6 K).
-_OWN_DX = 1e-6
+# to ~1e-6 (only the temperatures move it; the flow's share of the exponent is known exactly).
+# When the first secant moves the exponent X by less than _OWN_DX, the outlet is corrected
+# linearly from there (_own_stream): the fixed point contracts ~5e-4 per pass, so the error left
+# is ~1e-3 K per unit of that move.  test/test_kernel_core.py (1e-6 K against converged cells,
+# with a stale memory too) fails at 1e-3 and passes at 1e-4; at 1e-5 the hot start and the
+# speed steps move by <= 2.3e-7 K against 1e-6 (and > 90 % of the cells take the linear path).
+_OWN_DX = 1e-5
 
 
 @njit(cache=True)
@@ -167,8 +169,9 @@ def _own_stream(c: np.ndarray, a: float, t_in: float, h_in: float, t_w: float, e
     the serial chain of cells (it needs neither this cell's inlet nor its neighbour).  The
     predicted outlet T_p's secant gives k and the exponent's correction d.  When |d| < _OWN_DX
     the outlet is T_p moved by (T_in - T_w) E_p (e^d - 1) and its enthalpy by c_p(T_p) times
-    that (the moves are < 1e-5 K: the neglected c_p' term is < 1e-11 J/kg), so the chain of a
-    cell is one enthalpy and one division.  Otherwise full passes, as without memory.
+    that (the moves are < 1e-4 K: the neglected c_p' term is < 1e-9 J/kg; energy stays exact,
+    Q = m dh of the returned enthalpies), so the chain of a cell is one enthalpy and one
+    division.  Otherwise full passes, as without memory.
     """
     x = a * km
     d = x - am * km
@@ -179,7 +182,7 @@ def _own_stream(c: np.ndarray, a: float, t_in: float, h_in: float, t_w: float, e
     xn = a * k
     d = xn - x
     if abs(d) < _OWN_DX:
-        f = d * (1.0 + 0.5 * d)              # e^d - 1 to d^3/6 < 2e-19
+        f = d * (1.0 + 0.5 * d)              # e^d - 1 to d^3/6 < 2e-16
         g = (t_in - t_w) * e * f
         return t + g, h + cp_scalar(c, t) * g, e + e * f, k
     for it in range(2):
