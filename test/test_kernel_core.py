@@ -203,3 +203,21 @@ def test_beta_predictor_skips_the_newton_step_and_keeps_the_root(cfg):
         assert np.abs(with_pred[:, col] - without[:, col]).max() < 1e-6          # K
     assert np.abs(with_pred[:, Y.P_EL_INST] - without[:, Y.P_EL_INST]).max() < 1e-3   # W
     assert np.abs(with_pred[:, Y.BETA_C] - without[:, Y.BETA_C]).max() < 1e-8
+
+
+def test_a_state_outside_the_model_is_a_status_bit_not_an_exception(cfg):
+    """An all-zero state divides by zero at once.  Compiled with error_model="numpy" the
+    ensemble (prange) carries on with NaN and says so in S.NONFINITE; with numba's default
+    Python error model the ZeroDivisionError raised inside the parallel loop was lost or
+    came back as `SystemError: _numba_unpickle returned a result with an exception set`
+    once the thread pool had run (a calibration after the ensemble benchmark)."""
+    from mgt_twin.model.layout import S
+    sc = load_scenario("hot_start")
+    u = build_inputs(sc, cfg)[:20]
+    good = Plant(cfg, n=4)
+    initialise(good, sc, u[0])
+    assert not np.any(good.simulate(u).status & S.NONFINITE)   # the thread pool has run
+    bad = Plant(cfg, n=4)                                      # never initialised: zeros
+    res = bad.simulate(u)
+    assert np.all(res.status & S.NONFINITE)
+    assert np.all(res.y[:, 0, Y.STATUS].astype(int) & S.NONFINITE)

@@ -27,12 +27,12 @@ def pack(speed: np.ndarray, beta: np.ndarray, pr: np.ndarray, wc: np.ndarray, et
     return tab, ax
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _speed_cell(ax: np.ndarray, speed: float):
     ns = int(ax[2])
     status = OK
     s = (speed - ax[0]) / ax[1]
-    if s < 0.0:
+    if not s >= 0.0:                 # NaN too: never an index from NaN
         s = 0.0
         status = SPEED_LOW
     elif s > ns - 1:
@@ -42,7 +42,7 @@ def _speed_cell(ax: np.ndarray, speed: float):
     return i, s - i, status
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lookup_d(tab: np.ndarray, ax: np.ndarray, speed: float, beta: float):
     """:func:`lookup` with the slopes along the speed line: (pr, wc, eta, status, dpr/dbeta, dwc/dbeta).
 
@@ -53,7 +53,7 @@ def lookup_d(tab: np.ndarray, ax: np.ndarray, speed: float, beta: float):
     nb = int(ax[5])
     b = (beta - ax[3]) / ax[4]
     inside = 1.0
-    if b < 0.0:
+    if not b >= 0.0:                 # NaN too
         b = 0.0
         status |= BETA_LOW
         inside = 0.0
@@ -76,14 +76,14 @@ def lookup_d(tab: np.ndarray, ax: np.ndarray, speed: float, beta: float):
     return pr, wc, eta, status, dpr, dwc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lookup(tab: np.ndarray, ax: np.ndarray, speed: float, beta: float):
     """(pr, wc, eta, status) at normalised corrected speed and beta, bilinear."""
     pr, wc, eta, status, _, _ = lookup_d(tab, ax, speed, beta)
     return pr, wc, eta, status
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def beta_from_pr(tab: np.ndarray, ax: np.ndarray, speed: float, pr: float):
     """Invert a speed line of increasing pressure ratio: (beta, status).
 
@@ -94,7 +94,7 @@ def beta_from_pr(tab: np.ndarray, ax: np.ndarray, speed: float, pr: float):
     return beta, status
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def beta_from_pr_d(tab: np.ndarray, ax: np.ndarray, speed: float, pr: float):
     """:func:`beta_from_pr` with its exact slope: (beta, status, dbeta/dpr), 0 where clamped."""
     i, fs, status = _speed_cell(ax, speed)

@@ -18,7 +18,7 @@ OPEN_LOOP = 0
 CLOSED_LOOP = 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def update(integ: float, tot_meas: float, tot_ref: float, mode: int, m_f_open: float, kp: float, ki: float,
            m_min: float, m_max: float, ts: float):
     """One controller tick: returns (m_f, new integrator, at_limit)."""

@@ -255,6 +255,7 @@ class S(IntEnum):
     MATCH_FAILED = 512
     FUEL_LIMIT = 1024
     IRB_LIMIT = 2048
+    NONFINITE = 4096         # a state turned NaN or infinite (inputs or parameters outside the model)
 
 
 STATUS_TEXT = {
@@ -270,6 +271,7 @@ STATUS_TEXT = {
     S.MATCH_FAILED: "compressor-turbine matching did not converge",
     S.FUEL_LIMIT: "fuel command at its limit",
     S.IRB_LIMIT: "IRB power at its limit",
+    S.NONFINITE: "a plant state turned NaN or infinite: inputs or parameters outside the model's domain",
 }
 
 

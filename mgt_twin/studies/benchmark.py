@@ -88,7 +88,11 @@ def calibrate_bench(bag: str | None = None, cfg: EngineConfig | None = None) -> 
     from .calibration import calibrate
     cfg = cfg if cfg is not None else load_config()
     path = str(share_dir() / (bag or CALIBRATE_BAG))
-    Plant(cfg, n=1).simulate(build_inputs(load_scenario("hot_start"), cfg)[:2])     # compile outside
+    sc = load_scenario("hot_start")
+    u = build_inputs(sc, cfg)[:2]
+    warm = Plant(cfg, n=1)
+    initialise(warm, sc, u[0])
+    warm.simulate(u)                                   # compile / load the cache outside the timing
     t = time.perf_counter()
     res = calibrate([path], cfg)
     return {"calibrate_seconds": round(time.perf_counter() - t, 2), "calibrate_bag": bag or CALIBRATE_BAG,

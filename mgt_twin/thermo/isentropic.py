@@ -26,7 +26,7 @@ _FIXED_POINT_ITERATIONS = 12  # at most, for the kappa iteration of Eq. (6)
 _FIXED_POINT_TOL_K = 1e-7      # its convergence on T_ss,out (reached in 4-6 passes)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def compression(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, method: int):
     """Compressor outlet (Eq. 5-7): returns (T_ss_out, h_ss_out, h_is_out).
 
@@ -56,7 +56,7 @@ def compression(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, met
     return t_ss, h_ss, h_is
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def expansion(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, method: int):
     """Turbine outlet (Eqs. 5, 6, 10): returns (T_ss_out, h_ss_out, h_is_out).
 

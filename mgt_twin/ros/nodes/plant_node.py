@@ -146,7 +146,7 @@ PARAMS = SHARED + (
 
 WARN_BITS = (S.C_SPEED_LOW | S.C_SPEED_HIGH | S.T_BETA_HIGH | S.T_BETA_LOW | S.T_SPEED_LOW | S.T_SPEED_HIGH
              | S.REC_SECOND_LAW | S.FUEL_LIMIT | S.IRB_LIMIT)
-ERROR_BITS = S.C_SURGE | S.C_CHOKE | S.MATCH_FAILED
+ERROR_BITS = S.C_SURGE | S.C_CHOKE | S.MATCH_FAILED | S.NONFINITE
 START_ANSWER_WAIT_S = 2.0       # lockstep: step 0 may wait this long (wall s) for its answers without an ERROR
 DRIVE_PERIOD_S = 0.001          # lockstep, IRB lost: wall period of the timer that drives the steps
 LAUNCHER_STATUS = "mgt_twin/launcher"        # mgt_twin.ros.launcher.STATUS_NAME
