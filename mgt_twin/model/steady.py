@@ -345,7 +345,13 @@ def steady_state(cfg: EngineConfig | None = None, *, speed_rpm: float | None = N
         x0[X.M_LEAK], x0[X.P_PE_LAST] = xs[X.M_LEAK], xs[X.P_PE_LAST]
         if moved < MEMORY_TOL:
             break
+    # the heat-soak lags at rest (the held-speed step above passed each site's heat through
+    # into its lag state, channels.heat_sites); _load_state would reset them to x0's zeros,
+    # and a steady start would then drop every lagged heat at t = 0 and refill it over tau
+    # (an intake heat soak of 10 W/K: P_el 4.4 -> 6.9 -> 5.1 kW on a "steady" hold)
+    lags = xs[X.Q_LAG_INLET:X.Q_LAG_WALL + 1].copy()
     _load_state(z, mode, target, x0, xs, n_w)
+    xs[X.Q_LAG_INLET:X.Q_LAG_WALL + 1] = lags
     xs[X.BETA_C] = y[Y.BETA_C]
     xs[X.M_F] = m_f_sol
     pl.x[:] = xs
