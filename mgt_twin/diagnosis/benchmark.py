@@ -30,7 +30,9 @@ case with a hidden effect), false-alarm rate (any other verdict than ``none`` on
 noise-only cases), top-1 / top-3 isolation accuracy on the single-effect cases (the truth's
 effect, or a kernel alias of it, first / among the first three of the ranking), the
 median fitted-magnitude error (|fitted - true| / |true - neutral| of the primary parameter,
-when top-1 is right), the confusion matrix (truth -> top-1 / verdict) and seconds per case.
+when top-1 is right), top-1 by isolation class (the truth within the top group of
+hypotheses the run cannot tell apart, ``diagnose_trusted``'s ``isolation_class``: a second
+figure beside the strict top-1, never instead of it), the confusion matrix (truth -> top-1 / verdict) and seconds per case.
 The "signature" of a single-effect case is the mean |change| in bands, on the signal it moves
 most, of the noise-free truth with the effect against the noise-free truth without it; a case
 is *strong* when it exceeds 2 x the noise floor (0.4 band of noise per signal).
@@ -182,6 +184,10 @@ def score_case(case: dict, res: dict, j_noise: float) -> dict:
     if case["kind"] == "two":
         top1 = bool(res["chosen"]) and chosen_names == truth
         top3 = top1 or (bool(res["chosen"]) and len(truth & chosen_names) >= 1)
+    # top-1 by isolation class: the truth in the top group the run cannot tell apart (the
+    # chosen set and, when ambiguous, its alternatives; ``diagnose_trusted``'s
+    # ``isolation_class``) -- reported beside the strict top-1, never instead of it
+    top1_class = top1 or any(set(c) == truth for c in res.get("isolation_class", []))
     ambiguous_lists = verdict == "ambiguous" and any(truth <= _names(r) for r in [res["chosen"], *res["alternatives"]]
                                                     if r)
     mag = None
@@ -201,6 +207,8 @@ def score_case(case: dict, res: dict, j_noise: float) -> dict:
     return {"case": case["case"], "kind": case["kind"], "scenario": case["scenario"],
             "truth": [e.spec() for e in case["effects"]], "verdict": verdict,
             "top1": " + ".join(sorted(top_names)) if top_names else None, "top1_correct": bool(top1),
+            "top1_class_correct": bool(top1_class),
+            "isolation_class": [" + ".join(sorted(c)) for c in res.get("isolation_class", [])],
             "top3_correct": bool(top3), "ambiguity_lists_truth": bool(ambiguous_lists),
             "wrong_confident": bool(confident and not top1 and case["kind"] != "none"),
             "magnitude_error": None if mag is None else round(mag, 4),
@@ -267,6 +275,7 @@ def metrics(rows: list[dict]) -> dict:
         "detection_rate": rate([r["verdict"] != "none" for r in faulty]),
         "false_alarm_rate": rate([r["verdict"] != "none" for r in none]),
         "top1_strong_single": rate([r["top1_correct"] for r in strong]),
+        "top1_class_strong_single": rate([r.get("top1_class_correct", r["top1_correct"]) for r in strong]),
         "top1_single": rate([r["top1_correct"] for r in singles]),
         "top3_single": rate([r["top3_correct"] for r in singles]),
         "rest_not_wrong_confident": rate([not r["wrong_confident"] for r in rest]),

@@ -24,7 +24,7 @@ from ..validation.progress import Progress
 from .ensemble import EnsembleEvaluator
 from .search import Evaluation, noise_floor
 from .selection import Fitter, Model, bic, forward_select
-from .verdict import at_noise, decide
+from .verdict import ALIAS_D2, at_noise, decide, prediction_d2
 
 
 def _terms(m: Model) -> list[dict]:
@@ -45,6 +45,36 @@ def _row(m: Model, base: Evaluation) -> dict:
             "J_reduction_pct": round(100 * (base.j - ev.j) / base.j, 2) if base.j > 0 and math.isfinite(ev.j) else None,
             "BIC": round(bic(ev, m.k()), 2) if math.isfinite(bic(ev, m.k())) else None,
             "parameters_fitted": m.k(), "signals_within": ev.within, "signals_scored": ev.scored}
+
+
+def _d2(a: Model, b: Model) -> float | None:
+    d = prediction_d2(a.ev, b.ev)
+    return round(d, 3) if math.isfinite(d) else None
+
+
+def on_run_aliases(sel, chosen: Model | None) -> list[Model]:
+    """The hypotheses this run cannot tell from ``chosen``, best (lowest BIC) first: the
+    selection's BIC ties (``sel.alternatives``) and, for a single-effect answer, every other
+    fitted single candidate whose predictions differ from the chosen one's by less than the
+    noise resolves (:func:`~mgt_twin.diagnosis.verdict.prediction_d2` < ``ALIAS_D2``).
+
+    Why on the run's own data: whether a bearing loss and a P_el bias are the same thing
+    depends on the run -- on a steady hold they are (windage ~ N^3 is constant at constant
+    N), on a speed step they are not -- so no fixed table of aliases can decide it.  A
+    candidate fitted back to neutral (nothing moved: the baseline twin) is never one, and
+    kernel aliases (the same ``P`` row: one hypothesis under two names, ``sel.aliases``)
+    are not an ambiguity."""
+    if chosen is None:
+        return []
+    out = list(sel.alternatives)
+    if len(chosen.terms) == 1:
+        taken = {chosen.names} | {m.names for m in out} | {m.names for m in sel.aliases}
+        for m in sel.round1:
+            if m.names in taken or m.k() == 0 or m.ev is None or not math.isfinite(m.ev.j):
+                continue
+            if prediction_d2(chosen.ev, m.ev) < ALIAS_D2:
+                out.append(m)
+    return sorted(out, key=lambda m: bic(m.ev, m.k()))
 
 
 def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None,
@@ -90,7 +120,8 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
     sel = forward_select(fitter, effects, j_noise, lambda e: at_noise(e, j_noise), {e.name for e in given})
     adv(1.0)
     chosen = sel.path[-1] if sel.path else None
-    alts = [_row(m, base) for m in sel.alternatives]
+    alt_models = on_run_aliases(sel, chosen)
+    alts = [_row(m, base) | {"prediction_difference_D2": _d2(chosen, m)} for m in alt_models]
     verdict, message = decide(base, chosen.ev if chosen else None, _terms(chosen) if chosen else [], alts, j_noise)
     res = {
         "bag": bag_name, "closed_loop": bool(closed_loop),
@@ -104,8 +135,13 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
         "chosen": _row(chosen, base) if chosen else None,
         "selection_path": [_row(m, base) for m in sel.path],
         "alternatives": alts,
+        # the top group the run cannot tell apart (best first): the chosen set and, when the
+        # verdict is ambiguous, its alternatives
+        "isolation_class": ([r["effects"] for r in [_row(chosen, base), *alts]] if chosen is not None
+                            and verdict == "ambiguous" else [list(chosen.names)] if chosen is not None else []),
         "aliases": [_row(m, base) for m in sel.aliases],
-        "ranking": [_row(m, base) for m in sel.round1],
+        "ranking": [_row(m, base) | ({"prediction_difference_D2": _d2(chosen, m)} if chosen is not None else {})
+                    for m in sel.round1],
         "initial_state": {k: (float(v) if isinstance(v, float) else v) for k, v in ev.info.items()},
         "evaluations": fitter.evaluations + 1, "twin_runs": ev.runs, "kernel_calls": ev.calls,
     }
@@ -117,7 +153,7 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
         res["suggestion"], res["next_command"] = None, None
     if verdict == "ambiguous" and separate:
         from .separating import separating_test
-        sets = [chosen.effects()] + [m.effects() for m in sel.alternatives]
+        sets = [chosen.effects()] + [m.effects() for m in alt_models]
         labels = [" + ".join(t["spec"] for t in r["terms"]) for r in [res["chosen"], *alts]]
         prog.stage("separating test")
         res["separating_test"] = separating_test(cfg, [given + s for s in sets], labels)

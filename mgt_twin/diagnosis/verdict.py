@@ -8,8 +8,11 @@
 * ``instrument`` -- as explained, by a set that is an instrument fault alone; the channel,
   the form and the fitted value are named.
 * ``ambiguous`` -- two or more candidate sets fit within noise of each other (BIC within
-  ``selection.AMBIGUITY_BIC``): they are listed with the separating test
-  (:mod:`~mgt_twin.diagnosis.separating`).
+  ``selection.AMBIGUITY_BIC``), or their fitted predictions on this run differ by less than
+  the noise can resolve (:func:`prediction_d2` below ``ALIAS_D2``: an alias *on this run*,
+  e.g. a bearing loss and a P_el bias on a steady hold): they are listed, best first, with
+  the separating test (:mod:`~mgt_twin.diagnosis.separating`).  Never a confident
+  ``explained``/``instrument`` naming one of them.
 * ``partial`` -- the chosen set explains a clear share (it earned its place, see
   :func:`~mgt_twin.diagnosis.selection.earns_place`) but the rest stays above noise.
 * ``outside_library`` -- the residual is clearly above noise and no candidate explains a
@@ -17,8 +20,40 @@
 """
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
 EXPLAINED_FACTOR = 1.2     # J within 1.2 x the noise floor (issue 13)
 CLEAR_FACTOR = 1.2         # "clearly above noise": J above EXPLAINED_FACTOR x floor, or a signal out of band
+ALIAS_D2 = 2.0             # two fitted hypotheses whose predictions differ by D^2 < 2 (see prediction_d2)
+                           # cannot be told apart on this run: Kass & Raftery's "bare mention" of 2 ln B
+
+
+def prediction_d2(a, b) -> float:
+    """How far apart two fitted hypotheses' predictions are on *this run*, in noise units:
+    ``D^2 = sum ((z_a - z_b))^2`` over every scored signal and effectively independent
+    sample (``Evaluation.z``: residuals in instrument sigmas, one per ``ensemble.DECORR_S``).
+
+    Why: both hypotheses are scored against the same readings, so ``z_a - z_b`` is the
+    difference of their predictions in sigmas.  For Gaussian noise the expected log
+    likelihood ratio between them is ``D^2 / 2``: ``D^2`` is the ``2 ln B`` the run can ever
+    give in favour of the true one, however well each is fitted.  Below ``ALIAS_D2`` the run
+    cannot tell them apart -- a bearing loss (~N^3) and a P_el bias on a steady hold, a
+    combustor inefficiency and a fuel flowmeter reading high at fixed TOT -- and naming one
+    of them with confidence would be a coin toss.  The BIC of two such fits differs only by
+    how far each fit converged.  ``inf`` when either has no residuals."""
+    za, zb = getattr(a, "z", None) or {}, getattr(b, "z", None) or {}
+    if not za or not zb or set(za) != set(zb):
+        return math.inf
+    d2 = 0.0
+    for name, x in za.items():
+        y = zb[name]
+        if len(x) != len(y):
+            return math.inf
+        ok = np.isfinite(x) & np.isfinite(y)
+        d2 += float(np.sum((x[ok] - y[ok]) ** 2))
+    return d2
 
 
 def at_noise(ev, j_noise: float) -> bool:
