@@ -110,3 +110,41 @@ def test_benchmark_draw_and_metrics():
     assert m["false_alarm_rate"] == 0.5 and m["detection_rate"] == 1.0 and m["top1_strong_single"] == 1.0
     assert m["median_magnitude_error"] == 0.1 and m["confusion"]["none"] == {"none": 1, "x": 1}
     json.dumps(m)
+
+
+def test_an_alias_on_its_own_run_is_ambiguous_and_a_speed_step_isolates_it(cfg, truth):
+    """A bearing loss on a steady hold is exactly a P_el bias (the IRB holds N, the fuel and TOT
+    are fixed: the extra loss only lowers P_el): the run cannot tell them apart, so the verdict
+    is ``ambiguous`` with both in the isolation class, never a confident ``instrument``.  On a
+    speed step the loss follows N^2 and the bias does not: the same effect is isolated."""
+    fx = [parse_effect("bearing_windage_loss:scale=2.2")]
+    names = ["bearing_windage_loss", "electrical_power.bias", "recuperator_fouling"]
+    rec, _ = record(truth, "diag_steady_hold", fx, seed=11)
+    res = diagnose_trusted(rec, cfg, names, separate=False)
+    assert res["verdict"] == "ambiguous", res["message"]
+    group = [set(c) for c in res["isolation_class"]]
+    assert {"bearing_windage_loss"} in group and {"electrical_power.bias"} in group, res["isolation_class"]
+    assert {"recuperator_fouling"} not in group
+    d2 = {tuple(a["effects"]): a["prediction_difference_D2"] for a in res["alternatives"]}
+    assert all(v is not None and v < 2.0 for v in d2.values()), d2
+    rec, _ = record(truth, "diag_speed_step", fx, seed=11)
+    res = diagnose_trusted(rec, cfg, names, separate=False)
+    assert res["verdict"] == "explained", res["message"]
+    assert res["chosen"]["effects"] == ["bearing_windage_loss"] and res["alternatives"] == []
+    assert res["chosen"]["terms"][0]["parameters"]["scale"] == pytest.approx(2.2 * 1.03, rel=0.1)
+    bias = next(r for r in res["ranking"] if r["effects"] == ["electrical_power.bias"])
+    assert bias["prediction_difference_D2"] > 2.0
+
+
+def test_a_lag_nobody_can_see_is_an_alias_on_a_steady_hold(cfg, truth):
+    """On a steady hold a heat soak's lag is invisible: ``intake_heat_soak`` (G, tau) predicts
+    what ``turbine_compressor_heat`` (G) does.  Its second parameter costs it more than 2 of
+    BIC, so only the prediction distance of the run (D^2 < 2) names it: without that test this
+    bag was ``explained`` by the one-parameter heat path."""
+    rec, _ = record(truth, "diag_steady_hold", [parse_effect("turbine_compressor_heat:conductance_w_k=6")], seed=11)
+    res = diagnose_trusted(rec, cfg, ["turbine_compressor_heat", "intake_heat_soak", "recuperator_fouling"],
+                           separate=False)
+    assert res["verdict"] == "ambiguous", res["message"]
+    assert res["isolation_class"] == [["turbine_compressor_heat"], ["intake_heat_soak"]]    # best first
+    alt = res["alternatives"][0]
+    assert alt["BIC"] - res["chosen"]["BIC"] > 2.0 and alt["prediction_difference_D2"] < 2.0
