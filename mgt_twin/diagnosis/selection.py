@@ -57,7 +57,6 @@ JOINT_ROUNDS = 2
 MAX_EFFECTS = 3
 ROUND2_CANDIDATES = 6
 AMBIGUITY_BIC = 2.0
-FIRST_SPREADS = 2.0      # the first effect: J drop > 2 sampling spreads of J (earns_place)
 POLISH_FEV_PER_PARAM = 15   # Nelder-Mead evaluations per parameter of the selected model's polish
 POLISH_STEP = 0.15          # initial simplex edge, as a fraction of each search range
 
@@ -391,27 +390,13 @@ def _same(a: list[Effect], b: list[Effect]) -> bool:
                                p_row([e for e in b if type(e).kind != "instrument"])))
 
 
-def n_eff(ev: Evaluation) -> int:
-    """The effectively independent residuals of ``ev`` (one per signal and ``DECORR_S``: ``ev.z``)."""
-    z = getattr(ev, "z", None) or {}
-    return max(1, int(sum(np.isfinite(v).sum() for v in z.values())))
-
-
 def earns_place(new: Evaluation, old: Evaluation, j_noise: float, k_new: int, k_old: int,
-                full: bool = False, first: bool = False) -> bool:
+                full: bool = False) -> bool:
     """The penalised test of an extra effect: BIC falls, J falls by more than
     ``MIN_REL_REDUCTION`` of the model's J, and by more than the noise floor -- unless the
     new model is ``full`` (explained: at noise, every signal in band), which a weak effect
-    can be with a drop below one noise floor (a 3 % flowmeter error: J 0.69 -> 0.42).
-
-    ``first`` (the first effect, against the baseline twin): it also earns its place when
-    the BIC falls and J falls by more than ``FIRST_SPREADS`` sampling spreads of J
-    (``J sqrt(2 / n_eff)``): what noise alone cannot give.  A weak effect on a baseline just
-    above noise could never drop J by a whole noise floor (bench-diagnosis seed 1:
-    ``recuperator_heat_loss`` J 0.64 -> 0.51, noise floor 0.47, was ``outside_library``)."""
+    can be with a drop below one noise floor (a 3 % flowmeter error: J 0.69 -> 0.42)."""
     drop = old.j - new.j
-    if first and bic(new, k_new) < bic(old, k_old) and drop > FIRST_SPREADS * old.j * math.sqrt(2.0 / n_eff(old)):
-        return True
     return (bic(new, k_new) < bic(old, k_old) and drop > MIN_REL_REDUCTION * old.j
             and (drop > j_noise or full))
 
@@ -445,7 +430,7 @@ def forward_select(fitter: Fitter, names: list[str] | None, j_noise: float, at_n
         if step > 0:
             best = fitter.refit(best)
         best = fitter.polish(best)
-        if not earns_place(best.ev, cur_ev, j_noise, best.k(), k_cur, at_noise(best.ev), first=step == 0):
+        if not earns_place(best.ev, cur_ev, j_noise, best.k(), k_cur, at_noise(best.ev)):
             break
         path.append(best)
         last_pool = ranking

@@ -15,6 +15,8 @@ import math
 import time
 from pathlib import Path
 
+import numpy as np
+
 from ..effects import REGISTRY
 from ..errors import UserError
 from ..io.bag import BenchRecord, read_bag
@@ -23,7 +25,7 @@ from ..validation.compare import compare
 from ..validation.progress import Progress
 from .ensemble import EnsembleEvaluator
 from .search import Evaluation, noise_floor
-from .selection import Fitter, Model, bic, forward_select
+from .selection import Fitter, Model, Term, bic, forward_select
 from .verdict import ALIAS_D2, at_noise, decide, prediction_d2
 
 
@@ -45,6 +47,85 @@ def _row(m: Model, base: Evaluation) -> dict:
             "J_reduction_pct": round(100 * (base.j - ev.j) / base.j, 2) if base.j > 0 and math.isfinite(ev.j) else None,
             "BIC": round(bic(ev, m.k()), 2) if math.isfinite(bic(ev, m.k())) else None,
             "parameters_fitted": m.k(), "signals_within": ev.within, "signals_scored": ev.scored}
+
+
+WEAK_SPREADS = 2.0     # a weak first effect: J down by > 2 sampling spreads of J (weak_first)
+
+
+def _pinned(m: Model) -> dict[str, tuple[float, float]]:
+    """The amplitude parameters of ``m``'s last term that its fit left at an end of their
+    plausible ``search`` range while the effect's physical ``bounds`` go on, each with a
+    widened range around that end (one range width further, within ``bounds``).  A shape
+    parameter (a lag: ``shape_params``) is never widened -- below its range it is another
+    effect (``intake_heat_soak``'s 5 s floor is ``turbine_compressor_heat``)."""
+    t = m.terms[-1]
+    cls = t.cls
+    out = {}
+    for key in t.free():
+        if key in getattr(cls, "shape_params", ()):
+            continue
+        lo, hi = cls.search[key]
+        b_lo, b_hi = cls.bounds.get(key, (lo, hi))
+        w, v = hi - lo, t.values[key]
+        if v >= hi and b_hi > hi:
+            out[key] = (hi - 0.25 * w, min(hi + w, b_hi))
+        elif v <= lo and b_lo < lo:
+            out[key] = (max(lo - w, b_lo), lo + 0.25 * w)
+    return out
+
+
+def widen_pinned(fitter: Fitter, sel, chosen: Model | None, j_noise: float) -> int:
+    """Refit, over a widened range, the single candidates that sit at the end of their search
+    range (:func:`_pinned`) and come within a noise floor of the chosen one's J (the chosen
+    one too); a refit replaces its round-1 model when it lowers the BIC.  Returns how many
+    were refitted.  The refits only serve the alias test (:func:`on_run_aliases`): a value
+    beyond the plausible range never becomes the answer (an unregistered pressure loss drew
+    a widened bearing loss to 4.5 x, J 4.64 -> 2.99, which would then "explain a clear share").
+
+    Why: a search range is plausible for the twin's own engine, but what the twin needs
+    depends on its calibration -- the bench engine's bearing loss is 640 W, the twin's 521 W
+    (not determined by the reference run), so a true scale 2.74 of the bench's loss is a
+    scale 3.13 of the twin's, beyond the 3.0 end: the bearing fit stayed at J 0.455 against
+    a P_el bias's 0.425 and the exact alias of a steady hold went unseen (bench-diagnosis
+    seed 1, case 0: a confident, wrong ``instrument``)."""
+    if chosen is None or len(chosen.terms) != 1:
+        return 0
+    pool = [m for m in sel.round1 if m.ev is not None and math.isfinite(m.ev.j)
+            and m.ev.j <= chosen.ev.j + j_noise and _pinned(m)]
+    if not pool:
+        return 0
+    wide = [type(m.terms[0].cls.__name__, (m.terms[0].cls,), {"search": {**m.terms[0].cls.search, **_pinned(m)}})
+            for m in pool]
+    refits = fitter.fit_terms([], wide)
+    for m, r in zip(pool, refits):
+        r.terms = [Term(m.terms[0].cls, dict(r.terms[0].values))]      # the registered class again
+        if bic(r.ev, r.k()) < bic(m.ev, m.k()):
+            i = next(i for i, x in enumerate(sel.round1) if x is m)
+            sel.round1[i] = r
+    sel.round1.sort(key=lambda m: m.ev.j)
+    return len(pool)
+
+
+def weak_first(sel, base, j_noise: float) -> Model | None:
+    """The best single candidate when none earned its place by ``selection.earns_place``
+    (J down by 25 % and by a noise floor), if it still explains what noise cannot: the BIC
+    falls, J falls by more than ``WEAK_SPREADS`` sampling spreads of J
+    (``J sqrt(2 / n_eff)``, ``n_eff`` the effectively independent residuals), and its fit is
+    *inside* its plausible range (:func:`_pinned` empty).  Its verdict is ``partial``
+    at most.
+
+    Why: on a baseline just above noise no effect can drop J by a whole noise floor
+    (bench-diagnosis seed 1: ``recuperator_heat_loss`` J 0.64 -> 0.51, noise floor 0.47, was
+    ``outside_library``).  Why inside the range: a fit pinned at the end of its plausible
+    range is a candidate straining for something else -- an unregistered combustor pressure
+    loss drew ``bearing_windage_loss`` to its 3.0 end (J 4.64 -> 3.56)."""
+    if not sel.round1:
+        return None
+    m = min(sel.round1, key=lambda x: bic(x.ev, x.k()))
+    if m.k() == 0 or _pinned(m) or not bic(m.ev, m.k()) < bic(base, 0):
+        return None
+    n = max(1, sum(int(np.isfinite(v).sum()) for v in (getattr(base, "z", None) or {}).values()))
+    return m if base.j - m.ev.j > WEAK_SPREADS * base.j * math.sqrt(2.0 / n) else None
 
 
 def _d2(a: Model, b: Model) -> float | None:
@@ -119,7 +200,10 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
                 raise UserError("--effects", "name", "a registered effect or CHANNEL.FORM", n)
     sel = forward_select(fitter, effects, j_noise, lambda e: at_noise(e, j_noise), {e.name for e in given})
     adv(1.0)
+    if not sel.path and (weak := weak_first(sel, base, j_noise)) is not None:
+        sel.path.append(weak)
     chosen = sel.path[-1] if sel.path else None
+    n_widened = widen_pinned(fitter, sel, chosen, j_noise)
     alt_models = on_run_aliases(sel, chosen)
     alts = [_row(m, base) | {"prediction_difference_D2": _d2(chosen, m)} for m in alt_models]
     verdict, message = decide(base, chosen.ev if chosen else None, _terms(chosen) if chosen else [], alts, j_noise)
@@ -143,6 +227,7 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
         "ranking": [_row(m, base) | ({"prediction_difference_D2": _d2(chosen, m)} if chosen is not None else {})
                     for m in sel.round1],
         "initial_state": {k: (float(v) if isinstance(v, float) else v) for k, v in ev.info.items()},
+        "widened_refits": n_widened,
         "evaluations": fitter.evaluations + 1, "twin_runs": ev.runs, "kernel_calls": ev.calls,
     }
     if chosen is not None:
