@@ -141,13 +141,17 @@ def test_direct_solve_equals_dynamic_settle(cfg, case):
     assert max(abs(direct[Y.DT2]), abs(direct[Y.DT4]), abs(direct[Y.DT5]), abs(direct[Y.DTW])) < 1e-9
 
 
-def test_steady_point_starts_a_run_at_rest(cfg):
+@pytest.mark.parametrize("effect", [None, "intake_heat_soak:conductance_w_k=10,tau_s=30"])
+def test_steady_point_starts_a_run_at_rest(cfg, effect):
     """A free-running simulation (IRB and fuel controller in the loop) started from the
-    direct steady point stays there: after 20 s every station moves less than 1e-6."""
+    direct steady point stays there: after 20 s every station moves less than 1e-6 -- also
+    with a lagged effect heat, whose lag state the steady point must hand over at rest (it
+    was returned at zero: a heat soak's "steady" start dropped its 5 kW at t = 0)."""
+    from mgt_twin.effects import parse_effects
     from mgt_twin.model.layout import Y
     from mgt_twin.model.plant import inputs
     from mgt_twin.model.steady import steady_state
-    pt = steady_state(cfg, speed_rpm=0.9 * cfg["design.speed_rpm"])
+    pt = steady_state(cfg, speed_rpm=0.9 * cfg["design.speed_rpm"], effects=parse_effects([effect] if effect else []))
     u = inputs(200, n_ref_rpm=pt.y[Y.SPEED_RPM], tot_ref=pt.y[Y.T5], fuel_mode=1, t_in=pt.y[Y.T1],
                p_in=pt.y[Y.P1], p_amb=cfg["ambient.p_pa"])
     res = pt.plant.simulate(u)
