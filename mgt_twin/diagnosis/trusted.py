@@ -268,6 +268,10 @@ def render(res: dict) -> str:
                      f"{-(r['J_reduction_pct'] or 0):6.1f} {r['BIC'] or math.inf:9.1f} "
                      f"{r['signals_within']}/{r['signals_scored']}")
     lines.append(f"verdict: {res['verdict']} -- {res['message']}")
+    if len(res.get("isolation_class", [])) > 1:
+        d2 = [a.get("prediction_difference_D2") for a in res["alternatives"]]
+        lines.append("this run cannot tell apart (best first): " + " | ".join(" + ".join(c) for c in res["isolation_class"])
+                     + f" (predictions within D^2 {', '.join(str(d) for d in d2)} noise units of the first)")
     if res.get("next_command"):
         lines.append("next: " + res["next_command"])
     return "\n".join(lines)
@@ -336,6 +340,9 @@ def write_diagnosis_report(res: dict, bag, cfg: EngineConfig, specs: list[str], 
     for r in res["ranking"]:
         lines.append(f"| {' + '.join(t['spec'] for t in r['terms'])} | {r['J']} | {r['J_reduction_pct']} | "
                      f"{r['BIC']} | {r['signals_within']}/{r['signals_scored']} |")
+    if len(res.get("isolation_class", [])) > 1:
+        lines += ["", "This run cannot tell apart (best first): "
+                  + "; ".join(" + ".join(c) for c in res["isolation_class"]) + "."]
     if res.get("separating_test", {}).get("best"):
         b = res["separating_test"]["best"]
         lines += ["", f"Separating test: run `{b['scenario']}`: {b['signals_over_one_band']} signals differ by more "
