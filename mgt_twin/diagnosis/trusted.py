@@ -25,7 +25,7 @@ from ..validation.compare import compare
 from ..validation.progress import Progress
 from .ensemble import EnsembleEvaluator
 from .search import Evaluation, noise_floor
-from .selection import Fitter, Model, Term, bic, forward_select
+from .selection import Fitter, Model, Term, bic, forward_select, p_row
 from .verdict import ALIAS_D2, at_noise, decide, prediction_d2
 
 
@@ -49,6 +49,7 @@ def _row(m: Model, base: Evaluation) -> dict:
             "parameters_fitted": m.k(), "signals_within": ev.within, "signals_scored": ev.scored}
 
 
+FORM_TOL = 0.005       # of a search range: a parameter this close to neutral is idle (_form)
 WEAK_SPREADS = 2.0     # a weak first effect: J down by > 2 sampling spreads of J (weak_first)
 
 
@@ -128,12 +129,52 @@ def weak_first(sel, base, j_noise: float) -> Model | None:
     return m if base.j - m.ev.j > WEAK_SPREADS * base.j * math.sqrt(2.0 / n) else None
 
 
+def _form(m: Model) -> tuple:
+    """What a model moves in the kernel, whatever its values: the ``P`` columns its plant
+    effects change from neutral, and its instrument faults' (channel, form).  A parameter
+    within ``FORM_TOL`` of its search range from neutral counts as neutral (a fit nudges an
+    idle second parameter for a sliver of J: ``compressor_deterioration``'s flow 0.9997)."""
+    effects = []
+    for t in m.terms:
+        vals = dict(t.values)
+        for k in t.free():
+            lo, hi = t.cls.search[k]
+            nk = float(t.cls.neutral.get(k, t.cls.defaults[k]))
+            if abs(vals[k] - nk) <= FORM_TOL * (hi - lo):
+                vals[k] = nk
+        effects.append(t.cls(**vals))
+    plant = [e for e in effects if type(e).kind != "instrument"]
+    moved = tuple(np.flatnonzero(p_row(plant) != p_row([])))
+    faults = tuple(sorted((getattr(type(e), "channel", ""), getattr(type(e), "form", "")) for e in effects
+                          if type(e).kind == "instrument"))
+    return moved, faults
+
+
+def kernel_aliases(sel, chosen: Model | None) -> list[Model]:
+    """The single candidates that are the chosen one under another name: they move the same
+    kernel columns (:func:`_form`), so with their own fitted values they are one hypothesis
+    (``efficiency_scale``'s compressor efficiency and ``compressor_deterioration``'s, both
+    ``P.FX_ETA_C``).  Why not ``selection``'s exact test alone: it needs the two fits to land
+    on the same value to the last digit; 0.8679 against 0.8682 made them an "ambiguity"
+    (bench-diagnosis seed 2, case 3) and, before, a wrong "explained" (seed 0, case 31)."""
+    if chosen is None or len(chosen.terms) != 1 or chosen.k() == 0:
+        return list(sel.aliases)
+    form = _form(chosen)
+    out = list(sel.aliases)
+    seen = {m.names for m in out} | {chosen.names}
+    for m in sel.round1:
+        if m.names not in seen and m.k() > 0 and _form(m) == form:
+            out.append(m)
+            seen.add(m.names)
+    return out
+
+
 def _d2(a: Model, b: Model) -> float | None:
     d = prediction_d2(a.ev, b.ev)
     return round(d, 3) if math.isfinite(d) else None
 
 
-def on_run_aliases(sel, chosen: Model | None) -> list[Model]:
+def on_run_aliases(sel, chosen: Model | None, same: list[Model] = ()) -> list[Model]:
     """The hypotheses this run cannot tell from ``chosen``, best (lowest BIC) first: the
     selection's BIC ties (``sel.alternatives``) and, for a single-effect answer, every other
     fitted single candidate whose predictions differ from the chosen one's by less than the
@@ -147,9 +188,10 @@ def on_run_aliases(sel, chosen: Model | None) -> list[Model]:
     are not an ambiguity."""
     if chosen is None:
         return []
-    out = list(sel.alternatives)
+    skip = {m.names for m in same}
+    out = [m for m in sel.alternatives if m.names not in skip]
     if len(chosen.terms) == 1:
-        taken = {chosen.names} | {m.names for m in out} | {m.names for m in sel.aliases}
+        taken = {chosen.names} | {m.names for m in out} | {m.names for m in sel.aliases} | skip
         for m in sel.round1:
             if m.names in taken or m.k() == 0 or m.ev is None or not math.isfinite(m.ev.j):
                 continue
@@ -204,7 +246,8 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
         sel.path.append(weak)
     chosen = sel.path[-1] if sel.path else None
     n_widened = widen_pinned(fitter, sel, chosen, j_noise)
-    alt_models = on_run_aliases(sel, chosen)
+    same = kernel_aliases(sel, chosen)
+    alt_models = on_run_aliases(sel, chosen, same)
     alts = [_row(m, base) | {"prediction_difference_D2": _d2(chosen, m)} for m in alt_models]
     verdict, message = decide(base, chosen.ev if chosen else None, _terms(chosen) if chosen else [], alts, j_noise)
     res = {
@@ -223,7 +266,7 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
         # verdict is ambiguous, its alternatives
         "isolation_class": ([r["effects"] for r in [_row(chosen, base), *alts]] if chosen is not None
                             and verdict == "ambiguous" else [list(chosen.names)] if chosen is not None else []),
-        "aliases": [_row(m, base) for m in sel.aliases],
+        "aliases": [_row(m, base) for m in same],
         "ranking": [_row(m, base) | ({"prediction_difference_D2": _d2(chosen, m)} if chosen is not None else {})
                     for m in sel.round1],
         "initial_state": {k: (float(v) if isinstance(v, float) else v) for k, v in ev.info.items()},
