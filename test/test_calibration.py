@@ -322,7 +322,11 @@ def test_diagnose_on_the_calibrated_engine_finds_turbine_compressor_heat(fitted,
     assert p.returncode == 0, p.stderr[-2000:]
     res = json.loads(p.stdout)
     assert res["baseline"]["signals_within"] < res["baseline"]["signals_scored"], res["baseline"]   # visible
-    assert res["verdict"] == "explained", res["message"]
+    # on a 90 s hot start a heat soak's lag (tau ~50 s) is hardly visible: the run cannot tell
+    # intake_heat_soak from the instantaneous path (their predictions within D^2 < 2, diagnosis.verdict),
+    # so `ambiguous` with the truth first is as honest as `explained`; a confident other answer is not
+    assert res["verdict"] in ("explained", "ambiguous"), res["message"]
+    assert res["isolation_class"][0] == ["turbine_compressor_heat"], res["isolation_class"]
     assert res["chosen"]["effects"] == ["turbine_compressor_heat"], res["chosen"]
     assert res["chosen"]["terms"][0]["parameters"]["conductance_w_k"] == pytest.approx(2.5, rel=0.15)
 
