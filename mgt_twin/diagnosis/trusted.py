@@ -15,6 +15,8 @@ import math
 import time
 from pathlib import Path
 
+import numpy as np
+
 from ..effects import REGISTRY
 from ..errors import UserError
 from ..io.bag import BenchRecord, read_bag
@@ -23,8 +25,8 @@ from ..validation.compare import compare
 from ..validation.progress import Progress
 from .ensemble import EnsembleEvaluator
 from .search import Evaluation, noise_floor
-from .selection import Fitter, Model, bic, forward_select
-from .verdict import at_noise, decide
+from .selection import Fitter, Model, Term, bic, forward_select, p_row
+from .verdict import ALIAS_D2, at_noise, decide, prediction_d2
 
 
 def _terms(m: Model) -> list[dict]:
@@ -45,6 +47,157 @@ def _row(m: Model, base: Evaluation) -> dict:
             "J_reduction_pct": round(100 * (base.j - ev.j) / base.j, 2) if base.j > 0 and math.isfinite(ev.j) else None,
             "BIC": round(bic(ev, m.k()), 2) if math.isfinite(bic(ev, m.k())) else None,
             "parameters_fitted": m.k(), "signals_within": ev.within, "signals_scored": ev.scored}
+
+
+FORM_TOL = 0.005       # of a search range: a parameter this close to neutral is idle (_form)
+WEAK_SPREADS = 2.0     # a weak first effect: J down by > 2 sampling spreads of J (weak_first)
+
+
+def _pinned(m: Model) -> dict[str, tuple[float, float]]:
+    """The amplitude parameters of ``m``'s last term that its fit left at an end of their
+    plausible ``search`` range while the effect's physical ``bounds`` go on, each with a
+    widened range around that end (one range width further, within ``bounds``).  A shape
+    parameter (a lag: ``shape_params``) is never widened -- below its range it is another
+    effect (``intake_heat_soak``'s 5 s floor is ``turbine_compressor_heat``)."""
+    t = m.terms[-1]
+    cls = t.cls
+    out = {}
+    for key in t.free():
+        if key in getattr(cls, "shape_params", ()):
+            continue
+        lo, hi = cls.search[key]
+        b_lo, b_hi = cls.bounds.get(key, (lo, hi))
+        w, v = hi - lo, t.values[key]
+        if v >= hi and b_hi > hi:
+            out[key] = (hi - 0.25 * w, min(hi + w, b_hi))
+        elif v <= lo and b_lo < lo:
+            out[key] = (max(lo - w, b_lo), lo + 0.25 * w)
+    return out
+
+
+def widen_pinned(fitter: Fitter, sel, chosen: Model | None, j_noise: float) -> int:
+    """Refit, over a widened range, the single candidates that sit at the end of their search
+    range (:func:`_pinned`) and come within a noise floor of the chosen one's J (the chosen
+    one too); a refit replaces its round-1 model when it lowers the BIC.  Returns how many
+    were refitted.  The refits only serve the alias test (:func:`on_run_aliases`): a value
+    beyond the plausible range never becomes the answer (an unregistered pressure loss drew
+    a widened bearing loss to 4.5 x, J 4.64 -> 2.99, which would then "explain a clear share").
+
+    Why: a search range is plausible for the twin's own engine, but what the twin needs
+    depends on its calibration -- the bench engine's bearing loss is 640 W, the twin's 521 W
+    (not determined by the reference run), so a true scale 2.74 of the bench's loss is a
+    scale 3.13 of the twin's, beyond the 3.0 end: the bearing fit stayed at J 0.455 against
+    a P_el bias's 0.425 and the exact alias of a steady hold went unseen (bench-diagnosis
+    seed 1, case 0: a confident, wrong ``instrument``)."""
+    if chosen is None or len(chosen.terms) != 1:
+        return 0
+    pool = [m for m in sel.round1 if m.ev is not None and math.isfinite(m.ev.j)
+            and m.ev.j <= chosen.ev.j + j_noise and _pinned(m)]
+    if not pool:
+        return 0
+    wide = [type(m.terms[0].cls.__name__, (m.terms[0].cls,), {"search": {**m.terms[0].cls.search, **_pinned(m)}})
+            for m in pool]
+    refits = fitter.fit_terms([], wide)
+    for m, r in zip(pool, refits):
+        r.terms = [Term(m.terms[0].cls, dict(r.terms[0].values))]      # the registered class again
+        if bic(r.ev, r.k()) < bic(m.ev, m.k()):
+            i = next(i for i, x in enumerate(sel.round1) if x is m)
+            sel.round1[i] = r
+    sel.round1.sort(key=lambda m: m.ev.j)
+    return len(pool)
+
+
+def weak_first(sel, base, j_noise: float) -> Model | None:
+    """The best single candidate when none earned its place by ``selection.earns_place``
+    (J down by 25 % and by a noise floor), if it still explains what noise cannot: the BIC
+    falls, J falls by more than ``WEAK_SPREADS`` sampling spreads of J
+    (``J sqrt(2 / n_eff)``, ``n_eff`` the effectively independent residuals), and its fit is
+    *inside* its plausible range (:func:`_pinned` empty).  Its verdict is ``partial``
+    at most.
+
+    Why: on a baseline just above noise no effect can drop J by a whole noise floor
+    (bench-diagnosis seed 1: ``recuperator_heat_loss`` J 0.64 -> 0.51, noise floor 0.47, was
+    ``outside_library``).  Why inside the range: a fit pinned at the end of its plausible
+    range is a candidate straining for something else -- an unregistered combustor pressure
+    loss drew ``bearing_windage_loss`` to its 3.0 end (J 4.64 -> 3.56)."""
+    if not sel.round1:
+        return None
+    m = min(sel.round1, key=lambda x: bic(x.ev, x.k()))
+    if m.k() == 0 or _pinned(m) or not bic(m.ev, m.k()) < bic(base, 0):
+        return None
+    n = max(1, sum(int(np.isfinite(v).sum()) for v in (getattr(base, "z", None) or {}).values()))
+    return m if base.j - m.ev.j > WEAK_SPREADS * base.j * math.sqrt(2.0 / n) else None
+
+
+def _form(m: Model) -> tuple:
+    """What a model moves in the kernel, whatever its values: the ``P`` columns its plant
+    effects change from neutral, and its instrument faults' (channel, form).  A parameter
+    within ``FORM_TOL`` of its search range from neutral counts as neutral (a fit nudges an
+    idle second parameter for a sliver of J: ``compressor_deterioration``'s flow 0.9997)."""
+    effects = []
+    for t in m.terms:
+        vals = dict(t.values)
+        for k in t.free():
+            lo, hi = t.cls.search[k]
+            nk = float(t.cls.neutral.get(k, t.cls.defaults[k]))
+            if abs(vals[k] - nk) <= FORM_TOL * (hi - lo):
+                vals[k] = nk
+        effects.append(t.cls(**vals))
+    plant = [e for e in effects if type(e).kind != "instrument"]
+    moved = tuple(np.flatnonzero(p_row(plant) != p_row([])))
+    faults = tuple(sorted((getattr(type(e), "channel", ""), getattr(type(e), "form", "")) for e in effects
+                          if type(e).kind == "instrument"))
+    return moved, faults
+
+
+def kernel_aliases(sel, chosen: Model | None) -> list[Model]:
+    """The single candidates that are the chosen one under another name: they move the same
+    kernel columns (:func:`_form`), so with their own fitted values they are one hypothesis
+    (``efficiency_scale``'s compressor efficiency and ``compressor_deterioration``'s, both
+    ``P.FX_ETA_C``).  Why not ``selection``'s exact test alone: it needs the two fits to land
+    on the same value to the last digit; 0.8679 against 0.8682 made them an "ambiguity"
+    (bench-diagnosis seed 2, case 3) and, before, a wrong "explained" (seed 0, case 31)."""
+    if chosen is None or len(chosen.terms) != 1 or chosen.k() == 0:
+        return list(sel.aliases)
+    form = _form(chosen)
+    out = list(sel.aliases)
+    seen = {m.names for m in out} | {chosen.names}
+    for m in sel.round1:
+        if m.names not in seen and m.k() > 0 and _form(m) == form:
+            out.append(m)
+            seen.add(m.names)
+    return out
+
+
+def _d2(a: Model, b: Model) -> float | None:
+    d = prediction_d2(a.ev, b.ev)
+    return round(d, 3) if math.isfinite(d) else None
+
+
+def on_run_aliases(sel, chosen: Model | None, same: list[Model] = ()) -> list[Model]:
+    """The hypotheses this run cannot tell from ``chosen``, best (lowest BIC) first: the
+    selection's BIC ties (``sel.alternatives``) and, for a single-effect answer, every other
+    fitted single candidate whose predictions differ from the chosen one's by less than the
+    noise resolves (:func:`~mgt_twin.diagnosis.verdict.prediction_d2` < ``ALIAS_D2``).
+
+    Why on the run's own data: whether a bearing loss and a P_el bias are the same thing
+    depends on the run -- on a steady hold they are (windage ~ N^3 is constant at constant
+    N), on a speed step they are not -- so no fixed table of aliases can decide it.  A
+    candidate fitted back to neutral (nothing moved: the baseline twin) is never one, and
+    kernel aliases (the same ``P`` row: one hypothesis under two names, ``sel.aliases``)
+    are not an ambiguity."""
+    if chosen is None:
+        return []
+    skip = {m.names for m in same}
+    out = [m for m in sel.alternatives if m.names not in skip]
+    if len(chosen.terms) == 1:
+        taken = {chosen.names} | {m.names for m in out} | {m.names for m in sel.aliases} | skip
+        for m in sel.round1:
+            if m.names in taken or m.k() == 0 or m.ev is None or not math.isfinite(m.ev.j):
+                continue
+            if prediction_d2(chosen.ev, m.ev) < ALIAS_D2:
+                out.append(m)
+    return sorted(out, key=lambda m: bic(m.ev, m.k()))
 
 
 def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None,
@@ -89,8 +242,13 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
                 raise UserError("--effects", "name", "a registered effect or CHANNEL.FORM", n)
     sel = forward_select(fitter, effects, j_noise, lambda e: at_noise(e, j_noise), {e.name for e in given})
     adv(1.0)
+    if not sel.path and (weak := weak_first(sel, base, j_noise)) is not None:
+        sel.path.append(weak)
     chosen = sel.path[-1] if sel.path else None
-    alts = [_row(m, base) for m in sel.alternatives]
+    n_widened = widen_pinned(fitter, sel, chosen, j_noise)
+    same = kernel_aliases(sel, chosen)
+    alt_models = on_run_aliases(sel, chosen, same)
+    alts = [_row(m, base) | {"prediction_difference_D2": _d2(chosen, m)} for m in alt_models]
     verdict, message = decide(base, chosen.ev if chosen else None, _terms(chosen) if chosen else [], alts, j_noise)
     res = {
         "bag": bag_name, "closed_loop": bool(closed_loop),
@@ -104,9 +262,15 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
         "chosen": _row(chosen, base) if chosen else None,
         "selection_path": [_row(m, base) for m in sel.path],
         "alternatives": alts,
-        "aliases": [_row(m, base) for m in sel.aliases],
-        "ranking": [_row(m, base) for m in sel.round1],
+        # the top group the run cannot tell apart (best first): the chosen set and, when the
+        # verdict is ambiguous, its alternatives
+        "isolation_class": ([r["effects"] for r in [_row(chosen, base), *alts]] if chosen is not None
+                            and verdict == "ambiguous" else [list(chosen.names)] if chosen is not None else []),
+        "aliases": [_row(m, base) for m in same],
+        "ranking": [_row(m, base) | ({"prediction_difference_D2": _d2(chosen, m)} if chosen is not None else {})
+                    for m in sel.round1],
         "initial_state": {k: (float(v) if isinstance(v, float) else v) for k, v in ev.info.items()},
+        "widened_refits": n_widened,
         "evaluations": fitter.evaluations + 1, "twin_runs": ev.runs, "kernel_calls": ev.calls,
     }
     if chosen is not None:
@@ -117,7 +281,7 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
         res["suggestion"], res["next_command"] = None, None
     if verdict == "ambiguous" and separate:
         from .separating import separating_test
-        sets = [chosen.effects()] + [m.effects() for m in sel.alternatives]
+        sets = [chosen.effects()] + [m.effects() for m in alt_models]
         labels = [" + ".join(t["spec"] for t in r["terms"]) for r in [res["chosen"], *alts]]
         prog.stage("separating test")
         res["separating_test"] = separating_test(cfg, [given + s for s in sets], labels)
@@ -147,6 +311,10 @@ def render(res: dict) -> str:
                      f"{-(r['J_reduction_pct'] or 0):6.1f} {r['BIC'] or math.inf:9.1f} "
                      f"{r['signals_within']}/{r['signals_scored']}")
     lines.append(f"verdict: {res['verdict']} -- {res['message']}")
+    if len(res.get("isolation_class", [])) > 1:
+        d2 = [a.get("prediction_difference_D2") for a in res["alternatives"]]
+        lines.append("this run cannot tell apart (best first): " + " | ".join(" + ".join(c) for c in res["isolation_class"])
+                     + f" (predictions within D^2 {', '.join(str(d) for d in d2)} noise units of the first)")
     if res.get("next_command"):
         lines.append("next: " + res["next_command"])
     return "\n".join(lines)
@@ -215,6 +383,9 @@ def write_diagnosis_report(res: dict, bag, cfg: EngineConfig, specs: list[str], 
     for r in res["ranking"]:
         lines.append(f"| {' + '.join(t['spec'] for t in r['terms'])} | {r['J']} | {r['J_reduction_pct']} | "
                      f"{r['BIC']} | {r['signals_within']}/{r['signals_scored']} |")
+    if len(res.get("isolation_class", [])) > 1:
+        lines += ["", "This run cannot tell apart (best first): "
+                  + "; ".join(" + ".join(c) for c in res["isolation_class"]) + "."]
     if res.get("separating_test", {}).get("best"):
         b = res["separating_test"]["best"]
         lines += ["", f"Separating test: run `{b['scenario']}`: {b['signals_over_one_band']} signals differ by more "
