@@ -13,11 +13,12 @@ a distorted compressor map, other losses, heat paths and thermocouples).  Each c
 records an effect-free *reference run* of the truth engine (``REF_SCENARIO``, a 90 s hot
 start that moves speed, fuel and every temperature; its own noise seed, the case's seed +
 1, so no two cases share a reference run) and calibrates the shipped twin to it in process
-(:func:`mgt_twin.studies.calibration.calibrate`, ``REF_MAX_NFEV`` evaluations), then
-diagnoses the case's run against that calibrated config -- the gas-path practice of
-adapting the model to a reference run before diagnosing later runs.  The calibration leaves
-model error (J 0.7-1.0 on the other scenarios against a noise floor of 0.42: every healthy
-case was a detection, 3 of 3 in the first run), so each case also records a healthy
+(:func:`mgt_twin.studies.calibration.calibrate`, ``REF_MAX_NFEV`` evaluations: the
+command's own budget, so the fit converges as a user's does), then diagnoses the case's run
+against that calibrated config -- the gas-path practice of adapting the model to a reference
+run before diagnosing later runs.  The calibration leaves model error (converged, J 0.51-0.59
+on the other schedules against a noise floor of 0.42, the turbine outlet pressure 1.6-2.4
+bands off: every healthy case would be a detection), so each case also records a healthy
 *baseline run* on its own schedule (noise seed + 2, ``USE_BASELINE``) whose residual is
 added to the twin (``diagnose_trusted(reference=...)``): the diagnosis explains the change
 since that run, as ProDiMES's engine baseline model does.  Every bag is
@@ -52,6 +53,7 @@ from ..model.layout import U, Y
 from ..model.plant import Plant
 from ..model.scenario import build_inputs, initialise, load_scenario
 from ..model.sensors import SensorEmulator
+from ..studies.calibration import MAX_NFEV as CALIBRATE_MAX_NFEV
 from .search import noise_floor
 from .separating import SCENARIOS
 
@@ -61,8 +63,8 @@ TRUTH_CONFIG = "bench_engine.yaml"      # config/ : the truth engine of the benc
 REF_SCENARIO = "diag_hot_start"         # the effect-free reference run each case calibrates on
 USE_BASELINE = True                     # also a healthy run on the case's own schedule (seed + 2): the
                                         # twin's remaining model error, see EnsembleEvaluator._reference_offset
-REF_MAX_NFEV = 8                        # least-squares evaluations of that calibration (calibrate: 25 on 400 s;
-                                        # 8 keeps a case near a minute on this machine)
+REF_MAX_NFEV = CALIBRATE_MAX_NFEV       # the reference calibrated as `calibrate` does it, to convergence (8, the
+                                        # old budget, left J 1.1-1.9 of model error on the other schedules)
 # a nearby engine for the lean tests: small, Table-1-compatible changes of the shipped config
 TRUTH_CHANGES = {"recuperator__ua_w_k": 1.01, "shaft__bearing_loss_nominal_w": 1.03, "turbine__g_loss_w_k": 1.05}
 INSTRUMENT_CASES = (("fuel_mass_flow.scale", "factor", (0.95, 0.98)),
