@@ -579,3 +579,20 @@ def test_valid_small_bag_compares(base, tmp_path, capsys):
     assert all(v["samples_merged"] == 0 and v["duplicates_dropped"] == 0 for v in res["signals"].values())
     capsys.readouterr()
 
+
+
+def test_a_run_that_turns_nan_is_one_line_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    """A state outside the model's domain (here: every state zeroed after initialisation,
+    which divides by zero at the first step) sets S.NONFINITE in the compiled kernel;
+    `simulate` then names the config, the scenario and the time, and leaves no CSV."""
+    from mgt_twin.model import simulate as sim
+
+    real = sim.initialise
+
+    def zeroed(plant, sc, u0):
+        real(plant, sc, u0)
+        plant.x[:] = 0.0
+    monkeypatch.setattr(sim, "initialise", zeroed)
+    out = tmp_path / "run.csv"
+    _one_line_error(capsys, ["simulate", "--scenario", "hot_start", "--out", out],
+                    ["micro10.yaml", "scenario hot_start", "finite plant states", "t = 0.00 s"], [out])

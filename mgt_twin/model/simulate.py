@@ -4,10 +4,13 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
+import numpy as np
+
 from ..atomic import atomic_file
+from ..errors import ConfigError
 from ..units import ZERO_CELSIUS_K
 from .config import EngineConfig
-from .layout import Y
+from .layout import S, Y
 from .plant import Plant, SimResult
 from .scenario import Scenario, build_inputs, initialise, load_scenario
 
@@ -27,12 +30,23 @@ CSV_COLUMNS = (
 
 
 def run_scenario(sc: Scenario | str, cfg: EngineConfig, effects=()) -> SimResult:
-    """Initialise and run one engine through a scenario."""
+    """Initialise and run one engine through a scenario.
+
+    A run whose plant state turns NaN or infinite (status ``S.NONFINITE``: a parameter or
+    an input outside the model's domain) raises :class:`~mgt_twin.errors.ConfigError`
+    naming the config, the scenario and the first sample time, so that no command writes
+    a CSV or plot of NaN."""
     sc = load_scenario(sc) if isinstance(sc, str) else sc
     u = build_inputs(sc, cfg)
     plant = Plant(cfg, n=1, effects=effects)
     initialise(plant, sc, u[0])
-    return plant.simulate(u)
+    res = plant.simulate(u)
+    bad = np.flatnonzero(res.y[0, :, Y.STATUS].astype(np.int64) & int(S.NONFINITE))
+    if bad.size:
+        raise ConfigError(str(cfg.path), f"scenario {sc.name}",
+                          "finite plant states (parameters and inputs inside the model's domain)",
+                          f"NaN or infinity from t = {res.y[0, bad[0], Y.TIME]:.2f} s")
+    return res
 
 
 def write_csv(res: SimResult, path: Path) -> None:
