@@ -173,3 +173,35 @@ def test_unit_constants_defined_once(name):
     hits = [str(p.relative_to(PKG)) for p in PKG.rglob("*.py")
             if p.name != "units.py" and literal in p.read_text()]
     assert hits == [], f"{literal} outside mgt_twin/units.py: {hits}"
+
+
+def bare_njit_uses(root: Path = PKG) -> list[str]:
+    """Core functions compiled with numba's own decorator instead of ``thermo.jit.core_jit``
+    (which fixes cache=True and error_model="numpy": no exception may leave the ensemble's
+    prange)."""
+    out = []
+    for d in CORE:
+        for f in sorted((root / d).rglob("*.py")):
+            if f.name == "jit.py":
+                continue
+            for node in ast.walk(ast.parse(f.read_text())):
+                names = []
+                if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                    for dec in node.decorator_list:
+                        target = dec.func if isinstance(dec, ast.Call) else dec
+                        names.append(target.attr if isinstance(target, ast.Attribute) else getattr(target, "id", ""))
+                if isinstance(node, ast.ImportFrom) and node.module == "numba":
+                    names += [a.name for a in node.names]
+                if {"njit", "jit"} & set(names):
+                    out.append(f"{f.relative_to(root)}:{node.lineno}")
+    return out
+
+
+def test_core_compiles_only_through_core_jit():
+    assert bare_njit_uses() == []
+
+
+def test_core_jit_rule_fails_on_a_violation(tmp_path):
+    (tmp_path / "model").mkdir()
+    (tmp_path / "model" / "x.py").write_text("from numba import njit\n\n@njit(cache=True)\ndef f(a):\n    return a\n")
+    assert len(bare_njit_uses(tmp_path)) == 2

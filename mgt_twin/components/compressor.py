@@ -9,14 +9,14 @@ outlet temperature a state.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from ..thermo.isentropic import compression
+from ..thermo.jit import core_jit
 from ..thermo.nasa7 import h_scalar
 from .map_lookup import lookup_d
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def operating_point_d(tab, ax, omega: float, omega_nom: float, t_in: float, p_in: float, beta: float,
                       t_ref: float, p_ref: float, flow_scale: float):
     """Eq. (4) with the slopes along the speed line: (pr, m_air, eta_is, n_norm, status, dpr/dbeta,
@@ -32,7 +32,7 @@ def operating_point_d(tab, ax, omega: float, omega_nom: float, t_in: float, p_in
     return pr, m, eta, n_norm, status, dpr, dwc * k
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def operating_point(tab, ax, omega: float, omega_nom: float, t_in: float, p_in: float, beta: float,
                     t_ref: float, p_ref: float, flow_scale: float):
     """Eq. (4): (pr, m_air, eta_is, n_norm, status) at ``beta``."""
@@ -41,14 +41,14 @@ def operating_point(tab, ax, omega: float, omega_nom: float, t_in: float, p_in: 
     return pr, m, eta, n_norm, status
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def outlet(c_air: np.ndarray, r_air: float, t_in: float, pr: float, eta: float, method: int):
     """Eqs. (5)-(7): (T_ss,out, h_ss,out, specific work h_ss,out - h_in)."""
     t_ss, h_ss, _ = compression(c_air, r_air, t_in, pr, eta, method)
     return t_ss, h_ss, h_ss - h_scalar(c_air, t_in)
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def casing_rate(c_air: np.ndarray, m: float, h_ss: float, t_out: float, q_tc: float, capacity: float) -> float:
     """Eq. (8): dT_out/dt = [m (h_ss,out - h_out) + Q_t-c] / (m_c c_c)."""
     return (m * (h_ss - h_scalar(c_air, t_out)) + q_tc) / capacity

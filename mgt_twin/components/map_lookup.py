@@ -11,8 +11,8 @@ Table layout: ``tab[k, i_speed, j_beta]`` with k = 0 pressure ratio, 1 corrected
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ..thermo.jit import core_jit
 from .map_status import BETA_HIGH, BETA_LOW, OK, SPEED_HIGH, SPEED_LOW  # noqa: F401 - the one coding
 
 
@@ -27,7 +27,7 @@ def pack(speed: np.ndarray, beta: np.ndarray, pr: np.ndarray, wc: np.ndarray, et
     return tab, ax
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def _speed_cell(ax: np.ndarray, speed: float):
     ns = int(ax[2])
     status = OK
@@ -42,7 +42,7 @@ def _speed_cell(ax: np.ndarray, speed: float):
     return i, s - i, status
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def lookup_d(tab: np.ndarray, ax: np.ndarray, speed: float, beta: float):
     """:func:`lookup` with the slopes along the speed line: (pr, wc, eta, status, dpr/dbeta, dwc/dbeta).
 
@@ -76,14 +76,14 @@ def lookup_d(tab: np.ndarray, ax: np.ndarray, speed: float, beta: float):
     return pr, wc, eta, status, dpr, dwc
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def lookup(tab: np.ndarray, ax: np.ndarray, speed: float, beta: float):
     """(pr, wc, eta, status) at normalised corrected speed and beta, bilinear."""
     pr, wc, eta, status, _, _ = lookup_d(tab, ax, speed, beta)
     return pr, wc, eta, status
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def beta_from_pr(tab: np.ndarray, ax: np.ndarray, speed: float, pr: float):
     """Invert a speed line of increasing pressure ratio: (beta, status).
 
@@ -94,7 +94,7 @@ def beta_from_pr(tab: np.ndarray, ax: np.ndarray, speed: float, pr: float):
     return beta, status
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def beta_from_pr_d(tab: np.ndarray, ax: np.ndarray, speed: float, pr: float):
     """:func:`beta_from_pr` with its exact slope: (beta, status, dbeta/dpr), 0 where clamped."""
     i, fs, status = _speed_cell(ax, speed)

@@ -1,23 +1,23 @@
 """Pipes and lumped pressure losses (paper Eqs. 17 and 21)."""
 from __future__ import annotations
 
-from numba import njit
+from ..thermo.jit import core_jit
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def corrected_flow(m: float, t_in: float, p_in: float, t_ref: float, p_ref: float) -> float:
     """m_corr = m sqrt(T_in/T_ref) / (p_in/p_ref), as defined under Eq. (21)."""
     return m * (t_in / t_ref) ** 0.5 / (p_in / p_ref)
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def outlet_pressure(p_in: float, t_in: float, m: float, a: float, b: float, t_ref: float, p_ref: float) -> float:
     """Eq. (21): p_out = p_in - (a m_corr^2 + b m_corr) p_in."""
     mc = corrected_flow(m, t_in, p_in, t_ref, p_ref)
     return p_in * (1.0 - (a * mc * mc + b * mc))
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def inlet_pressure(p_out: float, t_in: float, m: float, a: float, b: float, t_ref: float, p_ref: float) -> float:
     """Inverse of Eq. (21): the inlet pressure that gives ``p_out``, exactly.
 
@@ -32,7 +32,7 @@ def inlet_pressure(p_out: float, t_in: float, m: float, a: float, b: float, t_re
     return 0.5 * (q + (max(q * q + 4.0 * a * km * km, 0.0)) ** 0.5)
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def outlet_pressure_d(p_in: float, dp_in: float, t_in: float, m: float, dm: float, a: float, b: float,
                       t_ref: float, p_ref: float):
     """:func:`outlet_pressure` and its differential: (p_out, dp_out) for changes (dp_in, dm).
@@ -45,7 +45,7 @@ def outlet_pressure_d(p_in: float, dp_in: float, t_in: float, m: float, dm: floa
     return p_in * (1.0 - (a * mc * mc + b * mc)), (1.0 + a * mc * mc) * dp_in - (2.0 * a * mc + b) * k * dm
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def inlet_pressure_d(p_out: float, dp_out: float, t_in: float, m: float, dm: float, a: float, b: float,
                      t_ref: float, p_ref: float):
     """:func:`inlet_pressure` and its differential: (p_in, dp_in), by the implicit function of

@@ -10,14 +10,14 @@ conduction, to the compressor (the Q_t-c of Eq. 8), so the two equations conserv
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from ..thermo.isentropic import expansion
+from ..thermo.jit import core_jit
 from ..thermo.nasa7 import h_scalar
 from .map_lookup import beta_from_pr_d, lookup_d
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def operating_point_d(tab, ax, omega: float, omega_nom: float, tit_design: float, t_in: float, p_in: float,
                       pr: float, t_ref: float, p_ref: float, flow_scale: float):
     """Eq. (9) with its slopes: (m_gas, eta_is, beta, n_norm, status, dm/dpr at fixed p_in, m/p_in).
@@ -34,7 +34,7 @@ def operating_point_d(tab, ax, omega: float, omega_nom: float, tit_design: float
     return m, eta, beta, n_norm, st | st_b, dwc * dbeta * k * p_in, wc * k
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def operating_point(tab, ax, omega: float, omega_nom: float, tit_design: float, t_in: float, p_in: float,
                     pr: float, t_ref: float, p_ref: float, flow_scale: float):
     """Eq. (9): (m_gas, eta_is, beta, n_norm, status) at expansion ratio ``pr``."""
@@ -43,14 +43,14 @@ def operating_point(tab, ax, omega: float, omega_nom: float, tit_design: float, 
     return m, eta, beta, n_norm, st
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def outlet(c_gas: np.ndarray, r_gas: float, t_in: float, pr: float, eta: float, method: int):
     """Eqs. (5), (6), (10): (T_ss,out, h_ss,out, specific work h_in - h_ss,out)."""
     t_ss, h_ss, _ = expansion(c_gas, r_gas, t_in, pr, eta, method)
     return t_ss, h_ss, h_scalar(c_gas, t_in) - h_ss
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def casing_rate(c_gas: np.ndarray, m: float, h_ss: float, t_out: float, q_loss: float, capacity: float) -> float:
     """Eq. (11): dT_out/dt = [m (h_ss,out - h_out) - Q_t,loss] / (m_t c_t)."""
     return (m * (h_ss - h_scalar(c_gas, t_out)) - q_loss) / capacity

@@ -12,13 +12,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from numba import njit
+from ..thermo.jit import core_jit
 
 OPEN_LOOP = 0
 CLOSED_LOOP = 1
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def update(integ: float, tot_meas: float, tot_ref: float, mode: int, m_f_open: float, kp: float, ki: float,
            m_min: float, m_max: float, ts: float):
     """One controller tick: returns (m_f, new integrator, at_limit)."""

@@ -31,12 +31,11 @@ is still shaped by the slew limiter, as before.
 """
 from __future__ import annotations
 
-from numba import njit
-
+from ..thermo.jit import core_jit
 from ..units import RPM_TO_RAD_S  # noqa: F401 - re-exported for the IRB node
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def shape_reference(started: bool, sample: float, shaped: float, rate: float, ref: float, n_ref_rpm: float,
                     period: float, dt: float):
     """One 100 Hz tick of the reference shaper: returns (sample, shaped, rate) in rad/s.
@@ -58,7 +57,7 @@ def shape_reference(started: bool, sample: float, shaped: float, rate: float, re
     return sample, shaped, rate
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def update(integ: float, ref: float, omega_meas: float, target: float, kp: float, ki: float,
            ramp: float, p_gen_max: float, p_motor_max: float, dt: float, j_ff: float):
     """One 100 Hz tick of the loop on the shaped reference ``target`` (rad/s):

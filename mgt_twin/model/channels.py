@@ -33,10 +33,9 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from ..components.combustor import products_coeffs
 from ..components.recuperator import BOUNDED
+from ..thermo.jit import core_jit
 from ..thermo.nasa7 import h_scalar, t_from_h_scalar
 from . import jitcache  # noqa: F401  (before the decorators: cache keyed to the layout)
 from .layout import HEAT_FIELDS, HEAT_SITES, MAX_CELLS, TSEL, P, X, Y
@@ -48,7 +47,7 @@ SITE_T_CASING = 3
 SITE_WALL = 4
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def _temperature(sel: int, x, t_amb: float, t1: float, t2: float, t3: float, t4: float, t5: float,
                  t6: float, n_cells: int) -> float:
     if sel == TSEL.T_AMB:
@@ -72,7 +71,7 @@ def _temperature(sel: int, x, t_amb: float, t1: float, t2: float, t3: float, t4:
     return s / n
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def heat_sites(p, x, t_amb: float, t1: float, t2: float, t3: float, t4: float, t5: float, t6: float,
                scale: float, y) -> None:
     """Heat delivered at every site this step into ``y[Y.Q_HX_INLET + s]`` (W) and the net heat
@@ -106,7 +105,7 @@ def heat_sites(p, x, t_amb: float, t1: float, t2: float, t3: float, t4: float, t
     y[Y.Q_FX_ENV] = env
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def node_heat(p, y, site: int) -> float:
     """Net effect heat into a node: its own site's heat minus what other sites draw from it."""
     q = y[Y.Q_HX_INLET + site]
@@ -116,7 +115,7 @@ def node_heat(p, y, site: int) -> float:
     return q
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def ramp(p, x) -> None:
     """Progressing change of one multiplier: p[ch] = base (1 + rate t_run / 3600 s)."""
     rate = p[P.FX_RAMP_RATE]
@@ -124,14 +123,14 @@ def ramp(p, x) -> None:
         p[int(p[P.FX_RAMP_CH])] = p[P.FX_RAMP_BASE] * (1.0 + rate * x[X.T_RUN] / 3600.0)
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def velocity_head_loss(dp_ref: float, m: float, t: float, pr: float, p) -> float:
     """dp = dp_ref (m / M_REF)^2 (T / T_REF) (P_REF / p): rho v^2 / 2 at a fixed area."""
     mm = m / p[P.M_REF]
     return dp_ref * mm * mm * (t / p[P.T_REF]) * (p[P.P_REF] / pr)
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def intake_pressure(p, x, t1: float, p1: float, y) -> float:
     """Pressure at the compressor face behind an extra intake (filter) loss; the inlet
     transducer reads upstream of it (``Y.P1`` stays the boundary value)."""
@@ -144,7 +143,7 @@ def intake_pressure(p, x, t1: float, p1: float, y) -> float:
     return p1 - dp
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def exhaust_pressure(p, x, m_f: float, p_amb: float, y) -> float:
     """Discharge pressure seen by the exhaust pipe behind an extra back-pressure."""
     k = p[P.FX_DP_EXHAUST]
@@ -156,7 +155,7 @@ def exhaust_pressure(p, x, m_f: float, p_amb: float, y) -> float:
     return p_amb + dp
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def begin_step(p, x) -> None:
     """Before the matching: the ramp, and the leak flow of the last step for the matching."""
     ramp(p, x)
@@ -164,7 +163,7 @@ def begin_step(p, x) -> None:
         p[P.FX_LEAK_NOW] = x[X.M_LEAK]
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def leak_flow(p, p2: float, p6: float) -> float:
     """Orifice leak from station 2 to station 6: m = C sqrt(p2 - p6), kg/s."""
     c = p[P.FX_LEAK]
@@ -173,7 +172,7 @@ def leak_flow(p, p2: float, p6: float) -> float:
     return c * math.sqrt(max(p2 - p6, 0.0))
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def mix_leak(c_air, c_nu, m_a: float, m_f: float, m_g: float, t6: float, m_l: float, t2: float, c_gas) -> float:
     """Exhaust temperature after the leak air (at T2) mixes into the hot outlet stream.
 
@@ -186,14 +185,14 @@ def mix_leak(c_air, c_nu, m_a: float, m_f: float, m_g: float, t6: float, m_l: fl
     return t_from_h_scalar(c_gas, h / (m_g + m_l), t6)
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def inlet_heat(p, x) -> float:
     """Generator + power-electronics loss released into the intake air (last step's), W."""
     f = p[P.FX_GEN_TO_INLET]
     return f * x[X.P_PE_LAST] if f != 0.0 else 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def wall_heat(p, y, dtw, capacity: float) -> None:
     """Effect heat into the recuperator wall, spread evenly over its cells (Eq. 16)."""
     q = node_heat(p, y, SITE_WALL)
@@ -203,7 +202,7 @@ def wall_heat(p, y, dtw, capacity: float) -> None:
             dtw[k] += q / capacity
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def end_step(p, x, m_leak: float, p_pe: float) -> None:
     """After the integration: memories of the leak and the conversion loss, the run clock."""
     x[X.M_LEAK] = m_leak
@@ -212,7 +211,7 @@ def end_step(p, x, m_leak: float, p_pe: float) -> None:
         x[X.T_RUN] += p[P.DT]
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def compressor_lines(p, cax, n_norm: float, pr: float, m: float, eta: float):
     """Per-engine calibration of the compressor map (issue 12, ``P.CAL_*``): PR - 1 times
     ``CAL_PR_SCALE`` (1 + c1 d + c2 d^2), corrected flow and efficiency times
@@ -234,7 +233,7 @@ def compressor_lines(p, cax, n_norm: float, pr: float, m: float, eta: float):
     return pr, m, eta
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def ua_flow_factor(p, m_g: float) -> float:
     """UA x (m_gas / M_REF)^n (issue 12, ``P.CAL_UA_FLOW_EXP``): the film coefficients of a
     recuperator rise with flow (n ~ 0.6-0.8 turbulent, ~0 for laminar microchannels), so

@@ -25,13 +25,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
 from ..components import combustor, compressor, recuperator, shaft, turbine
 from ..components.map_lookup import BETA_HIGH, BETA_LOW, SPEED_HIGH, SPEED_LOW
 from ..components.pipe import inlet_pressure_d, outlet_pressure_d
 from ..control import fuel as fuel_ctl
 from ..control import irb as irb_ctl
+from ..thermo.jit import core_jit
 from ..thermo.nasa7 import h_scalar, t_from_h_scalar
 from . import channels as fx
 from . import jitcache  # noqa: F401  (first: the cache of everything below is keyed to the layout)
@@ -40,7 +41,7 @@ from .layout import MAX_CELLS, NY, P, S, U, X, Y
 _NEWTON_MAX = 30
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta):
     """Matching residual at compressor ``beta``: (residual, pr_c, m_a, eta_c, nc, st_c,
     p2, p3, p4, p5, p6, pr_t, m_t, eta_t, beta_t, nt, st_t, d residual / d beta).
@@ -92,7 +93,7 @@ def _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t
             pr_t, m_t, eta_t, beta_t, nt, st_t, slope)
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def match(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta0):
     """Newton on compressor beta with a [0, 1] bracket: (beta, converged, edge_status, cycle).
 
@@ -129,14 +130,14 @@ def match(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f
                                                         t4, t5, t6, m_f, beta)
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def match_beta(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta0):
     """:func:`match` without the cycle tuple: (beta, converged, edge_status)."""
     beta, ok, edge, _ = match(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta0)
     return beta, ok, edge
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def _beta_start(x):
     """Where the matching's Newton starts: beta extrapolated from the last matched betas.
 
@@ -156,7 +157,7 @@ def _beta_start(x):
     return b0
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def _power_meter(x, p, p_el):
     """Record P_el as the bench's power meter does: the mean over its sample period.
 
@@ -180,7 +181,7 @@ def _power_meter(x, p, p_el):
     return reading
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_amb, p_el, m_f, y, c_gas, dtw):
     """Advance one engine by dt with commands (p_el, m_f); write its outputs into ``y``.
 
@@ -319,16 +320,15 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
     x[X.T_REC_H_OUT] = t6n
     x[X.M_AIR] = m_a
     fx.end_step(p, x, m_l_next, p_pe)
-    # Compiled with error_model="numpy": a division by zero gives inf / NaN instead of raising
-    # (an exception inside the prange of `run` cannot be carried back reliably: numba either
-    # loses it or fails in its unpickling).  A NaN or infinity of this step reaches every rate
-    # and the matching, so their sum tells; the state is left as it is, the bit says so.
+    # A division by zero gives inf / NaN here, never an exception (thermo/jit.py: none can
+    # leave the prange of `run`).  A NaN or infinity of this step reaches every rate and the
+    # matching, so their sum tells; the state is left as it is, the bit says so.
     if not math.isfinite(domega + dt2 + dt4 + dt5 + dtw[0] + p_el + m_a + beta):
         status |= S.NONFINITE
     return status
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def control_tick(x, p, u_row, tot_true: float, sample: bool):
     """Controllers and the TOT thermocouple for one plant step: returns (p_el, m_f, status).
 
@@ -361,7 +361,7 @@ def control_tick(x, p, u_row, tot_true: float, sample: bool):
     return p_el, x[X.M_F], status
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@core_jit(parallel=True)
 def run(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u, steps_per_sample, t0, out):
     """Closed-loop simulation of an ensemble over the input rows ``u`` (one per sample).
 

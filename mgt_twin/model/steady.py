@@ -21,13 +21,13 @@ from dataclasses import dataclass
 from typing import Iterable
 
 import numpy as np
-from numba import njit
 from scipy.optimize import brentq
 
 from ..errors import (
     SteadyError,  # noqa: F401 - raised here, imported from here by callers
     UserError,
 )
+from ..thermo.jit import core_jit
 from ..thermo.nasa7 import T_SOLVE_MAX
 from ..thermo.nasa7 import h as h_np
 from ..units import k_to_c
@@ -388,7 +388,7 @@ MATCH_TOL_STEADY = 1e-13     # matching tolerance inside the solve (noise-free J
 Z_T_MIN, Z_T_MAX = 150.0, 3500.0   # K: the thermo data's range bounds every temperature trial
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def _load_state(z, mode, target, x0, xs, n_w):
     xs[:] = x0
     xs[X.T_C_OUT] = z[_Z_T2]
@@ -407,7 +407,7 @@ def _load_state(z, mode, target, x0, xs, n_w):
     return m_f
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def _residual(z, mode, target, x0, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_amb,
               n_w, xs, y, c_gas, dtw, r):
     """Steady residuals at z: heat balances in W (Eqs. 8, 11, 16, 19; every derivative times
@@ -428,7 +428,7 @@ def _residual(z, mode, target, x0, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab,
     return st
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def _norm(r, w):
     s = 0.0
     for i in range(r.shape[0]):
@@ -436,7 +436,7 @@ def _norm(r, w):
     return math.sqrt(s)
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def newton(z, mode, target, x0, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_amb,
            n_w, z_lo, z_hi):
     """Damped Newton on every steady residual (forward-difference Jacobian, one LU per

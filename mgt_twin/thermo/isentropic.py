@@ -16,8 +16,8 @@ below are for tests and tools.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from .jit import core_jit
 from .nasa7 import h_scalar, s0_scalar, t_from_h_scalar, t_from_s0_scalar
 
 PAPER = 0      # isentropic method code: Eqs. (5)-(6), mean kappa
@@ -26,7 +26,7 @@ _FIXED_POINT_ITERATIONS = 12  # at most, for the kappa iteration of Eq. (6)
 _FIXED_POINT_TOL_K = 1e-7      # its convergence on T_ss,out (reached in 4-6 passes)
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def compression(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, method: int):
     """Compressor outlet (Eq. 5-7): returns (T_ss_out, h_ss_out, h_is_out).
 
@@ -56,7 +56,7 @@ def compression(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, met
     return t_ss, h_ss, h_is
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def expansion(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, method: int):
     """Turbine outlet (Eqs. 5, 6, 10): returns (T_ss_out, h_ss_out, h_is_out).
 

@@ -28,9 +28,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from . import nasa7
+from .jit import core_jit
 
 T_LO = 200.0          # K, table range (the kernel's states stay within 250-1400 K)
 T_HI = 3000.0         # K
@@ -87,13 +87,13 @@ def build(c_air: np.ndarray, c_nu: np.ndarray, far_st: float) -> ThermoTables:
     return ThermoTables(tab, inv, h0, dh, float(far_st))
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def mixture_weight(far: float, far_st: float) -> float:
     """Mass share w of stoichiometric products in the products at ``far`` (module docstring)."""
     return far * (1.0 + far_st) / (far_st * (1.0 + far))
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def _hermite(y0, y1, d0, d1, s, step):
     """Cubic Hermite on [0, 1] at s with end values y and end slopes d (per unit of x, step = dx)."""
     s2 = s * s
@@ -102,7 +102,7 @@ def _hermite(y0, y1, d0, d1, s, step):
             + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * step * d1)
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def _cell(t: float, n: int):
     x = (t - T_LO) / DT_GRID
     i = int(x)
@@ -113,7 +113,7 @@ def _cell(t: float, n: int):
     return i, x - i
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def h_tab(tab: np.ndarray, w: float, t: float) -> float:
     """h(T) of the mixture with stoichiometric share ``w``, J/kg."""
     i, s = _cell(t, tab.shape[3])
@@ -126,7 +126,7 @@ def h_tab(tab: np.ndarray, w: float, t: float) -> float:
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def cp_tab(tab: np.ndarray, w: float, t: float) -> float:
     """c_p(T) of the mixture: the derivative of the h interpolant (consistent with h_tab)."""
     i, s = _cell(t, tab.shape[3])
@@ -141,7 +141,7 @@ def cp_tab(tab: np.ndarray, w: float, t: float) -> float:
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def s0_tab(tab: np.ndarray, w: float, t: float) -> float:
     """s°(T) of the mixture, J/kg/K (no mixing or pressure term)."""
     i, s = _cell(t, tab.shape[3])
@@ -156,7 +156,7 @@ def s0_tab(tab: np.ndarray, w: float, t: float) -> float:
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@core_jit
 def t_from_h_tab(tab: np.ndarray, inv: np.ndarray, inv_h0: np.ndarray, inv_dh: np.ndarray, w: float,
                  h: float) -> float:
     """T(h) of the mixture: the end compositions' inverse tables, weighted, as the first
