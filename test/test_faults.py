@@ -239,6 +239,43 @@ def test_fuel_controller_killed_and_restarted(graph, cfg):
     assert la.poll() is None, _exited(la)
 
 
+@pytest.mark.parametrize("graph", ["free_running"], indirect=True)
+def test_launcher_notice_pipe_alone_names_the_node_and_starts_the_safe_action(graph):
+    """The launcher's notice pipe (:mod:`mgt_twin.ros.notice`) works with no /diagnostics
+    status at all: a bare :class:`Launch` runs no supervisor, so nothing but the pipe can
+    tell the plant.  The plant must name the node, hold the speed, report ``lost_via`` =
+    pipe, clear it on the next notice and ignore a notice older than one it applied."""
+    la, w = graph
+
+    def running(d):
+        return d is not None and d[3].get("started") == "true" and d[1] == 0 and int(d[3]["fuel_cmd_count"]) >= 5
+
+    assert w.spin_until(lambda: running(w.last()) or la.poll() is not None, 180.0), \
+        f"graph did not come up: {w.status()}; exited: {la.poll()}"
+    assert la.poll() is None, _exited(la)
+    assert w.last()[3]["launcher_notice"] == "pipe", w.status()
+
+    def first(pred, start):
+        return next((d for d in w.diag[start:] if pred(d)), None)
+
+    i0 = len(w.diag)
+    la.notify(5, ["irb"])                 # the IRB is in fact running: only the notice says lost
+    named = lambda d: d[1] == 2 and "irb node lost" in d[2]   # noqa: E731
+    assert w.spin_until(lambda: first(named, i0) is not None, 10.0), w.status()
+    err = first(named, i0)
+    assert err[3]["lost_nodes"] == "irb" and err[3]["lost_via"] == "pipe" and err[3]["irb"] == "hold", err
+    i1 = len(w.diag)
+    la.notify(6, [])
+    assert w.spin_until(lambda: first(lambda d: d[3]["lost_nodes"] == "", i1) is not None, 10.0), w.status()
+    i2 = len(w.diag)
+    la.notify(4, ["irb"])                 # older than 6: a delayed report must not undo the newer one
+    w.spin_until(lambda: False, 1.0)
+    assert all("irb" not in d[3]["lost_nodes"] for d in w.diag[i2:]), w.diag[-1]
+    # the running IRB's next command ends the hold: OK again
+    assert w.spin_until(lambda: w.last()[1] == 0 and w.last()[3]["irb"] == "ok", 30.0), w.status()
+    assert la.poll() is None, _exited(la)
+
+
 def test_lockstep_restart_answers_the_newest_replayed_sample(cfg):
     """A fuel controller restarted into a lockstep graph receives the TOT topic's history in
     a burst (transient local), oldest first, and the flow readings live (volatile: the

@@ -4,7 +4,9 @@ One ``python -m mgt_twin.cli.main launch --respawn`` per mode (free-running at w
 and lockstep), steady start at 80 % speed, noise off.  For the fuel controller, the sensor
 node, the IRB and the plant in turn the test sends SIGKILL and checks:
 
-* ERROR on /diagnostics naming the node within 0.5 s of simulated time.  The kill
+* ERROR on /diagnostics naming the node within 0.5 s of simulated time (the plant hears of
+  the loss through the launcher's notice pipe as well as its /diagnostics status, see
+  :mod:`mgt_twin.ros.notice`).  The kill
   instant is bounded from below by the stamp of the newest control/shaft_speed step the
   test has seen before sending the signal (the plant publishes one every step), so the
   check is, if anything, stricter.  For the IRB, fuel and sensor nodes it is the plant's
@@ -196,6 +198,8 @@ def test_every_node_killed_and_respawned_under_mgt_twin_launch(mode, cfg, tmp_pa
                     jp = w.plant.index(err) + 1
                     t_err = float(err[3]["sim_time_s"])
                     assert t_err - bound <= 0.5, f"ERROR {t_err - bound:.2f} s (simulated) after the kill: {err}"
+                    # the launcher's notice pipe is in place (DDS alone can stall ~1 s on a kill)
+                    assert err[3]["launcher_notice"] == "pipe", err
                     if name == "sensors":
                         assert "fuel command lost" not in err[2] and "no measured TOT" in err[2], err[2]
                     # the safe action, with the plant still stepping

@@ -19,8 +19,10 @@ leaves no node behind either.
 * a node that exits is reported at once as ERROR on /diagnostics, status
   ``mgt_twin/launcher`` (message "<node> node lost (exit code)", e.g. "sensors node
   lost", or "plant lost"; value ``lost`` = the lost nodes' names), published by the
-  launcher's own small rclpy node on every change and every 0.5 s.  The plant reads that
-  status, names the node in its own ERROR and applies the matching safe action (see
+  launcher's own small rclpy node on every change and every 0.5 s, and written at once
+  into a pipe the launcher hands to the plant (:mod:`mgt_twin.ros.notice`: DDS delivery
+  can stall for a second when a process is killed).  The plant reads the notice, names
+  the node in its own ERROR and applies the matching safe action (see
   :mod:`mgt_twin.ros.nodes.plant_node`); the other nodes keep running;
 * ``--respawn`` restarts a lost node after ``--respawn-delay`` seconds; the status is OK
   again once every node runs;
@@ -47,6 +49,7 @@ import sys
 import time
 from pathlib import Path
 
+from . import notice
 from .domain import ros_env
 
 NODES = ("plant_node", "irb_node", "fuel_node", "sensor_node")
@@ -135,6 +138,8 @@ class Launch:
         self.grace_s = grace_s
         self.procs: dict[str, subprocess.Popen] = {}
         self.pgid = 0                  # the children's process group (0: none yet)
+        self.notice: notice.Writer | None = None    # the lost-node notice pipe to the plant
+        self.notice_state: tuple[int, tuple] = (0, ())   # the newest notice, for a restarted plant
 
     def command(self, node: str) -> list[str]:
         cmd = [sys.executable, "-m", f"mgt_twin.ros.nodes.{node}", "--ros-args", "--params-file", str(self.params_file)]
@@ -155,8 +160,21 @@ class Launch:
         old = self.procs.get(node)
         if old is not None and old.poll() is None:
             raise RuntimeError(f"{node} is still running (pid {old.pid})")
-        p = subprocess.Popen(self.command(node), env=self.env, preexec_fn=_child_setup(os.getpid(), self.pgid),
-                             **self.popen_kwargs)
+        env, kw, read_end = self.env, dict(self.popen_kwargs), None
+        if node == "plant_node":       # a new notice pipe for each plant process
+            read_end, writer = notice.pipe()
+            env = {**self.env, notice.ENV: str(read_end)}
+            kw["pass_fds"] = tuple(kw.get("pass_fds", ())) + (read_end,)
+        try:
+            p = subprocess.Popen(self.command(node), env=env, preexec_fn=_child_setup(os.getpid(), self.pgid), **kw)
+        finally:
+            if read_end is not None:
+                os.close(read_end)     # the child holds it now
+        if read_end is not None:
+            if self.notice is not None:
+                self.notice.close()
+            self.notice = writer
+            self.notice.send(*self.notice_state)
         try:
             self.pgid = os.getpgid(p.pid)
         except ProcessLookupError:     # died at once; the next one starts a group
@@ -166,6 +184,12 @@ class Launch:
 
     def pids(self) -> dict[str, int]:
         return {n: p.pid for n, p in self.procs.items()}
+
+    def notify(self, seq: int, lost) -> None:
+        """Tell the plant (through its notice pipe) which nodes are lost now."""
+        self.notice_state = (int(seq), tuple(lost))
+        if self.notice is not None:
+            self.notice.send(*self.notice_state)
 
     def poll(self):
         """Name and code of the first node that has exited, or None."""
@@ -193,6 +217,9 @@ class Launch:
                 os.killpg(self.pgid, signal.SIGKILL)
             except (ProcessLookupError, PermissionError):
                 pass
+        if self.notice is not None:
+            self.notice.close()
+            self.notice = None
         codes = [p.returncode for p in self.procs.values()]
         # SIGINT / SIGTERM delivered by us count as a clean stop
         bad = [c for c in codes if c not in (0, -signal.SIGINT, -signal.SIGTERM)]
@@ -218,6 +245,7 @@ class Supervisor:
         self.finished_at = None
         self.local = None
         self.last_pub = 0.0
+        self.seq = 0                   # counts the changes of the lost set (notice and status)
 
     # -- ROS side ----------------------------------------------------------------------
     def _open(self):
@@ -246,7 +274,8 @@ class Supervisor:
             code, _ = self.lost[n]
             parts.append(f"{node_label(n)} lost (exit code {code})" + ("; respawning" if self.respawn else ""))
         st.message = "; ".join(parts) or "all nodes running"
-        vals = {"lost": ",".join(NODE_NAMES[n] for n in lost), "respawn": str(self.respawn).lower()}
+        vals = {"lost": ",".join(NODE_NAMES[n] for n in lost), "respawn": str(self.respawn).lower(),
+                "seq": str(self.seq)}
         for n in self.la.nodes:
             p = self.la.procs.get(n)
             vals[NODE_NAMES[n]] = (f"lost (exit code {self.lost[n][0]})" if n in self.lost else
@@ -304,7 +333,7 @@ class Supervisor:
                   + (f", respawning in {self.delay:g} s" if self.respawn else ""), file=sys.stderr, flush=True)
             changed = True
         if changed:                              # report first, respawn later
-            self.publish()
+            self._changed()
             changed = False
         if self.respawn:
             now = time.monotonic()
@@ -314,9 +343,18 @@ class Supervisor:
                     self.respawns[n] += 1
                     del self.lost[n]
                     changed = True
-        if changed or time.monotonic() - self.last_pub >= STATUS_PERIOD_S:
+        if changed:
+            self._changed()
+        elif time.monotonic() - self.last_pub >= STATUS_PERIOD_S:
             self.publish()
         return False
+
+    def _changed(self):
+        """The lost set changed: the plant's notice pipe first (no DDS on that path), then
+        the /diagnostics status, both with the new sequence number."""
+        self.seq += 1
+        self.la.notify(self.seq, [NODE_NAMES[n] for n in self.la.nodes if n in self.lost])
+        self.publish()
 
 
 def launch(config=None, params_file=None, lockstep=False, domain_id=None, respawn=False, respawn_delay_s=1.0,

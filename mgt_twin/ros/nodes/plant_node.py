@@ -59,7 +59,9 @@ the lockstep pairing :mod:`mgt_twin.ros.lockstep`); all their times are simulate
     is safe (see :mod:`mgt_twin.ros.safe_action`).  ``irb`` = ``ok`` / ``hold``.  The
     first IRB command ends it (a restarted IRB starts bumpless from the measured power).
   * A node lost, as reported by ``mgt-twin launch`` (status ``mgt_twin/launcher`` on
-    /diagnostics, the moment the process exits): the plant names it in its ERROR and
+    /diagnostics, the moment the process exits, and through the notice pipe the launcher
+    hands the plant, polled every ``NOTICE_POLL_S`` wall s, because DDS delivery can stall
+    for a second when a process is killed: :mod:`mgt_twin.ros.notice`): the plant names it in its ERROR and
     starts the matching safe action at once instead of waiting for the timeout -- IRB:
     the speed hold; fuel controller: the fuel hold/ramp; sensor node (the fuel
     controller has no TOT left to act on): the same fuel hold/ramp, reported as "no
@@ -96,6 +98,7 @@ from ...model.contract import load_contract
 from ...model.layout import P, S, U, X, Y, describe_status
 from ...model.plant import Plant
 from ...model.start import initial_state
+from .. import notice
 from ..lockstep import LOST, PAIRED, CommandChannel
 from ..messages import Encoder, decode, loop_qos, msg_class, step_of
 from ..params import SHARED, Param, declare, engine_config
@@ -150,6 +153,7 @@ ERROR_BITS = S.C_SURGE | S.C_CHOKE | S.MATCH_FAILED | S.NONFINITE
 START_ANSWER_WAIT_S = 2.0       # lockstep: step 0 may wait this long (wall s) for its answers without an ERROR
 DRIVE_PERIOD_S = 0.001          # lockstep, IRB lost: wall period of the timer that drives the steps
 LAUNCHER_STATUS = "mgt_twin/launcher"        # mgt_twin.ros.launcher.STATUS_NAME
+NOTICE_POLL_S = 0.01            # wall period of the launcher-notice poll: one plant step (dt) at wall speed
 # a node the launcher reports lost -> the command input it silences
 SILENCES = {"irb": "generator_power", "fuel_controller": "fuel_command", "sensors": "fuel_command"}
 
@@ -183,6 +187,9 @@ class PlantNode(Node):
         self.speed_hold.power(float(self.start.x[X.OMEGA]))     # compile the law now
         self.chan = {"generator_power": CommandChannel(1), "fuel_command": CommandChannel(self.sps)}
         self.lost_nodes: tuple = ()                # as last reported by the launcher
+        self.notice_seq = -1                       # sequence number of the newest launcher notice applied
+        self.notice = notice.Reader.from_env()     # the launcher's notice pipe (None: not started by it)
+        self.lost_via = ""                         # the path of the newest change applied: pipe / diagnostics
         self.cause = {"generator_power": None, "fuel_command": None}    # node named for a loss
         self.finished = False
         self.done = False                          # never set: the node keeps answering
@@ -235,6 +242,8 @@ class PlantNode(Node):
         # periodic diagnostics on the steady (wall) clock: reported even while /clock stands still
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(prm["diagnostics_period_s"], lambda: self._publish_diag(), clock=steady)
+        if self.notice is not None:
+            self.create_timer(NOTICE_POLL_S, self._poll_notice, clock=steady)
         self._ready_since = None
         self._drive_timer = None
         if self.lockstep:
@@ -284,19 +293,39 @@ class PlantNode(Node):
         self._publish_diag()
 
     def _on_diagnostics(self, arr):
-        """The launcher's report of lost nodes: name them, start the safe action at once."""
+        """The launcher's status on /diagnostics: see :meth:`_note_lost`."""
         for st in arr.status:
             if st.name != LAUNCHER_STATUS:
                 continue
             vals = {kv.key: kv.value for kv in st.values}
-            lost = tuple(n for n in vals.get("lost", "").split(",") if n)
-            new = [n for n in lost if n not in self.lost_nodes and n in SILENCES]
-            changed = lost != self.lost_nodes
-            self.lost_nodes = lost
-            for n in new:
-                self._lose(SILENCES[n], f"{n} node lost (reported by the launcher)", cause=n)
-            if changed:
-                self._publish_diag()
+            seq = vals.get("seq", "")
+            self._note_lost(tuple(n for n in vals.get("lost", "").split(",") if n), int(seq) if seq.isdigit() else None,
+                            "diagnostics")
+
+    def _poll_notice(self):
+        """The launcher's notice pipe (:mod:`mgt_twin.ros.notice`): see :meth:`_note_lost`."""
+        got = self.notice.poll()
+        if got is not None:
+            self._note_lost(got[1], got[0], "pipe")
+
+    def _note_lost(self, lost: tuple, seq: int | None, via: str):
+        """The launcher's report of lost nodes, from the pipe or /diagnostics, whichever
+        comes first: name them, start the safe action at once.  A report older (``seq``)
+        than one already applied is dropped: a status delayed on DDS must not undo the newer
+        notice the pipe brought."""
+        if seq is not None:
+            if seq < self.notice_seq:
+                return
+            self.notice_seq = seq
+        new = [n for n in lost if n not in self.lost_nodes and n in SILENCES]
+        changed = lost != self.lost_nodes
+        self.lost_nodes = lost
+        if changed:
+            self.lost_via = via
+        for n in new:
+            self._lose(SILENCES[n], f"{n} node lost (reported by the launcher)", cause=n)
+        if changed:
+            self._publish_diag()
 
     def _lose(self, key, why: str, cause: str | None = None):
         """Command input ``key`` is lost now: its safe action from this step on."""
@@ -644,7 +673,8 @@ class PlantNode(Node):
                 "started": str(self.started).lower(),
                 "finished": str(self.finished).lower(), "fuel": self.fuel.name,
                 "irb": "hold" if self.speed_hold.active else "ok",
-                "lost_nodes": ",".join(self.lost_nodes),
+                "lost_nodes": ",".join(self.lost_nodes), "lost_via": self.lost_via,
+                "launcher_notice": "pipe" if self.notice is not None else "diagnostics",
                 "fuel_flow_kg_s": f"{self.fuel.m_f:.6e}", "generator_power_w": f"{self.p_el:.1f}",
                 "fuel_cmd_age_s": f"{self.fuel.age(self.k):.3f}",
                 "fuel_cmd_count": str(self.cmd_count["fuel_command"]),
