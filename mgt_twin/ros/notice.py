@@ -2,15 +2,19 @@
 
 ``mgt-twin launch`` reports a node that exits on /diagnostics (status ``mgt_twin/launcher``),
 and the plant starts the matching safe action when it reads that report.  Over DDS the
-report can arrive a whole second late: ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` makes
-rmw_fastrtps install Fast DDS's shared-memory transport with its default settings (no
-environment variable or XML profile reaches it), and when a process is killed, the
-transport's health check of the dead process's port holds a sender or a receiver for up
-to ``healthy_check_timeout_ms`` = 1000 ms.  Measured here under ``mgt-twin launch`` with
-the IRB killed (``test/test_launch_faults.py``): the plant named the loss 0.02-0.4 s
-after the kill in 37 of 40 kills, and 1.0 s after it in 3 (the launcher's status reached
-another subscriber within 0.1 s each time; the plant's own steps were never late), which
-breaks the 0.5 s promise of the fault acceptance.
+report can arrive a whole second late.  ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` makes
+rmw_fastrtps install Fast DDS's shared-memory transport itself, with its default settings
+(``FASTDDS_BUILTIN_TRANSPORTS`` and XML profiles do not reach it: checked in this
+process's memory maps), and when a process is killed some other process stops sending or
+receiving for 1.0 s -- the transport's default ``healthy_check_timeout_ms`` for a port
+whose owner does not answer, the likely cause (not traced inside Fast DDS).  Measured
+under ``mgt-twin launch`` with the IRB killed 80 times (40 on a quiet machine, 40 beside
+two CPU hogs), DDS alone: the plant named the loss 0.02-0.4 s after the kill, but 1.0 s
+after it in 2 kills (the launcher's status had reached another subscriber within 0.1 s),
+and in 2 more the plant's report itself reached that subscriber 1.0 s late -- the 0.5 s
+promise of the fault acceptance broken (the CI failure of ``test/test_launch_faults.py``).
+With the pipe, 20 kills beside the same hogs: at most 0.16 s, though 4 of them still had
+a DDS stall of the fuel loop.
 
 So the launcher also writes the notice into a pipe it hands to the plant it starts (the
 read end's number in ``MGT_TWIN_LAUNCHER_FD``), and the plant polls that pipe on a wall
