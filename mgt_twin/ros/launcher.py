@@ -167,6 +167,10 @@ class Launch:
             kw["pass_fds"] = tuple(kw.get("pass_fds", ())) + (read_end,)
         try:
             p = subprocess.Popen(self.command(node), env=env, preexec_fn=_child_setup(os.getpid(), self.pgid), **kw)
+        except BaseException:
+            if read_end is not None:
+                writer.close()
+            raise
         finally:
             if read_end is not None:
                 os.close(read_end)     # the child holds it now
