@@ -105,3 +105,33 @@ def test_a_chosen_pair_is_listed_under_its_kernel_aliases():
     assert names == [{"turbine_deterioration", "thermal_inertia"}]
     moved = Model([Term(es, {"compressor": 0.99, "turbine": 0.9122})])    # two entries: no one-class alias
     assert term_aliases(moved, [es, ti, td, COMP]) == []
+
+
+def test_an_entry_that_is_no_candidate_is_neither_fitted_by_default_nor_drawn_by_the_benchmark():
+    from mgt_twin.diagnosis.benchmark import make_cases
+    from mgt_twin.diagnosis.search import candidate_effects, default_names
+    assert "efficiency_scale" in REGISTRY                        # still registered (--effect, compare, calibrate)
+    assert "efficiency_scale" not in default_names()
+    assert {"compressor_deterioration", "turbine_deterioration"} <= set(candidate_effects())
+    drawn = {n for c in make_cases(400, 0) if c["kind"] in ("single", "two") for n, _ in c["truth"]}
+    assert drawn <= set(candidate_effects()) and "efficiency_scale" not in drawn
+
+
+@pytest.mark.parametrize("name", sorted(n for n, c in REGISTRY.items() if not c.diagnosis_candidate))
+def test_what_a_non_candidate_moves_a_candidate_moves_alone(name):
+    """The promise of ``diagnosis_candidate = False``: every kernel column the entry moves
+    is moved by one candidate effect alone, so no one-effect hypothesis is lost."""
+    from mgt_twin.diagnosis.search import candidate_effects
+    from mgt_twin.diagnosis.selection import p_row
+    cls = REGISTRY[name]
+    assert cls.why_not_candidate
+    neutral = p_row([])
+
+    def cols(c, key):
+        t = Term.neutral(c)
+        lo, hi = c.search[key]
+        t.values[key] = lo if t.values[key] != lo else hi
+        return set(np.flatnonzero(p_row([t.effect()]) != neutral))
+    for key in cls.search:
+        mine = cols(cls, key)
+        assert mine and any(mine == cols(REGISTRY[c], k) for c in candidate_effects() for k in REGISTRY[c].search), key

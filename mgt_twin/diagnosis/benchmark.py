@@ -3,7 +3,9 @@
 Each case draws, from its own seed: a scenario of the separating-test library (60-90 s),
 a noise seed and what the truth hides -- nothing (``P_NONE``, 20 %), two plant effects
 (``P_TWO``, 10 %), an instrument fault (``P_INSTRUMENT``, 10 %: a gain or bias error of a
-flowmeter, a transducer or a thermocouple) or one plant effect (the rest).  A strength is
+flowmeter, a transducer or a thermocouple) or one plant effect (the rest).  Plant effects
+are drawn from the candidate set the diagnosis fits (``search.candidate_effects``, the
+built-in ones): an entry that is no candidate (``efficiency_scale``) is never the truth.  A strength is
 drawn uniformly between ``STRENGTH_LO`` and ``STRENGTH_HI`` of the way from the effect's
 neutral value to the far end of its plausible ``search`` range (the near-neutral part is
 undetectable by construction and would only test the noise).
@@ -54,7 +56,7 @@ from ..model.plant import Plant
 from ..model.scenario import build_inputs, initialise, load_scenario
 from ..model.sensors import SensorEmulator
 from ..studies.calibration import MAX_NFEV as CALIBRATE_MAX_NFEV
-from .search import noise_floor
+from .search import candidate_effects, noise_floor
 from .separating import SCENARIOS
 
 P_NONE, P_TWO, P_INSTRUMENT = 0.2, 0.1, 0.1
@@ -142,7 +144,7 @@ def record(truth: EngineConfig, scenario: str, effects, seed: int) -> tuple[Benc
 
 def make_cases(n: int, seed: int) -> list[dict]:
     rng = np.random.default_rng(seed)
-    lib = sorted(BUILTIN)
+    lib = [n for n in candidate_effects() if n in BUILTIN]     # what a plain diagnose fits, and no plugin
     cases = []
     for i in range(n):
         r = rng.uniform()

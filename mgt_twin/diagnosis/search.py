@@ -159,12 +159,19 @@ DEFAULT_INPUT_FAULT_FORMS = ("scale",)
 JOINT_MAXFEV_PER_PARAM = 12   # Nelder-Mead evaluations per parameter of the joint refit
 
 
+def candidate_effects() -> list[str]:
+    """The plant effects a plain ``diagnose`` fits: every registered one that is a
+    ``diagnosis_candidate`` (an entry whose every kernel column another candidate moves
+    alone is not: ``efficiency_scale``, see its module)."""
+    return sorted(n for n, c in REGISTRY.items() if getattr(c, "diagnosis_candidate", True))
+
+
 def default_names() -> list[str]:
-    """The candidate set of a plain ``diagnose``: every registered plant effect and the
-    default instrument faults."""
+    """The candidate set of a plain ``diagnose``: the candidate plant effects
+    (:func:`candidate_effects`) and the default instrument faults."""
     from ..effects.instrument import fault_names
-    return sorted(REGISTRY) + fault_names(("output",)) + fault_names(("input", "boundary"),
-                                                                     DEFAULT_INPUT_FAULT_FORMS)
+    return candidate_effects() + fault_names(("output",)) + fault_names(("input", "boundary"),
+                                                                        DEFAULT_INPUT_FAULT_FORMS)
 
 
 def _cls(name: str):

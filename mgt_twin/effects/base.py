@@ -81,6 +81,11 @@ class Effect:
     why_range: ClassVar[dict[str, str]] = {}     # justification of each search range
     moderate: ClassVar[dict[str, float]] = {}    # a moderate, clearly visible strength (recording tests)
     signature: ClassVar[dict[str, int]] = {}     # contract signal -> +1 / -1: its expected change at ``moderate``
+    # whether a plain ``diagnose`` (and ``bench-diagnosis``) fits it: False for an entry every
+    # kernel column of which another candidate moves alone (``why_not_candidate`` says which);
+    # it stays registered for ``--effect``, ``--effects``, compare, calibration and the reports
+    diagnosis_candidate: ClassVar[bool] = True
+    why_not_candidate: ClassVar[str] = ""
 
     @classmethod
     def describe(cls) -> dict:
@@ -91,7 +96,8 @@ class Effect:
                                 "neutral": cls.neutral.get(k), "bounds": list(cls.bounds.get(k, (None, None))),
                                 "search": list(cls.search[k]) if k in cls.search else None,
                                 "why_range": cls.why_range.get(k, "")} for k in cls.defaults],
-                "signature": dict(cls.signature)}
+                "signature": dict(cls.signature), "diagnosis_candidate": cls.diagnosis_candidate,
+                **({"why_not_candidate": cls.why_not_candidate} if not cls.diagnosis_candidate else {})}
 
     def __init__(self, **params: float) -> None:
         src = f"effect {self.name}"
