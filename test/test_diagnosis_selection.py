@@ -135,3 +135,39 @@ def test_what_a_non_candidate_moves_a_candidate_moves_alone(name):
     for key in cls.search:
         mine = cols(cls, key)
         assert mine and any(mine == cols(REGISTRY[c], k) for c in candidate_effects() for k in REGISTRY[c].search), key
+
+
+def _zev(j: float, shift: float) -> Evaluation:
+    """An evaluation whose residuals differ from ``_zev(., 0)``'s by ``shift`` on 10 samples."""
+    e = Evaluation(None, j, 13, 13, {})
+    e.z = {"s": np.r_[np.full(10, shift), np.zeros(40)]}
+    return e
+
+
+def test_model_error_widens_what_a_run_cannot_tell_apart():
+    """Two heat paths 2.3 apart in noise units (D^2) on a twin whose best fit leaves J 0.46
+    against a floor of 0.415 (bench-diagnosis seed 2, case 27): apart in noise alone, not in
+    noise and the twin's model error together; the pair then is ambiguous, not a confident
+    answer naming one of them."""
+    from types import SimpleNamespace
+
+    from mgt_twin.diagnosis.trusted import on_run_aliases
+    from mgt_twin.diagnosis.verdict import ALIAS_D2, model_error_variance, prediction_d2
+    tch, ihs = REGISTRY["turbine_compressor_heat"], REGISTRY["intake_heat_soak"]
+    chosen = Model([Term(tch, {"conductance_w_k": 5.0})], _zev(0.46, 0.0))
+    other = Model([Term(ihs, {"conductance_w_k": 7.0, "tau_s": 30.0})], _zev(0.47, math.sqrt(0.23)))
+    assert prediction_d2(chosen.ev, other.ev) == pytest.approx(2.3)
+    var = model_error_variance(0.46, 0.415)
+    assert var == pytest.approx((0.46 / 0.415) ** 2)
+    assert model_error_variance(0.40, 0.415) == 1.0                 # at or below the floor: noise only
+    assert prediction_d2(chosen.ev, other.ev, var) < ALIAS_D2 < prediction_d2(chosen.ev, other.ev)
+    sel = SimpleNamespace(alternatives=[], aliases=[], round1=[chosen, other], rounds=[[chosen, other]])
+    assert on_run_aliases(sel, chosen) == []                        # noise alone: told apart
+    assert [m.names for m in on_run_aliases(sel, chosen, error_variance=var)] == [other.names]
+    # the same test for a two-effect answer, against the last round's pairs
+    loss, gen = REGISTRY["turbine_casing_heat_loss"], REGISTRY["generator_heat_to_intake"]
+    pair = Model([Term(loss, {"conductance_w_k": 6.6}), Term(tch, {"conductance_w_k": 5.0})], _zev(0.46, 0.0))
+    rival = Model([Term(loss, {"conductance_w_k": 6.5}), Term(gen, {"fraction": 0.7})], _zev(0.47, 0.4))
+    idle = Model([Term(loss, {"conductance_w_k": 6.5}), Term.neutral(gen)], _zev(0.47, 0.0))
+    sel2 = SimpleNamespace(alternatives=[], aliases=[], round1=[], rounds=[[], [pair, rival, idle]])
+    assert [m.names for m in on_run_aliases(sel2, pair, error_variance=var)] == [rival.names]

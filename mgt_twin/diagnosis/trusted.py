@@ -26,7 +26,7 @@ from ..validation.progress import Progress
 from .ensemble import EnsembleEvaluator
 from .search import Evaluation, noise_floor
 from .selection import Fitter, Model, Term, bic, forward_select, p_row
-from .verdict import ALIAS_D2, at_noise, decide, prediction_d2
+from .verdict import ALIAS_D2, at_noise, decide, model_error_variance, prediction_d2
 
 
 def _terms(m: Model) -> list[dict]:
@@ -169,16 +169,22 @@ def kernel_aliases(sel, chosen: Model | None) -> list[Model]:
     return out
 
 
-def _d2(a: Model, b: Model) -> float | None:
-    d = prediction_d2(a.ev, b.ev)
+def _d2(a: Model, b: Model, error_variance: float = 1.0) -> float | None:
+    d = prediction_d2(a.ev, b.ev, error_variance)
     return round(d, 3) if math.isfinite(d) else None
 
 
-def on_run_aliases(sel, chosen: Model | None, same: list[Model] = ()) -> list[Model]:
+def on_run_aliases(sel, chosen: Model | None, same: list[Model] = (), error_variance: float = 1.0) -> list[Model]:
     """The hypotheses this run cannot tell from ``chosen``, best (lowest BIC) first: the
-    selection's BIC ties (``sel.alternatives``) and, for a single-effect answer, every other
-    fitted single candidate whose predictions differ from the chosen one's by less than the
-    noise resolves (:func:`~mgt_twin.diagnosis.verdict.prediction_d2` < ``ALIAS_D2``).
+    selection's BIC ties (``sel.alternatives``) and every other fitted candidate set of the
+    same size -- the single candidates for a one-effect answer, the last selection round's
+    sets for two or three effects -- whose predictions differ from the chosen one's by less
+    than the noise and the twin's model error resolve
+    (:func:`~mgt_twin.diagnosis.verdict.prediction_d2` with ``error_variance``, from
+    :func:`~mgt_twin.diagnosis.verdict.model_error_variance`, < ``ALIAS_D2``).  Why the
+    sets of a later round too: a pair whose second heat path is the wrong one of two that
+    the run cannot tell apart was a wrong confident answer (bench-diagnosis seed 2, case 0:
+    ``turbine_compressor_heat`` in the place of ``generator_heat_to_intake``).
 
     Why on the run's own data: whether a bearing loss and a P_el bias are the same thing
     depends on the run -- on a steady hold they are (windage ~ N^3 is constant at constant
@@ -188,15 +194,19 @@ def on_run_aliases(sel, chosen: Model | None, same: list[Model] = ()) -> list[Mo
     are not an ambiguity."""
     if chosen is None:
         return []
-    skip = {m.names for m in same}
-    out = [m for m in sel.alternatives if m.names not in skip]
-    if len(chosen.terms) == 1:
-        taken = {chosen.names} | {m.names for m in out} | {m.names for m in sel.aliases} | skip
-        for m in sel.round1:
-            if m.names in taken or m.k() == 0 or m.ev is None or not math.isfinite(m.ev.j):
-                continue
-            if prediction_d2(chosen.ev, m.ev) < ALIAS_D2:
-                out.append(m)
+    key = lambda m: frozenset(m.names)      # noqa: E731 - a set of effects, in any order
+    skip = {key(m) for m in same}
+    out = [m for m in sel.alternatives if key(m) not in skip]
+    n = len(chosen.terms)
+    pool = sel.round1 if n == 1 else (sel.rounds[n - 1] if len(sel.rounds) >= n else [])
+    taken = {key(chosen)} | {key(m) for m in out} | {key(m) for m in sel.aliases} | skip
+    for m in pool:
+        if (len(m.terms) != n or key(m) in taken or any(not t.moved() for t in m.terms) or m.ev is None
+                or not math.isfinite(m.ev.j)):
+            continue
+        if prediction_d2(chosen.ev, m.ev, error_variance) < ALIAS_D2:
+            out.append(m)
+            taken.add(key(m))
     return sorted(out, key=lambda m: bic(m.ev, m.k()))
 
 
@@ -247,8 +257,9 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
     chosen = sel.path[-1] if sel.path else None
     n_widened = widen_pinned(fitter, sel, chosen, j_noise)
     same = kernel_aliases(sel, chosen)
-    alt_models = on_run_aliases(sel, chosen, same)
-    alts = [_row(m, base) | {"prediction_difference_D2": _d2(chosen, m)} for m in alt_models]
+    err_var = model_error_variance(chosen.ev.j, j_noise) if chosen is not None else 1.0
+    alt_models = on_run_aliases(sel, chosen, same, err_var)
+    alts = [_row(m, base) | {"prediction_difference_D2": _d2(chosen, m, err_var)} for m in alt_models]
     verdict, message = decide(base, chosen.ev if chosen else None, _terms(chosen) if chosen else [], alts, j_noise)
     res = {
         "bag": bag_name, "closed_loop": bool(closed_loop),
@@ -267,7 +278,10 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
         "isolation_class": ([r["effects"] for r in [_row(chosen, base), *alts]] if chosen is not None
                             and verdict == "ambiguous" else [list(chosen.names)] if chosen is not None else []),
         "aliases": [_row(m, base) for m in same],
-        "ranking": [_row(m, base) | ({"prediction_difference_D2": _d2(chosen, m)} if chosen is not None else {})
+        # D^2 in units of noise and the twin's remaining model error together (verdict.model_error_variance)
+        "model_error": {"variance_factor": round(err_var, 4),
+                        "from": "max(1, J of the chosen set / noise floor)^2" if chosen is not None else None},
+        "ranking": [_row(m, base) | ({"prediction_difference_D2": _d2(chosen, m, err_var)} if chosen is not None else {})
                     for m in sel.round1],
         "initial_state": {k: (float(v) if isinstance(v, float) else v) for k, v in ev.info.items()},
         "widened_refits": n_widened,
@@ -314,7 +328,8 @@ def render(res: dict) -> str:
     if len(res.get("isolation_class", [])) > 1:
         d2 = [a.get("prediction_difference_D2") for a in res["alternatives"]]
         lines.append("this run cannot tell apart (best first): " + " | ".join(" + ".join(c) for c in res["isolation_class"])
-                     + f" (predictions within D^2 {', '.join(str(d) for d in d2)} noise units of the first)")
+                     + f" (predictions within D^2 {', '.join(str(d) for d in d2)} of the first, in units of the noise and "
+                     f"the twin's model error, x{res.get('model_error', {}).get('variance_factor', 1.0)} the noise variance)")
     if res.get("next_command"):
         lines.append("next: " + res["next_command"])
     return "\n".join(lines)

@@ -9,8 +9,9 @@
   the form and the fitted value are named.
 * ``ambiguous`` -- two or more candidate sets fit within noise of each other (BIC within
   ``selection.AMBIGUITY_BIC``), or their fitted predictions on this run differ by less than
-  the noise can resolve (:func:`prediction_d2` below ``ALIAS_D2``: an alias *on this run*,
-  e.g. a bearing loss and a P_el bias on a steady hold): they are listed, best first, with
+  the noise and the twin's remaining model error can resolve (:func:`prediction_d2` below
+  ``ALIAS_D2``, in units of :func:`model_error_variance`: an alias *on this run*, e.g. a
+  bearing loss and a P_el bias on a steady hold): they are listed, best first, with
   the separating test (:mod:`~mgt_twin.diagnosis.separating`).  Never a confident
   ``explained``/``instrument`` naming one of them.
 * ``partial`` -- the chosen set explains a clear share (it earned its place, see
@@ -30,7 +31,24 @@ ALIAS_D2 = 2.0             # two fitted hypotheses whose predictions differ by D
                            # cannot be told apart on this run: Kass & Raftery's "bare mention" of 2 ln B
 
 
-def prediction_d2(a, b) -> float:
+def model_error_variance(j_fit: float, j_noise: float) -> float:
+    """The variance of one residual, noise and the twin's remaining model error together, in
+    units of the noise variance: ``max(1, J_fit / J_noise)^2``, ``J_fit`` the J of the best
+    fit of this run (the chosen set), ``J_noise`` the perfect twin's J on this bag.
+
+    Why: a fit the library cannot bring below the noise floor leaves model error of the
+    calibrated twin (bench-diagnosis: J 0.46-0.5 against a floor of 0.42 after the healthy
+    baseline run's residual is added), and that error is as large for every hypothesis.
+    ``J`` is a mean |residual| in noise bands, the Laplace scale of the residuals; its ratio
+    to the floor is the ratio of their standard deviations, so its square is the variance
+    against which two hypotheses' predictions must differ.  Never below 1: a fit at or under
+    the floor leaves noise only.  1 when either is not finite or positive."""
+    if not (math.isfinite(j_fit) and math.isfinite(j_noise)) or j_fit <= 0.0 or j_noise <= 0.0:
+        return 1.0
+    return max(1.0, j_fit / j_noise) ** 2
+
+
+def prediction_d2(a, b, error_variance: float = 1.0) -> float:
     """How far apart two fitted hypotheses' predictions are on *this run*, in noise units:
     ``D^2 = sum ((z_a - z_b))^2`` over every scored signal and effectively independent
     sample (``Evaluation.z``: residuals in instrument sigmas, one per ``ensemble.DECORR_S``).
@@ -42,7 +60,12 @@ def prediction_d2(a, b) -> float:
     cannot tell them apart -- a bearing loss (~N^3) and a P_el bias on a steady hold, a
     combustor inefficiency and a fuel flowmeter reading high at fixed TOT -- and naming one
     of them with confidence would be a coin toss.  The BIC of two such fits differs only by
-    how far each fit converged.  ``inf`` when either has no residuals."""
+    how far each fit converged.  ``error_variance`` (:func:`model_error_variance`): the
+    residual variance of noise and model error together, per noise variance; ``D^2`` is
+    divided by it, so two hypotheses closer than the twin's own model error are aliases
+    (two heat paths into the compressor inlet, D^2 2-3 in noise units, on a twin at J 0.46
+    against a floor of 0.415: bench-diagnosis seed 2, case 27).  ``inf`` when either has no
+    residuals."""
     za, zb = getattr(a, "z", None) or {}, getattr(b, "z", None) or {}
     if not za or not zb or set(za) != set(zb):
         return math.inf
@@ -53,7 +76,7 @@ def prediction_d2(a, b) -> float:
             return math.inf
         ok = np.isfinite(x) & np.isfinite(y)
         d2 += float(np.sum((x[ok] - y[ok]) ** 2))
-    return d2
+    return d2 / max(error_variance, 1.0)
 
 
 def at_noise(ev, j_noise: float) -> bool:
