@@ -6,8 +6,7 @@ node, the IRB and the plant in turn the test sends SIGKILL and checks:
 
 * ERROR on /diagnostics naming the node within 0.5 s of simulated time (the plant hears of
   the loss through the launcher's notice pipe as well as its /diagnostics status, see
-  :mod:`mgt_twin.ros.notice`).  The kill
-  instant is bounded from below by the stamp of the newest control/shaft_speed step the
+  :mod:`mgt_twin.ros.notice`).  The kill instant is bounded from below by the stamp of the newest control/shaft_speed step the
   test has seen before sending the signal (the plant publishes one every step), so the
   check is, if anything, stricter.  For the IRB, fuel and sensor nodes it is the plant's
   ERROR ("irb node lost", ...; for the sensor node not "fuel command lost": "no

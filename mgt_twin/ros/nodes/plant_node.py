@@ -61,8 +61,8 @@ the lockstep pairing :mod:`mgt_twin.ros.lockstep`); all their times are simulate
   * A node lost, as reported by ``mgt-twin launch`` (status ``mgt_twin/launcher`` on
     /diagnostics, the moment the process exits, and through the notice pipe the launcher
     hands the plant, polled every ``NOTICE_POLL_S`` wall s, because DDS delivery can stall
-    for a second when a process is killed: :mod:`mgt_twin.ros.notice`): the plant names it in its ERROR and
-    starts the matching safe action at once instead of waiting for the timeout -- IRB:
+    for a second when a process is killed: :mod:`mgt_twin.ros.notice`): the plant names
+    it in its ERROR and starts the matching safe action at once instead of waiting for the timeout -- IRB:
     the speed hold; fuel controller: the fuel hold/ramp; sensor node (the fuel
     controller has no TOT left to act on): the same fuel hold/ramp, reported as "no
     measured TOT".  ``lost_nodes`` lists them.
