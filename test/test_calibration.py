@@ -357,3 +357,34 @@ def test_diagnose_reports_nothing_missing_on_the_effect_free_held_out_run(fitted
                                                            "combustor_inefficiency"], separate=False)
     assert res["verdict"] == "none", res["message"]
     assert res["chosen"] is None or not res["chosen"]["effects"], res["chosen"]
+
+
+def test_confounded_parameters_are_fitted_under_the_prior_not_pinned(cfg, tmp_path):
+    """The gas-side recuperator loss and the turbine-recuperator duct loss reach the
+    measurements only through their sum (the turbine outlet pressure): on the bench engine's
+    90 s hot start each alone is well seen, together they are not separable.  Pinning both
+    at the prior threw the determined sum away (turbine outlet pressure 1.6-2.4 bands off on
+    every other schedule); fitted under the prior they are named ``confounded``, written to
+    the calibrated config, and the other schedules' turbine outlet pressure is in band."""
+    from mgt_twin.diagnosis.benchmark import REF_SCENARIO, record, truth_engine
+    from mgt_twin.studies.calibration import write_config
+    truth = truth_engine()
+    ref, _ = record(truth, REF_SCENARIO, [], 1001)
+    res = calibrate([ref], cfg)
+    pair = {"recuperator_dp_hot", "duct_dp"}
+    assert pair <= {c["name"] for c in res["confounded"]}, res["confounded"]
+    assert not pair & {u["name"] for u in res["undetermined"]}, res["undetermined"]
+    rows = {r["name"]: r for r in res["parameters"]}
+    for name in pair:
+        assert rows[name]["confounded"] and not rows[name]["determined"], rows[name]
+    # the sum the data determine has moved towards the truth's larger hot-side losses
+    assert rows["recuperator_dp_hot"]["value"] * rows["duct_dp"]["value"] > 1.05, rows
+    for sc in ("diag_fuel_step", "diag_steady_hold"):
+        rec, _ = record(truth, sc, [], 1000)
+        top = compare(rec, res["_cfg"])["signals"]["turbine_outlet_pressure"]
+        assert top["within_uncertainty"], (sc, top)
+    out = write_config(res, cfg, tmp_path / "cal.yaml", 1.0, 0.5)
+    doc = yaml.safe_load(out.read_text())
+    assert doc["calibrated_from"]["confounded"] == [c["name"] for c in res["confounded"]]
+    note = doc["recuperator"]["dp_hot_a_pa_per_kg2_s2"]["note"]
+    assert "confounded: fitted under its prior" in note, note

@@ -90,6 +90,9 @@ def run(args) -> int:
     for u in res["undetermined"]:
         print(f"calibrate: {u['name']} ({u['target']}) is not determined by these data and stays at its prior "
               f"{u['kept_at_prior']:g}: {u['reason']}", file=sys.stderr)
+    for c in res.get("confounded", []):
+        print(f"calibrate: {c['name']} is seen by these data but not separable from {c['most_correlated_with']} "
+              f"(correlation {c['correlation']:+.2f}): fitted under its prior", file=sys.stderr)
     for name in res["at_bound"]:
         print(f"calibrate: {name} ended on a bound of its range (see calibration: in the config); "
               "the engine may lie outside what the calibration set can express", file=sys.stderr)

@@ -243,7 +243,7 @@ def bench_diagnosis(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None =
         row["strong"] = bool(sig > 2.0 * j_noise)
         row["noise_floor_J"] = res["noise_floor_J"]
         row["calibrate_seconds"] = round(t_cal, 2)
-        row["calibrated"] = {p["name"]: round(p["value"], 4) for p in cal["parameters"] if p["determined"]}
+        row["calibrated"] = {p["name"]: round(p["value"], 4) for p in cal["parameters"] if p["determined"] or p.get("confounded")}
         row["seconds"] = round(time.perf_counter() - t0, 2)
         rows.append(row)
         if progress:

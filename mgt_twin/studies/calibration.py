@@ -40,6 +40,18 @@ prior standard deviation says how much the data determined a parameter; >= ``RHO
 at the prior means "not determined": it stays at its prior, is named, and the reason is
 given from its ``excited_by`` and the run (e.g. a run at one speed carries no speed-line
 information).  Reported: value, standard error (from C), correlation matrix.
+
+**Confounded, not unseen.**  A parameter the run does excite -- alone it would be
+determined (``1 / sqrt(F_kk + 1)`` < ``RHO_FREE``), every signal is present and its
+``excited_by`` condition holds -- but cannot separate from others is *fitted* under its
+prior, not pinned (``confounded`` in the result, with the parameter it is most correlated
+with).  Pinning it throws away the combination the data do determine: the gas-side
+recuperator loss and the turbine-recuperator duct loss are seen only through their sum in
+the turbine outlet pressure, and with both pinned the calibrated twin of the bench engine
+missed that pressure by 1.6-2.4 bands on every schedule (J 0.51-0.59, 12 of 13 signals in
+band).  Fitted, the prior splits the sum by the prior widths (the MAP estimate of a
+Gaussian prior), and the twin calibrated on the benchmark's 90 s hot start met every
+signal on four other schedules (J 0.41-0.44 against a noise floor of about 0.42, 13 of 13).
 """
 from __future__ import annotations
 
@@ -398,10 +410,16 @@ def information(model: Model, jac: np.ndarray, r: np.ndarray, sigma: float, cols
     C = np.linalg.inv(F + np.eye(n_p))
     sd = np.sqrt(np.diag(C))
     corr = C / np.outer(sd, sd)
-    return {"rho": sd, "se": sd * hw, "corr": corr, "s": s}
+    # the same ratio were it the only parameter: whether the run sees it at all
+    return {"rho": sd, "rho_alone": 1.0 / np.sqrt(np.diag(F) + 1.0), "se": sd * hw, "corr": corr, "s": s}
+
+
+CONFOUNDED = "the run does not excite it enough to separate it from the others"
 
 
 def _reason(p: Param, runs: list[Run]) -> str:
+    """Why the runs do not determine ``p``; :data:`CONFOUNDED` when nothing in the runs
+    is missing for it (its excitation condition holds, every signal is present)."""
     span = max(r.speed_span for r in runs)
     tspan = max(r.temp_span_k for r in runs)
     if p.excited_by == "speed_range" and span < SPEED_SPAN_MIN:
@@ -413,7 +431,7 @@ def _reason(p: Param, runs: list[Run]) -> str:
     miss = sorted({n for r in runs for n in r.missing} - sig)
     if miss:
         return f"the signals present do not separate it from the others (not measured: {', '.join(miss)})"
-    return "the run does not excite it enough to separate it from the others"
+    return CONFOUNDED
 
 
 # --- the start point ----------------------------------------------------------------------
@@ -487,7 +505,10 @@ def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progre
     r0 = model.residuals(theta_s)
     j0 = model.jacobian(theta_s)
     info0 = information(model, j0, r0, sigma, misfit=False)
-    free = info0["rho"] < RHO_FREE
+    # confounded, not unseen (module docstring): seen alone, nothing missing -> fitted under its prior
+    confounded = np.array([info0["rho"][k] >= RHO_FREE and info0["rho_alone"][k] < RHO_FREE
+                           and _reason(p, runs) == CONFOUNDED for k, p in enumerate(params)])
+    free = (info0["rho"] < RHO_FREE) | confounded
     model.free = free
     theta_s = np.where(free, theta_s, theta0)      # what the data cannot determine stays at its prior
     if not free.any():
@@ -551,6 +572,13 @@ def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progre
     info1["corr"][np.ix_(idx, idx)] = info_f["corr"]
     undetermined = [(params[k], _reason(params[k], runs)) for k in range(len(params)) if not free[k]]
     weak = [params[k].name for k in idx if info1["rho"][k] >= RHO_FREE]
+    shared = []
+    for k in np.flatnonzero(confounded):
+        row = np.abs(info1["corr"][k]).copy()
+        row[k] = -1.0
+        j = int(np.argmax(row))
+        shared.append({"name": params[k].name, "most_correlated_with": params[j].name,
+                       "correlation": round(float(info1["corr"][k, j]), 3)})
     at_bound = [params[k].name for k in idx
                 if min(theta[k] - lo[k], hi[k] - theta[k]) <= AT_BOUND * (hi[k] - lo[k])]
     cfg_fit = apply(cfg, params, theta)
@@ -562,7 +590,8 @@ def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progre
                       "config_after": float(cfg_fit[p.target]),
                       "standard_error": float(info1["se"][k]) if free[k] else None,
                       "posterior_to_prior_sd": float(info1["rho"][k]),
-                      "determined": bool(free[k]), "at_bound": p.name in at_bound, "note": p.note})
+                      "determined": bool(free[k] and not confounded[k]), "confounded": bool(confounded[k]),
+                      "at_bound": p.name in at_bound, "note": p.note})
     if progress:
         progress(1.0)
     return {
@@ -570,6 +599,8 @@ def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progre
         "parameters": table,
         "undetermined": [{"name": p.name, "target": p.target, "kept_at_prior": p.prior, "reason": why}
                          for p, why in undetermined],
+        # seen by the run but not separable from others: fitted under the prior (module docstring)
+        "confounded": shared,
         "weakly_determined": weak,
         "at_bound": at_bound,
         "correlation": {"names": [p.name for p in params], "matrix": np.round(info1["corr"], 3).tolist()},
@@ -602,12 +633,13 @@ def write_config(result: dict, base: EngineConfig, out: str | Path, j_before: fl
     for row in result["parameters"]:
         sec, name = row["target"].split(".")
         entry = doc.setdefault(sec, {}).get(name) or {"unit": "-"}
-        if not row["determined"]:
+        if not (row["determined"] or row.get("confounded")):
             continue
         old = entry.get("value", 0.0)
+        how = ", confounded: fitted under its prior" if row.get("confounded") else ""
         entry.update({"value": float(f"{row['config_after']:.6g}"), "source": "calibrated",
                       "note": f"calibrated by mgt-twin calibrate from {bags} on {date} (J {j_before:.3f} -> "
-                              f"{j_after:.3f}; was {old}, parameter {row['name']}): {row['note']}"})
+                              f"{j_after:.3f}; was {old}, parameter {row['name']}{how}): {row['note']}"})
         doc[sec][name] = entry
     for key in ("compressor.map_file", "turbine.map_file"):
         sec, name = key.split(".")
@@ -615,6 +647,7 @@ def write_config(result: dict, base: EngineConfig, out: str | Path, j_before: fl
     doc["calibrated_from"] = {"bags": result["bags"], "date": date, "J_before": round(j_before, 4),
                               "J_after": round(j_after, 4), "base_config": str(base.path),
                               "undetermined": [u["name"] for u in result["undetermined"]],
+                              "confounded": [c["name"] for c in result.get("confounded", [])],
                               "at_bound": result["at_bound"]}
     header = (f"# Engine config calibrated by `mgt-twin calibrate` from {bags} on {date}.\n"
               f"# Base: {base.path}.  Fitted entries say source: calibrated.\n")

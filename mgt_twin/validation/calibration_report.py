@@ -30,7 +30,8 @@ def render(res: dict) -> str:
     lines += ["## Parameters", "", "| parameter | target | prior | fitted | std. error | determined | note |",
               "| --- | --- | --- | --- | --- | --- | --- |"]
     for p in res["parameters"]:
-        det = "yes" if p["determined"] else "**no** (prior kept)"
+        det = ("yes" if p["determined"] else "confounded (fitted under its prior)" if p.get("confounded")
+               else "**no** (prior kept)")
         if p["at_bound"]:
             det += ", **on a bound**"
         lines.append(f"| {p['name']} | `{p['target']}` | {_fmt(p['prior'])} | {_fmt(p['value'])} | "
@@ -38,6 +39,11 @@ def render(res: dict) -> str:
     if res["undetermined"]:
         lines += ["", "Not determined by these data:", ""]
         lines += [f"* **{u['name']}**: {u['reason']}" for u in res["undetermined"]]
+    if res.get("confounded"):
+        lines += ["", "Seen by these data but not separable from another parameter (fitted under the prior, "
+                  "which splits what the data determine together):", ""]
+        lines += [f"* **{c['name']}**: most correlated with {c['most_correlated_with']} ({c['correlation']:+.2f})"
+                  for c in res["confounded"]]
     names = res["correlation"]["names"]
     c = np.array(res["correlation"]["matrix"])
     pairs = sorted(((abs(c[i, j]), names[i], names[j], c[i, j]) for i in range(len(names))
