@@ -271,7 +271,7 @@ class Supervisor:
     def publish(self):
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
         st = DiagnosticStatus(name=STATUS_NAME, hardware_id="MICRO-10")
-        lost = [n for n in self.la.nodes if n in self.lost]
+        lost = self._lost()
         st.level = DiagnosticStatus.ERROR if lost else DiagnosticStatus.OK
         parts = []
         for n in lost:
@@ -353,11 +353,15 @@ class Supervisor:
             self.publish()
         return False
 
+    def _lost(self) -> list[str]:
+        """The lost nodes (launch names), in the launch's order: what status and notice report."""
+        return [n for n in self.la.nodes if n in self.lost]
+
     def _changed(self):
         """The lost set changed: the plant's notice pipe first (no DDS on that path), then
         the /diagnostics status, both with the new sequence number."""
         self.seq += 1
-        self.la.notify(self.seq, [NODE_NAMES[n] for n in self.la.nodes if n in self.lost])
+        self.la.notify(self.seq, [NODE_NAMES[n] for n in self._lost()])
         self.publish()
 
 
