@@ -43,6 +43,7 @@ irb:
     n_ref_rpm: 0.0             # set point before any cmd/n_ref (0: initial speed)
     restart_bumpless: true     # started into a running graph: start from the measured electrical power
     restart_settle_s: 0.3      # lockstep restart: wall s for the replayed speed history, then the newest sample
+    resume_gap_s: 0.25         # speed samples missing this long (the plant's governor held): re-engage bumpless
 
 fuel_controller:
   ros__parameters:

@@ -248,3 +248,88 @@ def test_every_node_killed_and_respawned_under_mgt_twin_launch(mode, cfg, tmp_pa
             os.kill(p, signal.SIGKILL)
         assert not left, f"processes left after SIGKILL of the launcher: {left}"
         assert "Traceback" not in out, out[-3000:]
+
+
+def test_irb_stall_in_lockstep_hands_back_without_a_loop_delay(cfg, tmp_path):
+    """The IRB's link stalls in lockstep (the process stopped, as a DDS stall stops it), the
+    plant declares the command lost and steps on with its stand-in governor, the IRB comes
+    back: a speed step right then must be followed as from a fresh loop.
+
+    The failure this guards against (CI, session 6): the IRB's deep speed queue held every
+    sample the plant published during the stall, and in lockstep each answer lets the plant
+    take one step, so the IRB went on answering samples as old as the stall -- a loop delay
+    of seconds that never drained.  A speed step then drove the shaft to 236 krpm (a run of
+    this test before the fix); in CI a fuel transient did the same (630 krpm).
+    """
+    n_hold = SPEED_FRAC * cfg["design.speed_rpm"]
+    target = 1.1 * n_hold
+    c = load_contract()
+    with DomainLease() as dom:
+        w = Watcher(dom)
+        from std_msgs.msg import Float64
+        nref = c.commands["n_ref"]
+        pub = w.local.node.create_publisher(msg_class(nref.msg_type), nref.topic, 10)
+        args = [sys.executable, "-m", "mgt_twin.cli.main", "launch", "--domain-id", str(dom), "--initial-speed-frac",
+                str(SPEED_FRAC), "--no-noise", "--lockstep"]
+        log = open(tmp_path / "launch.log", "w+")
+        proc = subprocess.Popen(args, cwd=ROOT, env=ros_env(dom), stdout=log, stderr=subprocess.STDOUT, text=True,
+                                preexec_fn=_child_setup(os.getpid(), 0))
+        pids = {}
+        try:
+            assert w.until(lambda: _ok(w, 0, 0) and len(w.pids()) == 4 and pub.get_subscription_count() >= 1
+                           or proc.poll() is not None, 240.0), f"graph did not come up:\n{w.state()}"
+            assert proc.poll() is None
+            pids = w.pids()
+            # the loop running, the IRB well past its start
+            assert w.until(lambda: int(w.plant[-1][3]["step"]) > 300, 60.0), w.state()
+            ip = len(w.plant)
+            os.kill(pids["irb"], signal.SIGSTOP)
+            try:
+                # the plant gives up waiting (lockstep_irb_timeout_s) and steps on without the
+                # IRB; let it run a while, so that a queue would hold hundreds of samples
+                assert w.until(lambda: w.first(w.plant, lambda d: d[3].get("irb") == "hold", ip), 30.0), w.state()
+                k_lost = int(w.first(w.plant, lambda d: d[3].get("irb") == "hold", ip)[3]["step"])
+                assert w.until(lambda: int(w.plant[-1][3]["step"]) > k_lost + 500, 30.0), w.state()
+            finally:
+                os.kill(pids["irb"], signal.SIGCONT)
+            t_step = w.speed[-1][0]
+
+            def rpm(v):
+                return v * 60 / (2 * math.pi)
+
+            def desk(cond):                             # the set point at 10 Hz, as a control desk sends it
+                def f():
+                    pub.publish(Float64(data=target))
+                    w.spin(0.1)
+                    return cond() or proc.poll() is not None
+                return f
+
+            # DDS may take a moment to deliver to a process just continued
+            assert w.until(desk(lambda: rpm(w.speed[-1][1]) > 0.99 * target), 120.0), w.state()
+            t_reach = w.speed[-1][0]
+            assert w.until(desk(lambda: w.speed[-1][0] > t_reach + 15.0), 120.0), w.state()
+            after = [rpm(v) for t, v in w.speed if t >= t_step]
+            late = [rpm(v) for t, v in w.speed if t >= t_reach + 5.0]
+            assert max(after) < 1.02 * target, f"overspeed after the hand-back: {max(after):.0f} rpm"
+            assert late and all(abs(n - target) < 0.01 * target for n in late), late[-5:]
+            d = w.plant[-1][3]
+            assert d["irb"] == "ok" and w.plant[-1][1] == 0, w.state()
+            # the IRB says it re-engaged bumpless (the launcher relays its log: give it time)
+            assert w.until(lambda: "re-engaging" in (tmp_path / "launch.log").read_text(), 20.0), \
+                (tmp_path / "launch.log").read_text()[-2000:]
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait(timeout=30)
+            log.flush()
+            out = (tmp_path / "launch.log").read_text()
+            log.close()
+            w.close()
+        end = time.monotonic() + 10.0
+        while time.monotonic() < end and any(_alive(p) for p in pids.values()):
+            time.sleep(0.1)
+        left = [p for p in pids.values() if _alive(p)]
+        for p in left:                               # pragma: no cover - clean up, then fail
+            os.kill(p, signal.SIGKILL)
+        assert not left, f"processes left after SIGKILL of the launcher: {left}"
+        assert "Traceback" not in out, out[-3000:]

@@ -98,16 +98,20 @@ class FuelNode(Node):
         self.t_tot = self.t_flow = 0.0  # arrival (monotonic) of the latest TOT and flow samples
         self.m_meas = None             # latest measured fuel flow (kg/s) and its step
         self.m_meas_k = None
-        qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.prm["lockstep"])
+        qos = loop_qos(latched=True)
+        # lockstep: the newest TOT sample only -- the plant's sample steps wait for this
+        # node's answers, so a queue in front of it would be a loop delay that never drains
+        # (see the IRB node's Stalls); in normal operation one sample at most is outstanding
+        sub_qos = loop_qos(depth=1, latched=True) if self.prm["lockstep"] else loop_qos()
         self.tot = next(s for s in c.signals.values() if s.column == Y.T5)
         self.flow = next(s for s in c.signals.values() if s.column == Y.M_F)
         self.out = c.internal["fuel_command"]
         self.pub = self.create_publisher(msg_class(self.out.msg_type), self.out.topic, qos)
         self.enc = Encoder(self.out.msg_type, self.out.field, joint="fuel")
         self.create_subscription(msg_class(self.tot.msg_type), self.tot.topic, self._on_tot, sub_qos)
-        # the flow reading only serves a bumpless restart: always volatile, so it is a live
-        # reading, never a replayed old one (a lockstep restart's history burst)
-        self.create_subscription(msg_class(self.flow.msg_type), self.flow.topic, self._on_flow, loop_qos())
+        # the flow reading only serves a bumpless restart: always volatile and the newest
+        # only, so it is a live reading, never a replayed or queued old one
+        self.create_subscription(msg_class(self.flow.msg_type), self.flow.topic, self._on_flow, loop_qos(depth=1))
         for key, name, conv in (("tot_ref", "tot_ref", c_to_k),
                                 ("mode", "fuel_mode", lambda v: int(bool(v))),
                                 ("m_open", "fuel_open_loop", float)):

@@ -25,6 +25,20 @@ the newest speed sample, and every later one as usual.  A fresh lockstep node do
 at the start of a run too (the burst of a run younger than the reader's depth starts at
 step 0, which would pass for the start), which delays the first step by that time.
 
+Stalls.  In lockstep the plant steps only on the IRB's answers, so any queue of speed
+samples in front of the IRB would become a loop delay that never drains: after a stall of
+the IRB's link (the plant declared the command lost and stepped on with its stand-in
+governor), a reader with the loop's deep queue answered every queued sample in turn, one
+plant step per answer, so the IRB kept acting on samples as old as the stall -- seconds of
+delay in a 100 Hz speed loop, which drove the shaft to 236 krpm after a speed step
+(`test_launch_faults.py::test_irb_stall_in_lockstep...`).  So in lockstep the speed
+subscription keeps only the newest sample (depth 1; the plant waits for the answer to
+each step, so in normal operation no more than one is ever outstanding), and so does the
+power reading in every mode.  A speed sample more than ``resume_gap_s`` after the last
+one answered means the plant's stand-in governor held the shaft meanwhile: the IRB
+re-engages bumpless from the measured power and speed (as after a restart) instead of
+going on from its pre-stall state.
+
 Set point N_ref: the last cmd/n_ref received; before any, the scenario's profile at the
 step's sample instant (``scenario`` parameter, as the batch input table), else ``n_ref_rpm``
 (0: the initial speed).  The controller starts bumpless from the same initial state as
@@ -49,6 +63,9 @@ PARAMS = SHARED + (
     Param("restart_bumpless", True, "started into a running graph: start from the measured electrical power"),
     Param("restart_settle_s", 0.3, "lockstep, started into a running graph: let the replayed history of the "
                                    "speed topic arrive this long (wall s), then answer the newest sample", 0.0, 10.0),
+    Param("resume_gap_s", 0.25, "a speed sample this long (simulated s) after the last one answered: re-engage "
+                                "bumpless from the measured power (the plant's stand-in governor held the speed "
+                                "meanwhile; the plant's stale_timeout_s). 0: never", 0.0, 3600.0),
 )
 
 
@@ -65,7 +82,21 @@ class IRBNode(Node):
         self.n_ref_default = self.prm["n_ref_rpm"] or float(self.start.x[X.OMEGA]) / RPM_TO_RAD_S
         self.n_ref_cmd = None
         self.k = -1
-        qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.prm["lockstep"])
+        gap = self.prm["resume_gap_s"]
+        self.gap_steps = max(1, int(round(gap / self.start.dt))) if gap else 0
+        self.p_meas = None             # latest measured electrical power, W (restart, resume)
+        self.restarting = False        # started into a running graph, not answered yet
+        self.burst = None              # lockstep restart: newest speed sample of the history burst
+        self.settle = None
+        pw = next(s for s in c.signals.values() if s.column == Y.P_EL)
+        # the power reading first, volatile and newest only: a live reading, never a replayed
+        # or queued old one (see Stalls)
+        self.create_subscription(msg_class(pw.msg_type), pw.topic,
+                                 lambda m: self._on_power(pw.to_si(float(decode(m, pw.field)[0]))),
+                                 loop_qos(depth=1))
+        lockstep = self.prm["lockstep"]
+        qos = loop_qos(latched=True)
+        sub_qos = loop_qos(depth=1, latched=True) if lockstep else loop_qos()    # lockstep: newest only (Stalls)
         sp = c.internal["shaft_speed_irb"]
         self.speed_field = sp.field
         self.out = c.internal["generator_power"]
@@ -74,14 +105,6 @@ class IRBNode(Node):
         self.create_subscription(msg_class(sp.msg_type), sp.topic, self._on_speed, sub_qos)
         n = c.commands["n_ref"]
         self.create_subscription(msg_class(n.msg_type), n.topic, lambda m: self._on_nref(decode(m, n.field)[0]), 10)
-        self.p_meas = None             # latest measured electrical power, W (restart)
-        self.restarting = False        # started into a running graph, not answered yet
-        self.burst = None              # lockstep restart: newest speed sample of the history burst
-        self.settle = None
-        pw = next(s for s in c.signals.values() if s.column == Y.P_EL)
-        self.create_subscription(msg_class(pw.msg_type), pw.topic,
-                                 lambda m: self._on_power(pw.to_si(float(decode(m, pw.field)[0]))),
-                                 loop_qos())                   # volatile: a live reading, never a replayed one
 
     def _initial(self):
         """Controller state of the run's initial state (start, or a restarted plant)."""
@@ -115,6 +138,11 @@ class IRBNode(Node):
             # started into a running graph; in lockstep a fresh node always lets a possible
             # history burst settle first (one from a young run starts at step 0)
             self.restarting = True
+        if (self.gap_steps and self.k >= 0 and k is not None and k > self.k + self.gap_steps
+                and self.prm["restart_bumpless"] and self.p_meas is not None and not self.restarting):
+            self._resume(float(omega), k, stamp, f"speed samples {self.k + 1}..{k - 1} not answered (the plant's "
+                                                 f"stand-in governor held the speed): re-engaging at step {k}")
+            return
         if self.restarting:
             if self.prm["lockstep"]:
                 if self.burst is None or k >= self.burst[1]:
@@ -143,14 +171,16 @@ class IRBNode(Node):
             else:
                 self._resume(omega, k, stamp)
 
-    def _resume(self, omega, k, stamp):
-        """First answer of a restarted IRB: bumpless from the measured speed and power."""
+    def _resume(self, omega, k, stamp, why: str | None = None):
+        """First answer of a restarted IRB, or after a gap (``why``): bumpless from the
+        measured speed and power."""
         self.restarting = False
         p = self.p_meas if self.p_meas is not None else 0.0
         self.ctl.reset(omega, p)
         self._answer(omega, k, stamp)
-        self.get_logger().info(f"started into a running graph at step {k}: bumpless from {p:.0f} W at "
-                               f"{omega / RPM_TO_RAD_S:.0f} rpm")
+        log = self.get_logger().warning if why else self.get_logger().info   # after the answer: a log line is slow
+        log(f"{why or f'started into a running graph at step {k}'}: bumpless from {p:.0f} W at "
+            f"{omega / RPM_TO_RAD_S:.0f} rpm")
 
     def _answer(self, omega, k, stamp):
         self.k = k
