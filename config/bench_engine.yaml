@@ -89,6 +89,8 @@ shaft:
   bearing_loss_exponent: {value: 2.0, unit: "-", source: assumed, note: "P_b = P_b,nom (N/N_nom)^n, windage-like"}
   eta_generator: {value: 0.99, unit: "-", source: paper, note: "PMSG efficiency"}
   eta_power_electronics: {value: 0.95, unit: "-", source: paper, note: "IRB / inverter conversion efficiency"}
+  overspeed_trip_rpm: {value: 115000.0, unit: rpm, source: assumed, note: "ECU overspeed trip (fuel shut off, latched) above 115 % of nominal speed, below the speed sensor's 120 krpm full scale"}
+  trip_cooldown_rpm: {value: 30000.0, unit: rpm, source: assumed, note: "after an overspeed trip the generator runs the unfuelled rotor down to this speed and holds it while the hot section cools; inside the maps"}
 
 irb:
   rate_hz: {value: 100.0, unit: Hz, source: paper, note: "low-frequency speed loop of the IRB"}

@@ -333,3 +333,76 @@ def test_irb_stall_in_lockstep_hands_back_without_a_loop_delay(cfg, tmp_path):
             os.kill(p, signal.SIGKILL)
         assert not left, f"processes left after SIGKILL of the launcher: {left}"
         assert "Traceback" not in out, out[-3000:]
+
+
+def test_overspeed_trip_under_mgt_twin_launch(cfg, tmp_path):
+    """A control desk commands more speed than the engine may run (lockstep graph of
+    ``mgt-twin launch``): the IRB follows it up to ``shaft.overspeed_trip_rpm``, where the
+    plant trips -- ERROR naming the trip, fuel off, latched -- and the rotor is run down to
+    the cool-down speed and held there, however the desk insists."""
+    limit = cfg["shaft.overspeed_trip_rpm"]
+    target = 1.08 * limit                          # inside the n_ref topic's range
+    c = load_contract()
+    with DomainLease() as dom:
+        w = Watcher(dom)
+        from std_msgs.msg import Float64
+        nref = c.commands["n_ref"]
+        pub = w.local.node.create_publisher(msg_class(nref.msg_type), nref.topic, 10)
+        args = [sys.executable, "-m", "mgt_twin.cli.main", "launch", "--domain-id", str(dom), "--initial-speed-frac",
+                str(SPEED_FRAC), "--no-noise", "--lockstep"]
+        log = open(tmp_path / "launch.log", "w+")
+        proc = subprocess.Popen(args, cwd=ROOT, env=ros_env(dom), stdout=log, stderr=subprocess.STDOUT, text=True,
+                                preexec_fn=_child_setup(os.getpid(), 0))
+        pids = {}
+
+        def rpm(v):
+            return v * 60 / (2 * math.pi)
+
+        def desk(cond):                                 # the set point at 10 Hz
+            def f():
+                pub.publish(Float64(data=target))
+                w.spin(0.1)
+                return cond() or proc.poll() is not None
+            return f
+
+        try:
+            assert w.until(lambda: _ok(w, 0, 0) and len(w.pids()) == 4 and pub.get_subscription_count() >= 1
+                           or proc.poll() is not None, 240.0), f"graph did not come up:\n{w.state()}"
+            pids = w.pids()
+            ip = len(w.plant)
+
+            def tripped(ip=ip):
+                return w.first(w.plant, lambda d: d[3].get("trip") == "overspeed", ip)
+
+            assert w.until(desk(tripped), 180.0), f"no trip:\n{w.state()}"
+            d = tripped()
+            assert d[1] == 2 and "overspeed trip" in d[2] and f"{limit:.0f} rpm limit" in d[2], d
+            t_trip = float(d[3]["sim_time_s"])
+            cool = cfg["shaft.trip_cooldown_rpm"]
+            ramp_s = (limit - cool) / cfg["irb.ramp_rpm_per_s"]
+            # the desk keeps asking for more: the rotor is run down all the same, and held
+            assert w.until(desk(lambda: w.speed[-1][0] > t_trip + ramp_s + 10.0), 180.0), w.state()
+            after = [rpm(v) for t, v in w.speed if t >= t_trip]
+            assert max(after) < 1.05 * limit, max(after)
+            held = [rpm(v) for t, v in w.speed if t >= t_trip + ramp_s + 5.0]
+            assert held and all(abs(n - cool) < 0.02 * cool for n in held), held[-5:]
+            last = w.plant[-1]
+            assert last[1] == 2 and last[3]["trip"] == "overspeed" and last[3]["irb"] == "trip", last
+            assert float(last[3]["fuel_flow_kg_s"]) == 0.0, last
+            assert proc.poll() is None
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait(timeout=30)
+            log.flush()
+            out = (tmp_path / "launch.log").read_text()
+            log.close()
+            w.close()
+        end = time.monotonic() + 10.0
+        while time.monotonic() < end and any(_alive(p) for p in pids.values()):
+            time.sleep(0.1)
+        left = [p for p in pids.values() if _alive(p)]
+        for p in left:                               # pragma: no cover - clean up, then fail
+            os.kill(p, signal.SIGKILL)
+        assert not left, f"processes left after SIGKILL of the launcher: {left}"
+        assert "Traceback" not in out, out[-3000:]

@@ -110,3 +110,46 @@ def test_channel_lost_then_latest_then_lost_again():
     assert ch.lose() is True and ch.ready(8)                 # timed out again
     ch.reset()
     assert ch.mode == PAIRED and not ch.ready(0)
+
+
+
+def test_overspeed_trip_shuts_the_fuel_off_runs_the_rotor_down_and_latches(cfg, dt):
+    """The batch plant run away (twice the fuel against a fixed 8 kW load) with the trip
+    between it and its commands, as the plant node wires it: it fires on the first step
+    above the limit, the fuel is off from then on, the stand-in governor takes the rotor
+    down to the cool-down speed and holds it there; only a new run clears it."""
+    from mgt_twin.model.layout import X
+    from mgt_twin.model.plant import Plant
+    from mgt_twin.model.start import initial_state
+    from mgt_twin.ros.safe_action import OverspeedTrip
+    start = initial_state(cfg, "", 0.95)
+    plant = Plant(cfg, n=1)
+    plant.x[0] = start.x
+    trip = OverspeedTrip.from_config(cfg)
+    hold = SpeedHold.from_config(cfg, dt, 0.25)
+    limit = cfg["shaft.overspeed_trip_rpm"] * 2 * math.pi / 60
+    cool = cfg["shaft.trip_cooldown_rpm"] * 2 * math.pi / 60
+    m_f, p_el = 2.0 * float(start.x[X.M_F]), 8000.0
+    speeds, fuels = [], []
+    for k in range(int(40.0 / dt)):
+        omega = float(plant.x[0, X.OMEGA])
+        fired = trip.check(omega, k)
+        assert fired == (k == trip.step_at_trip)
+        if fired:
+            hold.engage(omega, p_el, trip.cooldown_rpm)
+        if hold.active:
+            p_el = hold.power(omega)
+        fuels.append(trip.fuel(m_f))
+        plant.step(p_el, fuels[-1], cfg["ambient.t_k"], cfg["ambient.p_pa"], cfg["ambient.p_pa"])
+        speeds.append(omega)
+    k_trip = trip.step_at_trip
+    assert trip.active and k_trip > 0
+    assert speeds[k_trip] > limit >= speeds[k_trip - 1]
+    assert all(f == m_f for f in fuels[:k_trip]) and all(f == 0.0 for f in fuels[k_trip:])
+    assert max(speeds) < 1.05 * limit, max(speeds) / limit
+    # down at the slew rate, then held at the cool-down speed
+    ramp_s = (limit - cool) / (cfg["irb.ramp_rpm_per_s"] * 2 * math.pi / 60)
+    settled = speeds[k_trip + int((ramp_s + 5.0) / dt):]
+    assert settled and all(abs(w - cool) < 0.02 * cool for w in settled), (min(settled), max(settled), cool)
+    assert not trip.check(0.5 * limit, len(speeds)) and trip.active and trip.fuel(m_f) == 0.0   # latched
+    assert "overspeed trip" in trip.describe(dt) and f"{cfg['shaft.overspeed_trip_rpm']:.0f} rpm" in trip.describe(dt)

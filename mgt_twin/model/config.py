@@ -50,6 +50,7 @@ SCHEMA: dict[str, str] = {
     "pipes.exhaust_a": "nonneg", "pipes.exhaust_b": "nonneg",
     "shaft.inertia_kg_m2": "pos", "shaft.bearing_loss_nominal_w": "nonneg", "shaft.bearing_loss_exponent": "nonneg",
     "shaft.eta_generator": "frac", "shaft.eta_power_electronics": "frac",
+    "shaft.overspeed_trip_rpm": "pos", "shaft.trip_cooldown_rpm": "pos",
     "irb.rate_hz": "pos", "irb.kp_w_per_rad_s": "nonneg", "irb.ki_w_per_rad": "nonneg",
     "irb.ramp_rpm_per_s": "pos", "irb.p_generate_max_w": "pos",
     "irb.p_motor_max_w": "nonneg", "irb.inertia_estimate_kg_m2": "nonneg",

@@ -24,6 +24,10 @@ plant node stands in for it the way the engine's own hardware would:
 
 Both are timed in plant steps (simulated time), so they behave the same at wall speed,
 under ``/clock`` and in lockstep.
+
+* :class:`OverspeedTrip` -- the engine control unit's last line, independent of both
+  loops: shaft speed above ``shaft.overspeed_trip_rpm`` shuts the fuel off and the
+  generator runs the rotor down to ``shaft.trip_cooldown_rpm``, latched.
 """
 from __future__ import annotations
 
@@ -123,10 +127,11 @@ class SpeedHold:
     def stale(self, k: int) -> bool:
         return self.age(k) > self.timeout_s
 
-    def engage(self, omega: float, p_el: float) -> None:
-        """Take over the speed loop at speed ``omega`` (rad/s) delivering ``p_el`` (W)."""
+    def engage(self, omega: float, p_el: float, target_rpm: float | None = None) -> None:
+        """Take over the speed loop at speed ``omega`` (rad/s) delivering ``p_el`` (W); hold
+        that speed, or go to ``target_rpm`` at the IRB's slew rate (the overspeed trip)."""
         self.ctl.reset(float(omega), float(p_el))
-        self.n_hold_rpm = float(omega) / RPM_TO_RAD_S
+        self.n_hold_rpm = float(omega) / RPM_TO_RAD_S if target_rpm is None else float(target_rpm)
         self.active = True
 
     def power(self, omega: float) -> float:
@@ -140,3 +145,55 @@ class SpeedHold:
 
     def describe(self, p_el: float) -> str:
         return f"the plant holds the speed at {self.n_hold_rpm:.0f} rpm itself (stand-in governor), {p_el:.0f} W"
+
+
+class OverspeedTrip:
+    """The overspeed trip: shaft speed above the limit shuts the fuel off and sends the
+    rotor to its cool-down speed, latched.
+
+    The generator is the rotor's only brake (Eq. 20).  When the speed loop fails -- a
+    controller acting on stale samples, a set point above what the engine may run, a
+    turbine surplus larger than the IRB's generating limit -- the rotor accelerates
+    without bound: a twin without a trip once ran to 630 krpm in a fault test, far outside
+    its maps, where a real rotor bursts.  Every gas turbine's control unit therefore acts
+    above a fixed speed, whatever the loops do; the plant node does the same, so a control
+    fault ends in a loud, safe state (ERROR, no fuel, the rotor run down) instead of
+    numbers nobody can trust.  Fuel alone is not enough: unfuelled and unloaded, the heat
+    stored in the recuperator and casings drives the rotor on through the limit (seen:
+    124 krpm against a 115 krpm limit with the speed loop still chasing its set point).
+    So, like a microturbine's own shutdown, the generator takes the rotor from the speed
+    loop, brakes it down at the IRB's slew rate and holds it at ``cooldown_rpm``
+    (motoring as needed) while the hot section cools: the plant's stand-in governor
+    (:class:`SpeedHold`) with that set point.  Latched like a real trip: only a restarted
+    run clears it.  The batch kernel has no trip: its controllers run in the same process
+    as the plant and cannot go stale.
+    """
+
+    def __init__(self, limit_rpm: float, cooldown_rpm: float):
+        self.limit_rpm, self.cooldown_rpm = float(limit_rpm), float(cooldown_rpm)
+        self.limit = self.limit_rpm * RPM_TO_RAD_S
+        self.active = False
+        self.rpm_at_trip = 0.0
+        self.step_at_trip = -1
+
+    @classmethod
+    def from_config(cls, cfg) -> "OverspeedTrip":
+        return cls(cfg["shaft.overspeed_trip_rpm"], cfg["shaft.trip_cooldown_rpm"])
+
+    def check(self, omega: float, k: int) -> bool:
+        """Speed ``omega`` (rad/s) at step k; True if the trip fires now."""
+        if self.active or not omega > self.limit:
+            return False
+        self.active = True
+        self.rpm_at_trip = float(omega) / RPM_TO_RAD_S
+        self.step_at_trip = int(k)
+        return True
+
+    def fuel(self, m_f: float) -> float:
+        """The fuel flow to apply (kg/s): none once tripped."""
+        return 0.0 if self.active else m_f
+
+    def describe(self, dt: float) -> str:
+        return (f"overspeed trip at {self.step_at_trip * dt:.2f} s: {self.rpm_at_trip:.0f} rpm above the "
+                f"{self.limit_rpm:.0f} rpm limit; fuel shut off, the generator runs the rotor down to "
+                f"{self.cooldown_rpm:.0f} rpm (latched until the run restarts)")

@@ -30,7 +30,7 @@ samples in front of the IRB would become a loop delay that never drains: after a
 the IRB's link (the plant declared the command lost and stepped on with its stand-in
 governor), a reader with the loop's deep queue answered every queued sample in turn, one
 plant step per answer, so the IRB kept acting on samples as old as the stall -- seconds of
-delay in a 100 Hz speed loop, which drove the shaft to 236 krpm after a speed step
+delay in a 100 Hz speed loop, which drove the shaft to 155-236 krpm after a speed step
 (`test_launch_faults.py::test_irb_stall_in_lockstep...`).  So in lockstep the speed
 subscription keeps only the newest sample (depth 1; the plant waits for the answer to
 each step, so in normal operation no more than one is ever outstanding), and so does the
@@ -89,8 +89,8 @@ class IRBNode(Node):
         self.burst = None              # lockstep restart: newest speed sample of the history burst
         self.settle = None
         pw = next(s for s in c.signals.values() if s.column == Y.P_EL)
-        # the power reading first, volatile and newest only: a live reading, never a replayed
-        # or queued old one (see Stalls)
+        # the power reading: volatile and newest only, a live reading, never a replayed or
+        # queued old one (see Stalls)
         self.create_subscription(msg_class(pw.msg_type), pw.topic,
                                  lambda m: self._on_power(pw.to_si(float(decode(m, pw.field)[0]))),
                                  loop_qos(depth=1))
@@ -178,9 +178,13 @@ class IRBNode(Node):
         p = self.p_meas if self.p_meas is not None else 0.0
         self.ctl.reset(omega, p)
         self._answer(omega, k, stamp)
-        log = self.get_logger().warning if why else self.get_logger().info   # after the answer: a log line is slow
-        log(f"{why or f'started into a running graph at step {k}'}: bumpless from {p:.0f} W at "
-            f"{omega / RPM_TO_RAD_S:.0f} rpm")
+        # after the answer: a log line is slow.  One call site per severity: rclpy refuses a
+        # call site that changes its severity (a ValueError that once killed this node)
+        how = f"bumpless from {p:.0f} W at {omega / RPM_TO_RAD_S:.0f} rpm"
+        if why:
+            self.get_logger().warning(f"{why}: {how}")
+        else:
+            self.get_logger().info(f"started into a running graph at step {k}: {how}")
 
     def _answer(self, omega, k, stamp):
         self.k = k

@@ -77,6 +77,11 @@ the lockstep pairing :mod:`mgt_twin.ros.lockstep`); all their times are simulate
     each command is applied as it arrives, and once one is back the plant waits at each
     due step, up to the same timeout, for one that arrived since the previous one (a
     restarted controller answers the newest input bumpless, see the IRB and fuel nodes).
+  * Overspeed: shaft speed above ``shaft.overspeed_trip_rpm`` (engine config) -> the
+    trip (:class:`mgt_twin.ros.safe_action.OverspeedTrip`): fuel shut off, the stand-in
+    governor takes the rotor from the IRB down to ``shaft.trip_cooldown_rpm``, ERROR
+    (``trip`` = ``overspeed``, ``irb`` = ``trip``), latched until the run restarts,
+    whatever the loops do.
   * A restarted plant starts the run again from its initial state (step 0); the IRB,
     fuel and sensor nodes see step 0 again and restart with it.
   * Observers: the truth writers keep ``truth_history_depth`` samples, which is how far
@@ -103,7 +108,7 @@ from ..lockstep import LOST, PAIRED, CommandChannel
 from ..messages import Encoder, decode, loop_qos, msg_class, step_of
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
-from ..safe_action import FuelLoss, SpeedHold
+from ..safe_action import FuelLoss, OverspeedTrip, SpeedHold
 
 NODE_NAME = "plant"
 PARAMS = SHARED + (
@@ -185,6 +190,7 @@ class PlantNode(Node):
                              float(self.start.x[X.M_F]))
         self.speed_hold = SpeedHold.from_config(self.cfg, self.dt, prm["stale_timeout_s"])
         self.speed_hold.power(float(self.start.x[X.OMEGA]))     # compile the law now
+        self.trip = OverspeedTrip.from_config(self.cfg)
         self.chan = {"generator_power": CommandChannel(1), "fuel_command": CommandChannel(self.sps)}
         self.lost_nodes: tuple = ()                # as last reported by the launcher
         self.notice_seq = -1                       # sequence number of the newest launcher notice applied
@@ -279,6 +285,8 @@ class PlantNode(Node):
     def _apply(self, key, value: float):
         """Apply a command at once; a first command after a loss ends it (OK again)."""
         if key == "generator_power":
+            if self.trip.active:                    # tripped: the IRB no longer has the rotor
+                return
             self.p_el = value
             if self.speed_hold.release():
                 self.get_logger().info("generator-power command back: the IRB holds the speed again")
@@ -386,10 +394,15 @@ class PlantNode(Node):
         """One plant step on the applied commands (the stand-in governor's power while it
         holds the speed)."""
         k = self.k
+        omega = float(self.plant.x[0, X.OMEGA])
+        if self.trip.check(omega, k):               # the governor takes the rotor down (OverspeedTrip)
+            self.speed_hold.engage(omega, self.p_el, self.trip.cooldown_rpm)
+            self.get_logger().error(self.trip.describe(self.dt))
+            self._publish_diag()
         if self.speed_hold.active:
-            self.p_el = self.speed_hold.power(float(self.plant.x[0, X.OMEGA]))
+            self.p_el = self.speed_hold.power(omega)
         t_in, p_in, p_amb = self._boundary(k)
-        y = self.plant.step(self.p_el, self.fuel.m_f, t_in, p_in, p_amb)
+        y = self.plant.step(self.p_el, self.trip.fuel(self.fuel.m_f), t_in, p_in, p_amb)
         st = int(y[Y.STATUS])
         self.status_acc |= st
         self.last_status = st
@@ -624,6 +637,8 @@ class PlantNode(Node):
         stale = []
         if not self.started:
             return DiagnosticStatus.WARN, ["waiting for the graph (command publishers, sensor loop)"]
+        if self.trip.active:
+            stale.append(self.trip.describe(self.dt))
         named = [n for n in self.lost_nodes if n in SILENCES]
         stale += [f"{n} node lost" for n in named]
         if not self.finished:
@@ -639,7 +654,7 @@ class PlantNode(Node):
                 no_tot = self.cause["fuel_command"] == "sensors" or "sensors" in self.lost_nodes
                 what = "no measured TOT for the fuel controller" if no_tot else "fuel command lost"
                 stale.append(f"{what} ({topics['fuel_command'].topic} silent {age:.2f} s): {self.fuel.describe()}")
-            if self.speed_hold.active:
+            if self.speed_hold.active and not self.trip.active:
                 age = self.speed_hold.age(self.k)
                 stale.append(f"generator-power command lost ({topics['generator_power'].topic} silent {age:.2f} s): "
                              f"{self.speed_hold.describe(self.p_el)}")
@@ -651,7 +666,8 @@ class PlantNode(Node):
         return level, stale
 
     def _state_key(self, level):
-        return (level, self.fuel.state, self.speed_hold.active, self.started, self.finished, self.lost_nodes)
+        return (level, self.fuel.state, self.speed_hold.active, self.started, self.finished, self.lost_nodes,
+                self.trip.active)
 
     def _check_diag(self):
         """Publish at once if the level derived from the current state changed."""
@@ -672,10 +688,12 @@ class PlantNode(Node):
                 "lockstep": str(self.lockstep).lower(), "use_sim_time": str(self.sim_time).lower(),
                 "started": str(self.started).lower(),
                 "finished": str(self.finished).lower(), "fuel": self.fuel.name,
-                "irb": "hold" if self.speed_hold.active else "ok",
+                "irb": "trip" if self.trip.active else "hold" if self.speed_hold.active else "ok",
                 "lost_nodes": ",".join(self.lost_nodes), "lost_via": self.lost_via,
                 "launcher_notice": "pipe" if self.notice is not None else "diagnostics",
-                "fuel_flow_kg_s": f"{self.fuel.m_f:.6e}", "generator_power_w": f"{self.p_el:.1f}",
+                "trip": "overspeed" if self.trip.active else "none",
+                "fuel_flow_kg_s": f"{self.trip.fuel(self.fuel.m_f):.6e}",
+                "generator_power_w": f"{self.p_el:.1f}",
                 "fuel_cmd_age_s": f"{self.fuel.age(self.k):.3f}",
                 "fuel_cmd_count": str(self.cmd_count["fuel_command"]),
                 "generator_cmd_count": str(self.cmd_count["generator_power"])}
