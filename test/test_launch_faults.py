@@ -250,6 +250,79 @@ def test_every_node_killed_and_respawned_under_mgt_twin_launch(mode, cfg, tmp_pa
         assert "Traceback" not in out, out[-3000:]
 
 
+
+def _rpm(v: float) -> float:
+    return v * 60 / (2 * math.pi)
+
+
+class DeskGraph:
+    """``mgt-twin launch --lockstep`` (noise off, steady start) with a watcher and a control
+    desk publishing cmd/n_ref; on exit SIGKILL of the launcher must leave none of the four
+    nodes, and the log no traceback."""
+
+    def __init__(self, tmp_path):
+        self.tmp_path = tmp_path
+        self.pids: dict[str, int] = {}
+
+    def __enter__(self) -> "DeskGraph":
+        from std_msgs.msg import Float64
+        self.Float64 = Float64
+        self.lease = DomainLease()
+        dom = self.lease.__enter__()
+        self.w = w = Watcher(dom)
+        nref = load_contract().commands["n_ref"]
+        self.pub = w.local.node.create_publisher(msg_class(nref.msg_type), nref.topic, 10)
+        args = [sys.executable, "-m", "mgt_twin.cli.main", "launch", "--domain-id", str(dom), "--initial-speed-frac",
+                str(SPEED_FRAC), "--no-noise", "--lockstep"]
+        self.log = open(self.tmp_path / "launch.log", "w+")
+        self.proc = subprocess.Popen(args, cwd=ROOT, env=ros_env(dom), stdout=self.log, stderr=subprocess.STDOUT,
+                                     text=True, preexec_fn=_child_setup(os.getpid(), 0))
+        try:
+            assert w.until(lambda: _ok(w, 0, 0) and len(w.pids()) == 4 and self.pub.get_subscription_count() >= 1
+                           or self.proc.poll() is not None, 240.0), f"graph did not come up:\n{w.state()}"
+            assert self.proc.poll() is None, self.text()
+        except BaseException as e:                # __exit__ is not called for a failed __enter__
+            self.pids = w.pids()
+            self.__exit__(type(e), e, None)
+            raise
+        self.pids = w.pids()
+        return self
+
+    def text(self) -> str:
+        self.log.flush()
+        return (self.tmp_path / "launch.log").read_text()
+
+    def desk(self, n_ref_rpm: float, cond):
+        """A condition for ``Watcher.until`` that sends the set point at 10 Hz while it waits,
+        as a control desk does (a node just continued or restarted gets it too)."""
+        def f():
+            self.pub.publish(self.Float64(data=float(n_ref_rpm)))
+            self.w.spin(0.1)
+            return cond() or self.proc.poll() is not None
+        return f
+
+    def __exit__(self, exc_type, exc, tb):
+        try:
+            if self.proc.poll() is None:
+                self.proc.kill()
+            self.proc.wait(timeout=30)
+            out = self.text()
+            self.log.close()
+        finally:
+            self.w.close()
+            self.lease.__exit__(None, None, None)
+        end = time.monotonic() + 10.0
+        while time.monotonic() < end and any(_alive(p) for p in self.pids.values()):
+            time.sleep(0.1)
+        left = [p for p in self.pids.values() if _alive(p)]
+        for p in left:                               # pragma: no cover - clean up, then fail
+            os.kill(p, signal.SIGKILL)
+        if exc_type is None:
+            assert not left, f"processes left after SIGKILL of the launcher: {left}"
+            assert "Traceback" not in out, out[-3000:]
+        return False
+
+
 def test_irb_stall_in_lockstep_hands_back_without_a_loop_delay(cfg, tmp_path):
     """The IRB's link stalls in lockstep (the process stopped, as a DDS stall stops it), the
     plant declares the command lost and steps on with its stand-in governor, the IRB comes
@@ -258,81 +331,35 @@ def test_irb_stall_in_lockstep_hands_back_without_a_loop_delay(cfg, tmp_path):
     The failure this guards against (CI, session 6): the IRB's deep speed queue held every
     sample the plant published during the stall, and in lockstep each answer lets the plant
     take one step, so the IRB went on answering samples as old as the stall -- a loop delay
-    of seconds that never drained.  A speed step then drove the shaft to 236 krpm (a run of
-    this test before the fix); in CI a fuel transient did the same (630 krpm).
+    of seconds that never drained.  A speed step then drove the shaft to 155-236 krpm (runs
+    of this test before the fix); in CI a fuel transient did the same (630 krpm).
     """
-    n_hold = SPEED_FRAC * cfg["design.speed_rpm"]
-    target = 1.1 * n_hold
-    c = load_contract()
-    with DomainLease() as dom:
-        w = Watcher(dom)
-        from std_msgs.msg import Float64
-        nref = c.commands["n_ref"]
-        pub = w.local.node.create_publisher(msg_class(nref.msg_type), nref.topic, 10)
-        args = [sys.executable, "-m", "mgt_twin.cli.main", "launch", "--domain-id", str(dom), "--initial-speed-frac",
-                str(SPEED_FRAC), "--no-noise", "--lockstep"]
-        log = open(tmp_path / "launch.log", "w+")
-        proc = subprocess.Popen(args, cwd=ROOT, env=ros_env(dom), stdout=log, stderr=subprocess.STDOUT, text=True,
-                                preexec_fn=_child_setup(os.getpid(), 0))
-        pids = {}
+    target = 1.1 * SPEED_FRAC * cfg["design.speed_rpm"]
+    with DeskGraph(tmp_path) as g:
+        w = g.w
+        assert w.until(lambda: int(w.plant[-1][3]["step"]) > 300, 60.0), w.state()   # the IRB well past its start
+        ip = len(w.plant)
+        os.kill(g.pids["irb"], signal.SIGSTOP)
         try:
-            assert w.until(lambda: _ok(w, 0, 0) and len(w.pids()) == 4 and pub.get_subscription_count() >= 1
-                           or proc.poll() is not None, 240.0), f"graph did not come up:\n{w.state()}"
-            assert proc.poll() is None
-            pids = w.pids()
-            # the loop running, the IRB well past its start
-            assert w.until(lambda: int(w.plant[-1][3]["step"]) > 300, 60.0), w.state()
-            ip = len(w.plant)
-            os.kill(pids["irb"], signal.SIGSTOP)
-            try:
-                # the plant gives up waiting (lockstep_irb_timeout_s) and steps on without the
-                # IRB; let it run a while, so that a queue would hold hundreds of samples
-                assert w.until(lambda: w.first(w.plant, lambda d: d[3].get("irb") == "hold", ip), 30.0), w.state()
-                k_lost = int(w.first(w.plant, lambda d: d[3].get("irb") == "hold", ip)[3]["step"])
-                assert w.until(lambda: int(w.plant[-1][3]["step"]) > k_lost + 500, 30.0), w.state()
-            finally:
-                os.kill(pids["irb"], signal.SIGCONT)
-            t_step = w.speed[-1][0]
-
-            def rpm(v):
-                return v * 60 / (2 * math.pi)
-
-            def desk(cond):                             # the set point at 10 Hz, as a control desk sends it
-                def f():
-                    pub.publish(Float64(data=target))
-                    w.spin(0.1)
-                    return cond() or proc.poll() is not None
-                return f
-
-            # DDS may take a moment to deliver to a process just continued
-            assert w.until(desk(lambda: rpm(w.speed[-1][1]) > 0.99 * target), 120.0), w.state()
-            t_reach = w.speed[-1][0]
-            assert w.until(desk(lambda: w.speed[-1][0] > t_reach + 15.0), 120.0), w.state()
-            after = [rpm(v) for t, v in w.speed if t >= t_step]
-            late = [rpm(v) for t, v in w.speed if t >= t_reach + 5.0]
-            assert max(after) < 1.02 * target, f"overspeed after the hand-back: {max(after):.0f} rpm"
-            assert late and all(abs(n - target) < 0.01 * target for n in late), late[-5:]
-            d = w.plant[-1][3]
-            assert d["irb"] == "ok" and w.plant[-1][1] == 0, w.state()
-            # the IRB says it re-engaged bumpless (the launcher relays its log: give it time)
-            assert w.until(lambda: "re-engaging" in (tmp_path / "launch.log").read_text(), 20.0), \
-                (tmp_path / "launch.log").read_text()[-2000:]
+            # the plant gives up waiting (lockstep_irb_timeout_s) and steps on without the
+            # IRB; let it run a while, so that a queue would hold hundreds of samples
+            assert w.until(lambda: w.first(w.plant, lambda d: d[3].get("irb") == "hold", ip), 30.0), w.state()
+            k_lost = int(w.first(w.plant, lambda d: d[3].get("irb") == "hold", ip)[3]["step"])
+            assert w.until(lambda: int(w.plant[-1][3]["step"]) > k_lost + 500, 30.0), w.state()
         finally:
-            if proc.poll() is None:
-                proc.kill()
-            proc.wait(timeout=30)
-            log.flush()
-            out = (tmp_path / "launch.log").read_text()
-            log.close()
-            w.close()
-        end = time.monotonic() + 10.0
-        while time.monotonic() < end and any(_alive(p) for p in pids.values()):
-            time.sleep(0.1)
-        left = [p for p in pids.values() if _alive(p)]
-        for p in left:                               # pragma: no cover - clean up, then fail
-            os.kill(p, signal.SIGKILL)
-        assert not left, f"processes left after SIGKILL of the launcher: {left}"
-        assert "Traceback" not in out, out[-3000:]
+            os.kill(g.pids["irb"], signal.SIGCONT)
+        t_step = w.speed[-1][0]
+        # DDS may take a moment to deliver to a process just continued
+        assert w.until(g.desk(target, lambda: _rpm(w.speed[-1][1]) > 0.99 * target), 120.0), w.state()
+        t_reach = w.speed[-1][0]
+        assert w.until(g.desk(target, lambda: w.speed[-1][0] > t_reach + 15.0), 120.0), w.state()
+        after = [_rpm(v) for t, v in w.speed if t >= t_step]
+        late = [_rpm(v) for t, v in w.speed if t >= t_reach + 5.0]
+        assert max(after) < 1.02 * target, f"overspeed after the hand-back: {max(after):.0f} rpm"
+        assert late and all(abs(n - target) < 0.01 * target for n in late), late[-5:]
+        assert w.plant[-1][3]["irb"] == "ok" and w.plant[-1][1] == 0, w.state()
+        # the IRB says it re-engaged bumpless (the launcher relays its log: give it time)
+        assert w.until(lambda: "re-engaging" in g.text(), 20.0), g.text()[-2000:]
 
 
 def test_overspeed_trip_under_mgt_twin_launch(cfg, tmp_path):
@@ -342,67 +369,26 @@ def test_overspeed_trip_under_mgt_twin_launch(cfg, tmp_path):
     the cool-down speed and held there, however the desk insists."""
     limit = cfg["shaft.overspeed_trip_rpm"]
     target = 1.08 * limit                          # inside the n_ref topic's range
-    c = load_contract()
-    with DomainLease() as dom:
-        w = Watcher(dom)
-        from std_msgs.msg import Float64
-        nref = c.commands["n_ref"]
-        pub = w.local.node.create_publisher(msg_class(nref.msg_type), nref.topic, 10)
-        args = [sys.executable, "-m", "mgt_twin.cli.main", "launch", "--domain-id", str(dom), "--initial-speed-frac",
-                str(SPEED_FRAC), "--no-noise", "--lockstep"]
-        log = open(tmp_path / "launch.log", "w+")
-        proc = subprocess.Popen(args, cwd=ROOT, env=ros_env(dom), stdout=log, stderr=subprocess.STDOUT, text=True,
-                                preexec_fn=_child_setup(os.getpid(), 0))
-        pids = {}
+    with DeskGraph(tmp_path) as g:
+        w = g.w
+        ip = len(w.plant)
 
-        def rpm(v):
-            return v * 60 / (2 * math.pi)
+        def tripped():
+            return w.first(w.plant, lambda d: d[3].get("trip") == "overspeed", ip)
 
-        def desk(cond):                                 # the set point at 10 Hz
-            def f():
-                pub.publish(Float64(data=target))
-                w.spin(0.1)
-                return cond() or proc.poll() is not None
-            return f
-
-        try:
-            assert w.until(lambda: _ok(w, 0, 0) and len(w.pids()) == 4 and pub.get_subscription_count() >= 1
-                           or proc.poll() is not None, 240.0), f"graph did not come up:\n{w.state()}"
-            pids = w.pids()
-            ip = len(w.plant)
-
-            def tripped(ip=ip):
-                return w.first(w.plant, lambda d: d[3].get("trip") == "overspeed", ip)
-
-            assert w.until(desk(tripped), 180.0), f"no trip:\n{w.state()}"
-            d = tripped()
-            assert d[1] == 2 and "overspeed trip" in d[2] and f"{limit:.0f} rpm limit" in d[2], d
-            t_trip = float(d[3]["sim_time_s"])
-            cool = cfg["shaft.trip_cooldown_rpm"]
-            ramp_s = (limit - cool) / cfg["irb.ramp_rpm_per_s"]
-            # the desk keeps asking for more: the rotor is run down all the same, and held
-            assert w.until(desk(lambda: w.speed[-1][0] > t_trip + ramp_s + 10.0), 180.0), w.state()
-            after = [rpm(v) for t, v in w.speed if t >= t_trip]
-            assert max(after) < 1.05 * limit, max(after)
-            held = [rpm(v) for t, v in w.speed if t >= t_trip + ramp_s + 5.0]
-            assert held and all(abs(n - cool) < 0.02 * cool for n in held), held[-5:]
-            last = w.plant[-1]
-            assert last[1] == 2 and last[3]["trip"] == "overspeed" and last[3]["irb"] == "trip", last
-            assert float(last[3]["fuel_flow_kg_s"]) == 0.0, last
-            assert proc.poll() is None
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-            proc.wait(timeout=30)
-            log.flush()
-            out = (tmp_path / "launch.log").read_text()
-            log.close()
-            w.close()
-        end = time.monotonic() + 10.0
-        while time.monotonic() < end and any(_alive(p) for p in pids.values()):
-            time.sleep(0.1)
-        left = [p for p in pids.values() if _alive(p)]
-        for p in left:                               # pragma: no cover - clean up, then fail
-            os.kill(p, signal.SIGKILL)
-        assert not left, f"processes left after SIGKILL of the launcher: {left}"
-        assert "Traceback" not in out, out[-3000:]
+        assert w.until(g.desk(target, tripped), 180.0), f"no trip:\n{w.state()}"
+        d = tripped()
+        assert d[1] == 2 and "overspeed trip" in d[2] and f"{limit:.0f} rpm limit" in d[2], d
+        t_trip = float(d[3]["sim_time_s"])
+        cool = cfg["shaft.trip_cooldown_rpm"]
+        ramp_s = (limit - cool) / cfg["irb.ramp_rpm_per_s"]
+        # the desk keeps asking for more: the rotor is run down all the same, and held
+        assert w.until(g.desk(target, lambda: w.speed[-1][0] > t_trip + ramp_s + 10.0), 180.0), w.state()
+        after = [_rpm(v) for t, v in w.speed if t >= t_trip]
+        assert max(after) < 1.05 * limit, max(after)
+        held = [_rpm(v) for t, v in w.speed if t >= t_trip + ramp_s + 5.0]
+        assert held and all(abs(n - cool) < 0.02 * cool for n in held), held[-5:]
+        last = w.plant[-1]
+        assert last[1] == 2 and last[3]["trip"] == "overspeed" and last[3]["irb"] == "trip", last
+        assert float(last[3]["fuel_flow_kg_s"]) == 0.0, last
+        assert g.proc.poll() is None
