@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..thermo.isentropic import compression
+from ..thermo.isentropic import compression_h
 from ..thermo.jit import core_jit
 from ..thermo.nasa7 import h_scalar
 from .map_lookup import lookup_d
@@ -42,10 +42,15 @@ def operating_point(tab, ax, omega: float, omega_nom: float, t_in: float, p_in: 
 
 
 @core_jit
-def outlet(c_air: np.ndarray, r_air: float, t_in: float, pr: float, eta: float, method: int):
-    """Eqs. (5)-(7): (T_ss,out, h_ss,out, specific work h_ss,out - h_in)."""
-    t_ss, h_ss, _ = compression(c_air, r_air, t_in, pr, eta, method)
-    return t_ss, h_ss, h_ss - h_scalar(c_air, t_in)
+def outlet(c_air: np.ndarray, r_air: float, t_in: float, pr: float, eta: float, method: int, t_is_guess: float):
+    """Eqs. (5)-(7): (h_ss,out, specific work h_ss,out - h_in, T_is).
+
+    Only the enthalpy: Eq. (8) takes h_ss,out, and the outlet temperature is the casing state.
+    ``t_is_guess`` (> 0: last step's T_is) starts the isentropic Newton (thermo.isentropic.compression_h).
+    """
+    h_in = h_scalar(c_air, t_in)
+    h_ss, _, t_is = compression_h(c_air, r_air, t_in, h_in, pr, eta, method, t_is_guess)
+    return h_ss, h_ss - h_in, t_is
 
 
 @core_jit

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..thermo.isentropic import expansion
+from ..thermo.isentropic import expansion_h
 from ..thermo.jit import core_jit
 from ..thermo.nasa7 import h_scalar
 from .map_lookup import beta_from_pr_d, lookup_d
@@ -44,10 +44,15 @@ def operating_point(tab, ax, omega: float, omega_nom: float, tit_design: float, 
 
 
 @core_jit
-def outlet(c_gas: np.ndarray, r_gas: float, t_in: float, pr: float, eta: float, method: int):
-    """Eqs. (5), (6), (10): (T_ss,out, h_ss,out, specific work h_in - h_ss,out)."""
-    t_ss, h_ss, _ = expansion(c_gas, r_gas, t_in, pr, eta, method)
-    return t_ss, h_ss, h_scalar(c_gas, t_in) - h_ss
+def outlet(c_gas: np.ndarray, r_gas: float, t_in: float, pr: float, eta: float, method: int, t_is_guess: float):
+    """Eqs. (5), (6), (10): (h_ss,out, specific work h_in - h_ss,out, T_is).
+
+    Only the enthalpy: Eq. (11) takes h_ss,out, and the outlet temperature (TOT) is the casing
+    state.  ``t_is_guess`` as in :func:`mgt_twin.components.compressor.outlet`.
+    """
+    h_in = h_scalar(c_gas, t_in)
+    h_ss, _, t_is = expansion_h(c_gas, r_gas, t_in, h_in, pr, eta, method, t_is_guess)
+    return h_ss, h_in - h_ss, t_is
 
 
 @core_jit

@@ -237,7 +237,7 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
     r_gas = (r_air + far * r_nu) / (1.0 + far)
 
     # compressor, Eqs. (5)-(8)
-    _, h2ss, w_c = compressor.outlet(c_air, r_air, t1e, pr_c, eta_c, method)
+    h2ss, w_c, x[X.T_IS_C] = compressor.outlet(c_air, r_air, t1e, pr_c, eta_c, method, x[X.T_IS_C])
     p_c = m_a * w_c
     q_tc = p[P.G_TC] * (t5 - t2) + p[P.FX_Q_C] + fx.node_heat(p, y, fx.SITE_C_CASING)
     dt2 = compressor.casing_rate(c_air, m_a, h2ss, t2, q_tc, scale * p[P.C_CASING] * p[P.FX_CAP_C])
@@ -258,7 +258,7 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
 
     # turbine, Eqs. (9)-(11); Q_t,loss = ambient loss + conduction to the compressor + the heat
     # the diabatic-compression channel takes into the intake air - effect heat into the casing
-    _, h5ss, w_t = turbine.outlet(c_gas, r_gas, t4, pr_t, eta_t, method)
+    h5ss, w_t, x[X.T_IS_T] = turbine.outlet(c_gas, r_gas, t4, pr_t, eta_t, method, x[X.T_IS_T])
     p_t = m_g * w_t
     q_amb = p[P.G_T_LOSS] * (t5 - p[P.T_AMB])
     q_tloss = q_amb + p[P.G_TC] * (t5 - t2) + p[P.FX_G_INLET] * (t5 - t1) - fx.node_heat(p, y, fx.SITE_T_CASING)

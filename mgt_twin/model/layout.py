@@ -61,6 +61,9 @@ class X(IntEnum):
     REC_A_C = 153        # -UA_cell/m of the cold stream in that step
     REC_A_H = 154        # -UA_cell/m of the hot stream
     REC_HAVE = 155       # 1 once the memory holds a step (0 in a start state: cells start without it)
+    # --- isentropic outlets of the last step (core5): where this step's Newton on T(s°) starts ---
+    T_IS_C = 156         # compressor's isentropic outlet temperature T_is, K (0 in a start state: none)
+    T_IS_T = 157         # turbine's isentropic outlet temperature T_is, K (0: none)
 
 
 assert X.Q_LAG_INLET == X.T_W0 + MAX_CELLS, "effect states must follow the wall cells"

@@ -272,7 +272,8 @@ class Plant:
     def restart_memories(self, engine: slice | int = slice(None)) -> None:
         """Make the state a start state for the IRB's reference shaper, the power meter, the
         matching's beta predictor (kernel._beta_start: no history, so the first steps start
-        from the last beta) and the recuperator cells' memory (recuperator.step).
+        from the last beta), the recuperator cells' memory (recuperator.step) and the last
+        isentropic outlets (the Newton on T(s°) then starts from the constant-kappa outlet).
 
         The shaper then starts at the IRB's reference on the first tick and the meter's
         first period at the first step, exactly as a freshly started IRB node and plant
@@ -282,7 +283,7 @@ class Plant:
         x = self.x[engine]
         for col in (X.NREF_STARTED, X.NREF_SAMPLE, X.NREF_SHAPED, X.NREF_RATE,
                     X.PEL_SUM, X.PEL_COUNT, X.PEL_MEAN, X.PEL_HAVE, X.BETA_C1, X.BETA_C2, X.BETA_HIST,
-                    X.REC_HAVE):
+                    X.REC_HAVE, X.T_IS_C, X.T_IS_T):
             x[..., col] = 0.0
 
 

@@ -27,18 +27,44 @@ _FIXED_POINT_TOL_K = 1e-7      # its convergence on T_ss,out (reached in 4-6 pas
 
 
 @core_jit
-def compression(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, method: int):
-    """Compressor outlet (Eq. 5-7): returns (T_ss_out, h_ss_out, h_is_out).
+def compression_h(c: np.ndarray, r: float, t_in: float, h_in: float, pr: float, eta: float, method: int,
+                  t_is_guess: float):
+    """The compressor outlet as the kernel needs it (Eqs. 5-7): (h_ss_out, h_is_out, T_is).
 
-    ``pr`` = p_out/p_in >= 1, ``eta`` the isentropic efficiency from the map (Eq. 4).
+    The casing balance, Eq. (8), takes the steady-state outlet *enthalpy*, so T_ss,out is
+    not inverted here (that Newton on T(h) was ~30 % of :func:`compression`'s cost and its
+    result went unused).  ``h_in`` = h(T_in), which the caller has.  ``t_is_guess`` > 0 starts
+    the Newton on T(s°) there (the plant's last isentropic outlet, ``X.T_IS_C``: one step off
+    instead of ~30 K, so 1-2 Newton steps instead of 4; the root is the same to the Newton
+    stop of ``nasa7._NEWTON_STOP``, ~1e-12 T); 0 starts from the constant-kappa outlet.  T_is
+    is returned for the next step's guess (0 for the ``PAPER`` method, which needs no guess).
     """
-    h_in = h_scalar(c, t_in)
     if method == ENTROPY:
-        t_is = t_from_s0_scalar(c, s0_scalar(c, t_in) + r * np.log(pr), t_in * pr ** 0.2857)
+        guess = t_is_guess if t_is_guess > 0.0 else t_in * pr ** 0.2857
+        t_is = t_from_s0_scalar(c, s0_scalar(c, t_in) + r * np.log(pr), guess)
         h_is = h_scalar(c, t_is)
-        h_ss = h_in + (h_is - h_in) / eta
-        # guess: the outlet with c_p constant, T_in + (T_is - T_in)/eta (~1 K off; T_is was ~30 K off)
-        return t_from_h_scalar(c, h_ss, t_in + (t_is - t_in) / eta), h_ss, h_is
+        return h_in + (h_is - h_in) / eta, h_is, t_is
+    _, h_ss, h_is = _compression_paper(c, r, t_in, h_in, pr, eta)
+    return h_ss, h_is, 0.0
+
+
+@core_jit
+def expansion_h(c: np.ndarray, r: float, t_in: float, h_in: float, pr: float, eta: float, method: int,
+                t_is_guess: float):
+    """The turbine outlet as the kernel needs it (Eqs. 5, 6, 10): (h_ss_out, h_is_out, T_is);
+    as :func:`compression_h` (Eq. 11 takes the enthalpy; the guess is ``X.T_IS_T``)."""
+    if method == ENTROPY:
+        guess = t_is_guess if t_is_guess > 0.0 else t_in * pr ** -0.25
+        t_is = t_from_s0_scalar(c, s0_scalar(c, t_in) - r * np.log(pr), guess)
+        h_is = h_scalar(c, t_is)
+        return h_in - (h_in - h_is) * eta, h_is, t_is
+    _, h_ss, h_is = _expansion_paper(c, r, t_in, h_in, pr, eta)
+    return h_ss, h_is, 0.0
+
+
+@core_jit
+def _compression_paper(c: np.ndarray, r: float, t_in: float, h_in: float, pr: float, eta: float):
+    """Eqs. (5)-(7) with the mean kappa of Eq. (6), iterated to a fixed point: (T_ss, h_ss, h_is)."""
     t_ss = t_in * pr ** 0.2857 + 10.0
     h_is = h_in
     h_ss = h_in
@@ -57,17 +83,22 @@ def compression(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, met
 
 
 @core_jit
-def expansion(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, method: int):
-    """Turbine outlet (Eqs. 5, 6, 10): returns (T_ss_out, h_ss_out, h_is_out).
+def compression(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, method: int):
+    """Compressor outlet (Eq. 5-7): returns (T_ss_out, h_ss_out, h_is_out).
 
-    ``pr`` = p_in/p_out >= 1 (expansion ratio), ``eta`` from the turbine map (Eq. 9).
+    ``pr`` = p_out/p_in >= 1, ``eta`` the isentropic efficiency from the map (Eq. 4).
     """
     h_in = h_scalar(c, t_in)
     if method == ENTROPY:
-        t_is = t_from_s0_scalar(c, s0_scalar(c, t_in) - r * np.log(pr), t_in * pr ** -0.25)
-        h_is = h_scalar(c, t_is)
-        h_ss = h_in - (h_in - h_is) * eta
-        return t_from_h_scalar(c, h_ss, t_in - (t_in - t_is) * eta), h_ss, h_is   # c_p-constant guess
+        h_ss, h_is, t_is = compression_h(c, r, t_in, h_in, pr, eta, method, 0.0)
+        # guess: the outlet with c_p constant, T_in + (T_is - T_in)/eta (~1 K off; T_is was ~30 K off)
+        return t_from_h_scalar(c, h_ss, t_in + (t_is - t_in) / eta), h_ss, h_is
+    return _compression_paper(c, r, t_in, h_in, pr, eta)
+
+
+@core_jit
+def _expansion_paper(c: np.ndarray, r: float, t_in: float, h_in: float, pr: float, eta: float):
+    """Eqs. (5), (6), (10) with the mean kappa, iterated to a fixed point: (T_ss, h_ss, h_is)."""
     t_ss = t_in * pr ** -0.25 - 10.0
     h_is = h_in
     h_ss = h_in
@@ -83,6 +114,19 @@ def expansion(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, metho
         if done:
             break
     return t_ss, h_ss, h_is
+
+
+@core_jit
+def expansion(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, method: int):
+    """Turbine outlet (Eqs. 5, 6, 10): returns (T_ss_out, h_ss_out, h_is_out).
+
+    ``pr`` = p_in/p_out >= 1 (expansion ratio), ``eta`` from the turbine map (Eq. 9).
+    """
+    h_in = h_scalar(c, t_in)
+    if method == ENTROPY:
+        h_ss, h_is, t_is = expansion_h(c, r, t_in, h_in, pr, eta, method, 0.0)
+        return t_from_h_scalar(c, h_ss, t_in - (t_in - t_is) * eta), h_ss, h_is   # c_p-constant guess
+    return _expansion_paper(c, r, t_in, h_in, pr, eta)
 
 
 def isentropic_outlet(c: np.ndarray, r: float, t_in, pr, eta, *, expand: bool, method: int) -> np.ndarray:
