@@ -16,7 +16,7 @@ from ..thermo.nasa7 import h_scalar
 from .map_lookup import lookup_d
 
 
-@core_jit
+@core_jit(inline=True)
 def operating_point_d(tab, ax, omega: float, omega_nom: float, t_in: float, p_in: float, beta: float,
                       t_ref: float, p_ref: float, flow_scale: float):
     """Eq. (4) with the slopes along the speed line: (pr, m_air, eta_is, n_norm, status, dpr/dbeta,

@@ -27,7 +27,7 @@ def pack(speed: np.ndarray, beta: np.ndarray, pr: np.ndarray, wc: np.ndarray, et
     return tab, ax
 
 
-@core_jit
+@core_jit(inline=True)
 def _speed_cell(ax: np.ndarray, speed: float):
     ns = int(ax[2])
     status = OK
@@ -42,7 +42,7 @@ def _speed_cell(ax: np.ndarray, speed: float):
     return i, s - i, status
 
 
-@core_jit
+@core_jit(inline=True)
 def lookup_d(tab: np.ndarray, ax: np.ndarray, speed: float, beta: float):
     """:func:`lookup` with the slopes along the speed line: (pr, wc, eta, status, dpr/dbeta, dwc/dbeta).
 
@@ -94,7 +94,7 @@ def beta_from_pr(tab: np.ndarray, ax: np.ndarray, speed: float, pr: float):
     return beta, status
 
 
-@core_jit
+@core_jit(inline=True)
 def beta_from_pr_d(tab: np.ndarray, ax: np.ndarray, speed: float, pr: float):
     """:func:`beta_from_pr` with its exact slope: (beta, status, dbeta/dpr), 0 where clamped."""
     i, fs, status = _speed_cell(ax, speed)

@@ -4,7 +4,7 @@ from __future__ import annotations
 from ..thermo.jit import core_jit
 
 
-@core_jit
+@core_jit(inline=True)
 def corrected_flow(m: float, t_in: float, p_in: float, t_ref: float, p_ref: float) -> float:
     """m_corr = m sqrt(T_in/T_ref) / (p_in/p_ref), as defined under Eq. (21)."""
     return m * (t_in / t_ref) ** 0.5 / (p_in / p_ref)
@@ -17,7 +17,7 @@ def outlet_pressure(p_in: float, t_in: float, m: float, a: float, b: float, t_re
     return p_in * (1.0 - (a * mc * mc + b * mc))
 
 
-@core_jit
+@core_jit(inline=True)
 def inlet_pressure(p_out: float, t_in: float, m: float, a: float, b: float, t_ref: float, p_ref: float) -> float:
     """Inverse of Eq. (21): the inlet pressure that gives ``p_out``, exactly.
 
@@ -32,7 +32,7 @@ def inlet_pressure(p_out: float, t_in: float, m: float, a: float, b: float, t_re
     return 0.5 * (q + (max(q * q + 4.0 * a * km * km, 0.0)) ** 0.5)
 
 
-@core_jit
+@core_jit(inline=True)
 def outlet_pressure_d(p_in: float, dp_in: float, t_in: float, m: float, dm: float, a: float, b: float,
                       t_ref: float, p_ref: float):
     """:func:`outlet_pressure` and its differential: (p_out, dp_out) for changes (dp_in, dm).
@@ -45,7 +45,7 @@ def outlet_pressure_d(p_in: float, dp_in: float, t_in: float, m: float, dm: floa
     return p_in * (1.0 - (a * mc * mc + b * mc)), (1.0 + a * mc * mc) * dp_in - (2.0 * a * mc + b) * k * dm
 
 
-@core_jit
+@core_jit(inline=True)
 def inlet_pressure_d(p_out: float, dp_out: float, t_in: float, m: float, dm: float, a: float, b: float,
                      t_ref: float, p_ref: float):
     """:func:`inlet_pressure` and its differential: (p_in, dp_in), by the implicit function of

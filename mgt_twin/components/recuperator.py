@@ -32,14 +32,14 @@ _CP_TOL_K = 1e-7       # convergence of that fixed point, K
 _M_MIN = 1e-9          # kg/s, below this a stream is treated as stagnant
 
 
-@core_jit
+@core_jit(inline=True)
 def _mean_cp(c: np.ndarray, t_in: float, t_out: float) -> float:
     if abs(t_out - t_in) < 1e-6:
         return cp_scalar(c, t_in)
     return (h_scalar(c, t_out) - h_scalar(c, t_in)) / (t_out - t_in)
 
 
-@core_jit
+@core_jit(inline=True)
 def paper_stream(c: np.ndarray, m: float, t_in: float, t_w: float, ua: float):
     """Eq. (12)/(13) for one stream: (T_out, Q gained by the stream, crossed_wall)."""
     if m < _M_MIN:
@@ -65,7 +65,7 @@ _WALL_ITER = 3
 _SMALL_DX = 1e-3       # change of exponent below which a pass updates exp by its quadratic Taylor factor
 
 
-@core_jit
+@core_jit(inline=True)
 def wall_stream_h(c: np.ndarray, m: float, t_in: float, h_in: float, t_w: float, ua: float):
     """A stream past an isothermal wall, exact exponential solution: (T_out, h_out).
 
@@ -87,7 +87,7 @@ def wall_stream_h(c: np.ndarray, m: float, t_in: float, h_in: float, t_w: float,
     return t_out, h_out
 
 
-@core_jit
+@core_jit(inline=True)
 def _wall_pair_h(c1: np.ndarray, m1: float, t1_in: float, h1_in: float, tw1: float, e1: float, c2: np.ndarray,
                  m2: float, t2_in: float, h2_in: float, tw2: float, e2: float, ua: float):
     """:func:`wall_stream_h` for two independent streams at once: (T1_out, h1_out, E1, T2_out, h2_out, E2).
@@ -152,14 +152,14 @@ def _wall_pair_h(c1: np.ndarray, m1: float, t1_in: float, h1_in: float, tw1: flo
 _OWN_DX = 1e-5
 
 
-@core_jit
+@core_jit(inline=True)
 def _taylor_exp(e: float, d: float) -> float:
     """exp(x + d) from e = exp(x) for |d| < _SMALL_DX: the cubic Taylor factor, d^4/24 < 5e-14
     relative (a cell's factor is carried from step to step through this, so it must not drift)."""
     return e * (1.0 + d * (1.0 + 0.5 * d * (1.0 + d * (1.0 / 3.0))))
 
 
-@core_jit
+@core_jit(inline=True)
 def _own_stream(c: np.ndarray, a: float, t_in: float, h_in: float, t_w: float, em: float, km: float, am: float):
     """One stream through one cell from the cell's own memory of the last step: (T_out, h_out, E, k).
 
@@ -286,13 +286,13 @@ def step(model: int, c_cold: np.ndarray, m_c: float, t_c_in: float, c_hot: np.nd
     return tc, th, q_c, q_h, q_loss, False
 
 
-@core_jit
+@core_jit(inline=True)
 def cold_outlet_pressure(p_in: float, m: float, k_cold: float) -> float:
     """Eq. (17), cold side: p_out = p_in + f(m) with f linear, f = -k m."""
     return p_in - k_cold * m
 
 
-@core_jit
+@core_jit(inline=True)
 def hot_inlet_pressure(p_out: float, m: float, a: float, b: float) -> float:
     """Eq. (17), hot side: p_out = p_in + f(m) with f = -(a m^2 + b m); solved for p_in."""
     return p_out + a * m * m + b * m

@@ -17,7 +17,7 @@ from ..thermo.nasa7 import h_scalar
 from .map_lookup import beta_from_pr_d, lookup_d
 
 
-@core_jit
+@core_jit(inline=True)
 def operating_point_d(tab, ax, omega: float, omega_nom: float, tit_design: float, t_in: float, p_in: float,
                       pr: float, t_ref: float, p_ref: float, flow_scale: float):
     """Eq. (9) with its slopes: (m_gas, eta_is, beta, n_norm, status, dm/dpr at fixed p_in, m/p_in).

@@ -211,7 +211,7 @@ def end_step(p, x, m_leak: float, p_pe: float) -> None:
         x[X.T_RUN] += p[P.DT]
 
 
-@core_jit
+@core_jit(inline=True)
 def compressor_lines(p, cax, n_norm: float, pr: float, m: float, eta: float):
     """Per-engine calibration of the compressor map (issue 12, ``P.CAL_*``): PR - 1 times
     ``CAL_PR_SCALE`` (1 + c1 d + c2 d^2), corrected flow and efficiency times

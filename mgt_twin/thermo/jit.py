@@ -23,7 +23,17 @@ from numba import njit
 ERROR_MODEL = "numpy"
 
 
-def core_jit(fn=None, *, parallel: bool = False):
-    """``njit(cache=True, error_model=ERROR_MODEL)``, as ``@core_jit`` or ``@core_jit(parallel=True)``."""
-    deco = njit(cache=True, parallel=parallel, error_model=ERROR_MODEL)
+def core_jit(fn=None, *, parallel: bool = False, inline: bool = False):
+    """``njit(cache=True, error_model=ERROR_MODEL)``, as ``@core_jit``, ``@core_jit(parallel=True)``
+    or ``@core_jit(inline=True)``.
+
+    ``inline=True`` (numba's ``inline="always"``) inlines the function into its callers at
+    numba-IR level.  Why: a call between compiled functions passes every array as an exploded
+    struct and increments and decrements its reference count around the call (an atomic
+    operation each; two per array per call), because a callee may raise and its caller must
+    then release what it holds.  A caller whose callees are all inlined has no such exit,
+    and numba's reference-count pruning removes the pairs.  Only for small leaf functions on
+    the hot path: every call site gets its own copy, so compile time grows with each.
+    """
+    deco = njit(cache=True, parallel=parallel, error_model=ERROR_MODEL, inline="always" if inline else "never")
     return deco if fn is None else deco(fn)

@@ -100,14 +100,14 @@ def _h_over_r(a: np.ndarray, t: float) -> float:
     return t * (a[0] + t * (a[1] * 0.5 + t * (a[2] * _THIRD + t * (a[3] * 0.25 + t * (a[4] * _FIFTH))))) + a[5]
 
 
-@core_jit
+@core_jit(inline=True)
 def cp_scalar(c: np.ndarray, t: float) -> float:
     """Specific heat c_p(T) in J/kg/K of a mass-basis coefficient set (Eq. 2)."""
     r = 0 if t < T_MID else 1
     return c[r, 0] + t * (c[r, 1] + t * (c[r, 2] + t * (c[r, 3] + t * c[r, 4])))
 
 
-@core_jit
+@core_jit(inline=True)
 def h_scalar(c: np.ndarray, t: float) -> float:
     """Specific enthalpy h(T) in J/kg (Eq. 1)."""
     r = 0 if t < T_MID else 1
@@ -115,7 +115,7 @@ def h_scalar(c: np.ndarray, t: float) -> float:
             + c[r, 5])
 
 
-@core_jit
+@core_jit(inline=True)
 def s0_scalar(c: np.ndarray, t: float) -> float:
     """Standard-state specific entropy s°(T) in J/kg/K (Eq. 3, no mixing or pressure term)."""
     r = 0 if t < T_MID else 1
@@ -133,7 +133,7 @@ def s0_scalar(c: np.ndarray, t: float) -> float:
 _NEWTON_STOP = 1e-6
 
 
-@core_jit
+@core_jit(inline=True)
 def t_from_h_scalar(c: np.ndarray, h: float, t_guess: float) -> float:
     """Invert h(T) = h by Newton steps (dh/dT = c_p > 0, so it converges monotonically)."""
     t = min(max(t_guess, T_SOLVE_MIN), T_SOLVE_MAX)
@@ -145,7 +145,7 @@ def t_from_h_scalar(c: np.ndarray, h: float, t_guess: float) -> float:
     return t
 
 
-@core_jit
+@core_jit(inline=True)
 def t_from_s0_scalar(c: np.ndarray, s0: float, t_guess: float) -> float:
     """Invert s°(T) = s0 by Newton steps (ds°/dT = c_p / T > 0)."""
     t = min(max(t_guess, T_SOLVE_MIN), T_SOLVE_MAX)
