@@ -15,7 +15,7 @@ import pytest
 from mgt_twin.components import pipe, recuperator
 from mgt_twin.components.map_lookup import beta_from_pr
 from mgt_twin.model import kernel
-from mgt_twin.model.layout import MAX_CELLS, NX, P, U, X, Y
+from mgt_twin.model.layout import MAX_CELLS, NX, P, S, U, X, Y
 from mgt_twin.model.plant import Plant
 from mgt_twin.model.scenario import build_inputs, initialise, load_scenario
 from mgt_twin.thermo.nasa7 import cp as cp_np
@@ -221,3 +221,46 @@ def test_a_state_outside_the_model_is_a_status_bit_not_an_exception(cfg):
     res = bad.simulate(u)
     assert np.all(res.status & S.NONFINITE)
     assert np.all(res.y[:, 0, Y.STATUS].astype(int) & S.NONFINITE)
+
+
+def _nested_match(args, tol, beta0):
+    """The matching as it was written before core5 (Newton loop, then the edges, each its own
+    call of the cycle): the reference for the single-loop form the step inlines."""
+    beta = min(max(beta0, 0.0), 1.0)
+    lo, hi = 0.0, 1.0
+    for _ in range(kernel._NEWTON_MAX):
+        cyc = kernel._cycle_residual(*args, beta)
+        if abs(cyc[0]) < tol:
+            return beta, True, 0, cyc
+        lo, hi = (lo, beta) if cyc[0] > 0.0 else (beta, hi)
+        nb = beta - cyc[0] / cyc[17] if cyc[17] > 0.0 else 0.5 * (lo + hi)
+        if nb <= lo or nb >= hi:
+            nb = 0.5 * (lo + hi)
+        if hi - lo < 1e-12:
+            break
+        beta = nb
+    c0 = kernel._cycle_residual(*args, 0.0)
+    if c0[0] > 0.0:
+        return 0.0, False, int(S.C_CHOKE), c0
+    c1 = kernel._cycle_residual(*args, 1.0)
+    if c1[0] < 0.0:
+        return 1.0, False, int(S.C_SURGE), c1
+    return beta, False, int(S.MATCH_FAILED), kernel._cycle_residual(*args, beta)
+
+
+def test_single_loop_matching_is_the_nested_one_edges_included(cfg, nominal):
+    """kernel.match evaluates the cycle from one call site (so that it inlines); every outcome --
+    converged, choke, surge, failed (tolerance 0) -- must be the nested form's, bit for bit."""
+    x, m = nominal.plant.x[0], nominal.plant.maps
+    p = nominal.plant.p[0].copy()
+    seen = set()
+    for f_scale in np.geomspace(1e-3, 1e3, 13):
+        for w, t4_scale in ((0.5, 1.0), (1.0, 1.0), (1.3, 1.0), (1.3, 0.35)):
+            for tol in (nominal.plant.p[0, P.MATCH_TOL], 0.0):
+                p[P.MATCH_TOL] = tol
+                args = (p, m.ctab, m.cax, m.ttab, m.tax, x[X.OMEGA] * w, 288.15, 101325.0, 101325.0, x[X.T_C_OUT],
+                        x[X.T_REC_C_OUT], x[X.T_CC_OUT] * t4_scale, x[X.T_T_OUT], x[X.T_REC_H_OUT], x[X.M_F] * f_scale)
+                new, old = kernel.match(*args, 0.4), _nested_match(args, tol, 0.4)
+                assert new[:3] == old[:3] and new[3] == old[3]
+                seen.add(new[2])
+    assert seen == {0, int(S.C_CHOKE), int(S.C_SURGE), int(S.MATCH_FAILED)}

@@ -41,7 +41,7 @@ def operating_point(tab, ax, omega: float, omega_nom: float, t_in: float, p_in: 
     return pr, m, eta, n_norm, status
 
 
-@core_jit
+@core_jit(inline=True)
 def outlet(c_air: np.ndarray, r_air: float, t_in: float, pr: float, eta: float, method: int, t_is_guess: float):
     """Eqs. (5)-(7): (h_ss,out, specific work h_ss,out - h_in, T_is).
 
@@ -53,7 +53,7 @@ def outlet(c_air: np.ndarray, r_air: float, t_in: float, pr: float, eta: float, 
     return h_ss, h_ss - h_in, t_is
 
 
-@core_jit
+@core_jit(inline=True)
 def casing_rate(c_air: np.ndarray, m: float, h_ss: float, t_out: float, q_tc: float, capacity: float) -> float:
     """Eq. (8): dT_out/dt = [m (h_ss,out - h_out) + Q_t-c] / (m_c c_c)."""
     return (m * (h_ss - h_scalar(c_air, t_out)) + q_tc) / capacity

@@ -207,7 +207,7 @@ def wall_stream(c: np.ndarray, m: float, t_in: float, t_w: float, ua: float):
     return t_out, m * (h_out - h_in)
 
 
-@core_jit
+@core_jit(inline=True)
 def step(model: int, c_cold: np.ndarray, m_c: float, t_c_in: float, c_hot: np.ndarray, m_h: float,
          t_h_in: float, t_w: np.ndarray, n_cells: int, ua: float, g_loss: float, t_amb: float,
          capacity: float, dtw: np.ndarray, mem: np.ndarray, stride: int):

@@ -43,7 +43,7 @@ def operating_point(tab, ax, omega: float, omega_nom: float, tit_design: float, 
     return m, eta, beta, n_norm, st
 
 
-@core_jit
+@core_jit(inline=True)
 def outlet(c_gas: np.ndarray, r_gas: float, t_in: float, pr: float, eta: float, method: int, t_is_guess: float):
     """Eqs. (5), (6), (10): (h_ss,out, specific work h_in - h_ss,out, T_is).
 
@@ -55,7 +55,7 @@ def outlet(c_gas: np.ndarray, r_gas: float, t_in: float, pr: float, eta: float, 
     return h_ss, h_in - h_ss, t_is
 
 
-@core_jit
+@core_jit(inline=True)
 def casing_rate(c_gas: np.ndarray, m: float, h_ss: float, t_out: float, q_loss: float, capacity: float) -> float:
     """Eq. (11): dT_out/dt = [m (h_ss,out - h_out) - Q_t,loss] / (m_t c_t)."""
     return (m * (h_ss - h_scalar(c_gas, t_out)) - q_loss) / capacity

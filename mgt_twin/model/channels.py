@@ -47,7 +47,7 @@ SITE_T_CASING = 3
 SITE_WALL = 4
 
 
-@core_jit
+@core_jit(inline=True)
 def _temperature(sel: int, x, t_amb: float, t1: float, t2: float, t3: float, t4: float, t5: float,
                  t6: float, n_cells: int) -> float:
     if sel == TSEL.T_AMB:
@@ -71,7 +71,7 @@ def _temperature(sel: int, x, t_amb: float, t1: float, t2: float, t3: float, t4:
     return s / n
 
 
-@core_jit
+@core_jit(inline=True)
 def heat_sites(p, x, t_amb: float, t1: float, t2: float, t3: float, t4: float, t5: float, t6: float,
                scale: float, y) -> None:
     """Heat delivered at every site this step into ``y[Y.Q_HX_INLET + s]`` (W) and the net heat
@@ -105,7 +105,7 @@ def heat_sites(p, x, t_amb: float, t1: float, t2: float, t3: float, t4: float, t
     y[Y.Q_FX_ENV] = env
 
 
-@core_jit
+@core_jit(inline=True)
 def node_heat(p, y, site: int) -> float:
     """Net effect heat into a node: its own site's heat minus what other sites draw from it."""
     q = y[Y.Q_HX_INLET + site]
@@ -115,7 +115,7 @@ def node_heat(p, y, site: int) -> float:
     return q
 
 
-@core_jit
+@core_jit(inline=True)
 def ramp(p, x) -> None:
     """Progressing change of one multiplier: p[ch] = base (1 + rate t_run / 3600 s)."""
     rate = p[P.FX_RAMP_RATE]
@@ -123,14 +123,14 @@ def ramp(p, x) -> None:
         p[int(p[P.FX_RAMP_CH])] = p[P.FX_RAMP_BASE] * (1.0 + rate * x[X.T_RUN] / 3600.0)
 
 
-@core_jit
+@core_jit(inline=True)
 def velocity_head_loss(dp_ref: float, m: float, t: float, pr: float, p) -> float:
     """dp = dp_ref (m / M_REF)^2 (T / T_REF) (P_REF / p): rho v^2 / 2 at a fixed area."""
     mm = m / p[P.M_REF]
     return dp_ref * mm * mm * (t / p[P.T_REF]) * (p[P.P_REF] / pr)
 
 
-@core_jit
+@core_jit(inline=True)
 def intake_pressure(p, x, t1: float, p1: float, y) -> float:
     """Pressure at the compressor face behind an extra intake (filter) loss; the inlet
     transducer reads upstream of it (``Y.P1`` stays the boundary value)."""
@@ -143,7 +143,7 @@ def intake_pressure(p, x, t1: float, p1: float, y) -> float:
     return p1 - dp
 
 
-@core_jit
+@core_jit(inline=True)
 def exhaust_pressure(p, x, m_f: float, p_amb: float, y) -> float:
     """Discharge pressure seen by the exhaust pipe behind an extra back-pressure."""
     k = p[P.FX_DP_EXHAUST]
@@ -155,7 +155,7 @@ def exhaust_pressure(p, x, m_f: float, p_amb: float, y) -> float:
     return p_amb + dp
 
 
-@core_jit
+@core_jit(inline=True)
 def begin_step(p, x) -> None:
     """Before the matching: the ramp, and the leak flow of the last step for the matching."""
     ramp(p, x)
@@ -163,7 +163,7 @@ def begin_step(p, x) -> None:
         p[P.FX_LEAK_NOW] = x[X.M_LEAK]
 
 
-@core_jit
+@core_jit(inline=True)
 def leak_flow(p, p2: float, p6: float) -> float:
     """Orifice leak from station 2 to station 6: m = C sqrt(p2 - p6), kg/s."""
     c = p[P.FX_LEAK]
@@ -172,7 +172,7 @@ def leak_flow(p, p2: float, p6: float) -> float:
     return c * math.sqrt(max(p2 - p6, 0.0))
 
 
-@core_jit
+@core_jit(inline=True)
 def mix_leak(c_air, c_nu, m_a: float, m_f: float, m_g: float, t6: float, m_l: float, t2: float, c_gas) -> float:
     """Exhaust temperature after the leak air (at T2) mixes into the hot outlet stream.
 
@@ -185,14 +185,14 @@ def mix_leak(c_air, c_nu, m_a: float, m_f: float, m_g: float, t6: float, m_l: fl
     return t_from_h_scalar(c_gas, h / (m_g + m_l), t6)
 
 
-@core_jit
+@core_jit(inline=True)
 def inlet_heat(p, x) -> float:
     """Generator + power-electronics loss released into the intake air (last step's), W."""
     f = p[P.FX_GEN_TO_INLET]
     return f * x[X.P_PE_LAST] if f != 0.0 else 0.0
 
 
-@core_jit
+@core_jit(inline=True)
 def wall_heat(p, y, dtw, capacity: float) -> None:
     """Effect heat into the recuperator wall, spread evenly over its cells (Eq. 16)."""
     q = node_heat(p, y, SITE_WALL)
@@ -202,7 +202,7 @@ def wall_heat(p, y, dtw, capacity: float) -> None:
             dtw[k] += q / capacity
 
 
-@core_jit
+@core_jit(inline=True)
 def end_step(p, x, m_leak: float, p_pe: float) -> None:
     """After the integration: memories of the leak and the conversion loss, the run clock."""
     x[X.M_LEAK] = m_leak
@@ -233,7 +233,7 @@ def compressor_lines(p, cax, n_norm: float, pr: float, m: float, eta: float):
     return pr, m, eta
 
 
-@core_jit
+@core_jit(inline=True)
 def ua_flow_factor(p, m_g: float) -> float:
     """UA x (m_gas / M_REF)^n (issue 12, ``P.CAL_UA_FLOW_EXP``): the film coefficients of a
     recuperator rise with flow (n ~ 0.6-0.8 turbulent, ~0 for laminar microchannels), so

@@ -41,7 +41,7 @@ from .layout import MAX_CELLS, NY, P, S, U, X, Y
 _NEWTON_MAX = 30
 
 
-@core_jit
+@core_jit(inline=True)
 def _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta):
     """Matching residual at compressor ``beta``: (residual, pr_c, m_a, eta_c, nc, st_c,
     p2, p3, p4, p5, p6, pr_t, m_t, eta_t, beta_t, nt, st_t, d residual / d beta).
@@ -93,41 +93,62 @@ def _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t
             pr_t, m_t, eta_t, beta_t, nt, st_t, slope)
 
 
-@core_jit
+@core_jit(inline=True)
 def match(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta0):
     """Newton on compressor beta with a [0, 1] bracket: (beta, converged, edge_status, cycle).
 
     ``cycle`` is the :func:`_cycle_residual` tuple at the returned beta, so the step does
-    not evaluate the cycle once more after the matching.
+    not evaluate the cycle once more after the matching.  When Newton finds no root inside
+    the map, the choke edge (beta 0), then the surge edge (beta 1) are evaluated, and if
+    neither is crossed the cycle at the last beta is returned as a failed match.
+
+    One loop with a single call site of :func:`_cycle_residual` (``phase`` says what the
+    evaluation is for): the cycle is then inlined once, and the step that inlines this
+    function keeps no call that could raise, so numba drops the reference counting of its
+    array arguments (``thermo.jit.core_jit``).
     """
     tol = p[P.MATCH_TOL]
     beta = min(max(beta0, 0.0), 1.0)
     lo, hi = 0.0, 1.0
-    for _ in range(_NEWTON_MAX):
-        cyc = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, beta)
-        r = cyc[0]
-        if abs(r) < tol:
-            return beta, True, 0, cyc
-        if r > 0.0:
-            hi = beta
+    phase = 0                      # 0 Newton, 1 choke edge, 2 surge edge, 3 the last beta (failed)
+    k = 0
+    b = beta
+    while True:
+        cyc = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, b)
+        if phase == 0:
+            r = cyc[0]
+            if abs(r) < tol:
+                return b, True, 0, cyc
+            if r > 0.0:
+                hi = b
+            else:
+                lo = b
+            slope = cyc[17]                               # exact d residual / d beta of this cell
+            nb = b - r / slope if slope > 0.0 else 0.5 * (lo + hi)
+            if nb <= lo or nb >= hi:                      # keep inside the bracket (bisection)
+                nb = 0.5 * (lo + hi)
+            k += 1
+            if hi - lo < 1e-12:
+                beta = b
+            elif k < _NEWTON_MAX:
+                b = nb
+                continue
+            else:
+                beta = nb
+            phase = 1                                     # no root inside the map: past an edge?
+            b = 0.0
+        elif phase == 1:
+            if cyc[0] > 0.0:
+                return 0.0, False, S.C_CHOKE, cyc
+            phase = 2
+            b = 1.0
+        elif phase == 2:
+            if cyc[0] < 0.0:
+                return 1.0, False, S.C_SURGE, cyc
+            phase = 3
+            b = beta
         else:
-            lo = beta
-        slope = cyc[17]                               # exact d residual / d beta of this cell
-        nb = beta - r / slope if slope > 0.0 else 0.5 * (lo + hi)
-        if nb <= lo or nb >= hi:                      # keep inside the bracket (bisection)
-            nb = 0.5 * (lo + hi)
-        if hi - lo < 1e-12:
-            break
-        beta = nb
-    # no root inside the map: the operating point is past an edge
-    c0 = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, 0.0)
-    if c0[0] > 0.0:
-        return 0.0, False, S.C_CHOKE, c0
-    c1 = _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6, m_f, 1.0)
-    if c1[0] < 0.0:
-        return 1.0, False, S.C_SURGE, c1
-    return beta, False, S.MATCH_FAILED, _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3,
-                                                        t4, t5, t6, m_f, beta)
+            return beta, False, S.MATCH_FAILED, cyc
 
 
 @core_jit
@@ -137,7 +158,7 @@ def match_beta(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t5, t6
     return beta, ok, edge
 
 
-@core_jit
+@core_jit(inline=True)
 def _beta_start(x):
     """Where the matching's Newton starts: beta extrapolated from the last matched betas.
 
@@ -157,7 +178,7 @@ def _beta_start(x):
     return b0
 
 
-@core_jit
+@core_jit(inline=True)
 def _power_meter(x, p, p_el):
     """Record P_el as the bench's power meter does: the mean over its sample period.
 

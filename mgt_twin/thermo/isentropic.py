@@ -26,7 +26,7 @@ _FIXED_POINT_ITERATIONS = 12  # at most, for the kappa iteration of Eq. (6)
 _FIXED_POINT_TOL_K = 1e-7      # its convergence on T_ss,out (reached in 4-6 passes)
 
 
-@core_jit
+@core_jit(inline=True)
 def compression_h(c: np.ndarray, r: float, t_in: float, h_in: float, pr: float, eta: float, method: int,
                   t_is_guess: float):
     """The compressor outlet as the kernel needs it (Eqs. 5-7): (h_ss_out, h_is_out, T_is).
@@ -48,7 +48,7 @@ def compression_h(c: np.ndarray, r: float, t_in: float, h_in: float, pr: float, 
     return h_ss, h_is, 0.0
 
 
-@core_jit
+@core_jit(inline=True)
 def expansion_h(c: np.ndarray, r: float, t_in: float, h_in: float, pr: float, eta: float, method: int,
                 t_is_guess: float):
     """The turbine outlet as the kernel needs it (Eqs. 5, 6, 10): (h_ss_out, h_is_out, T_is);
@@ -62,7 +62,7 @@ def expansion_h(c: np.ndarray, r: float, t_in: float, h_in: float, pr: float, et
     return h_ss, h_is, 0.0
 
 
-@core_jit
+@core_jit(inline=True)
 def _compression_paper(c: np.ndarray, r: float, t_in: float, h_in: float, pr: float, eta: float):
     """Eqs. (5)-(7) with the mean kappa of Eq. (6), iterated to a fixed point: (T_ss, h_ss, h_is)."""
     t_ss = t_in * pr ** 0.2857 + 10.0
@@ -96,7 +96,7 @@ def compression(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, met
     return _compression_paper(c, r, t_in, h_in, pr, eta)
 
 
-@core_jit
+@core_jit(inline=True)
 def _expansion_paper(c: np.ndarray, r: float, t_in: float, h_in: float, pr: float, eta: float):
     """Eqs. (5), (6), (10) with the mean kappa, iterated to a fixed point: (T_ss, h_ss, h_is)."""
     t_ss = t_in * pr ** -0.25 - 10.0
