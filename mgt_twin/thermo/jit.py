@@ -32,8 +32,10 @@ def core_jit(fn=None, *, parallel: bool = False, inline: bool = False):
     struct and increments and decrements its reference count around the call (an atomic
     operation each; two per array per call), because a callee may raise and its caller must
     then release what it holds.  A caller whose callees are all inlined has no such exit,
-    and numba's reference-count pruning removes the pairs.  Only for small leaf functions on
-    the hot path: every call site gets its own copy, so compile time grows with each.
+    and numba's reference-count pruning can remove the pairs (all of them in
+    ``kernel._cycle_residual``; pairs that straddle branches stay, docs/benchmarks.md).
+    Only for functions with few call sites: every site gets its own copy, so compile
+    time grows with each (inlining every core function took > 14 min).
     """
     deco = njit(cache=True, parallel=parallel, error_model=ERROR_MODEL, inline="always" if inline else "never")
     return deco if fn is None else deco(fn)
