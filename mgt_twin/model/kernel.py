@@ -393,31 +393,41 @@ def run(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u, steps_per_sampl
     """
     n = x.shape[0]
     n_samples = u.shape[0]
+    n_y = out.shape[2]
     status_all = np.zeros(n, dtype=np.int64)
     for e in prange(n):
         c_gas = np.empty((2, 7))
         dtw = np.empty(x.shape[1])
-        y = np.empty(NY)
-        xe = x[e]
-        pe = p[e]
+        y = np.zeros(NY)                 # columns the step does not write stay 0, as in ``out``
+        # private copies: every array the step is handed is reference-counted at each call
+        # (an atomic on the array's header); on arrays both threads share, those atomics
+        # bounce one cache line between the cores (256 engines: +9 %, alternated runs)
+        xe = x[e].copy()
+        pe = p[e].copy()
+        ue = u.copy()
+        ca, cn, ct, cx, tt, tx = c_air.copy(), c_nu.copy(), ctab.copy(), cax.copy(), ttab.copy(), tax.copy()
         dt = pe[P.DT]
         st_all = 0
         for j in range(n_samples):
             st = 0
             for k in range(steps_per_sample):
-                p_el, m_f, st_ctl = control_tick(xe, pe, u[j], xe[X.T_T_OUT], k == 0)
+                uj = ue[j]
+                p_el, m_f, st_ctl = control_tick(xe, pe, uj, xe[X.T_T_OUT], k == 0)
                 st |= st_ctl
+                st |= plant_step(xe, pe, ca, cn, r_air, r_nu, ct, cx, tt, tx, uj[U.T_IN],
+                                 uj[U.P_IN], uj[U.P_AMB], p_el, m_f, y, c_gas, dtw)
                 if k == 0:
-                    st |= plant_step(xe, pe, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u[j, U.T_IN],
-                                     u[j, U.P_IN], u[j, U.P_AMB], p_el, m_f, out[e, j], c_gas, dtw)
+                    for i in range(n_y):
+                        out[e, j, i] = y[i]
                     out[e, j, Y.TIME] = t0 + j * steps_per_sample * dt
-                    out[e, j, Y.TOT_MEAS] = xe[X.TOT_MEAS] + u[j, U.TOT_NOISE]
-                    out[e, j, Y.N_REF_RPM] = u[j, U.N_REF_RPM]
-                    out[e, j, Y.TOT_REF] = u[j, U.TOT_REF]
-                else:
-                    st |= plant_step(xe, pe, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u[j, U.T_IN],
-                                     u[j, U.P_IN], u[j, U.P_AMB], p_el, m_f, y, c_gas, dtw)
+                    out[e, j, Y.TOT_MEAS] = xe[X.TOT_MEAS] + uj[U.TOT_NOISE]
+                    out[e, j, Y.N_REF_RPM] = uj[U.N_REF_RPM]
+                    out[e, j, Y.TOT_REF] = uj[U.TOT_REF]
             out[e, j, Y.STATUS] = st
             st_all |= st
+        for i in range(x.shape[1]):            # the state, and the parameters the effect
+            x[e, i] = xe[i]                     # channels move (a ramp's multiplier), back
+        for i in range(p.shape[1]):
+            p[e, i] = pe[i]
         status_all[e] = st_all
     return status_all
