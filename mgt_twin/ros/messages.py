@@ -84,6 +84,25 @@ def loop_qos(depth: int = 1000, latched: bool = False):
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
+def newest(sub, msg):
+    """The newest message of subscription ``sub``: ``msg`` (the one just delivered), or the
+    last of any already queued behind it, which are taken now and dropped.
+
+    For a controller that must act on the present, never on a queue: after a stall of its
+    link a lockstep controller would otherwise answer every queued sample in turn, one
+    plant step each, and so keep a loop delay as long as the stall (see the IRB node's
+    *Stalls*).  The queue itself stays deep (reliable, transient local: what the restart
+    and start-up paths rely on); only the reader skips to its end.  It takes the way
+    rclpy's own executors and ``wait_for_message`` do (``handle.take_message``).
+    """
+    with sub.handle:
+        while True:
+            got = sub.handle.take_message(sub.msg_type, sub.raw)
+            if got is None:
+                return msg
+            msg = got[0]
+
+
 def step_of(stamp_ns: int | None, dt: float) -> int | None:
     if stamp_ns is None:
         return None

@@ -31,10 +31,12 @@ the IRB's link (the plant declared the command lost and stepped on with its stan
 governor), a reader with the loop's deep queue answered every queued sample in turn, one
 plant step per answer, so the IRB kept acting on samples as old as the stall -- seconds of
 delay in a 100 Hz speed loop, which drove the shaft to 155-236 krpm after a speed step
-(`test_launch_faults.py::test_irb_stall_in_lockstep...`).  So in lockstep the speed
-subscription keeps only the newest sample (depth 1; the plant waits for the answer to
-each step, so in normal operation no more than one is ever outstanding), and so does the
-power reading in every mode.  A speed sample more than ``resume_gap_s`` after the last
+(`test_launch_faults.py::test_irb_stall_in_lockstep...`).  So in lockstep the IRB answers
+only the newest speed sample queued (:func:`mgt_twin.ros.messages.newest` takes and drops
+the older ones; the plant waits for the answer to each step, so in normal operation no
+more than one is ever queued), and it reads the newest power reading in every mode.  The
+queues stay deep: a depth-1 reader of the transient-local speed topic once never answered
+after a respawn (CI, not traced).  A speed sample more than ``resume_gap_s`` after the last
 one answered means the plant's stand-in governor held the shaft meanwhile: the IRB
 re-engages bumpless from the measured power and speed (as after a restart) instead of
 going on from its pre-stall state.
@@ -52,7 +54,7 @@ from ...control.irb import RPM_TO_RAD_S, IRBSpeedController
 from ...model.contract import load_contract
 from ...model.layout import U, X, Y
 from ...model.start import initial_state
-from ..messages import Encoder, decode, loop_qos, msg_class, step_of
+from ..messages import Encoder, decode, loop_qos, msg_class, newest, step_of
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
 
@@ -89,20 +91,18 @@ class IRBNode(Node):
         self.burst = None              # lockstep restart: newest speed sample of the history burst
         self.settle = None
         pw = next(s for s in c.signals.values() if s.column == Y.P_EL)
-        # the power reading: volatile and newest only, a live reading, never a replayed or
-        # queued old one (see Stalls)
-        self.create_subscription(msg_class(pw.msg_type), pw.topic,
-                                 lambda m: self._on_power(pw.to_si(float(decode(m, pw.field)[0]))),
-                                 loop_qos(depth=1))
-        lockstep = self.prm["lockstep"]
-        qos = loop_qos(latched=True)
-        sub_qos = loop_qos(depth=1, latched=True) if lockstep else loop_qos()    # lockstep: newest only (Stalls)
+        # the power reading: volatile and the newest queued, a live reading, never a replayed
+        # or queued old one (see Stalls)
+        self.power_sub = self.create_subscription(
+            msg_class(pw.msg_type), pw.topic,
+            lambda m: self._on_power(pw.to_si(float(decode(newest(self.power_sub, m), pw.field)[0]))), loop_qos())
+        qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.prm["lockstep"])
         sp = c.internal["shaft_speed_irb"]
         self.speed_field = sp.field
         self.out = c.internal["generator_power"]
         self.pub = self.create_publisher(msg_class(self.out.msg_type), self.out.topic, qos)
         self.enc = Encoder(self.out.msg_type, self.out.field, joint="generator")
-        self.create_subscription(msg_class(sp.msg_type), sp.topic, self._on_speed, sub_qos)
+        self.speed_sub = self.create_subscription(msg_class(sp.msg_type), sp.topic, self._on_speed, sub_qos)
         n = c.commands["n_ref"]
         self.create_subscription(msg_class(n.msg_type), n.topic, lambda m: self._on_nref(decode(m, n.field)[0]), 10)
 
@@ -124,6 +124,8 @@ class IRBNode(Node):
         return self.n_ref_default if row is None else float(row[U.N_REF_RPM])
 
     def _on_speed(self, msg):
+        if self.prm["lockstep"]:                   # the newest sample queued (Stalls)
+            msg = newest(self.speed_sub, msg)
         omega, stamp = decode(msg, self.speed_field)
         k = step_of(stamp, self.start.dt)
         if k is not None and k == self.k:          # a repeated step (the plant's start handshake)
