@@ -401,7 +401,7 @@ def run(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u, steps_per_sampl
         y = np.zeros(NY)                 # columns the step does not write stay 0, as in ``out``
         # private copies: every array the step is handed is reference-counted at each call
         # (an atomic on the array's header); on arrays both threads share, those atomics
-        # bounce one cache line between the cores (256 engines: +9 %, alternated runs)
+        # bounce one cache line between the cores (256 engines: ~5 %, alternated runs)
         xe = x[e].copy()
         pe = p[e].copy()
         ue = u.copy()
