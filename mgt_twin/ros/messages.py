@@ -84,6 +84,18 @@ def loop_qos(depth: int = 1000, latched: bool = False):
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
+def subscribe_newest(node, type_str: str, topic: str, callback, qos, newest_only: bool = True):
+    """``node.create_subscription`` whose ``callback`` gets the newest queued message only
+    (:func:`newest`) when ``newest_only``, else every message in turn."""
+    cls = msg_class(type_str)
+    if not newest_only:
+        return node.create_subscription(cls, topic, callback, qos)
+    holder = []         # the subscription, once created (an executor thread may deliver before)
+    sub = node.create_subscription(cls, topic, lambda m: callback(newest(holder[0], m) if holder else m), qos)
+    holder.append(sub)
+    return sub
+
+
 def newest(sub, msg):
     """The newest message of subscription ``sub``: ``msg`` (the one just delivered), or the
     last of any already queued behind it, which are taken now and dropped.

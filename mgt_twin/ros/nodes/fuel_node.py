@@ -49,7 +49,7 @@ from ...model.contract import load_contract
 from ...model.layout import U, X, Y
 from ...model.start import initial_state
 from ...units import c_to_k
-from ..messages import Encoder, decode, loop_qos, msg_class, newest, step_of
+from ..messages import Encoder, decode, loop_qos, msg_class, step_of, subscribe_newest
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
 
@@ -104,11 +104,14 @@ class FuelNode(Node):
         self.out = c.internal["fuel_command"]
         self.pub = self.create_publisher(msg_class(self.out.msg_type), self.out.topic, qos)
         self.enc = Encoder(self.out.msg_type, self.out.field, joint="fuel")
-        self.tot_sub = self.create_subscription(msg_class(self.tot.msg_type), self.tot.topic, self._on_tot, sub_qos)
+        # lockstep: the newest TOT sample queued -- the plant's sample steps wait for this
+        # node's answers, so a queue in front of it would be a loop delay that never drains
+        # (see the IRB node's Stalls); in normal operation one at most is queued
+        subscribe_newest(self, self.tot.msg_type, self.tot.topic, self._on_tot, sub_qos,
+                         newest_only=self.prm["lockstep"])
         # the flow reading only serves a bumpless restart: always volatile and the newest
         # queued, so it is a live reading, never a replayed or queued old one
-        self.flow_sub = self.create_subscription(msg_class(self.flow.msg_type), self.flow.topic,
-                                                 lambda m: self._on_flow(newest(self.flow_sub, m)), loop_qos())
+        subscribe_newest(self, self.flow.msg_type, self.flow.topic, self._on_flow, loop_qos())
         for key, name, conv in (("tot_ref", "tot_ref", c_to_k),
                                 ("mode", "fuel_mode", lambda v: int(bool(v))),
                                 ("m_open", "fuel_open_loop", float)):
@@ -143,11 +146,6 @@ class FuelNode(Node):
             self._control(v, k, stamp)
 
     def _on_tot(self, msg):
-        if self.prm["lockstep"]:
-            # the newest TOT sample queued: the plant's sample steps wait for this node's
-            # answers, so a queue in front of it would be a loop delay that never drains
-            # (see the IRB node's Stalls); in normal operation one at most is queued
-            msg = newest(self.tot_sub, msg)
         v, stamp = decode(msg, self.tot.field)
         self.t_tot = time.monotonic()
         k = step_of(stamp, self.start.dt)

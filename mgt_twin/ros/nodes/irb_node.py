@@ -54,7 +54,7 @@ from ...control.irb import RPM_TO_RAD_S, IRBSpeedController
 from ...model.contract import load_contract
 from ...model.layout import U, X, Y
 from ...model.start import initial_state
-from ..messages import Encoder, decode, loop_qos, msg_class, newest, step_of
+from ..messages import Encoder, decode, loop_qos, msg_class, step_of, subscribe_newest
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
 
@@ -93,16 +93,16 @@ class IRBNode(Node):
         pw = next(s for s in c.signals.values() if s.column == Y.P_EL)
         # the power reading: volatile and the newest queued, a live reading, never a replayed
         # or queued old one (see Stalls)
-        self.power_sub = self.create_subscription(
-            msg_class(pw.msg_type), pw.topic,
-            lambda m: self._on_power(pw.to_si(float(decode(newest(self.power_sub, m), pw.field)[0]))), loop_qos())
+        subscribe_newest(self, pw.msg_type, pw.topic, lambda m: self._on_power(pw.to_si(float(decode(m, pw.field)[0]))),
+                         loop_qos())
         qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.prm["lockstep"])
         sp = c.internal["shaft_speed_irb"]
         self.speed_field = sp.field
         self.out = c.internal["generator_power"]
         self.pub = self.create_publisher(msg_class(self.out.msg_type), self.out.topic, qos)
         self.enc = Encoder(self.out.msg_type, self.out.field, joint="generator")
-        self.speed_sub = self.create_subscription(msg_class(sp.msg_type), sp.topic, self._on_speed, sub_qos)
+        # lockstep: the newest speed sample queued (Stalls)
+        subscribe_newest(self, sp.msg_type, sp.topic, self._on_speed, sub_qos, newest_only=self.prm["lockstep"])
         n = c.commands["n_ref"]
         self.create_subscription(msg_class(n.msg_type), n.topic, lambda m: self._on_nref(decode(m, n.field)[0]), 10)
 
@@ -124,8 +124,6 @@ class IRBNode(Node):
         return self.n_ref_default if row is None else float(row[U.N_REF_RPM])
 
     def _on_speed(self, msg):
-        if self.prm["lockstep"]:                   # the newest sample queued (Stalls)
-            msg = newest(self.speed_sub, msg)
         omega, stamp = decode(msg, self.speed_field)
         k = step_of(stamp, self.start.dt)
         if k is not None and k == self.k:          # a repeated step (the plant's start handshake)
