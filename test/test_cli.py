@@ -113,6 +113,20 @@ def test_bench_against_refuses_a_bad_revision_before_any_work():
     assert "--against" in proc.stderr and "no-such-rev-0123" in proc.stderr and not proc.stdout
     proc = run_cli("bench", "--base", "HEAD")
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "--against" in proc.stderr, proc.stderr
+    proc = run_cli("bench", "--against-ensemble")
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "--against-ensemble" in proc.stderr, proc.stderr
+    assert not proc.stdout
+
+
+def test_bench_against_times_a_tree_and_its_ensemble_in_a_fresh_interpreter():
+    """What each round of ``--against`` measures: the step of one engine and, with
+    ``--against-ensemble``, the engines of one ensemble run -- here for this tree, 2 engines.
+    (A figure, not a speed: the speed goals live in ``mgt-twin bench --json``.)"""
+    from mgt_twin.studies.revision_bench import _time_tree
+    step_s, ens = _time_tree(None, 1, 2)
+    assert 0.0 < step_s < 1e-3 and ens is not None and ens > 0.0
+    step_s, ens = _time_tree(None, 1)
+    assert 0.0 < step_s < 1e-3 and ens is None
 
 
 def test_bench_against_exports_the_tree_of_a_commit(tmp_path):

@@ -26,18 +26,24 @@ def add_arguments(p) -> None:
                    help="with --against: time commit REV0 instead of this tree (e.g. a change and its parent)")
     p.add_argument("--against-rounds", type=a.positive_int, default=3, metavar="N",
                    help="alternating rounds for --against (default 3)")
+    p.add_argument("--against-ensemble", action="store_true",
+                   help="with --against: each round also runs the --ensemble-n engines once in each tree "
+                        "(ensemble_sim_seconds_per_second_rounds, ..._against_rounds, ensemble_ratio)")
     p.add_argument("--diagnosis-cases", type=a.non_negative_int, default=0, metavar="N",
                    help="also run bench-diagnosis with N cases and report its metrics (40 cases: ~20 min here)")
 
 
 def run(args) -> int:
+    from ..errors import UserError
     from ..studies.benchmark import bench
     if args.base and not args.against:
-        from ..errors import UserError
         raise UserError("--base", "REV0", "--against REV as well (--base names the tree compared with REV)", args.base)
+    if args.against_ensemble and not args.against:
+        raise UserError("--against-ensemble", "--against", "REV as well (the ensemble is timed against REV)")
     if args.against:            # checked (and the tree exported) before the long figures
         from ..studies.revision_bench import against
-        versus = against(args.against, repeats=args.repeats, rounds=args.against_rounds, base=args.base)
+        versus = against(args.against, repeats=args.repeats, rounds=args.against_rounds, base=args.base,
+                         ensemble_n=args.ensemble_n if args.against_ensemble else 0)
     res = bench(a.load(args), repeats=args.repeats, ensemble_n=args.ensemble_n)
     if not args.no_live:
         try:

@@ -52,8 +52,16 @@ for i in range(int(sys.argv[1]) + 1):          # the first run loads or compiles
     pl.simulate(u)
     if i:
         best = min(best, time.perf_counter() - t)
-print(json.dumps({"wall_seconds_min": best, "steps": (len(u) - 1) * int(round(1.0 / cfg["sensors.sample_rate_hz"]
-                  / cfg["simulation.dt_s"]))}))
+res = {"wall_seconds_min": best, "steps": (len(u) - 1) * int(round(1.0 / cfg["sensors.sample_rate_hz"]
+       / cfg["simulation.dt_s"]))}
+n = int(sys.argv[2])
+if n:                                           # the ensemble: one timed run (the kernel is loaded)
+    many = Plant(cfg, n=n)
+    many.x[:] = x0
+    t = time.perf_counter()
+    many.simulate(u)
+    res["ensemble_sim_seconds_per_second"] = sc.duration_s * n / (time.perf_counter() - t)
+print(json.dumps(res))
 """
 
 
@@ -85,25 +93,34 @@ def export_revision(rev: str, dest: Path) -> str:
     return sha
 
 
-def _time_tree(root: Path | None, repeats: int) -> float:
-    """Fastest wall seconds per 10 ms kernel step of ``hot_start`` in a fresh interpreter;
-    ``root`` None: this package."""
+def _time_tree(root: Path | None, repeats: int, ensemble_n: int = 0) -> tuple[float, float | None]:
+    """Fastest wall seconds per 10 ms kernel step of ``hot_start`` in a fresh interpreter, and
+    with ``ensemble_n`` the engine-seconds per second of that many engines (one run; else
+    None); ``root`` None: this package."""
     env = dict(os.environ)
     if root is not None:
         env["PYTHONPATH"] = str(root)
     cwd = str(root) if root is not None else None
-    proc = subprocess.run([sys.executable, "-c", _SNIPPET, str(repeats)], capture_output=True, text=True,
+    proc = subprocess.run([sys.executable, "-c", _SNIPPET, str(repeats), str(ensemble_n)], capture_output=True, text=True,
                           env=env, cwd=cwd, check=False)
     if proc.returncode != 0:
         last = (proc.stderr.strip().splitlines() or ["failed"])[-1]
         raise UserError("--against", "REV", "a tree whose benchmark runs", last)
     r = json.loads(proc.stdout.strip().splitlines()[-1])
-    return r["wall_seconds_min"] / r["steps"]
+    return r["wall_seconds_min"] / r["steps"], r.get("ensemble_sim_seconds_per_second")
 
 
-def against(rev: str, repeats: int = 5, rounds: int = ROUNDS, base: str | None = None, log=None) -> dict:
+def against(rev: str, repeats: int = 5, rounds: int = ROUNDS, base: str | None = None, log=None,
+            ensemble_n: int = 0) -> dict:
     """Per-step cost of this tree (or of commit ``base``) and of ``rev``, measured
-    alternately; JSON-ready dict."""
+    alternately; JSON-ready dict.
+
+    With ``ensemble_n`` each interpreter also runs that many engines once, and the dict gets
+    their engine-seconds per second in each tree (``ensemble_sim_seconds_per_second_rounds``,
+    ``..._against_rounds``) and the median of the paired ratios (``ensemble_ratio``, > 1 is
+    faster).  Why: the ensemble figure is the one issue 10 still misses, and two separate
+    bench runs of it differ by +-20 % on this machine; only alternated rounds compare trees.
+    """
     log = log if log is not None else (lambda s: print(s, file=sys.stderr, flush=True))
     with tempfile.TemporaryDirectory(prefix="mgt_twin_rev_") as tmp:
         tree = Path(tmp) / "tree"
@@ -115,12 +132,20 @@ def against(rev: str, repeats: int = 5, rounds: int = ROUNDS, base: str | None =
         here, there = [], []
         for i in range(rounds):
             log(f"bench --against {sha[:10]}: round {i + 1} of {rounds} (a first run compiles a tree's kernel)")
-            here.append(_time_tree(mine, repeats))
-            there.append(_time_tree(tree, repeats))
-    h, t = statistics.median(here), statistics.median(there)
-    ratio = statistics.median(a / b for a, b in zip(here, there))     # paired by round: load drifts
-    return {"against_rev": sha, "base_rev": base or "this tree",
-            "kernel_step_us": round(1e6 * h, 3), "kernel_step_us_against": round(1e6 * t, 3),
-            "step_cost_ratio": round(ratio, 4), "against_rounds": rounds,
-            "kernel_step_us_rounds": [round(1e6 * x, 3) for x in here],
-            "kernel_step_us_against_rounds": [round(1e6 * x, 3) for x in there]}
+            here.append(_time_tree(mine, repeats, ensemble_n))
+            there.append(_time_tree(tree, repeats, ensemble_n))
+    step_h, step_t = [a for a, _ in here], [a for a, _ in there]
+    h, t = statistics.median(step_h), statistics.median(step_t)
+    ratio = statistics.median(a / b for a, b in zip(step_h, step_t))     # paired by round: load drifts
+    out = {"against_rev": sha, "base_rev": base or "this tree",
+           "kernel_step_us": round(1e6 * h, 3), "kernel_step_us_against": round(1e6 * t, 3),
+           "step_cost_ratio": round(ratio, 4), "against_rounds": rounds,
+           "kernel_step_us_rounds": [round(1e6 * x, 3) for x in step_h],
+           "kernel_step_us_against_rounds": [round(1e6 * x, 3) for x in step_t]}
+    if ensemble_n:
+        ens_h, ens_t = [b for _, b in here], [b for _, b in there]
+        out.update({"ensemble_n_against": ensemble_n,
+                    "ensemble_sim_seconds_per_second_rounds": [round(x, 1) for x in ens_h],
+                    "ensemble_sim_seconds_per_second_against_rounds": [round(x, 1) for x in ens_t],
+                    "ensemble_ratio": round(statistics.median(a / b for a, b in zip(ens_h, ens_t)), 4)})
+    return out
