@@ -7,7 +7,8 @@ the same load.  This module exports ``REV`` with ``git archive`` into a temporar
 then times the ``hot_start`` scenario (one engine, plant + controllers + thermocouple, no
 ROS: :func:`mgt_twin.studies.benchmark.bench`, present in both trees) in a fresh
 interpreter per tree and round -- this tree, then ``REV``, ``rounds`` times -- and reports
-the medians and their ratio.
+the medians and their ratio.  With ``--against-ensemble`` each interpreter then runs the
+256-engine ensemble once as well (``ensemble_ratio``).
 
 Issue 11's cost acceptance reads this figure: with every effect channel neutral, the step
 of the commit that added the channels may cost at most 20 % more than its parent's.
@@ -119,7 +120,9 @@ def against(rev: str, repeats: int = 5, rounds: int = ROUNDS, base: str | None =
     their engine-seconds per second in each tree (``ensemble_sim_seconds_per_second_rounds``,
     ``..._against_rounds``) and the median of the paired ratios (``ensemble_ratio``, > 1 is
     faster).  Why: the ensemble figure is the one issue 10 still misses, and two separate
-    bench runs of it differ by +-20 % on this machine; only alternated rounds compare trees.
+    bench runs of it differ by +-20 % on this machine.  Alternated rounds still scatter: the
+    same kernel against itself gave 1.155 over 5 rounds (docs/benchmarks.md, "Session 8"),
+    so read a ratio against that, or take more rounds.
     """
     log = log if log is not None else (lambda s: print(s, file=sys.stderr, flush=True))
     with tempfile.TemporaryDirectory(prefix="mgt_twin_rev_") as tmp:
