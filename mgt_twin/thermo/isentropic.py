@@ -24,6 +24,11 @@ PAPER = 0      # isentropic method code: Eqs. (5)-(6), mean kappa
 ENTROPY = 1    # isentropic method code: exact, from s°(T)
 _FIXED_POINT_ITERATIONS = 12  # at most, for the kappa iteration of Eq. (6)
 _FIXED_POINT_TOL_K = 1e-7      # its convergence on T_ss,out (reached in 4-6 passes)
+# Where the iterations start without a better guess: Eq. (5) with a constant kappa, (kappa-1)/kappa
+# = 0.2857 for air (kappa 1.4) and 0.25 for the hot gas (kappa 4/3).  Only a start: the answers are
+# the roots (ENTROPY) or the fixed points (PAPER), not these.
+_START_EXP_COMPRESSION = 0.2857
+_START_EXP_EXPANSION = 0.25
 
 
 @core_jit(inline=True)
@@ -40,7 +45,7 @@ def compression_h(c: np.ndarray, r: float, t_in: float, h_in: float, pr: float, 
     is returned for the next step's guess (0 for the ``PAPER`` method, which needs no guess).
     """
     if method == ENTROPY:
-        guess = t_is_guess if t_is_guess > 0.0 else t_in * pr ** 0.2857
+        guess = t_is_guess if t_is_guess > 0.0 else t_in * pr ** _START_EXP_COMPRESSION
         t_is = t_from_s0_scalar(c, s0_scalar(c, t_in) + r * np.log(pr), guess)
         h_is = h_scalar(c, t_is)
         return h_in + (h_is - h_in) / eta, h_is, t_is
@@ -54,7 +59,7 @@ def expansion_h(c: np.ndarray, r: float, t_in: float, h_in: float, pr: float, et
     """The turbine outlet as the kernel needs it (Eqs. 5, 6, 10): (h_ss_out, h_is_out, T_is);
     as :func:`compression_h` (Eq. 11 takes the enthalpy; the guess is ``X.T_IS_T``)."""
     if method == ENTROPY:
-        guess = t_is_guess if t_is_guess > 0.0 else t_in * pr ** -0.25
+        guess = t_is_guess if t_is_guess > 0.0 else t_in * pr ** -_START_EXP_EXPANSION
         t_is = t_from_s0_scalar(c, s0_scalar(c, t_in) - r * np.log(pr), guess)
         h_is = h_scalar(c, t_is)
         return h_in - (h_in - h_is) * eta, h_is, t_is
@@ -65,7 +70,7 @@ def expansion_h(c: np.ndarray, r: float, t_in: float, h_in: float, pr: float, et
 @core_jit(inline=True)
 def _compression_paper(c: np.ndarray, r: float, t_in: float, h_in: float, pr: float, eta: float):
     """Eqs. (5)-(7) with the mean kappa of Eq. (6), iterated to a fixed point: (T_ss, h_ss, h_is)."""
-    t_ss = t_in * pr ** 0.2857 + 10.0
+    t_ss = t_in * pr ** _START_EXP_COMPRESSION + 10.0
     h_is = h_in
     h_ss = h_in
     for _ in range(_FIXED_POINT_ITERATIONS):
@@ -99,7 +104,7 @@ def compression(c: np.ndarray, r: float, t_in: float, pr: float, eta: float, met
 @core_jit(inline=True)
 def _expansion_paper(c: np.ndarray, r: float, t_in: float, h_in: float, pr: float, eta: float):
     """Eqs. (5), (6), (10) with the mean kappa, iterated to a fixed point: (T_ss, h_ss, h_is)."""
-    t_ss = t_in * pr ** -0.25 - 10.0
+    t_ss = t_in * pr ** -_START_EXP_EXPANSION - 10.0
     h_is = h_in
     h_ss = h_in
     for _ in range(_FIXED_POINT_ITERATIONS):
