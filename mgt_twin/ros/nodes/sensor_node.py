@@ -14,7 +14,9 @@ Restart into a running lockstep graph: the truth topics' history (transient loca
 arrives in one burst; a fresh lockstep node lets it settle for ``restart_settle_s``
 (wall) and then measures only the newest sample of each signal, and every later one as
 usual, so the fuel controller is not fed a burst of stale readings (at the start of a run
-the newest is step 0's: the first step waits that long).
+the newest is step 0's: the first step waits that long).  It logs what it saw: how many
+truth samples arrived in that time and the steps of the newest ones (a burst still arriving
+when the time is up shows as old steps).
 """
 from __future__ import annotations
 
@@ -52,6 +54,7 @@ class SensorNode(Node):
         self.last = {}
         self.count = 0
         self.burst = None              # lockstep restart: newest truth sample of each signal
+        self.burst_count = 0           # truth samples that arrived in that burst (logged)
         self.settle = None
         qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.prm["lockstep"])
         self.pubs = {}
@@ -79,7 +82,9 @@ class SensorNode(Node):
             if self.prm["lockstep"] and (self.burst is not None or not self.last):
                 if self.burst is None:       # a fresh lockstep node: a history burst may come
                     self.burst = {}
+                    self.burst_count = 0
                     self.settle = self.create_timer(self.prm["restart_settle_s"], self._settled)
+                self.burst_count += 1
                 if k >= self.burst.get(name, (None, -1, None))[1]:
                     self.burst[name] = (v, k, stamp)
                 return
@@ -93,6 +98,11 @@ class SensorNode(Node):
         for name, (v, k, stamp) in burst.items():
             self.last[name] = k
             self._measure(name, v, stamp)
+        if burst:                            # after the readings: a first log line is slow
+            steps = sorted(k for _, k, _ in burst.values())
+            self.get_logger().info(f"lockstep start: {self.burst_count} truth samples arrived in "
+                                   f"{self.prm['restart_settle_s']:g} s; measured the newest of {len(burst)} "
+                                   f"signals (steps {steps[0]}..{steps[-1]})")
 
     def _measure(self, name, v, stamp):
         sig = self.contract.signals[name]
