@@ -52,6 +52,7 @@ from ...units import c_to_k
 from ..messages import Encoder, decode, loop_qos, msg_class, step_of, subscribe_newest
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
+from ..settle import SettleWait
 
 NODE_NAME = "fuel_controller"
 RESTART_WAIT_PERIODS = 20      # lockstep restart: most settle periods to wait for a fresh flow reading
@@ -92,9 +93,8 @@ class FuelNode(Node):
         self.j = -1
         self.first = True
         self.pending = None            # restart: a TOT sample waiting for its measured fuel flow
-        self.settle = None             # lockstep restart: the one-shot timer ending the history burst
-        self.burst = None              # lockstep restart: the newest TOT sample of that burst
-        self.settle_ticks = 0
+        self.burst = None              # lockstep restart: the newest TOT sample of the history burst
+        self.settle = SettleWait(self, self.prm["restart_settle_s"], self._settled) if self.prm["lockstep"] else None
         self.t_tot = self.t_flow = 0.0  # arrival (monotonic) of the latest TOT and flow samples
         self.m_meas = None             # latest measured fuel flow (kg/s) and its step
         self.m_meas_k = None
@@ -172,8 +172,7 @@ class FuelNode(Node):
         if self.first and self.prm["lockstep"] and (self.j < 0 or (k > 0 and self.prm["restart_bumpless"])):
             if self.burst is None or k >= self.burst[1]:
                 self.burst = (float(v), k, stamp)      # the newest sample of the burst so far
-            if self.settle is None:
-                self.settle = self.create_timer(self.prm["restart_settle_s"], self._settled)
+            self.settle.start()
             return
         if self.first and k > 0 and self.prm["restart_bumpless"] and not self.prm["lockstep"] \
                 and (self.m_meas_k is None or self.m_meas_k < k):
@@ -184,17 +183,13 @@ class FuelNode(Node):
     def _settled(self):
         """Lockstep restart: the history burst is in; answer its newest sample -- once a
         live flow reading has arrived after the newest TOT (the flow of a sample follows
-        its TOT), so the command starts from the flow the plant applies now.  The timer
-        repeats until then, for at most ``RESTART_WAIT_PERIODS`` periods (then without
+        its TOT), so the command starts from the flow the plant applies now.  Called again
+        each settle time until then, at most ``RESTART_WAIT_PERIODS`` times (then without
         a reading: not bumpless)."""
-        self.settle_ticks += 1
         fresh = self.burst is None or self.burst[1] == 0 or (self.m_meas is not None and self.t_flow >= self.t_tot)
-        if self.burst is not None and not fresh and self.settle_ticks < RESTART_WAIT_PERIODS:
+        if self.burst is not None and not fresh and self.settle.polls < RESTART_WAIT_PERIODS:
             return
-        self.settle.cancel()
-        self.destroy_timer(self.settle)
-        self.settle = None
-        self.settle_ticks = 0
+        self.settle.stop()
         if self.burst is None:
             return
         (v, k, stamp), self.burst = self.burst, None

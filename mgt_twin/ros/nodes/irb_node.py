@@ -57,6 +57,7 @@ from ...model.start import initial_state
 from ..messages import Encoder, decode, loop_qos, msg_class, step_of, subscribe_newest
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
+from ..settle import SettleWait
 
 NODE_NAME = "irb"
 PARAMS = SHARED + (
@@ -89,7 +90,7 @@ class IRBNode(Node):
         self.p_meas = None             # latest measured electrical power, W (restart, resume)
         self.restarting = False        # started into a running graph, not answered yet
         self.burst = None              # lockstep restart: newest speed sample of the history burst
-        self.settle = None
+        self.settle = SettleWait(self, self.prm["restart_settle_s"], self._settled) if self.prm["lockstep"] else None
         pw = next(s for s in c.signals.values() if s.column == Y.P_EL)
         # the power reading: volatile and the newest queued, a live reading, never a replayed
         # or queued old one (see Stalls)
@@ -147,8 +148,7 @@ class IRBNode(Node):
             if self.prm["lockstep"]:
                 if self.burst is None or k >= self.burst[1]:
                     self.burst = (float(omega), k, stamp)
-                if self.settle is None:
-                    self.settle = self.create_timer(self.prm["restart_settle_s"], self._settled)
+                self.settle.start()
                 return
             if self.p_meas is None:                # no power reading yet: the plant's governor holds
                 return
@@ -159,10 +159,10 @@ class IRBNode(Node):
     def _settled(self):
         """Lockstep (re)start: the history burst is in; answer its newest sample (step 0:
         the start of the run, from the initial state; later: bumpless, once a live power
-        reading is in -- the timer repeats until then)."""
+        reading is in -- called again each settle time until then)."""
         if self.burst is not None and self.burst[1] > 0 and self.p_meas is None:
             return
-        self.settle.cancel()
+        self.settle.stop()
         if self.burst is not None:
             (omega, k, stamp), self.burst = self.burst, None
             if k == 0:

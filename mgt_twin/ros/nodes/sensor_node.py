@@ -27,6 +27,7 @@ from ...model.sensors import SensorEmulator
 from ..messages import Encoder, decode, loop_qos, msg_class, step_of
 from ..params import Param, declare, engine_config
 from ..runtime import run_node
+from ..settle import SettleWait
 
 NODE_NAME = "sensors"
 PARAMS = (
@@ -55,7 +56,7 @@ class SensorNode(Node):
         self.count = 0
         self.burst = None              # lockstep restart: newest truth sample of each signal
         self.burst_count = 0           # truth samples that arrived in that burst (logged)
-        self.settle = None
+        self.settle = SettleWait(self, self.prm["restart_settle_s"], self._settled) if self.prm["lockstep"] else None
         qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.prm["lockstep"])
         self.pubs = {}
         for name, sig in c.signals.items():
@@ -83,7 +84,7 @@ class SensorNode(Node):
                 if self.burst is None:       # a fresh lockstep node: a history burst may come
                     self.burst = {}
                     self.burst_count = 0
-                    self.settle = self.create_timer(self.prm["restart_settle_s"], self._settled)
+                    self.settle.start()
                 self.burst_count += 1
                 if k >= self.burst.get(name, (None, -1, None))[1]:
                     self.burst[name] = (v, k, stamp)
@@ -93,7 +94,7 @@ class SensorNode(Node):
 
     def _settled(self):
         """Lockstep restart: the history burst is in; measure the newest sample of each signal."""
-        self.settle.cancel()
+        self.settle.stop()
         burst, self.burst = self.burst or {}, None
         for name, (v, k, stamp) in burst.items():
             self.last[name] = k

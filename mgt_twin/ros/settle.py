@@ -1,0 +1,64 @@
+"""The settle time of a lockstep (re)start, kept by a timer made with the node.
+
+A lockstep node started into a running graph receives the history of its transient-local
+inputs in one burst; it lets the burst settle for a wall time, then acts on the newest
+sample (the IRB, fuel and sensor nodes' *Start* / *Restarts*).  That wait used to be a
+timer created inside the subscription callback that saw the first sample of the burst,
+and cancelled in its own callback.  A node whose graph then never moved again was seen
+once in CI under a cold compile (the sensor node respawned in lockstep, the fuel
+controller silent for 1235 s simulated, no node logging anything; ``docs/benchmarks.md``,
+"Session 8"): the settle callback never ran, or ran and published nothing.  Not
+confirmed which; timers created, cancelled or reset at run time are where the events
+executors have had their races (rclcpp issues 2177, 2803, 2889: an entity added under
+load whose event is dropped, a one-shot timer created in an overrunning callback never
+run, a heap left unordered by a reset).  So the wait no longer depends on one: a single
+periodic timer, created with the node on the steady clock and never cancelled, polls a
+deadline that the callbacks only set and clear.
+"""
+from __future__ import annotations
+
+import time
+
+POLL_FRACTION = 0.25     # poll period as a fraction of the settle time: the wait ends <= 25 % late
+POLL_MIN_S = 0.01        # s; a settle time of 0 ends at the next poll
+POLL_MAX_S = 0.1         # s
+
+
+class SettleWait:
+    """Calls ``on_due()`` every ``settle_s`` (wall) from :meth:`start` until :meth:`stop`.
+
+    ``on_due`` decides: it calls :meth:`stop` when it has acted, or returns and is called
+    again one settle time later (the fuel and IRB nodes wait for a live reading that way).
+    The poll runs in the node's executor behind the callbacks queued before it, so the
+    samples of a burst that arrived up to one poll period before the deadline are in when
+    ``on_due`` runs.
+    """
+
+    def __init__(self, node, settle_s: float, on_due):
+        from rclpy.clock import Clock, ClockType
+        self.settle_s = float(settle_s)
+        self._on_due = on_due
+        self._due: float | None = None
+        self.polls = 0                  # periods elapsed since start (the callers' retry count)
+        poll = min(max(self.settle_s * POLL_FRACTION, POLL_MIN_S), POLL_MAX_S)
+        node.create_timer(poll, self._poll, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    @property
+    def running(self) -> bool:
+        return self._due is not None
+
+    def start(self) -> None:
+        """Begin the wait (no effect if it is running)."""
+        if self._due is None:
+            self._due = time.monotonic() + self.settle_s
+            self.polls = 0
+
+    def stop(self) -> None:
+        self._due = None
+
+    def _poll(self) -> None:
+        if self._due is None or time.monotonic() < self._due:
+            return
+        self._due = time.monotonic() + self.settle_s      # the next period, unless on_due stops it
+        self.polls += 1
+        self._on_due()

@@ -1,0 +1,69 @@
+"""mgt_twin.ros.settle.SettleWait: the lockstep restart's settle time, kept by one timer
+made with the node (never created, cancelled or reset at run time).
+
+In a node of its own (leased ROS_DOMAIN_ID, localhost), spun by the nodes' executor:
+nothing is called before ``start``; ``on_due`` comes one settle time after it (not
+before, and not pushed back by a second ``start``); it is called again each settle time
+until it stops the wait; and the node's timers are the same before and after.
+"""
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from mgt_twin.ros.domain import DomainLease
+
+SETTLE_S = 0.2
+
+
+@pytest.fixture
+def node():
+    from mgt_twin.ros.runtime import LocalNode
+    lease = DomainLease()
+    ln = LocalNode("settle_probe", lease.domain_id)
+    yield ln
+    ln.close()
+    lease.close()
+
+
+def _spin(ln, seconds: float, until=None) -> None:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end and not (until and until()):
+        ln.ex.spin_once(timeout_sec=0.02)
+
+
+def test_settle_wait_calls_after_the_settle_time_until_stopped(node):
+    from mgt_twin.ros.settle import SettleWait
+    calls: list[float] = []
+    keep = {"periods": 3}
+
+    def on_due():
+        calls.append(time.monotonic())
+        if w.polls >= keep["periods"]:
+            w.stop()
+
+    w = SettleWait(node.node, SETTLE_S, on_due)
+    timers = len(list(node.node.timers))
+    _spin(node, 3 * SETTLE_S)
+    assert calls == [] and not w.running, "called before start"
+
+    t0 = time.monotonic()
+    w.start()
+    _spin(node, 0.5 * SETTLE_S)
+    w.start()                                   # running: the deadline stays where it was
+    _spin(node, 30.0, until=lambda: not w.running)
+    assert not w.running, f"the wait never ended: {len(calls)} calls"
+    assert len(calls) == keep["periods"], calls
+    assert calls[0] - t0 >= SETTLE_S, f"first call {calls[0] - t0:.3f} s after start"
+    gaps = [b - a for a, b in zip(calls, calls[1:])]
+    assert all(g >= SETTLE_S for g in gaps), gaps
+    _spin(node, 3 * SETTLE_S)
+    assert len(calls) == keep["periods"], "called after stop"
+
+    keep["periods"] = 1                         # a second wait in the same node
+    t1 = time.monotonic()
+    w.start()
+    _spin(node, 30.0, until=lambda: not w.running)
+    assert len(calls) == 4 and calls[-1] - t1 >= SETTLE_S, calls
+    assert len(list(node.node.timers)) == timers, "a timer was created at run time"
