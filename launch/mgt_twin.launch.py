@@ -14,7 +14,9 @@ many times real time, and the four nodes run on it (``use_sim_time`` true), like
 input only (after ``stale_timeout_s`` / ``fuel_timeout_s``) and cannot name it.  Every
 process that starts rclpy needs
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and its own ``ROS_DOMAIN_ID`` in this
-project; set them in the environment before launching.
+project; set them in the environment before launching.  Each node also sets
+``FASTDDS_DEFAULT_PROFILES_FILE`` to the installed ``config/fastdds_localhost.xml`` unless it
+is set (user data on UDP loopback, not shared memory: ``docs/nodes.md``, *Transport*).
 """
 import os
 

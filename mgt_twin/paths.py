@@ -23,6 +23,11 @@ def share_dir() -> Path:
         return Path(sys.prefix) / "share" / "mgt_twin"
 
 
+def fastdds_profile() -> Path:
+    """The Fast DDS participant profile of every process (``config/fastdds_localhost.xml``)."""
+    return share_dir() / "config" / "fastdds_localhost.xml"
+
+
 def default_config() -> Path:
     """The shipped engine configuration ``config/micro10.yaml``."""
     return share_dir() / "config" / "micro10.yaml"

@@ -12,6 +12,12 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+# every rclpy context a test makes in this process: localhost discovery and the shipped Fast
+# DDS profile (user data on UDP loopback; mgt_twin.ros.domain), set before the first one
+from mgt_twin.ros.domain import localhost_environ  # noqa: E402
+
+localhost_environ(os.environ)
+
 
 def pytest_configure(config):
     """In CI (``CI`` set) a missing rclpy is an error, not a silent skip of every ROS test

@@ -1,19 +1,41 @@
 """Where a graph runs: localhost discovery and a ROS_DOMAIN_ID of its own.
 
-Every process that starts rclpy gets :func:`ros_env` (``ROS_AUTOMATIC_DISCOVERY_RANGE=
-LOCALHOST``, so no traffic leaves this host); tests, benchmarks and replays take a
-:class:`DomainLease`, so two graphs on one host never see each other's topics.
+Every process that starts rclpy gets :func:`localhost_environ` (directly, or through
+:func:`ros_env` for a child process): ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, so no
+traffic leaves this host, and the Fast DDS profile ``config/fastdds_localhost.xml``
+(``FASTDDS_DEFAULT_PROFILES_FILE``), which keeps user data on UDP loopback instead of
+shared memory: a SIGKILLed peer can wedge a live process for good through Fast DDS's
+shared-memory transport (the profile's comment has the measurements).  Tests,
+benchmarks and replays take a :class:`DomainLease`, so two graphs on one host never see
+each other's topics.
 """
 from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import MutableMapping
+
+RANGE_ENV = "ROS_AUTOMATIC_DISCOVERY_RANGE"
+PROFILE_ENV = "FASTDDS_DEFAULT_PROFILES_FILE"
+
+
+def localhost_environ(env: MutableMapping[str, str], force_range: bool = True) -> MutableMapping[str, str]:
+    """Set the localhost discovery range (``force_range``; else only if unset) and, if no
+    Fast DDS profile file is named yet, the shipped one, in ``env`` (``os.environ`` before
+    the first rclpy context of a process: Fast DDS reads its profile file once)."""
+    from ..paths import fastdds_profile
+    if force_range:
+        env[RANGE_ENV] = "LOCALHOST"
+    else:
+        env.setdefault(RANGE_ENV, "LOCALHOST")
+    if not env.get(PROFILE_ENV):
+        env[PROFILE_ENV] = str(fastdds_profile())
+    return env
 
 
 def ros_env(domain_id: int | None = None, base: dict | None = None) -> dict:
-    """Environment for a process that starts rclpy: localhost discovery, own domain id."""
-    env = dict(os.environ if base is None else base)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    """Environment for a process that starts rclpy: :func:`localhost_environ`, own domain id."""
+    env = localhost_environ(dict(os.environ if base is None else base))
     if domain_id is not None:
         env["ROS_DOMAIN_ID"] = str(int(domain_id))
     return env

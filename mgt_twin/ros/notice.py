@@ -14,7 +14,11 @@ after it in 2 kills (the launcher's status had reached another subscriber within
 and in 2 more the plant's report itself reached that subscriber 1.0 s late -- the 0.5 s
 promise of the fault acceptance broken (the CI failure of ``test/test_launch_faults.py``).
 With the pipe, 20 kills beside the same hogs: at most 0.16 s, though 4 of them still had
-a DDS stall of the fuel loop.
+a DDS stall of the fuel loop.  (Since session 9 the shipped Fast DDS profile,
+``config/fastdds_localhost.xml``, gives every participant UDP loopback locators for its
+user data, so no shared-memory port is pushed to any more -- it does not remove the
+transport, it takes it out of the data path -- and kill loops showed the transport could
+also wedge a live process for good; the pipe stays: it costs nothing and needs no DDS.)
 
 So the launcher also writes the notice into a pipe it hands to the plant it starts (the
 read end's number in ``MGT_TWIN_LAUNCHER_FD``), and the plant polls that pipe on a wall

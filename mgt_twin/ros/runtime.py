@@ -13,6 +13,7 @@ import sys
 from typing import Sequence
 
 from ..errors import ConfigError, MgtTwinError
+from .domain import localhost_environ
 from .params import Param, check_params_file, params_files
 
 EXECUTOR_ENV = "MGT_TWIN_EXECUTOR"
@@ -47,7 +48,7 @@ class LocalNode:
         import rclpy
         from rclpy.context import Context
         from rclpy.node import Node
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"   # before the context starts
+        localhost_environ(os.environ)                              # before the context starts
         self._rclpy = rclpy
         self.ctx = Context()
         rclpy.init(context=self.ctx, domain_id=domain_id)
@@ -80,7 +81,7 @@ def spin(ex, node=None, stop: list | None = None) -> None:
 def run_node(factory, node_name: str, specs: Sequence[Param], argv: Sequence[str] | None = None) -> int:
     """Start rclpy, build the node, spin until SIGINT/SIGTERM; user errors -> one line, exit 2."""
     argv = list(sys.argv if argv is None else argv)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    localhost_environ(os.environ, force_range=False)
     import signal
 
     import rclpy

@@ -4,16 +4,16 @@ A lockstep node started into a running graph receives the history of its transie
 inputs in one burst; it lets the burst settle for a wall time, then acts on the newest
 sample (the IRB, fuel and sensor nodes' *Start* / *Restarts*).  That wait used to be a
 timer created inside the subscription callback that saw the first sample of the burst,
-and cancelled in its own callback.  A node whose graph then never moved again was seen
-once in CI under a cold compile (the sensor node respawned in lockstep, the fuel
-controller silent for 1235 s simulated, no node logging anything; ``docs/benchmarks.md``,
-"Session 8"): the settle callback never ran, or ran and published nothing.  Not
-confirmed which; timers created, cancelled or reset at run time are where the events
-executors have had their races (rclcpp issues 2177, 2803, 2889: an entity added under
-load whose event is dropped, a one-shot timer created in an overrunning callback never
-run, a heap left unordered by a reset).  So the wait no longer depends on one: a single
+and cancelled in its own callback.  Timers created, cancelled or reset at run time are
+where the events executors have had their races (rclcpp issues 2177, 2803, 2889: an
+entity added under load whose event is dropped, a one-shot timer created in an
+overrunning callback never run, a heap left unordered by a reset).  A lost settle timer
+would leave the node alive and silent, so the wait no longer depends on one: a single
 periodic timer, created with the node on the steady clock and never cancelled, polls a
-deadline that the callbacks only set and clear.
+deadline that the callbacks only set and clear.  (The silent respawned node seen in CI,
+``docs/benchmarks.md`` "Session 9", is better explained by Fast DDS's shared-memory
+transport, which ``config/fastdds_localhost.xml`` now keeps out of the data path; here no
+lost timer was ever observed.)
 """
 from __future__ import annotations
 
