@@ -28,6 +28,7 @@ plant:
     fuel_ramp_kg_s2: 1.0e-4    # kg/s per s
     fuel_min_kg_s: 0.0         # kg/s (0: the fuel controller's lower limit)
     diagnostics_period_s: 0.5  # periodic /diagnostics, wall s (changes are published at once)
+    late_steps_listed: 100     # newest late steps listed in the late_steps diagnostics value
     duration_s: 0.0            # stop stepping after this simulated time (0: never)
     wait_subscribers: 1        # subscribers per truth topic before the first step (1 = sensor node)
     start_wait_s: 30.0         # free-running: start after this long even if the loop has not answered

@@ -43,6 +43,7 @@ from mgt_twin.ros.runtime import make_executor  # noqa: E402
 
 # the shipped defaults (config/nodes.yaml repeats them): the test checks what users get
 HOLD_S = next(p.default for p in PARAMS if p.name == "fuel_hold_s")
+RAMP_KG_S2 = next(p.default for p in PARAMS if p.name == "fuel_ramp_kg_s2")
 TIMEOUT_S = next(p.default for p in PARAMS if p.name == "fuel_timeout_s")
 
 
@@ -209,11 +210,17 @@ def test_fuel_controller_killed_and_restarted(graph, cfg):
     t_ok = float(ok[3]["sim_time_s"])
     assert w.spin_until(lambda: len(w.cmds) >= n_new + 3, 30.0), "no commands from the restarted controller"
     first_new = w.cmds[n_new][1]
-    m_before = float(w.diag[w.diag.index(ok) - 1][3]["fuel_flow_kg_s"])    # applied flow just before
+    before = w.diag[w.diag.index(ok) - 1]                                 # the status just before
+    m_before = float(before[3]["fuel_flow_kg_s"])                         # applied flow then
+    # the flow may ramp on between that status and the restart's first answer: diagnostics
+    # come every 0.5 s wall, and under load the ramp of that gap alone once exceeded the
+    # 10 % allowance (CI, session 8)
+    ramp_on = RAMP_KG_S2 * max(t_ok - float(before[3]["sim_time_s"]), 0.0) if before[3]["fuel"] == "ramp" else 0.0
     print(f"fuel controller restarted: OK again at sim {t_ok:.2f} s; fuel ramped down to {m_before:.3e} kg/s, "
-          f"first new command {first_new:.3e} kg/s")
+          f"first new command {first_new:.3e} kg/s (ramp since that status {ramp_on:.1e} kg/s)")
     # bumpless from the measured (ramped-down) flow, not a jump back to the start value
-    assert m_before <= m_low and abs(first_new - m_before) <= 0.1 * last_cmd, (first_new, m_before, last_cmd)
+    assert m_before <= m_low and abs(first_new - m_before) <= 0.1 * last_cmd + ramp_on, \
+        (first_new, m_before, last_cmd, ramp_on)
 
     # TOT control back: the plant applies the controller's commands, which drive the fuel
     # flow back up while the TOT is below TOT_ref (the thermal recovery itself takes ~50 s)

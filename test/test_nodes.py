@@ -358,13 +358,18 @@ def test_clock_matches_wall(cfg, dom):
     below 0.1 % within 0.3 s (the same as a batch loop with that one step held), and a late
     fuel answer shifts that sample's fuel flow by one profile step.  So samples within 1 s
     after a late step are left out of the wall comparison (counted and printed), and the
-    rest must agree within 0.1 % of each signal's largest magnitude in the run."""
+    rest must agree within 0.1 % of each signal's largest magnitude in the run.  The plant
+    lists every late step of the run here (``late_steps_listed`` above the run's 800 steps;
+    its default lists the newest 100, and a CI run under load once had more, so late steps
+    passed for timely ones and their samples were compared)."""
     seconds = 8.0
     n = int(round(seconds / 0.1)) + 1
-    wall, dw = _free_run(dom, seconds)
-    fast, df = _free_run(dom, seconds, "--clock-rate", "4")
+    every = ("--param", f"plant:late_steps_listed:={int(round(seconds / 0.01)) + 100}")
+    wall, dw = _free_run(dom, seconds, *every)
+    fast, df = _free_run(dom, seconds, "--clock-rate", "4", *every)
     assert dw["use_sim_time"] == "false" and df["use_sim_time"] == "true"
     late = [int(e.split(":")[0]) for e in dw["late_steps"].split(",") if e]
+    assert len(late) == int(dw["late_commands"]), f"late steps not all listed: {len(late)} of {dw['late_commands']}"
     keep = [j for j in range(n) if not any(k <= 10 * j < k + 100 for k in late)]
     print(f"\nlate commands (zero-order hold of an older command): wall {dw['late_commands']} "
           f"({dw['late_steps'] or '-'}), /clock 4x {df['late_commands']} of {int(seconds / 0.01)} steps; "

@@ -126,6 +126,8 @@ PARAMS = SHARED + (
     Param("fuel_min_kg_s", 0.0, "fuel loss: fuel flow the ramp ends at, kg/s (0: the fuel controller's lower "
                                 "limit fuel_controller.mf_min_kg_s)", 0.0, 0.01),
     Param("diagnostics_period_s", 0.5, "periodic /diagnostics, wall s (changes are published at once)", 0.02, 60.0),
+    Param("late_steps_listed", 100, "how many of the newest late steps the diagnostics value late_steps lists "
+                                    "(late_commands counts them all)", 1, 100000),
     Param("duration_s", 0.0, "stop stepping after this simulated time, s (0: run forever)", 0.0, 1.0e7),
     Param("wait_subscribers", 1, "matched subscribers each truth topic needs before the first step "
                                  "(1 = the sensor node; more when recorders listen)", 0, 100),
@@ -207,7 +209,7 @@ class PlantNode(Node):
         self.cmd_expected = {"generator_power": 0, "fuel_command": 0}   # inputs published for them
         self.late_commands = 0
         self.late_split = [0, 0]             # steps with the IRB / the fuel answer late
-        self.late_steps = collections.deque(maxlen=100)   # the last of them, "k:g", "k:f", "k:gf"
+        self.late_steps = collections.deque(maxlen=prm["late_steps_listed"])   # the newest: "k:g", "k:f", "k:gf"
         self.waiting_since = None
         # free-running timing
         self.grid0 = None          # clock ns of slot 0
