@@ -19,6 +19,13 @@ from mgt_twin.ros.domain import localhost_environ  # noqa: E402
 localhost_environ(os.environ)
 
 
+def pytest_sessionfinish(session, exitstatus):
+    """The fault tests SIGKILL dozens of nodes; each leaves a 0.55 MB Fast DDS segment in
+    /dev/shm (``mgt_twin.ros.shm``): remove those of dead processes."""
+    from mgt_twin.ros.shm import clean_dead_segments
+    clean_dead_segments()
+
+
 def pytest_configure(config):
     """In CI (``CI`` set) a missing rclpy is an error, not a silent skip of every ROS test
     (they use ``pytest.importorskip("rclpy")`` so a machine without ROS can still run the

@@ -35,7 +35,10 @@ leaves no node behind either.
   configuration is one line and exit 2 before any node starts;
 * SIGINT / SIGTERM stop the nodes (SIGTERM, which every node handles like SIGINT once it
   runs and which ends it silently before that: no KeyboardInterrupt tracebacks), and
-  a child that does not stop within ``grace_s`` is killed.
+  a child that does not stop within ``grace_s`` is killed;
+* the Fast DDS segments that dead processes left in ``/dev/shm`` (a SIGKILLed process never
+  removes its own, 0.55 MB) are removed at the start, after each lost node and at the end
+  (:mod:`mgt_twin.ros.shm`).
 """
 from __future__ import annotations
 
@@ -51,6 +54,7 @@ from pathlib import Path
 
 from . import notice
 from .domain import ros_env
+from .shm import clean_dead_segments
 
 NODES = ("plant_node", "irb_node", "fuel_node", "sensor_node")
 NODE_NAMES = {"plant_node": "plant", "irb_node": "irb", "fuel_node": "fuel_controller", "sensor_node": "sensors",
@@ -338,6 +342,7 @@ class Supervisor:
             changed = True
         if changed:                              # report first, respawn later
             self._changed()
+            clean_dead_segments()                # a killed node's Fast DDS segment (ros/shm.py)
             changed = False
         if self.respawn:
             now = time.monotonic()
@@ -372,8 +377,12 @@ def launch(config=None, params_file=None, lockstep=False, domain_id=None, respaw
     la = Launch(config, params_file, lockstep, domain_id, **kwargs)
     sup = Supervisor(la, respawn=respawn, respawn_delay_s=respawn_delay_s,
                      duration=kwargs.get("duration_s") is not None, linger_s=linger_s, domain_id=domain_id)
+    clean_dead_segments()                        # what killed processes left in /dev/shm (ros/shm.py)
     la.start()
-    return sup.run()
+    try:
+        return sup.run()
+    finally:
+        clean_dead_segments()                    # children that needed SIGKILL to stop
 
 
 def _positive(opt: str, value, allow_zero: bool = False):
