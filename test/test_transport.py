@@ -22,7 +22,7 @@ import textwrap
 
 import pytest
 
-from mgt_twin.ros.domain import PROFILE_ENV, DomainLease, ros_env
+from mgt_twin.ros.domain import PROFILE_ENV, RANGE_ENV, DomainLease, localhost_environ, ros_env
 
 PEER = textwrap.dedent("""
     import json, os, sys, time
@@ -80,3 +80,16 @@ def test_graph_processes_exchange_data_without_shared_memory_ports(tmp_path):
         if not all(r["shm_ports"] for r in res0):
             pytest.fail(f"control: without the profile no shared-memory port was mapped ({res0}): rmw_fastrtps no "
                         "longer adds shared memory under the LOCALHOST range, or this check no longer sees it")
+
+
+def test_profile_only_under_the_localhost_range():
+    """A node run by a user on another discovery range keeps Fast DDS's network locators
+    (the loopback profile would make it unreachable from other hosts); a profile the user
+    names is never replaced; the project's own processes always get the range and profile."""
+    assert PROFILE_ENV not in localhost_environ({RANGE_ENV: "SUBNET"}, force_range=False)
+    mine = {PROFILE_ENV: "/etc/my_profile.xml"}
+    assert localhost_environ(dict(mine))[PROFILE_ENV] == "/etc/my_profile.xml"
+    env = localhost_environ({RANGE_ENV: "SUBNET"})
+    assert env[RANGE_ENV] == "LOCALHOST" and env[PROFILE_ENV].endswith("fastdds_localhost.xml")
+    env = localhost_environ({}, force_range=False)
+    assert env[RANGE_ENV] == "LOCALHOST" and env[PROFILE_ENV].endswith("fastdds_localhost.xml")

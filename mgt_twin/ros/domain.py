@@ -22,16 +22,21 @@ PROFILE_ENV = "FASTDDS_DEFAULT_PROFILES_FILE"
 def localhost_environ(env: MutableMapping[str, str], force_range: bool = True) -> MutableMapping[str, str]:
     """Set the localhost discovery range (``force_range``; else only if unset) and, if no
     Fast DDS profile file is named yet, the shipped one, in ``env`` (``os.environ`` before
-    the first rclpy context of a process: Fast DDS reads its profile file once).  An
-    install without the shipped file (``test_packaging.py`` checks it is installed) gets
-    Fast DDS's defaults rather than an error line from every process."""
+    the first rclpy context of a process: Fast DDS reads its profile file once).
+
+    The profile only under the LOCALHOST range: its loopback data locators would make a
+    node that a user runs on another range (``ros2 run`` with
+    ``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET``, a twin beside a bench PC) discoverable but
+    unreachable from other hosts.  An install without the shipped file
+    (``test_packaging.py`` checks it is installed) gets Fast DDS's defaults rather than an
+    error line from every process."""
     from ..paths import fastdds_profile
     if force_range:
         env[RANGE_ENV] = "LOCALHOST"
     else:
         env.setdefault(RANGE_ENV, "LOCALHOST")
     profile = fastdds_profile()
-    if not env.get(PROFILE_ENV) and profile.is_file():
+    if env[RANGE_ENV] == "LOCALHOST" and not env.get(PROFILE_ENV) and profile.is_file():
         env[PROFILE_ENV] = str(profile)
     return env
 
