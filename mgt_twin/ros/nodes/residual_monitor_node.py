@@ -20,7 +20,8 @@ Publishes   /diagnostics (DiagnosticArray), one status ``mgt_twin/residual/<name
             by compare's criterion (``signals_within`` of ``signals_scored``).
 
 Samples are paired by stamp (step) where the type has a header, by arrival order where it
-has not (std_msgs/Float64: both sides publish each sample exactly once, in order).  A NaN
+has not (std_msgs/Float64: both sides publish each sample exactly once, in order; the
+subscriptions are transient local, so a late discovery match loses none of either side).  A NaN
 bench sample (masked) leaves the signal's level unchanged.
 """
 from __future__ import annotations
@@ -141,7 +142,12 @@ class ResidualMonitorNode(Node):
                    if s.role == "output"}
         self.n_tot = 0
         self._summary, self._ratios = None, {}
-        qos = loop_qos()
+        # transient local, as both writers offer (sensor node, replay driver): a reader matched
+        # a moment late gets the samples published before the match.  Volatile, the side that
+        # matched late lost its first samples, so the unstamped signals (Float64: P_el, air
+        # flow), paired by arrival order, were paired a few samples apart (CI: J 20.95 live
+        # against compare's 15.0 on the same span, test_replay.py)
+        qos = loop_qos(latched=True)
         for name, ch in self.ch.items():
             sig = ch.sig
             cls = msg_class(sig.msg_type)
