@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from ..thermo.jit import core_jit
-from ..thermo.nasa7 import cp_scalar, h_scalar
+from ..thermo.nasa7 import T_MID, cp_poly, cp_scalar, h_poly, h_scalar
 
 PAPER = 0
 BOUNDED = 1
@@ -197,6 +197,17 @@ def _own_stream(c: np.ndarray, a: float, t_in: float, h_in: float, t_w: float, e
     return t, h, e, k
 
 
+@core_jit(inline=True)
+def _pair_cell(c_cold, m_c, a_c, tc, hc, tw_c, ec, c_hot, m_h, a_h, th, hh, tw_h, eh, ua_cell):
+    """A cold and a hot cell without memory (:func:`_wall_pair_h`), with the dT/dh behind each
+    factor E (once, off the chain): (T_c, h_c, E_c, k_c, T_h, h_h, E_h, k_h)."""
+    tc, hc_next, ec, th, hh_next, eh = _wall_pair_h(c_cold, m_c, tc, hc, tw_c, ec, c_hot, m_h, th, hh, tw_h, eh,
+                                                   ua_cell)
+    kc = math.log(ec) / a_c if ec > 0.0 else 0.0
+    kh = math.log(eh) / a_h if eh > 0.0 else 0.0
+    return tc, hc_next, ec, kc, th, hh_next, eh, kh
+
+
 @core_jit
 def wall_stream(c: np.ndarray, m: float, t_in: float, t_w: float, ua: float):
     """:func:`wall_stream_h` from a temperature alone: (T_out, Q gained)."""
@@ -262,10 +273,8 @@ def step(model: int, c_cold: np.ndarray, m_c: float, t_c_in: float, c_hot: np.nd
             th, hh_next, eh, kh = _own_stream(c_hot, a_h, th, hh, t_w[k], mem[2 * stride + k],
                                               mem[3 * stride + k], a_h_mem)
         else:
-            tc, hc_next, ec, th, hh_next, eh = _wall_pair_h(c_cold, m_c, tc, hc, t_w[i], ec, c_hot, m_h, th, hh,
-                                                           t_w[k], eh, ua_cell)
-            kc = math.log(ec) / a_c if ec > 0.0 else 0.0        # the dT/dh behind E (once, off the chain)
-            kh = math.log(eh) / a_h if eh > 0.0 else 0.0
+            tc, hc_next, ec, kc, th, hh_next, eh, kh = _pair_cell(c_cold, m_c, a_c, tc, hc, t_w[i], ec, c_hot, m_h,
+                                                                  a_h, th, hh, t_w[k], eh, ua_cell)
         mem[i] = ec
         mem[stride + i] = kc
         mem[2 * stride + k] = eh
@@ -296,3 +305,278 @@ def cold_outlet_pressure(p_in: float, m: float, k_cold: float) -> float:
 def hot_inlet_pressure(p_out: float, m: float, a: float, b: float) -> float:
     """Eq. (17), hot side: p_out = p_in + f(m) with f = -(a m^2 + b m); solved for p_in."""
     return p_out + a * m * m + b * m
+
+
+# --- the bounded form for a block of engines at once (lanes innermost) ----------------------
+# step_lanes works in one flat buffer ``b`` of rows of LANES values (b[row * LANES + lane]):
+# with the row stride a compile-time constant every access of its vector loops sits at a
+# known distance from the others, so LLVM proves them independent and vectorises them
+# without run-time alias checks (with 2-D arrays of run-time stride it kept loops scalar).
+LANES = 16             # engines per block: 4 AVX2 vectors of 4 doubles
+# rows the caller fills (lane_inputs) and reads back (lane_outputs)
+_B_M_C, _B_T_C, _B_M_H, _B_T_H, _B_UAC, _B_CAPC, _B_GLC, _B_T_AMB = range(8)
+_B_Q_C, _B_Q_H, _B_Q_LOSS = 8, 9, 10
+# the walk's scratch: enthalpies, last factors, exponents and memory of the flows, tentative cells
+(_B_HC, _B_HH, _B_EC, _B_EH, _B_AC, _B_AH, _B_ACM, _B_AHM, _B_OWN,
+ _B_TCN, _B_HCN, _B_ECN, _B_KCN, _B_THN, _B_HHN, _B_EHN, _B_KHN, _B_FLC, _B_FLH, _B_CT, _B_HT) = range(11, 32)
+# the current cell pair's walls and memories, gathered from the cell-indexed arrays
+_B_TWI, _B_TWK, _B_EMC, _B_KMC, _B_EMH, _B_KMH = range(32, 38)
+_B_ERC, _B_ERH = 38, 39    # each stream's factor of its first pass (the passes of _own_stream go on from it)
+_B_CH = 40             # 14 rows: the hot stream's (2, 7) coefficients, low range first
+N_LANE_ROWS = _B_CH + 14
+
+
+@core_jit(inline=True)
+def lane_inputs(b, ln, n_cells, m_c, t_c_in, m_h, t_h_in, ua, capacity, g_loss, t_amb, c_hot):
+    """Hand one engine's recuperator inputs of this step to lane ``ln`` of ``b`` (as :func:`step`
+    takes them; ``c_hot`` (2, 7) the products' coefficients)."""
+    b[_B_M_C * LANES + ln] = m_c
+    b[_B_T_C * LANES + ln] = t_c_in
+    b[_B_M_H * LANES + ln] = m_h
+    b[_B_T_H * LANES + ln] = t_h_in
+    b[_B_UAC * LANES + ln] = ua / n_cells
+    b[_B_CAPC * LANES + ln] = capacity / n_cells
+    b[_B_GLC * LANES + ln] = g_loss / n_cells
+    b[_B_T_AMB * LANES + ln] = t_amb
+    for r in range(2):
+        for c in range(7):
+            b[(_B_CH + 7 * r + c) * LANES + ln] = c_hot[r, c]
+
+
+@core_jit(inline=True)
+def lane_outputs(b, ln):
+    """Lane ``ln``'s answer of :func:`step_lanes`: (T_c,out, T_h,out, Q_c, Q_h, Q_loss), as :func:`step`."""
+    return (b[_B_T_C * LANES + ln], b[_B_T_H * LANES + ln], b[_B_Q_C * LANES + ln], b[_B_Q_H * LANES + ln],
+            b[_B_Q_LOSS * LANES + ln])
+
+
+@core_jit(inline=True)
+def _own_linear(a, t_in, h_in, t_w, em, km, am, c0, c1, c2, c3, c4, c5, d0, d1, d2, d3, d4, d5):
+    """:func:`_own_stream`'s common path written without branches, so that a loop over lanes
+    vectorises: (T_out, h_out, E, k, flag, e).
+
+    The same operations in the same order as :func:`_own_stream` when its exponent moves by
+    less than ``_SMALL_DX`` (the Taylor factor), its stream is not stagnant over the cell and
+    the first secant moves the exponent by less than ``_OWN_DX`` (the linear correction).
+    ``flag`` is 0 where all three hold; 1 where only the last fails (the first pass is
+    _own_stream's: :func:`_own_passes` goes on from its factor ``e`` and dT/dh ``k``); 2
+    otherwise, where the caller runs :func:`_own_stream` on that lane.  c0..c5 are the stream's low-range
+    coefficients, d0..d5 its high-range ones; the range of the predicted outlet is chosen by
+    selects (a vector blend), as ``h_scalar`` chooses its row.
+    """
+    x = a * km
+    d = x - am * km
+    e = _taylor_exp(em, d)
+    t = t_w + (t_in - t_w) * e
+    lo = t < T_MID
+    a0 = c0 if lo else d0
+    a1 = c1 if lo else d1
+    a2 = c2 if lo else d2
+    a3 = c3 if lo else d3
+    a4 = c4 if lo else d4
+    h = h_poly(t, a0, a1, a2, a3, a4, c5 if lo else d5)
+    dtn = t - t_in
+    k = dtn / (h - h_in)
+    dx = a * k - x
+    f = dx * (1.0 + 0.5 * dx)
+    g = (t_in - t_w) * e * f
+    first = abs(d) < _SMALL_DX and abs(dtn) >= 1e-6
+    flag = 0.0 if first and abs(dx) < _OWN_DX else (1.0 if first else 2.0)
+    return t + g, h + cp_poly(t, a0, a1, a2, a3, a4) * g, e + e * f, k, flag, e
+
+
+@core_jit(inline=True)
+def _own_passes(a, t_in, h_in, t_w, km, k, e, c0, c1, c2, c3, c4, c5, d0, d1, d2, d3, d4, d5):
+    """:func:`_own_stream`'s two further passes, without branches: (T_out, h_out, E, k, covered).
+
+    For a lane whose first pass :func:`_own_linear` took (flag 1) but whose secant moved the
+    exponent by ``_OWN_DX`` or more; ``e`` and ``k`` are that first pass's factor and dT/dh.
+    The same operations as _own_stream's loop when both passes update the factor by the
+    Taylor factor and the stream is not stagnant over the cell (``covered``; where not, the
+    caller runs _own_stream on the lane).  The dT/dh returned is the second secant's, as there.
+    """
+    x = a * km
+    xn = a * k
+    d = xn - x
+    e1 = _taylor_exp(e, d)
+    t1 = t_w + (t_in - t_w) * e1
+    lo = t1 < T_MID
+    h1 = h_poly(t1, c0 if lo else d0, c1 if lo else d1, c2 if lo else d2, c3 if lo else d3, c4 if lo else d4,
+                c5 if lo else d5)
+    dt1 = t1 - t_in
+    k1 = dt1 / (h1 - h_in)
+    d2n = a * k1 - xn
+    e2 = _taylor_exp(e1, d2n)
+    t2 = t_w + (t_in - t_w) * e2
+    lo = t2 < T_MID
+    h2 = h_poly(t2, c0 if lo else d0, c1 if lo else d1, c2 if lo else d2, c3 if lo else d3, c4 if lo else d4,
+                c5 if lo else d5)
+    covered = abs(d) < _SMALL_DX and abs(dt1) >= 1e-6 and abs(d2n) < _SMALL_DX
+    return t2, h2, e2, k1, covered
+
+
+@core_jit
+def step_lanes(nl, n_cells, c_cold, c_hot, b, t_w, mem, dtw, ct, ht, stride):
+    """:func:`step` (bounded form) for ``nl`` <= LANES engines side by side, bit for bit.
+
+    ``b`` the lane buffer (N_LANE_ROWS * LANES), its inputs set by :func:`lane_inputs`, its
+    answers read by :func:`lane_outputs`.  Cell-indexed arrays, lanes innermost: ``t_w``
+    (>= n_cells, LANES) wall temperatures, ``mem`` (4 stride + 3, LANES) the cells' memory
+    in :func:`step`'s layout (read and rewritten), ``dtw`` (>= n_cells, LANES) receives
+    dT_w/dt, ``ct``, ``ht`` the same shape, scratch.  ``c_cold`` (2, 7) the cold stream's
+    coefficients (one air for all lanes), ``c_hot`` (LANES, 2, 7) the hot stream's per lane.
+
+    Why it matches :func:`step` exactly: each cell is first computed for every lane by
+    :func:`_own_linear` (the path > 90 % of the cells take), then the lanes it does not
+    cover (no memory, a stagnant stream, a large move of the exponent) are recomputed by
+    :func:`step`'s own cell functions; the heats are summed in :func:`step`'s order, and
+    each wall rate is its cold share taken from 0 and its hot share added, as in step
+    (where the order of the two is free, see there).  No ``fastmath``: LLVM vectorises the
+    lanes without reordering any operation.  ``test/test_kernel_core.py`` compares the two.
+    """
+    a0, a1, a2, a3, a4, a5 = c_cold[0, 0], c_cold[0, 1], c_cold[0, 2], c_cold[0, 3], c_cold[0, 4], c_cold[0, 5]
+    b0, b1, b2, b3, b4, b5 = c_cold[1, 0], c_cold[1, 1], c_cold[1, 2], c_cold[1, 3], c_cold[1, 4], c_cold[1, 5]
+    s4 = 4 * stride
+    for ln in range(nl):
+        m_c = b[_B_M_C * LANES + ln]
+        m_h = b[_B_M_H * LANES + ln]
+        ua_cell = b[_B_UAC * LANES + ln]
+        a_c = -ua_cell / m_c if m_c >= _M_MIN else 0.0
+        a_h = -ua_cell / m_h if m_h >= _M_MIN else 0.0
+        b[_B_AC * LANES + ln] = a_c
+        b[_B_AH * LANES + ln] = a_h
+        b[_B_OWN * LANES + ln] = 1.0 if mem[s4 + 2, ln] != 0.0 and a_c < 0.0 and a_h < 0.0 else 0.0
+        b[_B_ACM * LANES + ln] = mem[s4, ln]
+        b[_B_AHM * LANES + ln] = mem[s4 + 1, ln]
+        b[_B_Q_C * LANES + ln] = 0.0
+        b[_B_Q_H * LANES + ln] = 0.0
+        b[_B_Q_LOSS * LANES + ln] = 0.0
+        b[_B_EC * LANES + ln] = 0.0
+        b[_B_EH * LANES + ln] = 0.0
+        b[_B_HC * LANES + ln] = h_scalar(c_cold, b[_B_T_C * LANES + ln])
+        b[_B_HH * LANES + ln] = h_scalar(c_hot[ln], b[_B_T_H * LANES + ln])
+    for i in range(n_cells):
+        k = n_cells - 1 - i                  # counterflow: the hot walk runs the other way
+        for ln in range(nl):                 # gather the pair's walls and memory (rows vary: scalar)
+            b[_B_TWI * LANES + ln] = t_w[i, ln]
+            b[_B_TWK * LANES + ln] = t_w[k, ln]
+            b[_B_EMC * LANES + ln] = mem[i, ln]
+            b[_B_KMC * LANES + ln] = mem[stride + i, ln]
+            b[_B_EMH * LANES + ln] = mem[2 * stride + k, ln]
+            b[_B_KMH * LANES + ln] = mem[3 * stride + k, ln]
+        n_c = 0                              # lanes of each stream for _own_passes
+        n_h = 0
+        for ln in range(nl):                 # the common path, cold stream (vectorised)
+            t, h, e, kk, fl, er = _own_linear(b[_B_AC * LANES + ln], b[_B_T_C * LANES + ln], b[_B_HC * LANES + ln],
+                                              b[_B_TWI * LANES + ln], b[_B_EMC * LANES + ln],
+                                              b[_B_KMC * LANES + ln], b[_B_ACM * LANES + ln], a0, a1, a2, a3, a4, a5,
+                                              b0, b1, b2, b3, b4, b5)
+            b[_B_TCN * LANES + ln] = t
+            b[_B_HCN * LANES + ln] = h
+            b[_B_ECN * LANES + ln] = e
+            b[_B_KCN * LANES + ln] = kk
+            b[_B_FLC * LANES + ln] = fl
+            b[_B_ERC * LANES + ln] = er
+            n_c += 1 if fl == 1.0 else 0
+        for ln in range(nl):                 # the common path, hot stream (vectorised)
+            t, h, e, kk, fl, er = _own_linear(
+                b[_B_AH * LANES + ln], b[_B_T_H * LANES + ln], b[_B_HH * LANES + ln], b[_B_TWK * LANES + ln],
+                b[_B_EMH * LANES + ln], b[_B_KMH * LANES + ln], b[_B_AHM * LANES + ln],
+                b[_B_CH * LANES + ln], b[(_B_CH + 1) * LANES + ln], b[(_B_CH + 2) * LANES + ln],
+                b[(_B_CH + 3) * LANES + ln], b[(_B_CH + 4) * LANES + ln], b[(_B_CH + 5) * LANES + ln],
+                b[(_B_CH + 7) * LANES + ln], b[(_B_CH + 8) * LANES + ln], b[(_B_CH + 9) * LANES + ln],
+                b[(_B_CH + 10) * LANES + ln], b[(_B_CH + 11) * LANES + ln], b[(_B_CH + 12) * LANES + ln])
+            b[_B_THN * LANES + ln] = t
+            b[_B_HHN * LANES + ln] = h
+            b[_B_EHN * LANES + ln] = e
+            b[_B_KHN * LANES + ln] = kk
+            b[_B_FLH * LANES + ln] = fl
+            b[_B_ERH * LANES + ln] = er
+            n_h += 1 if fl == 1.0 else 0
+        # lanes whose first secant moved the exponent too far for the linear correction: the
+        # two further passes, for all lanes at once where any needs them (vectorised)
+        if n_c > 0:
+            for ln in range(nl):
+                t, h, e, kk, ok = _own_passes(b[_B_AC * LANES + ln], b[_B_T_C * LANES + ln], b[_B_HC * LANES + ln],
+                                              b[_B_TWI * LANES + ln], b[_B_KMC * LANES + ln], b[_B_KCN * LANES + ln],
+                                              b[_B_ERC * LANES + ln], a0, a1, a2, a3, a4, a5, b0, b1, b2, b3, b4, b5)
+                use = ok and b[_B_FLC * LANES + ln] == 1.0
+                b[_B_TCN * LANES + ln] = t if use else b[_B_TCN * LANES + ln]
+                b[_B_HCN * LANES + ln] = h if use else b[_B_HCN * LANES + ln]
+                b[_B_ECN * LANES + ln] = e if use else b[_B_ECN * LANES + ln]
+                b[_B_KCN * LANES + ln] = kk if use else b[_B_KCN * LANES + ln]
+                b[_B_FLC * LANES + ln] = 0.0 if use else b[_B_FLC * LANES + ln]
+        if n_h > 0:
+            for ln in range(nl):
+                t, h, e, kk, ok = _own_passes(
+                    b[_B_AH * LANES + ln], b[_B_T_H * LANES + ln], b[_B_HH * LANES + ln], b[_B_TWK * LANES + ln],
+                    b[_B_KMH * LANES + ln], b[_B_KHN * LANES + ln], b[_B_ERH * LANES + ln],
+                    b[_B_CH * LANES + ln], b[(_B_CH + 1) * LANES + ln], b[(_B_CH + 2) * LANES + ln],
+                    b[(_B_CH + 3) * LANES + ln], b[(_B_CH + 4) * LANES + ln], b[(_B_CH + 5) * LANES + ln],
+                    b[(_B_CH + 7) * LANES + ln], b[(_B_CH + 8) * LANES + ln], b[(_B_CH + 9) * LANES + ln],
+                    b[(_B_CH + 10) * LANES + ln], b[(_B_CH + 11) * LANES + ln], b[(_B_CH + 12) * LANES + ln])
+                use = ok and b[_B_FLH * LANES + ln] == 1.0
+                b[_B_THN * LANES + ln] = t if use else b[_B_THN * LANES + ln]
+                b[_B_HHN * LANES + ln] = h if use else b[_B_HHN * LANES + ln]
+                b[_B_EHN * LANES + ln] = e if use else b[_B_EHN * LANES + ln]
+                b[_B_KHN * LANES + ln] = kk if use else b[_B_KHN * LANES + ln]
+                b[_B_FLH * LANES + ln] = 0.0 if use else b[_B_FLH * LANES + ln]
+        # the lanes the common path does not cover: step's own cell functions, as step runs them
+        for ln in range(nl):
+            own = (b[_B_OWN * LANES + ln] != 0.0 and b[_B_EMC * LANES + ln] > 0.0
+                   and b[_B_EMH * LANES + ln] > 0.0)
+            if own and b[_B_FLC * LANES + ln] == 0.0 and b[_B_FLH * LANES + ln] == 0.0:
+                continue
+            if not own:
+                (b[_B_TCN * LANES + ln], b[_B_HCN * LANES + ln], b[_B_ECN * LANES + ln], b[_B_KCN * LANES + ln],
+                 b[_B_THN * LANES + ln], b[_B_HHN * LANES + ln], b[_B_EHN * LANES + ln],
+                 b[_B_KHN * LANES + ln]) = _pair_cell(
+                    c_cold, b[_B_M_C * LANES + ln], b[_B_AC * LANES + ln], b[_B_T_C * LANES + ln],
+                    b[_B_HC * LANES + ln], b[_B_TWI * LANES + ln], b[_B_EC * LANES + ln], c_hot[ln],
+                    b[_B_M_H * LANES + ln], b[_B_AH * LANES + ln], b[_B_T_H * LANES + ln], b[_B_HH * LANES + ln],
+                    b[_B_TWK * LANES + ln], b[_B_EH * LANES + ln], b[_B_UAC * LANES + ln])
+                continue
+            if b[_B_FLC * LANES + ln] != 0.0:
+                (b[_B_TCN * LANES + ln], b[_B_HCN * LANES + ln], b[_B_ECN * LANES + ln],
+                 b[_B_KCN * LANES + ln]) = _own_stream(
+                    c_cold, b[_B_AC * LANES + ln], b[_B_T_C * LANES + ln], b[_B_HC * LANES + ln],
+                    b[_B_TWI * LANES + ln], b[_B_EMC * LANES + ln], b[_B_KMC * LANES + ln], b[_B_ACM * LANES + ln])
+            if b[_B_FLH * LANES + ln] != 0.0:
+                (b[_B_THN * LANES + ln], b[_B_HHN * LANES + ln], b[_B_EHN * LANES + ln],
+                 b[_B_KHN * LANES + ln]) = _own_stream(
+                    c_hot[ln], b[_B_AH * LANES + ln], b[_B_T_H * LANES + ln], b[_B_HH * LANES + ln],
+                    b[_B_TWK * LANES + ln], b[_B_EMH * LANES + ln], b[_B_KMH * LANES + ln], b[_B_AHM * LANES + ln])
+        for ln in range(nl):                 # heats of the pair, in step's order (vectorised)
+            m_c = b[_B_M_C * LANES + ln]
+            m_h = b[_B_M_H * LANES + ln]
+            qc = m_c * (b[_B_HCN * LANES + ln] - b[_B_HC * LANES + ln]) if m_c >= _M_MIN else 0.0
+            qh = m_h * (b[_B_HHN * LANES + ln] - b[_B_HH * LANES + ln]) if m_h >= _M_MIN else 0.0
+            b[_B_T_C * LANES + ln] = b[_B_TCN * LANES + ln]
+            b[_B_HC * LANES + ln] = b[_B_HCN * LANES + ln]
+            b[_B_EC * LANES + ln] = b[_B_ECN * LANES + ln]
+            b[_B_T_H * LANES + ln] = b[_B_THN * LANES + ln]
+            b[_B_HH * LANES + ln] = b[_B_HHN * LANES + ln]
+            b[_B_EH * LANES + ln] = b[_B_EHN * LANES + ln]
+            b[_B_Q_C * LANES + ln] += qc
+            b[_B_Q_H * LANES + ln] -= qh
+            ql = b[_B_GLC * LANES + ln] * (b[_B_TWK * LANES + ln] - b[_B_T_AMB * LANES + ln])
+            b[_B_Q_LOSS * LANES + ln] += ql
+            cap_cell = b[_B_CAPC * LANES + ln]
+            b[_B_CT * LANES + ln] = qc / cap_cell
+            b[_B_HT * LANES + ln] = (-qh - ql) / cap_cell
+        for ln in range(nl):                 # scatter the pair's memory and wall shares
+            mem[i, ln] = b[_B_ECN * LANES + ln]
+            mem[stride + i, ln] = b[_B_KCN * LANES + ln]
+            mem[2 * stride + k, ln] = b[_B_EHN * LANES + ln]
+            mem[3 * stride + k, ln] = b[_B_KHN * LANES + ln]
+            ct[i, ln] = b[_B_CT * LANES + ln]
+            ht[k, ln] = b[_B_HT * LANES + ln]
+    for i in range(n_cells):
+        for ln in range(nl):
+            dtw[i, ln] = (0.0 - ct[i, ln]) + ht[i, ln]
+    for ln in range(nl):
+        a_c = b[_B_AC * LANES + ln]
+        a_h = b[_B_AH * LANES + ln]
+        mem[s4, ln] = a_c
+        mem[s4 + 1, ln] = a_h
+        mem[s4 + 2, ln] = 1.0 if a_c < 0.0 and a_h < 0.0 else 0.0

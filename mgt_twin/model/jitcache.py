@@ -28,7 +28,8 @@ from pathlib import Path
 _PKG = Path(__file__).resolve().parents[1]   # the mgt_twin package
 _CORE_DIRS = ("thermo", "components", "control", "model")
 ENV_BASE = "MGT_TWIN_CACHE_DIR"          # base directory (default: $XDG_CACHE_HOME/mgt_twin)
-FIRST_COMPILE_GUESS_S = 120              # s, shown before the very first compile (measured: 60-300 s on 2 cores)
+FIRST_COMPILE_GUESS_S = 200              # s, shown before the very first compile (measured: 60-300 s on 2 cores;
+                                         # the batch kernel with its recuperator lanes 190-220 s, session 10)
 _STATE = {"dir": None, "announced": False, "t0": None, "checked": set()}
 
 

@@ -202,13 +202,35 @@ def _power_meter(x, p, p_el):
     return reading
 
 
-@core_jit
-def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_amb, p_el, m_f, y, c_gas, dtw):
-    """Advance one engine by dt with commands (p_el, m_f); write its outputs into ``y``.
+@core_jit(inline=True)
+def _wall_capacity(p) -> float:
+    """The recuperator wall's heat capacity (Eq. 16), with the thermal scale and its effect channel."""
+    return p[P.THERMAL_SCALE] * p[P.C_WALL] * p[P.FX_CAP_W]
 
-    ``y`` receives the algebraic outputs at the *start* of the step (time t_k) and the
-    state derivatives; ``x`` is advanced to t_k + dt.  ``c_gas`` (2, 7) and ``dtw``
-    (MAX_CELLS,) are scratch arrays so the step allocates nothing.  Returns status bits.
+
+@core_jit(inline=True)
+def rec_inputs(p, y):
+    """The recuperator's stream inputs of this step, from what :func:`step_front` wrote into ``y``:
+    (m_cold, T_cold,in, m_hot, T_hot,in, UA).  The cold flow is the air less the leak (effect
+    channel), the UA moves with the gas flow (issue 12).  One function for the scalar step and
+    the lanes of :func:`run`, so both hand the recuperator the same numbers."""
+    m_c = y[Y.M_AIR] - y[Y.M_LEAK]
+    m_g = y[Y.M_GAS]
+    ua = p[P.UA] * p[P.FX_UA] * fx.ua_flow_factor(p, m_g)
+    return m_c, y[Y.T2], m_g, y[Y.T5], ua
+
+
+@core_jit(inline=True)
+def step_front(x, p, c_air, c_nu, r_air, ctab, cax, ttab, tax, t1, p1, p_amb, m_f, y, c_gas):
+    """The part of :func:`plant_step` before the recuperator: effect channels, matching and
+    compressor (Eqs. 4-8, 17, 21).
+
+    Writes what the rest of the step needs into ``y`` (its outputs so far: flows, pressures,
+    the maps' operating points) and the products' coefficients into ``c_gas``, integrates
+    the compressor casing and keeps the matching's memory.  Returns status bits.  The
+    recuperator needs only these, and the step's other parts do not need the recuperator
+    before :func:`step_back`, so the ensemble (:func:`run`) steps the recuperators of a
+    block of engines together in between.
     """
     dt = p[P.DT]
     omega = x[X.OMEGA]
@@ -255,7 +277,6 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
     m_g = m_c + m_f
     far = m_f / m_c
     combustor.products_coeffs(c_air, c_nu, far, c_gas)
-    r_gas = (r_air + far * r_nu) / (1.0 + far)
 
     # compressor, Eqs. (5)-(8)
     h2ss, w_c, x[X.T_IS_C] = compressor.outlet(c_air, r_air, t1e, pr_c, eta_c, method, x[X.T_IS_C])
@@ -263,12 +284,70 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
     q_tc = p[P.G_TC] * (t5 - t2) + p[P.FX_Q_C] + fx.node_heat(p, y, fx.SITE_C_CASING)
     dt2 = compressor.casing_rate(c_air, m_a, h2ss, t2, q_tc, scale * p[P.C_CASING] * p[P.FX_CAP_C])
 
-    # recuperator, Eqs. (12)-(17)
-    t3n, t6n, q_c, q_h, q_rl, crossed = recuperator.step(
-        int(p[P.REC_MODEL]), c_air, m_c, t2, c_gas, m_g, t5, x[X.T_W0:], int(p[P.N_CELLS]),
-        p[P.UA] * p[P.FX_UA] * fx.ua_flow_factor(p, m_g),
-        p[P.FX_G_REC_LOSS], p[P.T_AMB], scale * p[P.C_WALL] * p[P.FX_CAP_W], dtw, x[X.REC_E_C0:], MAX_CELLS)
-    fx.wall_heat(p, y, dtw, scale * p[P.C_WALL] * p[P.FX_CAP_W])
+    # outputs at t_k (the recuperator's, the combustor's, the turbine's and the shaft's in step_back)
+    y[Y.OMEGA] = omega
+    y[Y.SPEED_RPM] = omega * 60.0 / (2.0 * math.pi)
+    y[Y.T1] = t1; y[Y.P1] = p1; y[Y.T2] = t2; y[Y.P2] = p2; y[Y.P3] = p3
+    y[Y.T4] = t4; y[Y.P4] = p4; y[Y.T5] = t5; y[Y.P5] = p5; y[Y.P6] = p6
+    y[Y.M_AIR] = m_a; y[Y.M_GAS] = m_g; y[Y.M_F] = m_f; y[Y.FAR] = far
+    y[Y.PR_C] = pr_c; y[Y.BETA_C] = beta; y[Y.NC_NORM] = nc; y[Y.ETA_C] = eta_c
+    y[Y.PR_T] = pr_t; y[Y.BETA_T] = beta_t; y[Y.NT_NORM] = nt; y[Y.ETA_T] = eta_t
+    y[Y.P_C] = p_c
+    y[Y.Q_TC] = q_tc
+    y[Y.T_WALL] = x[X.T_W0]
+    y[Y.MATCH_RESIDUAL] = res; y[Y.Q_INLET] = q_inlet
+    y[Y.DT2] = dt2
+    y[Y.Q_GEN_INLET] = q_gen; y[Y.M_LEAK] = m_l
+
+    # integrate (explicit Euler) and keep the memories of this step
+    x[X.T_C_OUT] = t2 + dt * dt2
+    if ok:                                   # the predictor's history (a failed match restarts it)
+        x[X.BETA_C2] = x[X.BETA_C1]
+        x[X.BETA_C1] = x[X.BETA_C]
+        x[X.BETA_HIST] = min(x[X.BETA_HIST] + 1.0, 2.0)
+        # remembered: the accepted beta refined by its own Newton step (free: r and the slope
+        # are in hand).  A predictor accepted within the tolerance would otherwise be carried
+        # on while the residual drifts up to it, a 1e-9 sawtooth in the flows at rest.
+        x[X.BETA_C] = min(max(beta - res / cyc[17], 0.0), 1.0) if cyc[17] > 0.0 else beta
+    else:
+        x[X.BETA_HIST] = 0.0
+        x[X.BETA_C] = beta
+    x[X.M_AIR] = m_a
+    # A division by zero gives inf / NaN here, never an exception (thermo/jit.py: none can
+    # leave the prange of `run`).  A NaN or infinity of this step reaches every rate and the
+    # matching, so their sum tells (here and in step_back); the state is left as it is, the
+    # bit says so.
+    if not math.isfinite(dt2 + m_a + beta):
+        status |= S.NONFINITE
+    return status
+
+
+@core_jit(inline=True)
+def step_back(x, p, c_air, c_nu, r_air, r_nu, p_el, y, c_gas, dtw, t3n, t6n, q_c, q_rl, crossed):
+    """The part of :func:`plant_step` after the recuperator: its outputs, the combustor (Eq. 19),
+    the turbine (Eqs. 9-11), the shaft (Eq. 20), the leak's mixing and the wall (Eq. 16).
+
+    ``t3n`` .. ``crossed`` and ``dtw`` are the recuperator's answer for the inputs
+    :func:`rec_inputs` gave it; ``p_el`` the step's power command, as :func:`step_front` had
+    it.  The rest comes from what step_front wrote into ``y`` and ``c_gas``.  Returns
+    status bits."""
+    dt = p[P.DT]
+    scale = p[P.THERMAL_SCALE]
+    method = int(p[P.ISEN_METHOD])
+    status = 0
+    omega = y[Y.OMEGA]
+    m_a = y[Y.M_AIR]
+    m_l = y[Y.M_LEAK]
+    m_c = m_a - m_l
+    m_g = y[Y.M_GAS]
+    m_f = y[Y.M_F]
+    far = y[Y.FAR]
+    t1 = y[Y.T1]
+    t2 = y[Y.T2]
+    t4 = y[Y.T4]
+    t5 = y[Y.T5]
+    p_c = y[Y.P_C]
+    fx.wall_heat(p, y, dtw, _wall_capacity(p))
     if crossed:
         status |= S.REC_SECOND_LAW
 
@@ -279,7 +358,8 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
 
     # turbine, Eqs. (9)-(11); Q_t,loss = ambient loss + conduction to the compressor + the heat
     # the diabatic-compression channel takes into the intake air - effect heat into the casing
-    h5ss, w_t, x[X.T_IS_T] = turbine.outlet(c_gas, r_gas, t4, pr_t, eta_t, method, x[X.T_IS_T])
+    r_gas = (r_air + far * r_nu) / (1.0 + far)
+    h5ss, w_t, x[X.T_IS_T] = turbine.outlet(c_gas, r_gas, t4, y[Y.PR_T], y[Y.ETA_T], method, x[X.T_IS_T])
     p_t = m_g * w_t
     q_amb = p[P.G_T_LOSS] * (t5 - p[P.T_AMB])
     q_tloss = q_amb + p[P.G_TC] * (t5 - t2) + p[P.FX_G_INLET] * (t5 - t1) - fx.node_heat(p, y, fx.SITE_T_CASING)
@@ -294,59 +374,52 @@ def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_a
     p_el_meter = _power_meter(x, p, p_el)
 
     # leak: mixes into the exhaust before the T6 thermocouple; next step's leak from this step's pressures
-    m_l_next = fx.leak_flow(p, p2, p6)
+    m_l_next = fx.leak_flow(p, y[Y.P2], y[Y.P6])
     if m_l != 0.0:
         t6n = fx.mix_leak(c_air, c_nu, m_a, m_f, m_g, t6n, m_l, t2, c_gas)
 
-    # outputs at t_k
-    y[Y.OMEGA] = omega
-    y[Y.SPEED_RPM] = omega * 60.0 / (2.0 * math.pi)
-    y[Y.T1] = t1; y[Y.P1] = p1; y[Y.T2] = t2; y[Y.P2] = p2; y[Y.T3] = t3n; y[Y.P3] = p3
-    y[Y.T4] = t4; y[Y.P4] = p4; y[Y.T5] = t5; y[Y.P5] = p5; y[Y.T6] = t6n; y[Y.P6] = p6
-    y[Y.M_AIR] = m_a; y[Y.M_GAS] = m_g; y[Y.M_F] = m_f; y[Y.FAR] = far
-    y[Y.PR_C] = pr_c; y[Y.BETA_C] = beta; y[Y.NC_NORM] = nc; y[Y.ETA_C] = eta_c
-    y[Y.PR_T] = pr_t; y[Y.BETA_T] = beta_t; y[Y.NT_NORM] = nt; y[Y.ETA_T] = eta_t
-    y[Y.P_C] = p_c; y[Y.P_T] = p_t; y[Y.P_B] = p_b; y[Y.P_PE] = p_pe; y[Y.P_EL] = p_el_meter
+    y[Y.T3] = t3n; y[Y.T6] = t6n; y[Y.Q_REC] = q_c
+    y[Y.P_T] = p_t; y[Y.P_B] = p_b; y[Y.P_PE] = p_pe; y[Y.P_EL] = p_el_meter
     y[Y.P_EL_INST] = p_el
-    y[Y.Q_TC] = q_tc; y[Y.Q_T_LOSS] = q_amb; y[Y.Q_REC] = q_c
+    y[Y.Q_T_LOSS] = q_amb
     y[Y.EPS_REC] = (t3n - t2) / (t5 - t2) if abs(t5 - t2) > 1e-9 else 0.0
-    y[Y.T_WALL] = x[X.T_W0]
-    y[Y.MATCH_RESIDUAL] = res; y[Y.Q_INLET] = q_inlet; y[Y.Q_REC_LOSS] = q_rl
-    y[Y.DT2] = dt2; y[Y.DT4] = dt4; y[Y.DT5] = dt5; y[Y.DOMEGA] = domega
+    y[Y.Q_REC_LOSS] = q_rl
+    y[Y.DT4] = dt4; y[Y.DT5] = dt5; y[Y.DOMEGA] = domega
     y[Y.DTW] = dtw[0]
-    y[Y.Q_GEN_INLET] = q_gen; y[Y.M_LEAK] = m_l
 
-    # integrate (explicit Euler) and keep the memories of this step
     if p[P.SPEED_HELD] == 0.0:
         x[X.OMEGA] = max(omega + dt * domega, 1.0)
-    x[X.T_C_OUT] = t2 + dt * dt2
     x[X.T_CC_OUT] = t4 + dt * dt4
     x[X.T_T_OUT] = t5 + dt * dt5
     if p[P.WALL_FROZEN] == 0.0:
         n = int(p[P.N_CELLS]) if int(p[P.REC_MODEL]) == recuperator.BOUNDED else 1
         for k in range(n):
             x[X.T_W0 + k] += dt * dtw[k]
-    if ok:                                   # the predictor's history (a failed match restarts it)
-        x[X.BETA_C2] = x[X.BETA_C1]
-        x[X.BETA_C1] = x[X.BETA_C]
-        x[X.BETA_HIST] = min(x[X.BETA_HIST] + 1.0, 2.0)
-        # remembered: the accepted beta refined by its own Newton step (free: r and the slope
-        # are in hand).  A predictor accepted within the tolerance would otherwise be carried
-        # on while the residual drifts up to it, a 1e-9 sawtooth in the flows at rest.
-        x[X.BETA_C] = min(max(beta - res / cyc[17], 0.0), 1.0) if cyc[17] > 0.0 else beta
-    else:
-        x[X.BETA_HIST] = 0.0
-        x[X.BETA_C] = beta
     x[X.T_REC_C_OUT] = t3n
     x[X.T_REC_H_OUT] = t6n
-    x[X.M_AIR] = m_a
     fx.end_step(p, x, m_l_next, p_pe)
-    # A division by zero gives inf / NaN here, never an exception (thermo/jit.py: none can
-    # leave the prange of `run`).  A NaN or infinity of this step reaches every rate and the
-    # matching, so their sum tells; the state is left as it is, the bit says so.
-    if not math.isfinite(domega + dt2 + dt4 + dt5 + dtw[0] + p_el + m_a + beta):
+    if not math.isfinite(domega + dt4 + dt5 + dtw[0] + p_el):
         status |= S.NONFINITE
     return status
+
+
+@core_jit
+def plant_step(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, t1, p1, p_amb, p_el, m_f, y, c_gas, dtw):
+    """Advance one engine by dt with commands (p_el, m_f); write its outputs into ``y``.
+
+    ``y`` receives the algebraic outputs at the *start* of the step (time t_k) and the
+    state derivatives; ``x`` is advanced to t_k + dt.  ``c_gas`` (2, 7) and ``dtw``
+    (MAX_CELLS,) are scratch arrays so the step allocates nothing.  Returns status bits.
+
+    :func:`step_front`, the recuperator (Eqs. 12-17) and :func:`step_back`: the same three
+    parts :func:`run` takes for a block of engines, there with the recuperators side by side.
+    """
+    status = step_front(x, p, c_air, c_nu, r_air, ctab, cax, ttab, tax, t1, p1, p_amb, m_f, y, c_gas)
+    m_c, t2, m_g, t5, ua = rec_inputs(p, y)
+    t3n, t6n, q_c, q_h, q_rl, crossed = recuperator.step(
+        int(p[P.REC_MODEL]), c_air, m_c, t2, c_gas, m_g, t5, x[X.T_W0:], int(p[P.N_CELLS]), ua,
+        p[P.FX_G_REC_LOSS], p[P.T_AMB], _wall_capacity(p), dtw, x[X.REC_E_C0:], MAX_CELLS)
+    return status | step_back(x, p, c_air, c_nu, r_air, r_nu, p_el, y, c_gas, dtw, t3n, t6n, q_c, q_rl, crossed)
 
 
 @core_jit
@@ -382,52 +455,122 @@ def control_tick(x, p, u_row, tot_true: float, sample: bool):
     return p_el, x[X.M_F], status
 
 
+# Engines per block of `run`: the lanes of the recuperator's vectorised cell loop.
+LANES = recuperator.LANES
+
+
+@core_jit(inline=True)
+def _record(out, e, j, y, x, uj, n_y, t):
+    """The outputs of engine ``e`` at sample ``j`` (the step that starts at the sample instant)."""
+    for i in range(n_y):
+        out[e, j, i] = y[i]
+    out[e, j, Y.TIME] = t
+    out[e, j, Y.TOT_MEAS] = x[X.TOT_MEAS] + uj[U.TOT_NOISE]
+    out[e, j, Y.N_REF_RPM] = uj[U.N_REF_RPM]
+    out[e, j, Y.TOT_REF] = uj[U.TOT_REF]
+
+
 @core_jit(parallel=True)
-def run(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u, steps_per_sample, t0, out):
+def run(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u, steps_per_sample, t0, out, n_threads):
     """Closed-loop simulation of an ensemble over the input rows ``u`` (one per sample).
 
     ``x`` (n, NX) and ``p`` (n, NP) have the ensemble axis first; ``out`` (n, len(u), NY)
-    receives the outputs at each sample instant.  Same code path for n = 1 and n = 256.
-    Returns the OR of all status bits per engine.  Engines are independent, so they are
-    spread over the CPU cores (``prange``); each has its own scratch arrays.
+    receives the outputs at each sample instant.  Returns the OR of all status bits per
+    engine.  Engines are independent: they are cut into blocks of up to ``LANES`` (at least
+    one block per thread of the ``n_threads`` numba runs ``prange`` on, where there are
+    engines enough), and the blocks are spread over the cores.
+
+    Within a block every engine takes each step together: controllers and
+    :func:`step_front` one engine after the other, then the recuperators of all of them
+    side by side (``recuperator.step_lanes``: the cell loop vectorises across engines), then
+    :func:`step_back`.  That is :func:`plant_step` reordered between independent engines,
+    with the same arithmetic, so every engine's run is bit for bit the run it has alone
+    (n = 1, a block of one, takes :func:`plant_step` itself) and the live plant node's
+    (``test/test_kernel_core.py``).  A block whose engines differ in recuperator form or
+    cell count steps each engine by :func:`plant_step`.  During the run the cells' memory of
+    a lane block lives in ``mem`` (lanes innermost) and is written back to ``x`` at the end.
     """
     n = x.shape[0]
     n_samples = u.shape[0]
     n_y = out.shape[2]
+    nx = x.shape[1]
+    n_mem = 4 * MAX_CELLS + 3
     status_all = np.zeros(n, dtype=np.int64)
-    for e in prange(n):
-        c_gas = np.empty((2, 7))
-        dtw = np.empty(x.shape[1])
-        y = np.zeros(NY)                 # columns the step does not write stay 0, as in ``out``
+    n_blocks = max((n + LANES - 1) // LANES, min(n, n_threads))
+    for b in prange(n_blocks):
+        lo = b * n // n_blocks
+        nl = (b + 1) * n // n_blocks - lo
         # private copies: every array the step is handed is reference-counted at each call
         # (an atomic on the array's header); on arrays both threads share, those atomics
         # bounce one cache line between the cores (256 engines: ~5 %, alternated runs)
-        xe = x[e].copy()
-        pe = p[e].copy()
+        xb = x[lo:lo + nl].copy()
+        pb = p[lo:lo + nl].copy()
         ue = u.copy()
         ca, cn, ct, cx, tt, tx = c_air.copy(), c_nu.copy(), ctab.copy(), cax.copy(), ttab.copy(), tax.copy()
-        dt = pe[P.DT]
-        st_all = 0
+        yb = np.zeros((nl, NY))              # columns the step does not write stay 0, as in ``out``
+        cg = np.empty((nl, 2, 7))
+        dtw = np.empty((nl, nx))
+        st = np.zeros(nl, dtype=np.int64)
+        pel = np.empty(nl)                   # each lane's power command of the step, for step_back
+        st_all = np.zeros(nl, dtype=np.int64)
+        n_cells = int(pb[0, P.N_CELLS])
+        lanes = nl > 1
+        for ln in range(nl):
+            if int(pb[ln, P.REC_MODEL]) != recuperator.BOUNDED or int(pb[ln, P.N_CELLS]) != n_cells:
+                lanes = False
+        lb = np.zeros(recuperator.N_LANE_ROWS * LANES)     # the recuperator lanes' buffer
+        tw = np.empty((MAX_CELLS, LANES))
+        mem = np.empty((n_mem, LANES))
+        dtl = np.empty((MAX_CELLS, LANES))
+        wc = np.empty((MAX_CELLS, LANES))           # the walls' cold and hot shares, scratch
+        wh = np.empty((MAX_CELLS, LANES))
+        if lanes:
+            for ln in range(nl):
+                for r in range(n_mem):
+                    mem[r, ln] = xb[ln, X.REC_E_C0 + r]
         for j in range(n_samples):
-            st = 0
+            st[:] = 0
+            uj = ue[j]
             for k in range(steps_per_sample):
-                uj = ue[j]
-                p_el, m_f, st_ctl = control_tick(xe, pe, uj, xe[X.T_T_OUT], k == 0)
-                st |= st_ctl
-                st |= plant_step(xe, pe, ca, cn, r_air, r_nu, ct, cx, tt, tx, uj[U.T_IN],
-                                 uj[U.P_IN], uj[U.P_AMB], p_el, m_f, y, c_gas, dtw)
+                for ln in range(nl):
+                    xl = xb[ln]
+                    pl = pb[ln]
+                    p_el, m_f, st_ctl = control_tick(xl, pl, uj, xl[X.T_T_OUT], k == 0)
+                    if lanes:
+                        pel[ln] = p_el
+                        st[ln] |= st_ctl | step_front(xl, pl, ca, cn, r_air, ct, cx, tt, tx, uj[U.T_IN], uj[U.P_IN],
+                                                      uj[U.P_AMB], m_f, yb[ln], cg[ln])
+                        m_c, t2, m_g, t5, ua = rec_inputs(pl, yb[ln])
+                        recuperator.lane_inputs(lb, ln, n_cells, m_c, t2, m_g, t5, ua, _wall_capacity(pl),
+                                                pl[P.FX_G_REC_LOSS], pl[P.T_AMB], cg[ln])
+                        for i in range(n_cells):
+                            tw[i, ln] = xl[X.T_W0 + i]
+                    else:
+                        st[ln] |= st_ctl | plant_step(xl, pl, ca, cn, r_air, r_nu, ct, cx, tt, tx, uj[U.T_IN],
+                                                      uj[U.P_IN], uj[U.P_AMB], p_el, m_f, yb[ln], cg[ln], dtw[ln])
+                if lanes:
+                    recuperator.step_lanes(nl, n_cells, ca, cg, lb, tw, mem, dtl, wc, wh, MAX_CELLS)
+                    for ln in range(nl):
+                        dl = dtw[ln]
+                        for i in range(n_cells):
+                            dl[i] = dtl[i, ln]
+                        t3n, t6n, q_c, _, q_rl = recuperator.lane_outputs(lb, ln)
+                        st[ln] |= step_back(xb[ln], pb[ln], ca, cn, r_air, r_nu, pel[ln], yb[ln], cg[ln], dl,
+                                            t3n, t6n, q_c, q_rl, False)
                 if k == 0:
-                    for i in range(n_y):
-                        out[e, j, i] = y[i]
-                    out[e, j, Y.TIME] = t0 + j * steps_per_sample * dt
-                    out[e, j, Y.TOT_MEAS] = xe[X.TOT_MEAS] + uj[U.TOT_NOISE]
-                    out[e, j, Y.N_REF_RPM] = uj[U.N_REF_RPM]
-                    out[e, j, Y.TOT_REF] = uj[U.TOT_REF]
-            out[e, j, Y.STATUS] = st
-            st_all |= st
-        for i in range(x.shape[1]):            # the state, and the parameters the effect
-            x[e, i] = xe[i]                     # channels move (a ramp's multiplier), back
-        for i in range(p.shape[1]):
-            p[e, i] = pe[i]
-        status_all[e] = st_all
+                    for ln in range(nl):
+                        _record(out, lo + ln, j, yb[ln], xb[ln], uj, n_y, t0 + j * steps_per_sample * pb[ln, P.DT])
+            for ln in range(nl):
+                out[lo + ln, j, Y.STATUS] = st[ln]
+                st_all[ln] |= st[ln]
+        if lanes:
+            for ln in range(nl):
+                for r in range(n_mem):
+                    xb[ln, X.REC_E_C0 + r] = mem[r, ln]
+        for ln in range(nl):
+            for i in range(nx):                 # the state, and the parameters the effect
+                x[lo + ln, i] = xb[ln, i]       # channels move (a ramp's multiplier), back
+            for i in range(p.shape[1]):
+                p[lo + ln, i] = pb[ln, i]
+            status_all[lo + ln] = st_all[ln]
     return status_all

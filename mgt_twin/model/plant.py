@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
+import numba
 import numpy as np
 
 from ..components import recuperator
@@ -229,7 +230,7 @@ class Plant:
         m = self.maps
         jitcache.notice_if_cold("kernel.run")      # one line on stderr before a cold compile, not silence
         status = kernel.run(self.x, self.p, self.c_air, self.c_nu, self.r_air, self.r_nu, m.ctab, m.cax,
-                            m.ttab, m.tax, u, self.steps_per_sample, t0, out)
+                            m.ttab, m.tax, u, self.steps_per_sample, t0, out, numba.get_num_threads())
         jitcache.compiled()
         return SimResult(out, status, float(self.p[0, P.SAMPLE_DT]))
 

@@ -68,7 +68,8 @@ def bench(cfg: EngineConfig | None = None, repeats: int = REPEATS, ensemble_n: i
         "ensemble_n": ensemble_n,
         "ensemble_sim_seconds_per_second": round(sc.duration_s * ensemble_n / tn, 1),
         "ensemble_wall_seconds_median": round(tn, 3),
-        # the ensemble's speed-up over one engine (2.0 = both cores fully used on this machine)
+        # the ensemble's speed-up over one engine: up to 2.0 from the two cores of this machine,
+        # times what stepping a block's recuperators side by side (vectorised) saves
         "ensemble_speedup_over_one_engine": round(t1 * ensemble_n / tn, 2),
         "repeats": repeats,
         "steady_point_ms": round(1e3 * t_steady, 3),

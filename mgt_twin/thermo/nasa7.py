@@ -101,18 +101,30 @@ def _h_over_r(a: np.ndarray, t: float) -> float:
 
 
 @core_jit(inline=True)
+def cp_poly(t: float, a0: float, a1: float, a2: float, a3: float, a4: float) -> float:
+    """c_p(T) of one range's coefficients (Eq. 2); :func:`cp_scalar` picks the range.  Also
+    the form the recuperator's lanes evaluate with coefficients chosen per lane by a select."""
+    return a0 + t * (a1 + t * (a2 + t * (a3 + t * a4)))
+
+
+@core_jit(inline=True)
+def h_poly(t: float, a0: float, a1: float, a2: float, a3: float, a4: float, a5: float) -> float:
+    """h(T) of one range's coefficients (Eq. 1); :func:`h_scalar` picks the range."""
+    return t * (a0 + t * (a1 * 0.5 + t * (a2 * _THIRD + t * (a3 * 0.25 + t * (a4 * _FIFTH))))) + a5
+
+
+@core_jit(inline=True)
 def cp_scalar(c: np.ndarray, t: float) -> float:
     """Specific heat c_p(T) in J/kg/K of a mass-basis coefficient set (Eq. 2)."""
     r = 0 if t < T_MID else 1
-    return c[r, 0] + t * (c[r, 1] + t * (c[r, 2] + t * (c[r, 3] + t * c[r, 4])))
+    return cp_poly(t, c[r, 0], c[r, 1], c[r, 2], c[r, 3], c[r, 4])
 
 
 @core_jit(inline=True)
 def h_scalar(c: np.ndarray, t: float) -> float:
     """Specific enthalpy h(T) in J/kg (Eq. 1)."""
     r = 0 if t < T_MID else 1
-    return (t * (c[r, 0] + t * (c[r, 1] * 0.5 + t * (c[r, 2] * _THIRD + t * (c[r, 3] * 0.25 + t * (c[r, 4] * _FIFTH)))))
-            + c[r, 5])
+    return h_poly(t, c[r, 0], c[r, 1], c[r, 2], c[r, 3], c[r, 4], c[r, 5])
 
 
 @core_jit(inline=True)
