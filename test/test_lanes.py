@@ -78,7 +78,7 @@ def test_recuperator_lanes_are_the_scalar_step_bit_for_bit(cfg, scenario):
                 m_c, g_loss = 0.0, 3.0                            # stagnant cold stream, a wall loss
             walls = x[X.T_W0:X.T_W0 + MAX_CELLS]
             tw[:, ln], mem[:, ln] = walls, memory
-            recuperator.lane_inputs(b, ln, n, m_c, y[Y.T2], m_h, y[Y.T5], ua, cap, g_loss, 288.15, cg[ln])
+            recuperator.lane_inputs(b, ln, n, m_c, y[Y.T2], m_h, y[Y.T5], cg[ln], ua, cap, g_loss, 288.15)
             d1, m1 = np.empty(NX), memory.copy()
             out = recuperator.step(recuperator.BOUNDED, pl.c_air, m_c, y[Y.T2], cg[ln], m_h, y[Y.T5], walls.copy(),
                                    n, ua, g_loss, 288.15, cap, d1, m1, MAX_CELLS)

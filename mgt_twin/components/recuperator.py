@@ -311,43 +311,51 @@ def hot_inlet_pressure(p_out: float, m: float, a: float, b: float) -> float:
 # step_lanes works in one flat buffer ``b`` of rows of LANES values (b[row * LANES + lane]):
 # with the row stride a compile-time constant every access of its vector loops sits at a
 # known distance from the others, so LLVM proves them independent and vectorises them
-# without run-time alias checks (with 2-D arrays of run-time stride it kept loops scalar).
+# without run-time alias checks (with 2-D arrays of run-time stride it kept loops slow).
 LANES = 16             # engines per block: 4 AVX2 vectors of 4 doubles
-# rows the caller fills (lane_inputs) and reads back (lane_outputs)
-_B_M_C, _B_T_C, _B_M_H, _B_T_H, _B_UAC, _B_CAPC, _B_GLC, _B_T_AMB = range(8)
-_B_Q_C, _B_Q_H, _B_Q_LOSS = 8, 9, 10
-# the walk's scratch: enthalpies, last factors, exponents and memory of the flows, tentative cells
-(_B_HC, _B_HH, _B_EC, _B_EH, _B_AC, _B_AH, _B_ACM, _B_AHM, _B_OWN,
- _B_TCN, _B_HCN, _B_ECN, _B_KCN, _B_THN, _B_HHN, _B_EHN, _B_KHN, _B_FLC, _B_FLH, _B_CT, _B_HT) = range(11, 32)
-# the current cell pair's walls and memories, gathered from the cell-indexed arrays
-_B_TWI, _B_TWK, _B_EMC, _B_KMC, _B_EMH, _B_KMH = range(32, 38)
-_B_ERC, _B_ERH = 38, 39    # each stream's factor of its first pass (the passes of _own_stream go on from it)
-_B_CH = 40             # 14 rows: the hot stream's (2, 7) coefficients, low range first
-N_LANE_ROWS = _B_CH + 14
+# rows shared by both streams
+_B_UAC, _B_CAPC, _B_GLC, _B_T_AMB, _B_OWN, _B_Q_C, _B_Q_H, _B_Q_LOSS, _B_CT, _B_HT = range(10)
+# one block of rows per stream, at these offsets: flow; temperature as it walks the cells
+# (the inlet, then the outlet); its enthalpy; the last cell's factor E; the exponent per
+# unit dT/dh -UA_cell/m, now and in the memory's step; the tentative cell (T, h, E, dT/dh,
+# flag, first-pass factor); the cell's wall and memory (E, dT/dh); 14 coefficient rows (the
+# hot stream's; the cold stream's air is one for all lanes and is not stored per lane)
+(_O_M, _O_T, _O_H, _O_E, _O_A, _O_AM, _O_TN, _O_HN, _O_EN, _O_KN, _O_FL, _O_ER, _O_TW, _O_EM, _O_KM,
+ _O_C) = range(16)
+_N_STREAM = _O_C + 14
+_B_COLD = 10
+_B_HOT = _B_COLD + _N_STREAM
+N_LANE_ROWS = _B_HOT + _N_STREAM
 
 
 @core_jit(inline=True)
-def lane_inputs(b, ln, n_cells, m_c, t_c_in, m_h, t_h_in, ua, capacity, g_loss, t_amb, c_hot):
-    """Hand one engine's recuperator inputs of this step to lane ``ln`` of ``b`` (as :func:`step`
-    takes them; ``c_hot`` (2, 7) the products' coefficients)."""
-    b[_B_M_C * LANES + ln] = m_c
-    b[_B_T_C * LANES + ln] = t_c_in
-    b[_B_M_H * LANES + ln] = m_h
-    b[_B_T_H * LANES + ln] = t_h_in
-    b[_B_UAC * LANES + ln] = ua / n_cells
-    b[_B_CAPC * LANES + ln] = capacity / n_cells
-    b[_B_GLC * LANES + ln] = g_loss / n_cells
-    b[_B_T_AMB * LANES + ln] = t_amb
+def _ix(row, ln):
+    return row * LANES + ln
+
+
+@core_jit(inline=True)
+def lane_inputs(b, ln, n_cells, m_c, t_c_in, m_h, t_h_in, c_hot, ua, capacity, g_loss, t_amb):
+    """Hand one engine's recuperator inputs of this step to lane ``ln`` of ``b``, as :func:`step`
+    takes them (``c_hot`` (2, 7) the products' coefficients; the air's, the same in every
+    lane, go to :func:`step_lanes` itself)."""
+    b[_ix(_B_COLD + _O_M, ln)] = m_c
+    b[_ix(_B_COLD + _O_T, ln)] = t_c_in
+    b[_ix(_B_HOT + _O_M, ln)] = m_h
+    b[_ix(_B_HOT + _O_T, ln)] = t_h_in
     for r in range(2):
-        for c in range(7):
-            b[(_B_CH + 7 * r + c) * LANES + ln] = c_hot[r, c]
+        for j in range(7):
+            b[_ix(_B_HOT + _O_C + 7 * r + j, ln)] = c_hot[r, j]
+    b[_ix(_B_UAC, ln)] = ua / n_cells
+    b[_ix(_B_CAPC, ln)] = capacity / n_cells
+    b[_ix(_B_GLC, ln)] = g_loss / n_cells
+    b[_ix(_B_T_AMB, ln)] = t_amb
 
 
 @core_jit(inline=True)
 def lane_outputs(b, ln):
     """Lane ``ln``'s answer of :func:`step_lanes`: (T_c,out, T_h,out, Q_c, Q_h, Q_loss), as :func:`step`."""
-    return (b[_B_T_C * LANES + ln], b[_B_T_H * LANES + ln], b[_B_Q_C * LANES + ln], b[_B_Q_H * LANES + ln],
-            b[_B_Q_LOSS * LANES + ln])
+    return (b[_ix(_B_COLD + _O_T, ln)], b[_ix(_B_HOT + _O_T, ln)], b[_ix(_B_Q_C, ln)], b[_ix(_B_Q_H, ln)],
+            b[_ix(_B_Q_LOSS, ln)])
 
 
 @core_jit(inline=True)
@@ -415,6 +423,90 @@ def _own_passes(a, t_in, h_in, t_w, km, k, e, c0, c1, c2, c3, c4, c5, d0, d1, d2
     return t2, h2, e2, k1, covered
 
 
+@core_jit(inline=True)
+def _coeffs(b, sb, ln, lanewise, cc):
+    """A stream's coefficients 0-5 of the low range and of the high range (12 values): from its
+    rows of ``b`` where ``lanewise`` (the hot stream: each lane's products), else the 12 in
+    ``cc`` (the cold stream: one air for all lanes, held in registers across the loop;
+    ``lanewise`` is a constant at each call site, so only one branch is compiled in)."""
+    if lanewise:
+        return (b[_ix(sb + _O_C, ln)], b[_ix(sb + _O_C + 1, ln)], b[_ix(sb + _O_C + 2, ln)],
+                b[_ix(sb + _O_C + 3, ln)], b[_ix(sb + _O_C + 4, ln)], b[_ix(sb + _O_C + 5, ln)],
+                b[_ix(sb + _O_C + 7, ln)], b[_ix(sb + _O_C + 8, ln)], b[_ix(sb + _O_C + 9, ln)],
+                b[_ix(sb + _O_C + 10, ln)], b[_ix(sb + _O_C + 11, ln)], b[_ix(sb + _O_C + 12, ln)])
+    return cc
+
+
+@core_jit(inline=True)
+def _common_path(b, nl, sb, lanewise, cc):
+    """:func:`_own_linear` for one stream's cell in every lane (a vector loop); returns how
+    many lanes it leaves to :func:`_further_passes` (flag 1).  ``lanewise``, ``cc``: see
+    :func:`_coeffs`."""
+    n1 = 0
+    for ln in range(nl):
+        c0, c1, c2, c3, c4, c5, d0, d1, d2, d3, d4, d5 = _coeffs(b, sb, ln, lanewise, cc)
+        t, h, e, kk, fl, er = _own_linear(b[_ix(sb + _O_A, ln)], b[_ix(sb + _O_T, ln)], b[_ix(sb + _O_H, ln)],
+                                          b[_ix(sb + _O_TW, ln)], b[_ix(sb + _O_EM, ln)], b[_ix(sb + _O_KM, ln)],
+                                          b[_ix(sb + _O_AM, ln)], c0, c1, c2, c3, c4, c5, d0, d1, d2, d3, d4, d5)
+        b[_ix(sb + _O_TN, ln)] = t
+        b[_ix(sb + _O_HN, ln)] = h
+        b[_ix(sb + _O_EN, ln)] = e
+        b[_ix(sb + _O_KN, ln)] = kk
+        b[_ix(sb + _O_FL, ln)] = fl
+        b[_ix(sb + _O_ER, ln)] = er
+        n1 += 1 if fl == 1.0 else 0
+    return n1
+
+
+@core_jit(inline=True)
+def _further_passes(b, nl, sb, lanewise, cc):
+    """:func:`_own_passes` for one stream's cell in every lane (a vector loop); its answer
+    replaces the tentative cell of the lanes with flag 1 that it covers (flag 0 then)."""
+    for ln in range(nl):
+        c0, c1, c2, c3, c4, c5, d0, d1, d2, d3, d4, d5 = _coeffs(b, sb, ln, lanewise, cc)
+        t, h, e, kk, ok = _own_passes(b[_ix(sb + _O_A, ln)], b[_ix(sb + _O_T, ln)], b[_ix(sb + _O_H, ln)],
+                                      b[_ix(sb + _O_TW, ln)], b[_ix(sb + _O_KM, ln)], b[_ix(sb + _O_KN, ln)],
+                                      b[_ix(sb + _O_ER, ln)], c0, c1, c2, c3, c4, c5, d0, d1, d2, d3, d4, d5)
+        use = ok and b[_ix(sb + _O_FL, ln)] == 1.0
+        b[_ix(sb + _O_TN, ln)] = t if use else b[_ix(sb + _O_TN, ln)]
+        b[_ix(sb + _O_HN, ln)] = h if use else b[_ix(sb + _O_HN, ln)]
+        b[_ix(sb + _O_EN, ln)] = e if use else b[_ix(sb + _O_EN, ln)]
+        b[_ix(sb + _O_KN, ln)] = kk if use else b[_ix(sb + _O_KN, ln)]
+        b[_ix(sb + _O_FL, ln)] = 0.0 if use else b[_ix(sb + _O_FL, ln)]
+
+
+@core_jit(inline=True)
+def _scalar_stream(b, sb, ln, c):
+    """:func:`_own_stream` on one lane's stream cell, its answer as the tentative cell."""
+    (b[_ix(sb + _O_TN, ln)], b[_ix(sb + _O_HN, ln)], b[_ix(sb + _O_EN, ln)],
+     b[_ix(sb + _O_KN, ln)]) = _own_stream(c, b[_ix(sb + _O_A, ln)], b[_ix(sb + _O_T, ln)], b[_ix(sb + _O_H, ln)],
+                                           b[_ix(sb + _O_TW, ln)], b[_ix(sb + _O_EM, ln)], b[_ix(sb + _O_KM, ln)],
+                                           b[_ix(sb + _O_AM, ln)])
+
+
+@core_jit(inline=True)
+def _advance(b, sb, ln):
+    """The stream moves on to its tentative cell's outlet: returns the heat it gained, m dh."""
+    m = b[_ix(sb + _O_M, ln)]
+    q = m * (b[_ix(sb + _O_HN, ln)] - b[_ix(sb + _O_H, ln)]) if m >= _M_MIN else 0.0
+    b[_ix(sb + _O_T, ln)] = b[_ix(sb + _O_TN, ln)]
+    b[_ix(sb + _O_H, ln)] = b[_ix(sb + _O_HN, ln)]
+    b[_ix(sb + _O_E, ln)] = b[_ix(sb + _O_EN, ln)]
+    return q
+
+
+@core_jit(inline=True)
+def _start_stream(b, sb, ln, mem_a, c):
+    """A stream's start of the walk: exponent, the memory's exponent, inlet enthalpy, no factor."""
+    m = b[_ix(sb + _O_M, ln)]
+    a = -b[_ix(_B_UAC, ln)] / m if m >= _M_MIN else 0.0
+    b[_ix(sb + _O_A, ln)] = a
+    b[_ix(sb + _O_AM, ln)] = mem_a
+    b[_ix(sb + _O_E, ln)] = 0.0
+    b[_ix(sb + _O_H, ln)] = h_scalar(c, b[_ix(sb + _O_T, ln)])
+    return a
+
+
 @core_jit
 def step_lanes(nl, n_cells, c_cold, c_hot, b, t_w, mem, dtw, ct, ht, stride):
     """:func:`step` (bounded form) for ``nl`` <= LANES engines side by side, bit for bit.
@@ -424,159 +516,83 @@ def step_lanes(nl, n_cells, c_cold, c_hot, b, t_w, mem, dtw, ct, ht, stride):
     (>= n_cells, LANES) wall temperatures, ``mem`` (4 stride + 3, LANES) the cells' memory
     in :func:`step`'s layout (read and rewritten), ``dtw`` (>= n_cells, LANES) receives
     dT_w/dt, ``ct``, ``ht`` the same shape, scratch.  ``c_cold`` (2, 7) the cold stream's
-    coefficients (one air for all lanes), ``c_hot`` (LANES, 2, 7) the hot stream's per lane.
+    coefficients (one air for all lanes), ``c_hot`` (LANES, 2, 7) the hot stream's per lane
+    (for the scalar cells; the vector loops read them from ``b``).
 
     Why it matches :func:`step` exactly: each cell is first computed for every lane by
-    :func:`_own_linear` (the path > 90 % of the cells take), then the lanes it does not
-    cover (no memory, a stagnant stream, a large move of the exponent) are recomputed by
-    :func:`step`'s own cell functions; the heats are summed in :func:`step`'s order, and
-    each wall rate is its cold share taken from 0 and its hot share added, as in step
-    (where the order of the two is free, see there).  No ``fastmath``: LLVM vectorises the
-    lanes without reordering any operation.  ``test/test_kernel_core.py`` compares the two.
+    :func:`_own_linear` (the path > 90 % of the cells take), then by :func:`_own_passes`
+    where that path stops short, and the lanes neither covers (no memory, a stagnant
+    stream, a large move of the exponent) are recomputed by :func:`step`'s own cell
+    functions; the heats are summed in step's order, and each wall rate is its cold share
+    taken from 0 and its hot share added, as in step (where the order of the two is free,
+    see there).  No ``fastmath``: LLVM vectorises the lanes without reordering any
+    operation.  ``test/test_lanes.py`` compares the two.
     """
-    a0, a1, a2, a3, a4, a5 = c_cold[0, 0], c_cold[0, 1], c_cold[0, 2], c_cold[0, 3], c_cold[0, 4], c_cold[0, 5]
-    b0, b1, b2, b3, b4, b5 = c_cold[1, 0], c_cold[1, 1], c_cold[1, 2], c_cold[1, 3], c_cold[1, 4], c_cold[1, 5]
     s4 = 4 * stride
+    air = (c_cold[0, 0], c_cold[0, 1], c_cold[0, 2], c_cold[0, 3], c_cold[0, 4], c_cold[0, 5],
+           c_cold[1, 0], c_cold[1, 1], c_cold[1, 2], c_cold[1, 3], c_cold[1, 4], c_cold[1, 5])
     for ln in range(nl):
-        m_c = b[_B_M_C * LANES + ln]
-        m_h = b[_B_M_H * LANES + ln]
-        ua_cell = b[_B_UAC * LANES + ln]
-        a_c = -ua_cell / m_c if m_c >= _M_MIN else 0.0
-        a_h = -ua_cell / m_h if m_h >= _M_MIN else 0.0
-        b[_B_AC * LANES + ln] = a_c
-        b[_B_AH * LANES + ln] = a_h
-        b[_B_OWN * LANES + ln] = 1.0 if mem[s4 + 2, ln] != 0.0 and a_c < 0.0 and a_h < 0.0 else 0.0
-        b[_B_ACM * LANES + ln] = mem[s4, ln]
-        b[_B_AHM * LANES + ln] = mem[s4 + 1, ln]
-        b[_B_Q_C * LANES + ln] = 0.0
-        b[_B_Q_H * LANES + ln] = 0.0
-        b[_B_Q_LOSS * LANES + ln] = 0.0
-        b[_B_EC * LANES + ln] = 0.0
-        b[_B_EH * LANES + ln] = 0.0
-        b[_B_HC * LANES + ln] = h_scalar(c_cold, b[_B_T_C * LANES + ln])
-        b[_B_HH * LANES + ln] = h_scalar(c_hot[ln], b[_B_T_H * LANES + ln])
+        a_c = _start_stream(b, _B_COLD, ln, mem[s4, ln], c_cold)
+        a_h = _start_stream(b, _B_HOT, ln, mem[s4 + 1, ln], c_hot[ln])
+        b[_ix(_B_OWN, ln)] = 1.0 if mem[s4 + 2, ln] != 0.0 and a_c < 0.0 and a_h < 0.0 else 0.0
+        b[_ix(_B_Q_C, ln)] = 0.0
+        b[_ix(_B_Q_H, ln)] = 0.0
+        b[_ix(_B_Q_LOSS, ln)] = 0.0
     for i in range(n_cells):
         k = n_cells - 1 - i                  # counterflow: the hot walk runs the other way
         for ln in range(nl):                 # gather the pair's walls and memory (rows vary: scalar)
-            b[_B_TWI * LANES + ln] = t_w[i, ln]
-            b[_B_TWK * LANES + ln] = t_w[k, ln]
-            b[_B_EMC * LANES + ln] = mem[i, ln]
-            b[_B_KMC * LANES + ln] = mem[stride + i, ln]
-            b[_B_EMH * LANES + ln] = mem[2 * stride + k, ln]
-            b[_B_KMH * LANES + ln] = mem[3 * stride + k, ln]
-        n_c = 0                              # lanes of each stream for _own_passes
-        n_h = 0
-        for ln in range(nl):                 # the common path, cold stream (vectorised)
-            t, h, e, kk, fl, er = _own_linear(b[_B_AC * LANES + ln], b[_B_T_C * LANES + ln], b[_B_HC * LANES + ln],
-                                              b[_B_TWI * LANES + ln], b[_B_EMC * LANES + ln],
-                                              b[_B_KMC * LANES + ln], b[_B_ACM * LANES + ln], a0, a1, a2, a3, a4, a5,
-                                              b0, b1, b2, b3, b4, b5)
-            b[_B_TCN * LANES + ln] = t
-            b[_B_HCN * LANES + ln] = h
-            b[_B_ECN * LANES + ln] = e
-            b[_B_KCN * LANES + ln] = kk
-            b[_B_FLC * LANES + ln] = fl
-            b[_B_ERC * LANES + ln] = er
-            n_c += 1 if fl == 1.0 else 0
-        for ln in range(nl):                 # the common path, hot stream (vectorised)
-            t, h, e, kk, fl, er = _own_linear(
-                b[_B_AH * LANES + ln], b[_B_T_H * LANES + ln], b[_B_HH * LANES + ln], b[_B_TWK * LANES + ln],
-                b[_B_EMH * LANES + ln], b[_B_KMH * LANES + ln], b[_B_AHM * LANES + ln],
-                b[_B_CH * LANES + ln], b[(_B_CH + 1) * LANES + ln], b[(_B_CH + 2) * LANES + ln],
-                b[(_B_CH + 3) * LANES + ln], b[(_B_CH + 4) * LANES + ln], b[(_B_CH + 5) * LANES + ln],
-                b[(_B_CH + 7) * LANES + ln], b[(_B_CH + 8) * LANES + ln], b[(_B_CH + 9) * LANES + ln],
-                b[(_B_CH + 10) * LANES + ln], b[(_B_CH + 11) * LANES + ln], b[(_B_CH + 12) * LANES + ln])
-            b[_B_THN * LANES + ln] = t
-            b[_B_HHN * LANES + ln] = h
-            b[_B_EHN * LANES + ln] = e
-            b[_B_KHN * LANES + ln] = kk
-            b[_B_FLH * LANES + ln] = fl
-            b[_B_ERH * LANES + ln] = er
-            n_h += 1 if fl == 1.0 else 0
-        # lanes whose first secant moved the exponent too far for the linear correction: the
-        # two further passes, for all lanes at once where any needs them (vectorised)
-        if n_c > 0:
-            for ln in range(nl):
-                t, h, e, kk, ok = _own_passes(b[_B_AC * LANES + ln], b[_B_T_C * LANES + ln], b[_B_HC * LANES + ln],
-                                              b[_B_TWI * LANES + ln], b[_B_KMC * LANES + ln], b[_B_KCN * LANES + ln],
-                                              b[_B_ERC * LANES + ln], a0, a1, a2, a3, a4, a5, b0, b1, b2, b3, b4, b5)
-                use = ok and b[_B_FLC * LANES + ln] == 1.0
-                b[_B_TCN * LANES + ln] = t if use else b[_B_TCN * LANES + ln]
-                b[_B_HCN * LANES + ln] = h if use else b[_B_HCN * LANES + ln]
-                b[_B_ECN * LANES + ln] = e if use else b[_B_ECN * LANES + ln]
-                b[_B_KCN * LANES + ln] = kk if use else b[_B_KCN * LANES + ln]
-                b[_B_FLC * LANES + ln] = 0.0 if use else b[_B_FLC * LANES + ln]
-        if n_h > 0:
-            for ln in range(nl):
-                t, h, e, kk, ok = _own_passes(
-                    b[_B_AH * LANES + ln], b[_B_T_H * LANES + ln], b[_B_HH * LANES + ln], b[_B_TWK * LANES + ln],
-                    b[_B_KMH * LANES + ln], b[_B_KHN * LANES + ln], b[_B_ERH * LANES + ln],
-                    b[_B_CH * LANES + ln], b[(_B_CH + 1) * LANES + ln], b[(_B_CH + 2) * LANES + ln],
-                    b[(_B_CH + 3) * LANES + ln], b[(_B_CH + 4) * LANES + ln], b[(_B_CH + 5) * LANES + ln],
-                    b[(_B_CH + 7) * LANES + ln], b[(_B_CH + 8) * LANES + ln], b[(_B_CH + 9) * LANES + ln],
-                    b[(_B_CH + 10) * LANES + ln], b[(_B_CH + 11) * LANES + ln], b[(_B_CH + 12) * LANES + ln])
-                use = ok and b[_B_FLH * LANES + ln] == 1.0
-                b[_B_THN * LANES + ln] = t if use else b[_B_THN * LANES + ln]
-                b[_B_HHN * LANES + ln] = h if use else b[_B_HHN * LANES + ln]
-                b[_B_EHN * LANES + ln] = e if use else b[_B_EHN * LANES + ln]
-                b[_B_KHN * LANES + ln] = kk if use else b[_B_KHN * LANES + ln]
-                b[_B_FLH * LANES + ln] = 0.0 if use else b[_B_FLH * LANES + ln]
-        # the lanes the common path does not cover: step's own cell functions, as step runs them
+            b[_ix(_B_COLD + _O_TW, ln)] = t_w[i, ln]
+            b[_ix(_B_COLD + _O_EM, ln)] = mem[i, ln]
+            b[_ix(_B_COLD + _O_KM, ln)] = mem[stride + i, ln]
+            b[_ix(_B_HOT + _O_TW, ln)] = t_w[k, ln]
+            b[_ix(_B_HOT + _O_EM, ln)] = mem[2 * stride + k, ln]
+            b[_ix(_B_HOT + _O_KM, ln)] = mem[3 * stride + k, ln]
+        # the common path (two loops: one of both streams does not vectorise), then the two
+        # further passes for all lanes where any lane needs them
+        if _common_path(b, nl, _B_COLD, False, air) > 0:
+            _further_passes(b, nl, _B_COLD, False, air)
+        if _common_path(b, nl, _B_HOT, True, air) > 0:
+            _further_passes(b, nl, _B_HOT, True, air)
+        # the lanes neither covers: step's own cell functions, as step runs them
         for ln in range(nl):
-            own = (b[_B_OWN * LANES + ln] != 0.0 and b[_B_EMC * LANES + ln] > 0.0
-                   and b[_B_EMH * LANES + ln] > 0.0)
-            if own and b[_B_FLC * LANES + ln] == 0.0 and b[_B_FLH * LANES + ln] == 0.0:
+            own = (b[_ix(_B_OWN, ln)] != 0.0 and b[_ix(_B_COLD + _O_EM, ln)] > 0.0
+                   and b[_ix(_B_HOT + _O_EM, ln)] > 0.0)
+            if own:
+                if b[_ix(_B_COLD + _O_FL, ln)] != 0.0:
+                    _scalar_stream(b, _B_COLD, ln, c_cold)
+                if b[_ix(_B_HOT + _O_FL, ln)] != 0.0:
+                    _scalar_stream(b, _B_HOT, ln, c_hot[ln])
                 continue
-            if not own:
-                (b[_B_TCN * LANES + ln], b[_B_HCN * LANES + ln], b[_B_ECN * LANES + ln], b[_B_KCN * LANES + ln],
-                 b[_B_THN * LANES + ln], b[_B_HHN * LANES + ln], b[_B_EHN * LANES + ln],
-                 b[_B_KHN * LANES + ln]) = _pair_cell(
-                    c_cold, b[_B_M_C * LANES + ln], b[_B_AC * LANES + ln], b[_B_T_C * LANES + ln],
-                    b[_B_HC * LANES + ln], b[_B_TWI * LANES + ln], b[_B_EC * LANES + ln], c_hot[ln],
-                    b[_B_M_H * LANES + ln], b[_B_AH * LANES + ln], b[_B_T_H * LANES + ln], b[_B_HH * LANES + ln],
-                    b[_B_TWK * LANES + ln], b[_B_EH * LANES + ln], b[_B_UAC * LANES + ln])
-                continue
-            if b[_B_FLC * LANES + ln] != 0.0:
-                (b[_B_TCN * LANES + ln], b[_B_HCN * LANES + ln], b[_B_ECN * LANES + ln],
-                 b[_B_KCN * LANES + ln]) = _own_stream(
-                    c_cold, b[_B_AC * LANES + ln], b[_B_T_C * LANES + ln], b[_B_HC * LANES + ln],
-                    b[_B_TWI * LANES + ln], b[_B_EMC * LANES + ln], b[_B_KMC * LANES + ln], b[_B_ACM * LANES + ln])
-            if b[_B_FLH * LANES + ln] != 0.0:
-                (b[_B_THN * LANES + ln], b[_B_HHN * LANES + ln], b[_B_EHN * LANES + ln],
-                 b[_B_KHN * LANES + ln]) = _own_stream(
-                    c_hot[ln], b[_B_AH * LANES + ln], b[_B_T_H * LANES + ln], b[_B_HH * LANES + ln],
-                    b[_B_TWK * LANES + ln], b[_B_EMH * LANES + ln], b[_B_KMH * LANES + ln], b[_B_AHM * LANES + ln])
+            (b[_ix(_B_COLD + _O_TN, ln)], b[_ix(_B_COLD + _O_HN, ln)], b[_ix(_B_COLD + _O_EN, ln)],
+             b[_ix(_B_COLD + _O_KN, ln)], b[_ix(_B_HOT + _O_TN, ln)], b[_ix(_B_HOT + _O_HN, ln)],
+             b[_ix(_B_HOT + _O_EN, ln)], b[_ix(_B_HOT + _O_KN, ln)]) = _pair_cell(
+                c_cold, b[_ix(_B_COLD + _O_M, ln)], b[_ix(_B_COLD + _O_A, ln)], b[_ix(_B_COLD + _O_T, ln)],
+                b[_ix(_B_COLD + _O_H, ln)], b[_ix(_B_COLD + _O_TW, ln)], b[_ix(_B_COLD + _O_E, ln)], c_hot[ln],
+                b[_ix(_B_HOT + _O_M, ln)], b[_ix(_B_HOT + _O_A, ln)], b[_ix(_B_HOT + _O_T, ln)],
+                b[_ix(_B_HOT + _O_H, ln)], b[_ix(_B_HOT + _O_TW, ln)], b[_ix(_B_HOT + _O_E, ln)], b[_ix(_B_UAC, ln)])
         for ln in range(nl):                 # heats of the pair, in step's order (vectorised)
-            m_c = b[_B_M_C * LANES + ln]
-            m_h = b[_B_M_H * LANES + ln]
-            qc = m_c * (b[_B_HCN * LANES + ln] - b[_B_HC * LANES + ln]) if m_c >= _M_MIN else 0.0
-            qh = m_h * (b[_B_HHN * LANES + ln] - b[_B_HH * LANES + ln]) if m_h >= _M_MIN else 0.0
-            b[_B_T_C * LANES + ln] = b[_B_TCN * LANES + ln]
-            b[_B_HC * LANES + ln] = b[_B_HCN * LANES + ln]
-            b[_B_EC * LANES + ln] = b[_B_ECN * LANES + ln]
-            b[_B_T_H * LANES + ln] = b[_B_THN * LANES + ln]
-            b[_B_HH * LANES + ln] = b[_B_HHN * LANES + ln]
-            b[_B_EH * LANES + ln] = b[_B_EHN * LANES + ln]
-            b[_B_Q_C * LANES + ln] += qc
-            b[_B_Q_H * LANES + ln] -= qh
-            ql = b[_B_GLC * LANES + ln] * (b[_B_TWK * LANES + ln] - b[_B_T_AMB * LANES + ln])
-            b[_B_Q_LOSS * LANES + ln] += ql
-            cap_cell = b[_B_CAPC * LANES + ln]
-            b[_B_CT * LANES + ln] = qc / cap_cell
-            b[_B_HT * LANES + ln] = (-qh - ql) / cap_cell
+            qc = _advance(b, _B_COLD, ln)
+            qh = _advance(b, _B_HOT, ln)
+            b[_ix(_B_Q_C, ln)] += qc
+            b[_ix(_B_Q_H, ln)] -= qh
+            ql = b[_ix(_B_GLC, ln)] * (b[_ix(_B_HOT + _O_TW, ln)] - b[_ix(_B_T_AMB, ln)])
+            b[_ix(_B_Q_LOSS, ln)] += ql
+            cap_cell = b[_ix(_B_CAPC, ln)]
+            b[_ix(_B_CT, ln)] = qc / cap_cell
+            b[_ix(_B_HT, ln)] = (-qh - ql) / cap_cell
         for ln in range(nl):                 # scatter the pair's memory and wall shares
-            mem[i, ln] = b[_B_ECN * LANES + ln]
-            mem[stride + i, ln] = b[_B_KCN * LANES + ln]
-            mem[2 * stride + k, ln] = b[_B_EHN * LANES + ln]
-            mem[3 * stride + k, ln] = b[_B_KHN * LANES + ln]
-            ct[i, ln] = b[_B_CT * LANES + ln]
-            ht[k, ln] = b[_B_HT * LANES + ln]
+            mem[i, ln] = b[_ix(_B_COLD + _O_E, ln)]
+            mem[stride + i, ln] = b[_ix(_B_COLD + _O_KN, ln)]
+            mem[2 * stride + k, ln] = b[_ix(_B_HOT + _O_E, ln)]
+            mem[3 * stride + k, ln] = b[_ix(_B_HOT + _O_KN, ln)]
+            ct[i, ln] = b[_ix(_B_CT, ln)]
+            ht[k, ln] = b[_ix(_B_HT, ln)]
     for i in range(n_cells):
         for ln in range(nl):
             dtw[i, ln] = (0.0 - ct[i, ln]) + ht[i, ln]
     for ln in range(nl):
-        a_c = b[_B_AC * LANES + ln]
-        a_h = b[_B_AH * LANES + ln]
+        a_c = b[_ix(_B_COLD + _O_A, ln)]
+        a_h = b[_ix(_B_HOT + _O_A, ln)]
         mem[s4, ln] = a_c
         mem[s4 + 1, ln] = a_h
         mem[s4 + 2, ln] = 1.0 if a_c < 0.0 and a_h < 0.0 else 0.0

@@ -541,8 +541,8 @@ def run(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u, steps_per_sampl
                         st[ln] |= st_ctl | step_front(xl, pl, ca, cn, r_air, ct, cx, tt, tx, uj[U.T_IN], uj[U.P_IN],
                                                       uj[U.P_AMB], m_f, yb[ln], cg[ln])
                         m_c, t2, m_g, t5, ua = rec_inputs(pl, yb[ln])
-                        recuperator.lane_inputs(lb, ln, n_cells, m_c, t2, m_g, t5, ua, _wall_capacity(pl),
-                                                pl[P.FX_G_REC_LOSS], pl[P.T_AMB], cg[ln])
+                        recuperator.lane_inputs(lb, ln, n_cells, m_c, t2, m_g, t5, cg[ln], ua, _wall_capacity(pl),
+                                                pl[P.FX_G_REC_LOSS], pl[P.T_AMB])
                         for i in range(n_cells):
                             tw[i, ln] = xl[X.T_W0 + i]
                     else:
