@@ -486,7 +486,7 @@ def run(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u, steps_per_sampl
     :func:`step_back`.  That is :func:`plant_step` reordered between independent engines,
     with the same arithmetic, so every engine's run is bit for bit the run it has alone
     (n = 1, a block of one, takes :func:`plant_step` itself) and the live plant node's
-    (``test/test_kernel_core.py``).  A block whose engines differ in recuperator form or
+    (``test/test_lanes.py``).  A block whose engines differ in recuperator form or
     cell count steps each engine by :func:`plant_step`.  During the run the cells' memory of
     a lane block lives in ``mem`` (lanes innermost) and is written back to ``x`` at the end.
     """
