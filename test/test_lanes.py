@@ -174,7 +174,7 @@ def test_blocks_cover_every_engine_once(cfg):
         pl.p[:, P.FX_UA] = np.linspace(0.9, 1.1, n)
         x0, p0 = pl.x.copy(), pl.p.copy()
         res = pl.simulate(u)
-        for e in {0, n // 2, n - 1}:
+        for e in range(n):
             alone, _ = _alone(cfg, x0[e], p0[e], u)
             assert np.array_equal(alone.y[0], res.y[e]), (n, e)
     assert kernel.LANES == recuperator.LANES

@@ -110,14 +110,9 @@ class FuelNode(Node):
         # (see the IRB node's Stalls); in normal operation one at most is queued
         subscribe_newest(self, self.tot.msg_type, self.tot.topic, self._on_tot, sub_qos,
                          newest_only=self.prm["lockstep"])
-        # the flow reading only serves a bumpless restart; the newest queued.  Free-running:
-        # volatile, so it is a live reading, never a replayed old one.  Lockstep: transient
-        # local, as the TOT -- once this node's command publisher is matched the plant waits
-        # for its answer and publishes no new flow, so a volatile reader that matched after
-        # the last one never got a reading (CI, sessions 9 and 10: not bumpless); which
-        # reading is fresh enough is decided by its step (_settled), not by its arrival
-        subscribe_newest(self, self.flow.msg_type, self.flow.topic, self._on_flow,
-                         loop_qos(latched=self.prm["lockstep"]))
+        # the flow reading only serves a bumpless restart: always volatile and the newest
+        # queued, so it is a live reading, never a replayed or queued old one
+        subscribe_newest(self, self.flow.msg_type, self.flow.topic, self._on_flow, loop_qos())
         for key, name, conv in (("tot_ref", "tot_ref", c_to_k),
                                 ("mode", "fuel_mode", lambda v: int(bool(v))),
                                 ("m_open", "fuel_open_loop", float)):
@@ -188,14 +183,11 @@ class FuelNode(Node):
 
     def _settled(self):
         """Lockstep restart: the history burst is in; answer its newest sample -- once a
-        flow reading of that sample's step or later is in (by its stamp; without one, one
-        that arrived after the newest TOT), so the command starts from the flow the plant
-        applies now.  Called again
+        live flow reading has arrived after the newest TOT (the flow of a sample follows
+        its TOT), so the command starts from the flow the plant applies now.  Called again
         each settle time until then, at most ``RESTART_WAIT_PERIODS`` times (then without
         a reading: not bumpless)."""
-        fresh = self.burst is None or self.burst[1] == 0 or (
-            self.m_meas is not None and (self.m_meas_k >= self.burst[1] if self.m_meas_k is not None
-                                         else self.t_flow >= self.t_tot))
+        fresh = self.burst is None or self.burst[1] == 0 or (self.m_meas is not None and self.t_flow >= self.t_tot)
         if self.burst is not None and not fresh and self.settle.polls < RESTART_WAIT_PERIODS:
             return
         self.settle.stop()
