@@ -37,6 +37,7 @@ from ..thermo.nasa7 import h_scalar, t_from_h_scalar
 from . import channels as fx
 from . import jitcache  # noqa: F401  (first: the cache of everything below is keyed to the layout)
 from .layout import MAX_CELLS, NY, P, S, U, X, Y
+from .rows import row
 
 _NEWTON_MAX = 30
 
@@ -530,36 +531,39 @@ def run(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u, steps_per_sampl
                     mem[r, ln] = xb[ln, X.REC_E_C0 + r]
         for j in range(n_samples):
             st[:] = 0
-            uj = ue[j]
+            uj = row(ue, j)
             for k in range(steps_per_sample):
                 for ln in range(nl):
-                    xl = xb[ln]
-                    pl = pb[ln]
+                    xl = row(xb, ln)
+                    pl = row(pb, ln)
+                    yl = row(yb, ln)
+                    cl = row(cg, ln)
                     p_el, m_f, st_ctl = control_tick(xl, pl, uj, xl[X.T_T_OUT], k == 0)
                     if lanes:
                         pel[ln] = p_el
                         st[ln] |= st_ctl | step_front(xl, pl, ca, cn, r_air, ct, cx, tt, tx, uj[U.T_IN], uj[U.P_IN],
-                                                      uj[U.P_AMB], m_f, yb[ln], cg[ln])
-                        m_c, t2, m_g, t5, ua = rec_inputs(pl, yb[ln])
-                        recuperator.lane_inputs(lb, ln, n_cells, m_c, t2, m_g, t5, cg[ln], ua, _wall_capacity(pl),
+                                                      uj[U.P_AMB], m_f, yl, cl)
+                        m_c, t2, m_g, t5, ua = rec_inputs(pl, yl)
+                        recuperator.lane_inputs(lb, ln, n_cells, m_c, t2, m_g, t5, cl, ua, _wall_capacity(pl),
                                                 pl[P.FX_G_REC_LOSS], pl[P.T_AMB])
                         for i in range(n_cells):
                             tw[i, ln] = xl[X.T_W0 + i]
                     else:
                         st[ln] |= st_ctl | plant_step(xl, pl, ca, cn, r_air, r_nu, ct, cx, tt, tx, uj[U.T_IN],
-                                                      uj[U.P_IN], uj[U.P_AMB], p_el, m_f, yb[ln], cg[ln], dtw[ln])
+                                                      uj[U.P_IN], uj[U.P_AMB], p_el, m_f, yl, cl, row(dtw, ln))
                 if lanes:
                     recuperator.step_lanes(nl, n_cells, ca, cg, lb, tw, mem, dtl, wc, wh, MAX_CELLS)
                     for ln in range(nl):
-                        dl = dtw[ln]
+                        dl = row(dtw, ln)
                         for i in range(n_cells):
                             dl[i] = dtl[i, ln]
                         t3n, t6n, q_c, _, q_rl = recuperator.lane_outputs(lb, ln)
-                        st[ln] |= step_back(xb[ln], pb[ln], ca, cn, r_air, r_nu, pel[ln], yb[ln], cg[ln], dl,
-                                            t3n, t6n, q_c, q_rl, False)
+                        st[ln] |= step_back(row(xb, ln), row(pb, ln), ca, cn, r_air, r_nu, pel[ln], row(yb, ln),
+                                            row(cg, ln), dl, t3n, t6n, q_c, q_rl, False)
                 if k == 0:
                     for ln in range(nl):
-                        _record(out, lo + ln, j, yb[ln], xb[ln], uj, n_y, t0 + j * steps_per_sample * pb[ln, P.DT])
+                        _record(out, lo + ln, j, row(yb, ln), row(xb, ln), uj, n_y,
+                                t0 + j * steps_per_sample * pb[ln, P.DT])
             for ln in range(nl):
                 out[lo + ln, j, Y.STATUS] = st[ln]
                 st_all[ln] |= st[ln]
