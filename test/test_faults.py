@@ -35,6 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 rclpy = pytest.importorskip("rclpy")
 
 from mgt_twin.model.contract import load_contract  # noqa: E402
+from mgt_twin.model.layout import X  # noqa: E402
 from mgt_twin.ros.domain import DomainLease  # noqa: E402
 from mgt_twin.ros.launcher import Launch  # noqa: E402
 from mgt_twin.ros.messages import decode, loop_qos, msg_class  # noqa: E402
@@ -74,9 +75,14 @@ class Watcher:
                                       lambda m: self.flow.append((self.sim_now(), decode(m, flow.field)[0])),
                                       loop_qos())
         fc = c.internal["fuel_command"]
+        # transient local: a restarted controller's first commands reach this reader even
+        # when it matches the new publisher late (the controller's publisher keeps them).
+        # A volatile reader once missed them and took a later command, wound up towards the
+        # valve limit, for the first: "not bumpless" with the node's log saying bumpless
+        # (session 11; likely the CI failures of sessions 9 and 10 too)
         self.node.create_subscription(msg_class(fc.msg_type), fc.topic,
                                       lambda m: self.cmds.append((time.monotonic(), decode(m, fc.field)[0])),
-                                      loop_qos())
+                                      loop_qos(latched=True))
         self.stamp_tot = [None]
 
     def last_stamp_tot(self, ns):
@@ -283,6 +289,74 @@ def test_launcher_notice_pipe_alone_names_the_node_and_starts_the_safe_action(gr
     assert la.poll() is None, _exited(la)
 
 
+class _FuelRig:
+    """A lockstep fuel-controller node alone on a leased domain, with a stand-in sensor node
+    (TOT and flow publishers, transient local as the sensor node's) and a command reader;
+    one executor spins both.  A context manager: the node and the context go at exit."""
+
+    def __init__(self, cfg):
+        self.cfg = cfg
+
+    def __enter__(self):
+        from rclpy.context import Context
+        from rclpy.node import Node
+
+        from mgt_twin.ros.messages import Encoder
+
+        c = load_contract()
+        self.tot, self.flow = c.signals["turbine_outlet_temperature"], c.signals["fuel_mass_flow"]
+        cmd = c.internal["fuel_command"]
+        self.lease = DomainLease()
+        self.ctx = Context()
+        rclpy.init(context=self.ctx, domain_id=self.lease.domain_id)
+        self.fuel = None
+        try:
+            self.src = Node("sensor_history", context=self.ctx)
+            qos = loop_qos(latched=True)
+            self.pub_t = self.src.create_publisher(msg_class(self.tot.msg_type), self.tot.topic, qos)
+            self.pub_f = self.src.create_publisher(msg_class(self.flow.msg_type), self.flow.topic, qos)
+            self.enc_t = Encoder(self.tot.msg_type, self.tot.field)
+            self.enc_f = Encoder(self.flow.msg_type, self.flow.field)
+            self.got = []
+            self.src.create_subscription(msg_class(cmd.msg_type), cmd.topic,
+                                         lambda msg: self.got.append(decode(msg, cmd.field)[0]), qos)
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
+        return self
+
+    def start_node(self):
+        from rclpy.parameter import Parameter
+
+        from mgt_twin.ros.nodes.fuel_node import FuelNode
+        self.fuel = FuelNode(context=self.ctx, parameter_overrides=[
+            Parameter("lockstep", value=True), Parameter("engine_config", value=str(self.cfg.path)),
+            Parameter("initial_speed_frac", value=0.8)])
+        self.ex = make_executor(context=self.ctx)
+        self.ex.add_node(self.src)
+        self.ex.add_node(self.fuel)
+        return self.fuel
+
+    def publish_tot(self, j, t_k=850.0):
+        self.pub_t.publish(self.enc_t.fill(self.tot.from_si(t_k), j * 100_000_000))
+
+    def publish_flow(self, j, m):
+        self.pub_f.publish(self.enc_f.fill(self.flow.from_si(m), j * 100_000_000))
+
+    def spin(self, cond, timeout):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end and not cond():
+            self.ex.spin_once(timeout_sec=0.02)
+        return cond()
+
+    def __exit__(self, *exc):
+        if self.fuel is not None:
+            self.fuel.destroy_node()
+        rclpy.shutdown(context=self.ctx)
+        self.lease.close()
+        return False
+
+
 def test_lockstep_restart_answers_the_newest_replayed_sample(cfg):
     """A fuel controller restarted into a lockstep graph receives the TOT topic's history in
     a burst (transient local), oldest first, and the flow readings live (volatile: the
@@ -290,62 +364,71 @@ def test_lockstep_restart_answers_the_newest_replayed_sample(cfg):
     once, for the newest TOT sample, bumpless from the live flow reading that follows it
     -- not from an old one -- and keep running (a flow sample arriving during the burst
     once crashed it)."""
-    from rclpy.context import Context
-    from rclpy.node import Node
-    from rclpy.parameter import Parameter
+    with _FuelRig(cfg) as rig:
+        m_hist = [4.0e-4 + 1e-6 * j for j in range(50, 60)]          # kg/s, samples 50..59
+        for j, m in zip(range(50, 60), m_hist, strict=True):
+            rig.publish_tot(j)
+            rig.publish_flow(j, m)
+        fuel = rig.start_node()
+        rig.spin(lambda: fuel.burst is not None and fuel.burst[1] == 59 * 10, 30.0)
+        rig.spin(lambda: False, 0.6)              # past the settle time: no live flow reading yet
+        assert not rig.got, f"answered before a live flow reading: {rig.got}"
+        m_live = 2.0e-5                           # the flow the plant applies now (ramped down)
+        rig.publish_flow(59, m_live)
+        rig.spin(lambda: rig.got, 30.0)
+        rig.spin(lambda: False, 1.0)              # anything more the burst would cause
+        assert len(rig.got) == 1, f"{len(rig.got)} answers to the replayed burst: {rig.got}"
+        assert fuel.j == 59, f"answered sample {fuel.j}, the newest is 59"
+        assert abs(rig.got[0] - m_live) <= 1e-9 + 1e-6 * m_live, (rig.got[0], m_live, m_hist[-1])
+        # the next live sample is answered as usual
+        rig.publish_tot(60)
+        rig.spin(lambda: len(rig.got) >= 2, 10.0)
+        assert len(rig.got) == 2 and fuel.j == 60, (rig.got, fuel.j)
 
-    from mgt_twin.ros.messages import Encoder
-    from mgt_twin.ros.nodes.fuel_node import FuelNode
 
-    c = load_contract()
-    tot = c.signals["turbine_outlet_temperature"]
-    flow = c.signals["fuel_mass_flow"]
-    cmd = c.internal["fuel_command"]
-    with DomainLease() as dom:
-        ctx = Context()
-        rclpy.init(context=ctx, domain_id=dom)
-        fuel = None
-        try:
-            src = Node("sensor_history", context=ctx)
-            qos = loop_qos(latched=True)
-            pub_t = src.create_publisher(msg_class(tot.msg_type), tot.topic, qos)
-            pub_f = src.create_publisher(msg_class(flow.msg_type), flow.topic, qos)
-            enc_t, enc_f = Encoder(tot.msg_type, tot.field), Encoder(flow.msg_type, flow.field)
-            m_hist = [4.0e-4 + 1e-6 * j for j in range(50, 60)]          # kg/s, samples 50..59
-            for j, m in zip(range(50, 60), m_hist, strict=True):
-                ns = j * 100_000_000
-                pub_t.publish(enc_t.fill(tot.from_si(850.0), ns))
-                pub_f.publish(enc_f.fill(flow.from_si(m), ns))
-            got = []
-            src.create_subscription(msg_class(cmd.msg_type), cmd.topic,
-                                    lambda msg: got.append(decode(msg, cmd.field)[0]), qos)
-            fuel = FuelNode(context=ctx, parameter_overrides=[Parameter("lockstep", value=True),
-                                                               Parameter("engine_config", value=str(cfg.path)),
-                                                               Parameter("initial_speed_frac", value=0.8)])
-            ex = make_executor(context=ctx)
-            ex.add_node(src)
-            ex.add_node(fuel)
+def test_lockstep_restart_into_a_young_run_waits_for_the_rest_of_the_burst(cfg):
+    """Restarted into a run younger than its reader's depth, the fuel controller's TOT
+    burst starts at step 0 -- which is also all a node sees at the start of a run.  Under
+    load the rest of the burst came a settle period later, and the node answered step 0
+    as the start, from the run's initial state: not bumpless (CI, sessions 9 and 10).  So
+    step 0 counts as the start only after two settle periods with no flow reading (one
+    means the plant has stepped); here the burst's rest comes late, after a reading, and
+    the answer is for its newest sample, bumpless from the live flow."""
+    with _FuelRig(cfg) as rig:
+        fuel = rig.start_node()
+        assert rig.spin(lambda: rig.pub_f.get_subscription_count() >= 1, 30.0), "flow reader not matched"
+        rig.publish_tot(0)
+        rig.spin(lambda: rig.got or (fuel.burst is not None and fuel.settle.polls >= 1), 30.0)
+        assert not rig.got, f"answered step 0 after one settle period: {rig.got}"
+        assert fuel.settle.polls >= 1, "no settle poll"
+        rig.publish_flow(0, 3.0e-4)               # a reading: the plant has stepped, the run is under way
+        rig.spin(lambda: fuel.settle.polls >= 3, 30.0)
+        assert not rig.got, f"answered step 0 with a flow reading in (a running graph): {rig.got}"
+        for j in range(1, 60):                    # the rest of the burst, late
+            rig.publish_tot(j)
+        assert rig.spin(lambda: fuel.burst is not None and fuel.burst[1] == 59 * 10, 30.0), fuel.burst
+        m_live = 2.0e-5
+        rig.publish_flow(59, m_live)
+        rig.spin(lambda: rig.got, 30.0)
+        rig.spin(lambda: False, 1.0)
+        assert len(rig.got) == 1 and fuel.j == 59, (rig.got, fuel.j)
+        assert abs(rig.got[0] - m_live) <= 1e-9 + 1e-6 * m_live, (rig.got[0], m_live)
 
-            def spin(cond, timeout):
-                end = time.monotonic() + timeout
-                while time.monotonic() < end and not cond():
-                    ex.spin_once(timeout_sec=0.02)
 
-            spin(lambda: fuel.burst is not None and fuel.burst[1] == 59 * 10, 30.0)
-            spin(lambda: False, 0.6)              # past the settle time: no live flow reading yet
-            assert not got, f"answered before a live flow reading: {got}"
-            m_live = 2.0e-5                       # the flow the plant applies now (ramped down)
-            pub_f.publish(enc_f.fill(flow.from_si(m_live), 59 * 100_000_000))
-            spin(lambda: got, 30.0)
-            spin(lambda: False, 1.0)              # anything more the burst would cause
-            assert len(got) == 1, f"{len(got)} answers to the replayed burst: {got}"
-            assert fuel.j == 59, f"answered sample {fuel.j}, the newest is 59"
-            assert abs(got[0] - m_live) <= 1e-9 + 1e-6 * m_live, (got[0], m_live, m_hist[-1])
-            # the next live sample is answered as usual
-            pub_t.publish(enc_t.fill(tot.from_si(850.0), 60 * 100_000_000))
-            spin(lambda: len(got) >= 2, 10.0)
-            assert len(got) == 2 and fuel.j == 60, (got, fuel.j)
-        finally:
-            if fuel is not None:
-                fuel.destroy_node()
-            rclpy.shutdown(context=ctx)
+def test_lockstep_start_of_a_run_is_answered_after_two_settle_periods(cfg):
+    """The start of a run: step 0's TOT and no flow reading.  The fuel controller answers
+    step 0 once, from the run's initial state, after two settle periods -- not at the first
+    (the rest of a restart's burst could still come), and not never."""
+    from mgt_twin.control.fuel import FuelController
+    from mgt_twin.model.start import initial_state
+    with _FuelRig(cfg) as rig:
+        fuel = rig.start_node()
+        rig.publish_tot(0, 850.0)
+        assert rig.spin(lambda: rig.got, 30.0), "step 0 never answered"
+        rig.spin(lambda: False, 0.5)
+        assert len(rig.got) == 1 and fuel.j == 0 and fuel.settle.polls == 2, (rig.got, fuel.j, fuel.settle.polls)
+        st = initial_state(cfg, "", 0.8)
+        ctl = FuelController.from_config(cfg)
+        ctl.integ = float(st.x[X.FUEL_INT])
+        want = ctl.step(850.0, fuel.setpoint("tot_ref", 0), fuel.setpoint("mode", 0), fuel.setpoint("m_open", 0))
+        assert rig.got[0] == pytest.approx(want, rel=1e-12), (rig.got[0], want)

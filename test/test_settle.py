@@ -67,3 +67,20 @@ def test_settle_wait_calls_after_the_settle_time_until_stopped(node):
     _spin(node, 30.0, until=lambda: not w.running)
     assert len(calls) == 4 and calls[-1] - t1 >= SETTLE_S, calls
     assert len(list(node.node.timers)) == timers, "a timer was created at run time"
+
+
+def test_run_start_pending_tells_a_young_run_s_burst_from_the_start():
+    """run_start_pending: a burst whose newest sample is step 0 waits a second settle period,
+    and with a reading of the plant's outputs in (the run is under way) waits for newer
+    samples, up to the limit; a newer sample, or no burst, never waits here."""
+    from mgt_twin.ros.settle import RUN_START_MAX_POLLS, RUN_START_POLLS, run_start_pending
+    step0, later = (850.0, 0, 0), (850.0, 590, 59_000_000_00)
+    assert RUN_START_POLLS == 2
+    assert run_start_pending(step0, 1, False)                      # first period: the rest may come
+    assert not run_start_pending(step0, RUN_START_POLLS, False)    # stayed step 0, no reading: the start
+    assert run_start_pending(step0, RUN_START_POLLS, True)         # a reading: a running graph, wait
+    assert run_start_pending(step0, RUN_START_MAX_POLLS - 1, True)
+    assert not run_start_pending(step0, RUN_START_MAX_POLLS, True)  # the limit: step 0 after all
+    assert not run_start_pending(later, 1, False) and not run_start_pending(later, 1, True)
+    assert not run_start_pending(None, 1, True)
+    assert not run_start_pending(step0, 3, True, max_polls=3)

@@ -62,3 +62,26 @@ class SettleWait:
         self._due = time.monotonic() + self.settle_s      # the next period, unless on_due stops it
         self.polls += 1
         self._on_due()
+
+
+RUN_START_POLLS = 2      # settle periods a burst's newest sample must stay step 0 to count as the run's start
+RUN_START_MAX_POLLS = 60  # settle periods after which it counts anyway (0.3 s each: 18 s)
+
+
+def run_start_pending(burst, polls: int, have_reading: bool, max_polls: int = RUN_START_MAX_POLLS) -> bool:
+    """True while a lockstep node cannot yet tell a burst whose newest sample is step 0
+    from the start of the run (the IRB and fuel nodes' ``_settled`` then wait a period more).
+
+    At the start of a run the plant waits at step 0 for the loop's answers: step 0's is
+    the only sample, and no reading of the plant's outputs exists yet (those are published
+    after a step).  A node restarted into a young run -- younger than its reader's depth --
+    sees step 0 first as well, because its history burst starts there; under load the
+    rest of the burst can come a settle period later.  The restarted fuel controller then
+    answered step 0 as the start, from the run's initial state: not bumpless (CI, sessions
+    9 and 10: first command 5.2e-4 kg/s, the initial flow, with the plant at 2e-5).  So
+    step 0 counts as the start only once it stayed the newest for ``RUN_START_POLLS``
+    settle periods with no reading in (a reading means the plant has stepped: wait for
+    the burst's newer samples), and after ``max_polls`` periods in any case.
+    """
+    return (burst is not None and burst[1] == 0 and polls < max_polls
+            and (polls < RUN_START_POLLS or have_reading))

@@ -52,7 +52,7 @@ from ...units import c_to_k
 from ..messages import Encoder, decode, loop_qos, msg_class, step_of, subscribe_newest
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
-from ..settle import SettleWait
+from ..settle import SettleWait, run_start_pending
 
 NODE_NAME = "fuel_controller"
 RESTART_WAIT_PERIODS = 60      # lockstep restart: most settle periods (0.3 s) to wait for a live flow reading;
@@ -186,7 +186,10 @@ class FuelNode(Node):
         live flow reading has arrived after the newest TOT (the flow of a sample follows
         its TOT), so the command starts from the flow the plant applies now.  Called again
         each settle time until then, at most ``RESTART_WAIT_PERIODS`` times (then without
-        a reading: not bumpless)."""
+        a reading: not bumpless).  A burst whose newest sample is still step 0 is the start
+        of the run only as :func:`mgt_twin.ros.settle.run_start_pending` decides."""
+        if run_start_pending(self.burst, self.settle.polls, self.m_meas is not None, RESTART_WAIT_PERIODS):
+            return
         fresh = self.burst is None or self.burst[1] == 0 or (self.m_meas is not None and self.t_flow >= self.t_tot)
         if self.burst is not None and not fresh and self.settle.polls < RESTART_WAIT_PERIODS:
             return
@@ -195,6 +198,10 @@ class FuelNode(Node):
             return
         (v, k, stamp), self.burst = self.burst, None
         self._control(v, k, stamp)
+        if k > 0 and self.m_meas is None:          # after the command: a first log line is slow
+            self.get_logger().warning(f"started into a running graph at step {k}: no measured fuel flow in "
+                                      f"{RESTART_WAIT_PERIODS} settle periods, so not bumpless (from the run's "
+                                      "initial controller state)")
 
     def _control(self, v, k, stamp):
         self.j = k // self.start.steps_per_sample

@@ -57,7 +57,7 @@ from ...model.start import initial_state
 from ..messages import Encoder, decode, loop_qos, msg_class, step_of, subscribe_newest
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
-from ..settle import SettleWait
+from ..settle import SettleWait, run_start_pending
 
 NODE_NAME = "irb"
 PARAMS = SHARED + (
@@ -158,8 +158,11 @@ class IRBNode(Node):
 
     def _settled(self):
         """Lockstep (re)start: the history burst is in; answer its newest sample (step 0:
-        the start of the run, from the initial state; later: bumpless, once a live power
-        reading is in -- called again each settle time until then)."""
+        the start of the run, from the initial state, as :func:`mgt_twin.ros.settle.run_start_pending`
+        decides; later: bumpless, once a live power reading is in -- called again each
+        settle time until then)."""
+        if run_start_pending(self.burst, self.settle.polls, self.p_meas is not None):
+            return
         if self.burst is not None and self.burst[1] > 0 and self.p_meas is None:
             return
         self.settle.stop()
