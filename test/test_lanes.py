@@ -16,8 +16,10 @@ import pytest
 from mgt_twin.components import combustor, recuperator
 from mgt_twin.model import kernel
 from mgt_twin.model.layout import MAX_CELLS, NX, P, S, U, X, Y
+from mgt_twin.model.config import load_config
 from mgt_twin.model.plant import Plant
 from mgt_twin.model.scenario import build_inputs, initialise, load_scenario
+from mgt_twin.paths import share_dir
 
 N_MEM = 4 * MAX_CELLS + 3
 
@@ -114,10 +116,15 @@ def _alone(cfg, x, p, u, t0=0.0):
     return res, one
 
 
+@pytest.mark.parametrize("engine", ["micro10", "bench_engine"])
 @pytest.mark.parametrize("scenario", ["hot_start", "speed_steps"])
-def test_each_engine_of_an_ensemble_runs_as_it_runs_alone(cfg, scenario):
+def test_each_engine_of_an_ensemble_runs_as_it_runs_alone(cfg, scenario, engine):
     """19 engines: two blocks on two threads (or one block of 16 and one of 3), outputs, final
-    states and parameters equal to the last bit to each engine run by itself."""
+    states and parameters equal to the last bit to each engine run by itself -- on the twin's
+    config and on the second engine's (``config/bench_engine.yaml``: its own compressor and
+    turbine maps, recuperator and losses)."""
+    if engine != "micro10":
+        cfg = load_config(share_dir() / "config" / f"{engine}.yaml")
     sc = load_scenario(scenario)
     u = build_inputs(sc, cfg)[:1500]
     many = _varied_plant(cfg, 19, sc, u)
