@@ -15,8 +15,8 @@ import pytest
 
 from mgt_twin.components import combustor, recuperator
 from mgt_twin.model import kernel
-from mgt_twin.model.layout import MAX_CELLS, NX, P, S, U, X, Y
 from mgt_twin.model.config import load_config
+from mgt_twin.model.layout import MAX_CELLS, NX, P, S, U, X, Y
 from mgt_twin.model.plant import Plant
 from mgt_twin.model.scenario import build_inputs, initialise, load_scenario
 from mgt_twin.paths import share_dir
