@@ -29,7 +29,10 @@ settle for ``restart_settle_s`` (wall), then answers only the newest TOT sample,
 from a live flow reading that arrived after it, and every later one as usual (the plant,
 which declared the fuel command lost and stepped on, applies commands as they arrive by
 then).  Replayed old flow readings once made that first command the pre-loss flow (the
-TOT and flow bursts arrive on two topics, interleaved with the settle timer).
+TOT and flow bursts arrive on two topics, interleaved with the settle timer).  A burst whose
+newest sample is still step 0 -- the history of a run younger than the reader's depth, or
+the start of a run -- counts as the start only after two settle periods with no flow
+reading in (:func:`mgt_twin.ros.settle.run_start_pending`).
 
 Gaps.  A TOT sample more than ``resume_gap_s`` after the last one answered means the
 sensor loop was down (the sensor node died and was restarted) and the plant has applied

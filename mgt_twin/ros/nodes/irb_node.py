@@ -23,7 +23,9 @@ lockstep the restarted node first receives the speed topic's history (transient 
 in one burst: it lets the burst settle for ``restart_settle_s`` (wall), then answers only
 the newest speed sample, and every later one as usual.  A fresh lockstep node does this
 at the start of a run too (the burst of a run younger than the reader's depth starts at
-step 0, which would pass for the start), which delays the first step by that time.
+step 0, which would pass for the start), which delays the first step by that time; and a
+burst whose newest sample is still step 0 counts as the start only after two settle
+periods with no power reading in (:func:`mgt_twin.ros.settle.run_start_pending`).
 
 Stalls.  In lockstep the plant steps only on the IRB's answers, so any queue of speed
 samples in front of the IRB would become a loop delay that never drains: after a stall of
