@@ -35,3 +35,40 @@ def test_cold_cache_prints_one_notice_then_silence(tmp_path):
     assert (tmp_path / "last_compile_s").is_file()
     warm = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=900)
     assert warm.returncode == 0 and warm.stderr.strip() == "", warm.stderr
+
+
+def test_processes_starting_together_all_take_the_keyed_cache(tmp_path):
+    """Processes that import mgt_twin at the same moment (the nodes of ``mgt-twin launch``)
+    must all take the keyed cache under the base directory.  With one shared probe file
+    name they removed each other's probe, and a loser took the cold fallback cache in the
+    temp directory and compiled for minutes (session 11).  Checked with threads probing
+    in a tight loop, the way the race ran, and with processes started together."""
+    import threading
+
+    from mgt_twin.model import jitcache
+    d = tmp_path / "probe_race"
+    results: list[bool] = []
+
+    def probe():
+        results.extend(jitcache._writable(d) for _ in range(300))
+
+    threads = [threading.Thread(target=probe) for _ in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(results) == 2400 and all(results), f"{results.count(False)} of {len(results)} probes failed"
+    assert not any(d.iterdir()), list(d.iterdir())        # no probe left behind
+
+    env = dict(os.environ, MGT_TWIN_CACHE_DIR=str(tmp_path / "base"), PYTHONPATH=str(ROOT))
+    code = "import mgt_twin; from mgt_twin.model import jitcache; print(jitcache.configure())"
+    procs = [subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE, text=True)
+             for _ in range(8)]
+    try:
+        dirs = {p.communicate(timeout=120)[0].strip() for p in procs}
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    assert len(dirs) == 1 and Path(dirs.pop()).parent == tmp_path / "base"

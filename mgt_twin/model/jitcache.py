@@ -50,11 +50,15 @@ def source_key() -> str:
 
 
 def _writable(d: Path) -> bool:
+    """Whether files can be made in ``d`` (created if missing).  The probe file has a name of
+    its own in every call: with one shared name, processes starting together (the nodes of
+    ``mgt-twin launch``) removed each other's probe, and the loser, finding its unlink
+    failed, took the cold fallback cache in the temp directory and compiled the kernel
+    for minutes (session 11: found by two benchmark processes started at once)."""
     try:
         d.mkdir(parents=True, exist_ok=True)
-        probe = d / ".probe"
-        probe.write_text("")
-        probe.unlink()
+        with tempfile.NamedTemporaryFile(dir=d, prefix=".probe-"):
+            pass
         return True
     except OSError:
         return False
