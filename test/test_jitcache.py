@@ -32,7 +32,7 @@ def test_cold_cache_prints_one_notice_then_silence(tmp_path):
     assert cold.returncode == 0, cold.stderr
     lines = [ln for ln in cold.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("mgt_twin: compiling the plant kernel (first start only, about ")
-    assert (tmp_path / "last_compile_s").is_file()
+    assert float((tmp_path / "last_compile_steady.newton_s").read_text()) > 0.0
     warm = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=900)
     assert warm.returncode == 0 and warm.stderr.strip() == "", warm.stderr
 

@@ -12,8 +12,8 @@ a new, empty directory and compiles afresh; it can never load a stale kernel.
 not imported, so ``mgt-twin --help`` stays fast).  :func:`notice_if_cold` prints, on
 stderr and once per process, ``mgt_twin: compiling the plant kernel (first start only,
 about N s)`` when the kernel's cache index is missing, before the compile starts; N is
-the duration of the last cold compile measured on this machine (the first ever uses
-``FIRST_COMPILE_GUESS_S``).
+the duration of the last cold compile of that entry point measured on this machine (the
+first ever uses ``FIRST_COMPILE_GUESS_S``).
 """
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ _CORE_DIRS = ("thermo", "components", "control", "model")
 ENV_BASE = "MGT_TWIN_CACHE_DIR"          # base directory (default: $XDG_CACHE_HOME/mgt_twin)
 FIRST_COMPILE_GUESS_S = 200              # s, shown before the very first compile (measured: 60-300 s on 2 cores;
                                          # the batch kernel with its recuperator lanes 190-220 s, session 10)
-_STATE = {"dir": None, "announced": False, "t0": None, "checked": set()}
+_STATE = {"dir": None, "announced": False, "t0": None, "entry": None, "checked": set()}
 
 
 def source_key() -> str:
@@ -84,9 +84,16 @@ def configure() -> Path:
     return d
 
 
-def _last_compile_s(base: Path) -> float | None:
+def _compile_record(base: Path, entry: str) -> Path:
+    """Where the last cold compile of ``entry`` is timed: one file per entry point, since
+    the steady solver compiles in seconds and the batch kernel in minutes (one shared
+    record once announced a batch-kernel compile of about 10 s)."""
+    return base / f"last_compile_{entry}_s"
+
+
+def _last_compile_s(base: Path, entry: str) -> float | None:
     try:
-        return float((base / "last_compile_s").read_text())
+        return float(_compile_record(base, entry).read_text())
     except (OSError, ValueError):
         return None
 
@@ -106,7 +113,8 @@ def notice_if_cold(entry: str) -> None:
     if _STATE["announced"] or not is_cold(entry):
         return
     _STATE["announced"] = True
-    n = _last_compile_s(configure().parent)
+    _STATE["entry"] = entry
+    n = _last_compile_s(configure().parent, entry)
     n = FIRST_COMPILE_GUESS_S if n is None else n
     print(f"mgt_twin: compiling the plant kernel (first start only, about {n:.0f} s)", file=sys.stderr, flush=True)
     _STATE["t0"] = time.perf_counter()
@@ -119,6 +127,6 @@ def compiled() -> None:
     dt = time.perf_counter() - _STATE["t0"]
     _STATE["t0"] = None
     try:
-        (configure().parent / "last_compile_s").write_text(f"{dt:.1f}\n")
+        _compile_record(configure().parent, _STATE["entry"]).write_text(f"{dt:.1f}\n")
     except OSError:
         pass

@@ -242,6 +242,7 @@ class Plant:
         st = kernel.plant_step(self.x[engine], self.p[engine], self.c_air, self.c_nu, self.r_air, self.r_nu,
                                m.ctab, m.cax, m.ttab, m.tax, t_in, p_in, p_amb, p_el, m_f, self._y,
                                self._c_gas, self._dtw)
+        jitcache.compiled()                         # times a cold compile (once; a no-op after)
         self._y[Y.STATUS] = st
         return self._y.copy()
 
