@@ -86,8 +86,9 @@ def configure() -> Path:
 
 def _compile_record(base: Path, entry: str) -> Path:
     """Where the last cold compile of ``entry`` is timed: one file per entry point, since
-    the steady solver compiles in seconds and the batch kernel in minutes (one shared
-    record once announced a batch-kernel compile of about 10 s)."""
+    each compiles a different set of functions, and one shared record announced a cold
+    compile of the steady solver and the batch kernel (213 s and 195 s, session 11) as
+    "about 10 s" after a short, partly cached compile of another entry."""
     return base / f"last_compile_{entry}_s"
 
 
