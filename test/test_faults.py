@@ -388,22 +388,20 @@ def test_lockstep_restart_answers_the_newest_replayed_sample(cfg):
 
 def test_lockstep_restart_into_a_young_run_waits_for_the_rest_of_the_burst(cfg):
     """Restarted into a run younger than its reader's depth, the fuel controller's TOT
-    burst starts at step 0 -- which is also all a node sees at the start of a run.  Under
-    load the rest of the burst came a settle period later, and the node answered step 0
-    as the start, from the run's initial state: not bumpless (CI, sessions 9 and 10).  So
-    step 0 counts as the start only after two settle periods with no flow reading (one
-    means the plant has stepped); here the burst's rest comes late, after a reading, and
-    the answer is for its newest sample, bumpless from the live flow."""
+    burst starts at step 0 -- which is also all a node sees at the start of a run.  Should
+    the rest of the burst come a settle period late (under load), the node would answer
+    step 0 as the start, from the run's initial state: not bumpless.  So step 0 counts as
+    the start only after two settle periods with no flow reading (one means the plant has
+    stepped); here the burst's rest comes late, after a reading, and the answer is for its
+    newest sample, bumpless from the live flow."""
     with _FuelRig(cfg) as rig:
         fuel = rig.start_node()
         assert rig.spin(lambda: rig.pub_f.get_subscription_count() >= 1, 30.0), "flow reader not matched"
         rig.publish_tot(0)
-        rig.spin(lambda: rig.got or (fuel.burst is not None and fuel.settle.polls >= 1), 30.0)
-        assert not rig.got, f"answered step 0 after one settle period: {rig.got}"
-        assert fuel.settle.polls >= 1, "no settle poll"
         rig.publish_flow(0, 3.0e-4)               # a reading: the plant has stepped, the run is under way
-        rig.spin(lambda: fuel.settle.polls >= 3, 30.0)
+        rig.spin(lambda: rig.got or (fuel.burst is not None and fuel.settle.polls >= 3), 30.0)
         assert not rig.got, f"answered step 0 with a flow reading in (a running graph): {rig.got}"
+        assert fuel.settle.polls >= 3 and fuel.m_meas is not None, (fuel.settle.polls, fuel.m_meas)
         for j in range(1, 60):                    # the rest of the burst, late
             rig.publish_tot(j)
         assert rig.spin(lambda: fuel.burst is not None and fuel.burst[1] == 59 * 10, 30.0), fuel.burst

@@ -75,11 +75,12 @@ def run_start_pending(burst, polls: int, have_reading: bool, max_polls: int = RU
     At the start of a run the plant waits at step 0 for the loop's answers: step 0's is
     the only sample, and no reading of the plant's outputs exists yet (those are published
     after a step).  A node restarted into a young run -- younger than its reader's depth --
-    sees step 0 first as well, because its history burst starts there; under load the
-    rest of the burst can come a settle period later.  The restarted fuel controller then
-    answered step 0 as the start, from the run's initial state: not bumpless (CI, sessions
-    9 and 10: first command 5.2e-4 kg/s, the initial flow, with the plant at 2e-5).  So
-    step 0 counts as the start only once it stayed the newest for ``RUN_START_POLLS``
+    sees step 0 first as well, because its history burst starts there; should the rest of
+    the burst come a settle period late (under load), a restarted fuel controller would
+    answer step 0 as the start, from the run's initial state: not bumpless.  (Found while
+    chasing the restart test's failures of sessions 9 and 10, which were that test's own
+    late-matching reader, ``test_faults.py``.)  So step 0 counts as the start only once it
+    stayed the newest for ``RUN_START_POLLS``
     settle periods with no reading in (a reading means the plant has stepped: wait for
     the burst's newer samples), and after ``max_polls`` periods in any case.
     """
