@@ -148,7 +148,9 @@ def _wall_pair_h(c1: np.ndarray, m1: float, t1_in: float, h1_in: float, tw1: flo
 # linearly from there (_own_stream): the fixed point contracts ~5e-4 per pass, so the error left
 # is ~1e-3 K per unit of that move.  test/test_kernel_core.py (1e-6 K against converged cells,
 # with a stale memory too) fails at 1e-3 and passes at 1e-4; at 1e-5 the hot start and the
-# speed steps move by <= 2.3e-7 K against 1e-6 (and > 90 % of the cells take the linear path).
+# speed steps move by <= 2.3e-7 K against 1e-6.  The linear path alone is the exception in a
+# transient: counted in session 12 (16 engines, one step every 2 s), 92 % of the cells of the hot
+# start and 91 % of the speed steps' moved the exponent by more and took the two further passes.
 _OWN_DX = 1e-5
 
 
@@ -520,7 +522,7 @@ def step_lanes(nl, n_cells, c_cold, c_hot, b, t_w, mem, dtw, ct, ht, stride):
     (for the scalar cells; the vector loops read them from ``b``).
 
     Why it matches :func:`step` exactly: each cell is first computed for every lane by
-    :func:`_own_linear` (the path > 90 % of the cells take), then by :func:`_own_passes`
+    :func:`_own_linear` (every cell with memory starts there), then by :func:`_own_passes`
     where that path stops short, and the lanes neither covers (no memory, a stagnant
     stream, a large move of the exponent) are recomputed by :func:`step`'s own cell
     functions; the heats are summed in step's order, and each wall rate is its cold share
