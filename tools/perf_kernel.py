@@ -37,7 +37,7 @@ import time
 def _keep_object_code() -> None:
     """Keep each library's object code as numba loads it (numba hands it on and drops it).
 
-    A private hook of numba's (``CPUCodeLibrary._set_compiled_object``, numba 0.63-0.68): a tool
+    A private hook of numba's (``CPUCodeLibrary._set_compiled_object``, checked on numba 0.68.1): a tool
     for developers, not part of the twin; if a numba release renames it, this fails at once."""
     import numba.core.codegen as cg
     orig = cg.CPUCodeLibrary._set_compiled_object
