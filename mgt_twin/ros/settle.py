@@ -80,9 +80,9 @@ def run_start_pending(burst, polls: int, have_reading: bool, max_polls: int = RU
     answer step 0 as the start, from the run's initial state: not bumpless.  (Found while
     chasing the restart test's failures of sessions 9 and 10, which were that test's own
     late-matching reader, ``test_faults.py``.)  So step 0 counts as the start only once it
-    stayed the newest for ``RUN_START_POLLS``
-    settle periods with no reading in (a reading means the plant has stepped: wait for
-    the burst's newer samples), and after ``max_polls`` periods in any case.
+    stayed the newest for ``RUN_START_POLLS`` settle periods with no reading in (a reading
+    means the plant has stepped: wait for the burst's newer samples), and after
+    ``max_polls`` periods in any case.
     """
     return (burst is not None and burst[1] == 0 and polls < max_polls
             and (polls < RUN_START_POLLS or have_reading))
