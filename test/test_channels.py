@@ -41,7 +41,7 @@ BASELINE_COLS = 49
 # of the predictor commit (its hot start 5b1fb342...); steady unchanged (a steady solve has no memory).
 # Re-recorded on branch core5 (issue 10, step cost): the isentropic Newton on T(s°) starts from the
 # last step's T_is (X.T_IS_C, X.T_IS_T) instead of the constant-kappa outlet, so it stops one to
-# three steps earlier on the same root (nasa7._NEWTON_STOP, ~1e-12 T).  Against main ee1a664 (its
+# three steps earlier on the same root (nasa7.NEWTON_STOP, ~1e-12 T).  Against main ee1a664 (its
 # hot start c37d3b41...): hot_start and speed_steps within 2.2e-10 K, 5e-8 W of P_el and P_t,
 # 2.6e-8 Pa, 3e-13 in beta (every state <= 3e-13 relative); steady unchanged (no memory there).
 HOT_START_SHA = "92b2b55a61638ae627a4edd963db8e042dad711b5b778240688916b8c075ab83"

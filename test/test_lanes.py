@@ -20,6 +20,7 @@ from mgt_twin.model.layout import MAX_CELLS, NX, P, S, U, X, Y
 from mgt_twin.model.plant import Plant
 from mgt_twin.model.scenario import build_inputs, initialise, load_scenario
 from mgt_twin.paths import share_dir
+from mgt_twin.thermo import isentropic, nasa7
 
 N_MEM = 4 * MAX_CELLS + 3
 
@@ -95,6 +96,50 @@ def test_recuperator_lanes_are_the_scalar_step_bit_for_bit(cfg, scenario):
     assert checked >= 40 * lanes
 
 
+@pytest.mark.parametrize("expand", [False, True])
+def test_isentropic_lanes_are_the_scalar_outlets_bit_for_bit(cfg, expand):
+    """``isentropic.entropy_lanes`` against ``compression_h`` / ``expansion_h`` lane by lane:
+    outlets either side of the NASA range break, guesses from none (a start state's pow) to
+    a step old or far off, the products' coefficients per lane (turbine) or the air's for all
+    (compressor), and lanes whose Newtons stop after different numbers of steps."""
+    g = Plant(cfg, n=1)
+    rng = np.random.default_rng(11 + expand)
+    lanes = recuperator.LANES
+    w = np.zeros((isentropic.ISO_ROWS, lanes))
+    c = np.empty((lanes, 2, 7))
+    crossed = checked = 0
+    for trial in range(300):
+        nl = int(rng.integers(1, lanes + 1))
+        want = []
+        for ln in range(nl):
+            if expand:
+                far = rng.uniform(0.005, 0.03)
+                combustor.products_coeffs(g.c_air, g.c_nu, far, c[ln])
+                cl, r = c[ln], (g.r_air + far * g.r_nu) / (1.0 + far)
+                t_in, pr = rng.uniform(900.0, 1400.0), rng.uniform(1.2, 5.0)
+            else:
+                cl, r = g.c_air, g.r_air
+                t_in, pr = rng.uniform(250.0, 900.0), rng.uniform(1.2, 5.0)
+            eta = rng.uniform(0.6, 0.9)
+            fn = isentropic.expansion_h if expand else isentropic.compression_h
+            h_in = float(nasa7.h(cl, t_in))
+            h_ss, _, t_is = fn(cl, r, t_in, h_in, pr, eta, isentropic.ENTROPY, 0.0)
+            kind = rng.integers(0, 4)
+            guess = (0.0, t_is * (1.0 + rng.normal(0.0, 1e-4)), t_is + rng.normal(0.0, 30.0), np.nan)[kind]
+            want.append(fn(cl, r, t_in, h_in, pr, eta, isentropic.ENTROPY, guess) + (h_in,))
+            crossed += (t_in < nasa7.T_MID) != (t_is < nasa7.T_MID)
+            w[isentropic.W_T_IN, ln], w[isentropic.W_PR, ln], w[isentropic.W_ETA, ln] = t_in, pr, eta
+            w[isentropic.W_GUESS, ln], w[isentropic.W_R, ln] = guess, r
+        if not expand:
+            c[0] = g.c_air
+        isentropic.entropy_lanes(c, expand, w, nl, expand)
+        for ln, (h_ss, _, t_is, h_in) in enumerate(want):
+            assert (w[isentropic.W_H_SS, ln], w[isentropic.W_T_IS, ln], w[isentropic.W_H_IN, ln]) == (
+                h_ss, t_is, h_in), (trial, ln)
+            checked += 1
+    assert checked > 1000 and crossed > 20
+
+
 def _varied_plant(cfg, n, sc, u):
     """``n`` engines that differ: UA, efficiencies, leak, wall loss, UA flow exponent."""
     pl = Plant(cfg, n=n)
@@ -116,18 +161,27 @@ def _alone(cfg, x, p, u, t0=0.0):
     return res, one
 
 
-@pytest.mark.parametrize("engine", ["micro10", "bench_engine"])
+@pytest.mark.parametrize("engine", ["micro10", "bench_engine", "bench_engine_entropy"])
 @pytest.mark.parametrize("scenario", ["hot_start", "speed_steps"])
 def test_each_engine_of_an_ensemble_runs_as_it_runs_alone(cfg, scenario, engine):
     """19 engines: two blocks on two threads (or one block of 16 and one of 3), outputs, final
     states and parameters equal to the last bit to each engine run by itself -- on the twin's
     config and on the second engine's (``config/bench_engine.yaml``: its own compressor and
-    turbine maps, recuperator and losses)."""
+    turbine maps, recuperator and losses), with its own mean-kappa isentropic method (each
+    lane's scalar outlets) and with the exact one (``isentropic.entropy_lanes``).  On the
+    twin's config engine 17 takes the mean-kappa method, so that its block mixes the two."""
     if engine != "micro10":
-        cfg = load_config(share_dir() / "config" / f"{engine}.yaml")
+        cfg = load_config(share_dir() / "config" / "bench_engine.yaml")
     sc = load_scenario(scenario)
     u = build_inputs(sc, cfg)[:1500]
     many = _varied_plant(cfg, 19, sc, u)
+    if engine == "bench_engine_entropy":
+        many.p[:, P.ISEN_METHOD] = isentropic.ENTROPY
+    elif engine == "micro10":
+        assert np.all(many.p[:, P.ISEN_METHOD] == isentropic.ENTROPY)
+        many.p[17, P.ISEN_METHOD] = isentropic.PAPER
+    else:
+        assert np.all(many.p[:, P.ISEN_METHOD] == isentropic.PAPER)
     x0, p0 = many.x.copy(), many.p.copy()
     res = many.simulate(u)
     assert not np.any(res.status & S.NONFINITE)

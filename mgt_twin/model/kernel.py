@@ -32,6 +32,7 @@ from ..components.map_lookup import BETA_HIGH, BETA_LOW, SPEED_HIGH, SPEED_LOW
 from ..components.pipe import inlet_pressure_d, outlet_pressure_d
 from ..control import fuel as fuel_ctl
 from ..control import irb as irb_ctl
+from ..thermo import isentropic as isen
 from ..thermo.jit import core_jit
 from ..thermo.nasa7 import h_scalar, t_from_h_scalar
 from . import channels as fx
@@ -232,15 +233,28 @@ def step_front(x, p, c_air, c_nu, r_air, ctab, cax, ttab, tax, t1, p1, p_amb, m_
     recuperator needs only these, and the step's other parts do not need the recuperator
     before :func:`step_back`, so the ensemble (:func:`run`) steps the recuperators of a
     block of engines together in between.
+
+    Three parts: :func:`front_match`, the compressor's isentropic outlet (Eqs. 5-7) and
+    :func:`front_finish`; :func:`run` takes the outlets of a block's engines side by side
+    (``isentropic.entropy_lanes``) between the other two.
     """
-    dt = p[P.DT]
+    status, t1e = front_match(x, p, c_air, c_nu, ctab, cax, ttab, tax, t1, p1, p_amb, m_f, y, c_gas)
+    h2ss, w_c, t_is = compressor.outlet(c_air, r_air, t1e, y[Y.PR_C], y[Y.ETA_C], int(p[P.ISEN_METHOD]),
+                                        x[X.T_IS_C])
+    return status | front_finish(x, p, c_air, y, h2ss, w_c, t_is)
+
+
+@core_jit(inline=True)
+def front_match(x, p, c_air, c_nu, ctab, cax, ttab, tax, t1, p1, p_amb, m_f, y, c_gas):
+    """:func:`step_front` up to the compressor's outlet: effect channels, matching, the
+    products' coefficients, the outputs so far and the matching's memory.  Returns (status
+    bits, T_in of the compressor as the effect channels leave it)."""
     omega = x[X.OMEGA]
     t2 = x[X.T_C_OUT]
     t4 = x[X.T_CC_OUT]
     t5 = x[X.T_T_OUT]
     t3 = x[X.T_REC_C_OUT]
     t6 = x[X.T_REC_H_OUT]
-    method = int(p[P.ISEN_METHOD])
     scale = p[P.THERMAL_SCALE]
     status = 0
 
@@ -279,13 +293,8 @@ def step_front(x, p, c_air, c_nu, r_air, ctab, cax, ttab, tax, t1, p1, p_amb, m_
     far = m_f / m_c
     combustor.products_coeffs(c_air, c_nu, far, c_gas)
 
-    # compressor, Eqs. (5)-(8)
-    h2ss, w_c, x[X.T_IS_C] = compressor.outlet(c_air, r_air, t1e, pr_c, eta_c, method, x[X.T_IS_C])
-    p_c = m_a * w_c
-    q_tc = p[P.G_TC] * (t5 - t2) + p[P.FX_Q_C] + fx.node_heat(p, y, fx.SITE_C_CASING)
-    dt2 = compressor.casing_rate(c_air, m_a, h2ss, t2, q_tc, scale * p[P.C_CASING] * p[P.FX_CAP_C])
-
-    # outputs at t_k (the recuperator's, the combustor's, the turbine's and the shaft's in step_back)
+    # outputs at t_k (the compressor's power and casing in front_finish; the recuperator's, the
+    # combustor's, the turbine's and the shaft's in step_back)
     y[Y.OMEGA] = omega
     y[Y.SPEED_RPM] = omega * 60.0 / (2.0 * math.pi)
     y[Y.T1] = t1; y[Y.P1] = p1; y[Y.T2] = t2; y[Y.P2] = p2; y[Y.P3] = p3
@@ -293,15 +302,11 @@ def step_front(x, p, c_air, c_nu, r_air, ctab, cax, ttab, tax, t1, p1, p_amb, m_
     y[Y.M_AIR] = m_a; y[Y.M_GAS] = m_g; y[Y.M_F] = m_f; y[Y.FAR] = far
     y[Y.PR_C] = pr_c; y[Y.BETA_C] = beta; y[Y.NC_NORM] = nc; y[Y.ETA_C] = eta_c
     y[Y.PR_T] = pr_t; y[Y.BETA_T] = beta_t; y[Y.NT_NORM] = nt; y[Y.ETA_T] = eta_t
-    y[Y.P_C] = p_c
-    y[Y.Q_TC] = q_tc
     y[Y.T_WALL] = x[X.T_W0]
     y[Y.MATCH_RESIDUAL] = res; y[Y.Q_INLET] = q_inlet
-    y[Y.DT2] = dt2
     y[Y.Q_GEN_INLET] = q_gen; y[Y.M_LEAK] = m_l
 
-    # integrate (explicit Euler) and keep the memories of this step
-    x[X.T_C_OUT] = t2 + dt * dt2
+    # keep the memories of this step
     if ok:                                   # the predictor's history (a failed match restarts it)
         x[X.BETA_C2] = x[X.BETA_C1]
         x[X.BETA_C1] = x[X.BETA_C]
@@ -314,13 +319,30 @@ def step_front(x, p, c_air, c_nu, r_air, ctab, cax, ttab, tax, t1, p1, p_amb, m_
         x[X.BETA_HIST] = 0.0
         x[X.BETA_C] = beta
     x[X.M_AIR] = m_a
+    return status, t1e
+
+
+@core_jit(inline=True)
+def front_finish(x, p, c_air, y, h2ss, w_c, t_is):
+    """:func:`step_front` after the compressor's outlet (``h2ss``, specific work ``w_c``,
+    ``t_is``, Eqs. 5-7): its power, the casing (Eq. 8) integrated.  Returns status bits."""
+    x[X.T_IS_C] = t_is                       # the next step's Newton starts here
+    m_a = y[Y.M_AIR]
+    t2 = y[Y.T2]
+    p_c = m_a * w_c
+    q_tc = p[P.G_TC] * (y[Y.T5] - t2) + p[P.FX_Q_C] + fx.node_heat(p, y, fx.SITE_C_CASING)
+    dt2 = compressor.casing_rate(c_air, m_a, h2ss, t2, q_tc, p[P.THERMAL_SCALE] * p[P.C_CASING] * p[P.FX_CAP_C])
+    y[Y.P_C] = p_c
+    y[Y.Q_TC] = q_tc
+    y[Y.DT2] = dt2
+    x[X.T_C_OUT] = t2 + p[P.DT] * dt2        # explicit Euler
     # A division by zero gives inf / NaN here, never an exception (thermo/jit.py: none can
     # leave the prange of `run`).  A NaN or infinity of this step reaches every rate and the
     # matching, so their sum tells (here and in step_back); the state is left as it is, the
     # bit says so.
-    if not math.isfinite(dt2 + m_a + beta):
-        status |= S.NONFINITE
-    return status
+    if not math.isfinite(dt2 + m_a + y[Y.BETA_C]):
+        return S.NONFINITE
+    return 0
 
 
 @core_jit(inline=True)
@@ -331,40 +353,59 @@ def step_back(x, p, c_air, c_nu, r_air, r_nu, p_el, y, c_gas, dtw, t3n, t6n, q_c
     ``t3n`` .. ``crossed`` and ``dtw`` are the recuperator's answer for the inputs
     :func:`rec_inputs` gave it; ``p_el`` the step's power command, as :func:`step_front` had
     it.  The rest comes from what step_front wrote into ``y`` and ``c_gas``.  Returns
-    status bits."""
-    dt = p[P.DT]
-    scale = p[P.THERMAL_SCALE]
-    method = int(p[P.ISEN_METHOD])
+    status bits.
+
+    Three parts, as :func:`step_front`: :func:`back_start`, the turbine's isentropic outlet
+    (Eqs. 5, 6, 10) and :func:`back_finish`."""
+    status, r_gas = back_start(p, c_air, r_air, r_nu, c_gas, y, dtw, t3n, crossed)
+    h5ss, w_t, t_is = turbine.outlet(c_gas, r_gas, y[Y.T4], y[Y.PR_T], y[Y.ETA_T], int(p[P.ISEN_METHOD]),
+                                     x[X.T_IS_T])
+    return status | back_finish(x, p, c_air, c_nu, p_el, y, c_gas, dtw, t3n, t6n, q_c, q_rl, h5ss, w_t, t_is)
+
+
+@core_jit(inline=True)
+def back_start(p, c_air, r_air, r_nu, c_gas, y, dtw, t3n, crossed):
+    """:func:`step_back` up to the turbine's outlet: the wall's effect heat, the combustor's
+    rate (Eq. 19, into ``y[Y.DT4]``).  Returns (status bits, the products' gas constant)."""
     status = 0
+    m_c = y[Y.M_AIR] - y[Y.M_LEAK]
+    far = y[Y.FAR]
+    fx.wall_heat(p, y, dtw, _wall_capacity(p))
+    if crossed:
+        status |= S.REC_SECOND_LAW
+    cap_cc = p[P.THERMAL_SCALE] * p[P.C_CC] * p[P.FX_CAP_CC]
+    y[Y.DT4] = combustor.outlet_rate(c_air, c_gas, m_c, t3n, y[Y.M_F], p[P.H_FUEL], p[P.LHV],
+                                     p[P.ETA_CC] * p[P.FX_ETA_CC], y[Y.T4], cap_cc) + fx.node_heat(
+                                         p, y, fx.SITE_COMBUSTOR) / cap_cc
+    return status, (r_air + far * r_nu) / (1.0 + far)
+
+
+@core_jit(inline=True)
+def back_finish(x, p, c_air, c_nu, p_el, y, c_gas, dtw, t3n, t6n, q_c, q_rl, h5ss, w_t, t_is):
+    """:func:`step_back` after the turbine's outlet (``h5ss``, specific work ``w_t``, ``t_is``):
+    the turbine casing (Eq. 11), the shaft (Eq. 20), the leak's mixing, the outputs and the
+    integration.  Returns status bits."""
+    dt = p[P.DT]
+    status = 0
+    x[X.T_IS_T] = t_is
     omega = y[Y.OMEGA]
     m_a = y[Y.M_AIR]
     m_l = y[Y.M_LEAK]
-    m_c = m_a - m_l
     m_g = y[Y.M_GAS]
     m_f = y[Y.M_F]
-    far = y[Y.FAR]
     t1 = y[Y.T1]
     t2 = y[Y.T2]
     t4 = y[Y.T4]
     t5 = y[Y.T5]
     p_c = y[Y.P_C]
-    fx.wall_heat(p, y, dtw, _wall_capacity(p))
-    if crossed:
-        status |= S.REC_SECOND_LAW
-
-    # combustor, Eq. (19)
-    cap_cc = scale * p[P.C_CC] * p[P.FX_CAP_CC]
-    dt4 = combustor.outlet_rate(c_air, c_gas, m_c, t3n, m_f, p[P.H_FUEL], p[P.LHV], p[P.ETA_CC] * p[P.FX_ETA_CC],
-                                t4, cap_cc) + fx.node_heat(p, y, fx.SITE_COMBUSTOR) / cap_cc
+    dt4 = y[Y.DT4]
 
     # turbine, Eqs. (9)-(11); Q_t,loss = ambient loss + conduction to the compressor + the heat
     # the diabatic-compression channel takes into the intake air - effect heat into the casing
-    r_gas = (r_air + far * r_nu) / (1.0 + far)
-    h5ss, w_t, x[X.T_IS_T] = turbine.outlet(c_gas, r_gas, t4, y[Y.PR_T], y[Y.ETA_T], method, x[X.T_IS_T])
     p_t = m_g * w_t
     q_amb = p[P.G_T_LOSS] * (t5 - p[P.T_AMB])
     q_tloss = q_amb + p[P.G_TC] * (t5 - t2) + p[P.FX_G_INLET] * (t5 - t1) - fx.node_heat(p, y, fx.SITE_T_CASING)
-    dt5 = turbine.casing_rate(c_gas, m_g, h5ss, t5, q_tloss, scale * p[P.T_CASING] * p[P.FX_CAP_T])
+    dt5 = turbine.casing_rate(c_gas, m_g, h5ss, t5, q_tloss, p[P.THERMAL_SCALE] * p[P.T_CASING] * p[P.FX_CAP_T])
 
     # shaft, Eq. (20)
     p_b = shaft.bearing_loss(omega, p[P.OMEGA_NOM], p[P.P_BEARING_NOM] * p[P.FX_BEARING], p[P.BEARING_EXP])
@@ -484,7 +525,10 @@ def run(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u, steps_per_sampl
     Within a block every engine takes each step together: controllers and
     :func:`step_front` one engine after the other, then the recuperators of all of them
     side by side (``recuperator.step_lanes``: the cell loop vectorises across engines), then
-    :func:`step_back`.  That is :func:`plant_step` reordered between independent engines,
+    :func:`step_back`.  The isentropic outlets inside the two halves are taken side by side
+    too (``isentropic.entropy_lanes``, where every engine of the block has the exact
+    method): their Newtons on T(s°) are serial chains, and a block's chains fill the core's
+    idle cycles.  That is :func:`plant_step` reordered between independent engines,
     with the same arithmetic, so every engine's run is bit for bit the run it has alone
     (n = 1, a block of one, takes :func:`plant_step` itself) and the live plant node's
     (``test/test_lanes.py``).  A block whose engines differ in recuperator form or
@@ -516,9 +560,17 @@ def run(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u, steps_per_sampl
         st_all = np.zeros(nl, dtype=np.int64)
         n_cells = int(pb[0, P.N_CELLS])
         lanes = nl > 1
+        entropy = True                       # every engine's isentropic outlets by the exact method
         for ln in range(nl):
             if int(pb[ln, P.REC_MODEL]) != recuperator.BOUNDED or int(pb[ln, P.N_CELLS]) != n_cells:
                 lanes = False
+            if int(pb[ln, P.ISEN_METHOD]) != isen.ENTROPY:
+                entropy = False
+        iso = np.empty((isen.ISO_ROWS, LANES))  # the isentropic lanes' inputs, answers and scratch
+        ca3 = np.empty((1, 2, 7))               # the air's coefficients, as the lanes take them
+        for r in range(2):
+            for i in range(7):
+                ca3[0, r, i] = ca[r, i]
         lb = np.zeros(recuperator.N_LANE_ROWS * LANES)     # the recuperator lanes' buffer
         tw = np.empty((MAX_CELLS, LANES))
         mem = np.empty((n_mem, LANES))
@@ -541,25 +593,70 @@ def run(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u, steps_per_sampl
                     p_el, m_f, st_ctl = control_tick(xl, pl, uj, xl[X.T_T_OUT], k == 0)
                     if lanes:
                         pel[ln] = p_el
-                        st[ln] |= st_ctl | step_front(xl, pl, ca, cn, r_air, ct, cx, tt, tx, uj[U.T_IN], uj[U.P_IN],
-                                                      uj[U.P_AMB], m_f, yl, cl)
-                        m_c, t2, m_g, t5, ua = rec_inputs(pl, yl)
-                        recuperator.lane_inputs(lb, ln, n_cells, m_c, t2, m_g, t5, cl, ua, _wall_capacity(pl),
-                                                pl[P.FX_G_REC_LOSS], pl[P.T_AMB])
-                        for i in range(n_cells):
-                            tw[i, ln] = xl[X.T_W0 + i]
+                        st_f, t1e = front_match(xl, pl, ca, cn, ct, cx, tt, tx, uj[U.T_IN], uj[U.P_IN],
+                                                uj[U.P_AMB], m_f, yl, cl)
+                        st[ln] |= st_ctl | st_f
+                        iso[isen.W_T_IN, ln] = t1e
+                        iso[isen.W_PR, ln] = yl[Y.PR_C]
+                        iso[isen.W_ETA, ln] = yl[Y.ETA_C]
+                        iso[isen.W_GUESS, ln] = xl[X.T_IS_C]
+                        iso[isen.W_R, ln] = r_air
                     else:
                         st[ln] |= st_ctl | plant_step(xl, pl, ca, cn, r_air, r_nu, ct, cx, tt, tx, uj[U.T_IN],
                                                       uj[U.P_IN], uj[U.P_AMB], p_el, m_f, yl, cl, row(dtw, ln))
                 if lanes:
+                    # the compressors' isentropic outlets side by side (Eqs. 5-7), then each
+                    # engine's compressor casing, and the recuperators' inputs
+                    if entropy:
+                        isen.entropy_lanes(ca3, False, iso, nl, False)
+                    else:
+                        for ln in range(nl):             # compressor.outlet's steps, h_in kept
+                            t_in = iso[isen.W_T_IN, ln]
+                            iso[isen.W_H_IN, ln] = h_scalar(ca, t_in)
+                            iso[isen.W_H_SS, ln], _, iso[isen.W_T_IS, ln] = isen.compression_h(
+                                ca, r_air, t_in, iso[isen.W_H_IN, ln], iso[isen.W_PR, ln], iso[isen.W_ETA, ln],
+                                int(pb[ln, P.ISEN_METHOD]), iso[isen.W_GUESS, ln])
+                    for ln in range(nl):
+                        xl = row(xb, ln)
+                        pl = row(pb, ln)
+                        yl = row(yb, ln)
+                        h_ss = iso[isen.W_H_SS, ln]
+                        st[ln] |= front_finish(xl, pl, ca, yl, h_ss, h_ss - iso[isen.W_H_IN, ln], iso[isen.W_T_IS, ln])
+                        m_c, t2, m_g, t5, ua = rec_inputs(pl, yl)
+                        recuperator.lane_inputs(lb, ln, n_cells, m_c, t2, m_g, t5, row(cg, ln), ua, _wall_capacity(pl),
+                                                pl[P.FX_G_REC_LOSS], pl[P.T_AMB])
+                        for i in range(n_cells):
+                            tw[i, ln] = xl[X.T_W0 + i]
                     recuperator.step_lanes(nl, n_cells, ca, cg, lb, tw, mem, dtl, wc, wh, MAX_CELLS)
                     for ln in range(nl):
+                        yl = row(yb, ln)
                         dl = row(dtw, ln)
                         for i in range(n_cells):
                             dl[i] = dtl[i, ln]
+                        t3n, _, _, _, _ = recuperator.lane_outputs(lb, ln)
+                        st_b, r_gas = back_start(row(pb, ln), ca, r_air, r_nu, row(cg, ln), yl, dl, t3n, False)
+                        st[ln] |= st_b
+                        iso[isen.W_T_IN, ln] = yl[Y.T4]
+                        iso[isen.W_PR, ln] = yl[Y.PR_T]
+                        iso[isen.W_ETA, ln] = yl[Y.ETA_T]
+                        iso[isen.W_GUESS, ln] = xb[ln, X.T_IS_T]
+                        iso[isen.W_R, ln] = r_gas
+                    # the turbines' isentropic outlets side by side (Eqs. 5, 6, 10), then the rest
+                    if entropy:
+                        isen.entropy_lanes(cg, True, iso, nl, True)
+                    else:
+                        for ln in range(nl):             # turbine.outlet's steps, h_in kept
+                            t_in = iso[isen.W_T_IN, ln]
+                            iso[isen.W_H_IN, ln] = h_scalar(row(cg, ln), t_in)
+                            iso[isen.W_H_SS, ln], _, iso[isen.W_T_IS, ln] = isen.expansion_h(
+                                row(cg, ln), iso[isen.W_R, ln], t_in, iso[isen.W_H_IN, ln], iso[isen.W_PR, ln],
+                                iso[isen.W_ETA, ln], int(pb[ln, P.ISEN_METHOD]), iso[isen.W_GUESS, ln])
+                    for ln in range(nl):
                         t3n, t6n, q_c, _, q_rl = recuperator.lane_outputs(lb, ln)
-                        st[ln] |= step_back(row(xb, ln), row(pb, ln), ca, cn, r_air, r_nu, pel[ln], row(yb, ln),
-                                            row(cg, ln), dl, t3n, t6n, q_c, q_rl, False)
+                        h_ss = iso[isen.W_H_SS, ln]
+                        st[ln] |= back_finish(row(xb, ln), row(pb, ln), ca, cn, pel[ln], row(yb, ln), row(cg, ln),
+                                              row(dtw, ln), t3n, t6n, q_c, q_rl, h_ss, iso[isen.W_H_IN, ln] - h_ss,
+                                              iso[isen.W_T_IS, ln])
                 if k == 0:
                     for ln in range(nl):
                         _record(out, lo + ln, j, row(yb, ln), row(xb, ln), uj, n_y,

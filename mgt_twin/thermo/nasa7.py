@@ -128,11 +128,18 @@ def h_scalar(c: np.ndarray, t: float) -> float:
 
 
 @core_jit(inline=True)
+def s0_poly(t: float, log_t: float, a0: float, a1: float, a2: float, a3: float, a4: float, a6: float) -> float:
+    """s°(T) of one range's coefficients (Eq. 3), with ln T given: :func:`s0_scalar` picks the
+    range and takes the log; the isentropic lanes (``isentropic.entropy_lanes``) take the logs
+    of all lanes in a loop of their own, so that the rest vectorises."""
+    return a0 * log_t + t * (a1 + t * (a2 * 0.5 + t * (a3 * _THIRD + t * (a4 * 0.25)))) + a6
+
+
+@core_jit(inline=True)
 def s0_scalar(c: np.ndarray, t: float) -> float:
     """Standard-state specific entropy s°(T) in J/kg/K (Eq. 3, no mixing or pressure term)."""
     r = 0 if t < T_MID else 1
-    return (c[r, 0] * np.log(t) + t * (c[r, 1] + t * (c[r, 2] * 0.5 + t * (c[r, 3] * _THIRD + t * (c[r, 4] * 0.25))))
-            + c[r, 6])
+    return s0_poly(t, np.log(t), c[r, 0], c[r, 1], c[r, 2], c[r, 3], c[r, 4], c[r, 6])
 
 
 # Newton's stop for the two scalar inversions below.  Newton converges quadratically:
@@ -142,17 +149,18 @@ def s0_scalar(c: np.ndarray, t: float) -> float:
 # confirming step a 1e-9 T stop needed (the scalar kernels run four of these per plant step).
 # At T_MID the two NASA ranges do not meet exactly (h jumps ~0.1 J/kg); there the root is
 # ambiguous by jump / c_p ~ 1e-4 K whatever the stop.
-_NEWTON_STOP = 1e-6
+NEWTON_STOP = 1e-6
+NEWTON_MAX_STEPS = 30     # at most, for both inversions (they stop after 1-4 from the kernel's guesses)
 
 
 @core_jit(inline=True)
 def t_from_h_scalar(c: np.ndarray, h: float, t_guess: float) -> float:
     """Invert h(T) = h by Newton steps (dh/dT = c_p > 0, so it converges monotonically)."""
     t = min(max(t_guess, T_SOLVE_MIN), T_SOLVE_MAX)
-    for _ in range(30):
+    for _ in range(NEWTON_MAX_STEPS):
         dt = (h - h_scalar(c, t)) / cp_scalar(c, t)
         t = min(max(t + dt, T_SOLVE_MIN), T_SOLVE_MAX)
-        if abs(dt) < _NEWTON_STOP * t:
+        if abs(dt) < NEWTON_STOP * t:
             break
     return t
 
@@ -161,10 +169,10 @@ def t_from_h_scalar(c: np.ndarray, h: float, t_guess: float) -> float:
 def t_from_s0_scalar(c: np.ndarray, s0: float, t_guess: float) -> float:
     """Invert s°(T) = s0 by Newton steps (ds°/dT = c_p / T > 0)."""
     t = min(max(t_guess, T_SOLVE_MIN), T_SOLVE_MAX)
-    for _ in range(30):
+    for _ in range(NEWTON_MAX_STEPS):
         dt = (s0 - s0_scalar(c, t)) * t / cp_scalar(c, t)
         t = min(max(t + dt, T_SOLVE_MIN), T_SOLVE_MAX)
-        if abs(dt) < _NEWTON_STOP * t:
+        if abs(dt) < NEWTON_STOP * t:
             break
     return t
 
@@ -202,7 +210,7 @@ def t_from_h(c: np.ndarray, hh: np.ndarray, t_guess: float | np.ndarray = 800.0)
     """Vectorised inverse of h(T) (Newton on all elements at once)."""
     hh = np.asarray(hh, dtype=float)
     t = np.clip(np.broadcast_to(np.asarray(t_guess, dtype=float), hh.shape).copy(), T_SOLVE_MIN, T_SOLVE_MAX)
-    for _ in range(30):
+    for _ in range(NEWTON_MAX_STEPS):
         dt = (hh - h(c, t)) / cp(c, t)
         t = np.clip(t + dt, T_SOLVE_MIN, T_SOLVE_MAX)
         if np.all(np.abs(dt) < 1e-9 * t):
