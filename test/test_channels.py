@@ -44,8 +44,13 @@ BASELINE_COLS = 49
 # three steps earlier on the same root (nasa7.NEWTON_STOP, ~1e-12 T).  Against main ee1a664 (its
 # hot start c37d3b41...): hot_start and speed_steps within 2.2e-10 K, 5e-8 W of P_el and P_t,
 # 2.6e-8 Pa, 3e-13 in beta (every state <= 3e-13 relative); steady unchanged (no memory there).
-HOT_START_SHA = "92b2b55a61638ae627a4edd963db8e042dad711b5b778240688916b8c075ab83"
-STEADY_SHA = "75ad3d8ff9fe591e841a86fbe191d41fa264c033635e2d212f69a58d808a7ea4"
+# Re-recorded in session 14 (issue 10, ensemble): divisions off the matching's serial chain
+# (a beta lookup multiplies by 1/dbeta, stored in the map's ax; corrected flows divide once;
+# 1/p5 and 1/m_gas taken before they are needed).  Against main 60ff66e (its hot start
+# 92b2b55a..., steady 75ad3d8f...): hot_start and speed_steps within 3.1e-12 K, 2.9e-10 W of
+# P_el, 8.4e-10 Pa, 7e-15 in beta; the steady point within 4.6e-13 K, 2.2e-10 W, 2.9e-10 Pa.
+HOT_START_SHA = "bfab7aae4f736dea8a5b5272a6e3476a78e9575e86eb8516cf99ed0ea8bf1d57"
+STEADY_SHA = "0e0e78c85d1d4b79e66e18b83dbe1cd057b71fe7b1aac58304c59997608fc014"
 
 
 def _digest(y: np.ndarray) -> str:

@@ -6,7 +6,11 @@ for the matching iteration.  A point outside the map is clamped to its edge *and
 reported* through status bits -- never silently extrapolated.
 
 Table layout: ``tab[k, i_speed, j_beta]`` with k = 0 pressure ratio, 1 corrected flow
-(kg/s), 2 isentropic efficiency; ``ax = [speed0, dspeed, n_speed, beta0, dbeta, n_beta]``.
+(kg/s), 2 isentropic efficiency; ``ax = [speed0, dspeed, n_speed, beta0, dbeta, n_beta,
+1/dbeta]``.  The reciprocal lets a lookup multiply where it would divide: the matching's
+serial chain runs through beta, and a division costs it ~3x a multiplication's latency
+(``docs/benchmarks.md``, session 14).  The speed's division stays: the corrected speed is
+known before the matching starts, so that division is off the chain.
 """
 from __future__ import annotations
 
@@ -23,7 +27,13 @@ def pack(speed: np.ndarray, beta: np.ndarray, pr: np.ndarray, wc: np.ndarray, et
     if not (np.allclose(ds, ds[0]) and np.allclose(db, db[0])):
         raise ValueError("kernel maps need regular speed and beta grids")
     tab = np.ascontiguousarray(np.stack([pr, wc, eta]), dtype=np.float64)
-    ax = np.array([speed[0], ds[0], len(speed), beta[0], db[0], len(beta)], dtype=np.float64)
+    inv_db = 1.0 / db[0]
+    # the reciprocal rounded down where it must be, so that the top beta line (either of its
+    # two spellings) still maps into the grid and is never reported as off the map
+    for top in (beta[-1], beta[0] + db[0] * (len(beta) - 1)):
+        while (top - beta[0]) * inv_db > len(beta) - 1:
+            inv_db = np.nextafter(inv_db, 0.0)
+    ax = np.array([speed[0], ds[0], len(speed), beta[0], db[0], len(beta), inv_db], dtype=np.float64)
     return tab, ax
 
 
@@ -51,7 +61,7 @@ def lookup_d(tab: np.ndarray, ax: np.ndarray, speed: float, beta: float):
     """
     i, fs, status = _speed_cell(ax, speed)
     nb = int(ax[5])
-    b = (beta - ax[3]) / ax[4]
+    b = (beta - ax[3]) * ax[6]
     inside = 1.0
     if not b >= 0.0:                 # NaN too
         b = 0.0
@@ -70,7 +80,7 @@ def lookup_d(tab: np.ndarray, ax: np.ndarray, speed: float, beta: float):
     pr = w00 * tab[0, i, j] + w01 * tab[0, i, j + 1] + w10 * tab[0, i + 1, j] + w11 * tab[0, i + 1, j + 1]
     wc = w00 * tab[1, i, j] + w01 * tab[1, i, j + 1] + w10 * tab[1, i + 1, j] + w11 * tab[1, i + 1, j + 1]
     eta = w00 * tab[2, i, j] + w01 * tab[2, i, j + 1] + w10 * tab[2, i + 1, j] + w11 * tab[2, i + 1, j + 1]
-    k = inside / ax[4]
+    k = inside * ax[6]
     dpr = k * ((1 - fs) * (tab[0, i, j + 1] - tab[0, i, j]) + fs * (tab[0, i + 1, j + 1] - tab[0, i + 1, j]))
     dwc = k * ((1 - fs) * (tab[1, i, j + 1] - tab[1, i, j]) + fs * (tab[1, i + 1, j + 1] - tab[1, i + 1, j]))
     return pr, wc, eta, status, dpr, dwc
@@ -108,7 +118,7 @@ def beta_from_pr_d(tab: np.ndarray, ax: np.ndarray, speed: float, pr: float):
     # the cell with v(lo) <= pr < v(lo + 1) is unique on a rising line; start where a straight
     # line would put pr and walk (0-2 cells on the smooth lines; a bisection took 7
     # unpredictable branches), which finds the same cell and so the same value
-    lo = min(max(int((pr - lo_pr) / (hi_pr - lo_pr) * (nb - 1)), 0), nb - 2)
+    lo = min(max(int((pr - lo_pr) * ((nb - 1) / (hi_pr - lo_pr))), 0), nb - 2)   # the division off pr's chain
     v0 = (1 - fs) * tab[0, i, lo] + fs * tab[0, i + 1, lo]
     while lo > 0 and v0 > pr:
         lo -= 1

@@ -6,8 +6,11 @@ from ..thermo.jit import core_jit
 
 @core_jit(inline=True)
 def corrected_flow(m: float, t_in: float, p_in: float, t_ref: float, p_ref: float) -> float:
-    """m_corr = m sqrt(T_in/T_ref) / (p_in/p_ref), as defined under Eq. (21)."""
-    return m * (t_in / t_ref) ** 0.5 / (p_in / p_ref)
+    """m_corr = m sqrt(T_in/T_ref) / (p_in/p_ref), as defined under Eq. (21).
+
+    Evaluated as m (sqrt(T_in/T_ref) p_ref) / p_in: one division after p_in is known, where
+    the matching's chain runs through p_in (the factor in brackets is ready long before)."""
+    return m * ((t_in / t_ref) ** 0.5 * p_ref) / p_in
 
 
 @core_jit
@@ -40,8 +43,8 @@ def outlet_pressure_d(p_in: float, dp_in: float, t_in: float, m: float, dm: floa
     With k = sqrt(T_in/T_ref) p_ref, Eq. (21) reads p_out = p_in - a (k m)^2 / p_in - b k m, so
     dp_out = (1 + a m_corr^2) dp_in - (2 a m_corr + b) k dm.
     """
-    mc = corrected_flow(m, t_in, p_in, t_ref, p_ref)
     k = (t_in / t_ref) ** 0.5 * p_ref
+    mc = m * k / p_in                # corrected_flow, k shared
     return p_in * (1.0 - (a * mc * mc + b * mc)), (1.0 + a * mc * mc) * dp_in - (2.0 * a * mc + b) * k * dm
 
 
@@ -51,6 +54,6 @@ def inlet_pressure_d(p_out: float, dp_out: float, t_in: float, m: float, dm: flo
     """:func:`inlet_pressure` and its differential: (p_in, dp_in), by the implicit function of
     :func:`outlet_pressure_d` at the inlet pressure found."""
     p_in = inlet_pressure(p_out, t_in, m, a, b, t_ref, p_ref)
-    mc = corrected_flow(m, t_in, p_in, t_ref, p_ref)
     k = (t_in / t_ref) ** 0.5 * p_ref
+    mc = m * k / p_in                # corrected_flow, k shared
     return p_in, (dp_out + (2.0 * a * mc + b) * k * dm) / (1.0 + a * mc * mc)

@@ -29,8 +29,8 @@ def operating_point_d(tab, ax, omega: float, omega_nom: float, tit_design: float
     n_norm = (omega / omega_nom) / (t_in / tit_design) ** 0.5
     beta, st_b, dbeta = beta_from_pr_d(tab, ax, n_norm, pr)
     _, wc, eta, st, _, dwc = lookup_d(tab, ax, n_norm, beta)
-    k = flow_scale / p_ref / (t_in / t_ref) ** 0.5
-    m = wc * flow_scale * (p_in / p_ref) / (t_in / t_ref) ** 0.5
+    k = flow_scale / p_ref / (t_in / t_ref) ** 0.5     # off the matching's chain (t_in is a state)
+    m = wc * k * p_in
     return m, eta, beta, n_norm, st | st_b, dwc * dbeta * k * p_in, wc * k
 
 

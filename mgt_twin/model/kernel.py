@@ -83,15 +83,17 @@ def _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t
     dp5a = dp6 + (2.0 * ha * m_g + hb) * dm
     d = dps * p[P.FX_DP_TR]
     p5, dp5 = inlet_pressure_d(p5a, dp5a, t5, m_g, dm, d * p[P.PIPE_TR_A], d * p[P.PIPE_TR_B], t_ref, p_ref)
-    pr_t = p4 / p5
-    dpr_t = (dp4 - pr_t * dp5) / p5
+    inv_p5 = 1.0 / p5                  # p5 (from the flow alone) is ready before p4
+    pr_t = p4 * inv_p5
+    dpr_t = (dp4 - pr_t * dp5) * inv_p5
     m_t, eta_t, beta_t, nt, st_t, dmt_dpr, dmt_dp4 = turbine.operating_point_d(
         ttab, tax, omega, p[P.OMEGA_NOM], p[P.T_TIT_DESIGN], t4, p4, pr_t, t_ref, p_ref,
         p[P.T_FLOW_SCALE] * p[P.FX_FLOW_T])
     dm_t = dmt_dpr * dpr_t + dmt_dp4 * dp4
-    mg = max(m_g, 1e-6)
-    slope = (dm_t - dm) / mg - ((m_t - m_g) * dm / (mg * mg) if m_g > 1e-6 else 0.0)
-    return ((m_t - m_g) / mg, pr_c, m_a, eta_c, nc, st_c, p2, p3, p4, p5, p6,
+    inv_mg = 1.0 / max(m_g, 1e-6)      # known long before m_t: the division leaves the chain
+    res = (m_t - m_g) * inv_mg
+    slope = (dm_t - dm) * inv_mg - (res * dm * inv_mg if m_g > 1e-6 else 0.0)
+    return (res, pr_c, m_a, eta_c, nc, st_c, p2, p3, p4, p5, p6,
             pr_t, m_t, eta_t, beta_t, nt, st_t, slope)
 
 
