@@ -10,7 +10,7 @@ VENV ?= .venv
 VPY := $(VENV)/bin/python
 PIP := $(VPY) -m pip
 PIP_QUIET ?= -q
-PYTEST_ARGS ?= -q -n 2 -rs
+PYTEST_ARGS ?= -q -n 2 --dist loadgroup -rs
 TESTS ?= test
 
 # Every process that starts rclpy must stay on this host (each test also picks its own
