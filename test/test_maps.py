@@ -363,3 +363,25 @@ def test_mutation_helpers_start_from_valid_doc(tmp_path: Path) -> None:
     path = tmp_path / "ok.yaml"
     path.write_text(yaml.safe_dump(copy.deepcopy(_base_doc())), encoding="utf-8")
     assert load_map(path).kind == "compressor"
+
+
+@pytest.mark.parametrize("lo, hi, n", [(0.0, 1.0, 50), (0.1, 0.9, 10), (0.0, 0.7, 4), (0.05, 1.0, 11)])
+def test_packed_reciprocal_keeps_the_top_beta_line_inside(lo: float, hi: float, n: int) -> None:
+    """``map_lookup.pack`` stores 1/dbeta for the kernel's lookups (a multiplication on the
+    matching's chain instead of a division).  On these grids the rounded reciprocal alone
+    would put the top beta line a hair past the last index, so the lookup would clamp it and
+    report BETA_HIGH; pack rounds it down until both spellings of the top line are inside."""
+    from mgt_twin.components import map_lookup
+    speed = np.linspace(0.5, 1.1, 7)
+    beta = np.linspace(lo, hi, n)
+    db = np.diff(beta)[0]
+    tops = (beta[-1], beta[0] + db * (n - 1))
+    assert any((t - beta[0]) * (1.0 / db) > n - 1 for t in tops), "a grid the naive reciprocal gets wrong"
+    grid = np.add.outer(speed, beta)
+    tab, ax = map_lookup.pack(speed, beta, 1.0 + grid, 0.1 * grid, 0.5 + 0.1 * grid)
+    assert ax[6] <= 1.0 / db and ax[6] >= np.nextafter(1.0 / db, 0.0) * (1.0 - 1e-15)
+    for t in tops:
+        pr, wc, eta, status, dpr, dwc = map_lookup.lookup_d(tab, ax, 0.8, t)
+        assert status == map_lookup.OK, (t, status)
+        assert abs(pr - (1.8 + hi)) < 1e-12 and dpr > 0.0
+    assert map_lookup.lookup_d(tab, ax, 0.8, np.nextafter(hi, 2.0) + 1e-9)[3] & map_lookup.BETA_HIGH
