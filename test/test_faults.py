@@ -36,11 +36,12 @@ rclpy = pytest.importorskip("rclpy")
 # One pytest worker runs this file's tests one after the other (``make test`` distributes
 # by group, ``--dist loadgroup``).  Side by side -- a four-process lockstep graph on one
 # worker, a restart rig on the other, as load scheduling paired them -- 9 of 45 runs of
-# the four lockstep tests failed on this 2-core machine in session 14 (none with the graph
-# alone, 10 runs, or the rigs alone, 20; none in 8 runs grouped): a rig's fuel node answered a TOT sample
-# (j = 60) its own publisher never sent, and the graph's watcher missed commands or read
-# one at the rigs' 2e-5 kg/s.  The domains leased were distinct (logged); the mechanism
-# is not found yet (issue 10's note of session 14).
+# the four lockstep tests failed on this 2-core machine in session 14 (none with the
+# graph alone, 10 runs, or the rigs alone, 20; none in 8 runs grouped).  Seen: a rig's
+# fuel node answered a TOT sample (j = 60) its own publisher never sent; the graph's
+# watcher had not yet discovered the fuel controller at the kill (node names logged).
+# The leased domains were distinct; the first is not explained (docs/benchmarks.md,
+# "Session 14").
 pytestmark = pytest.mark.xdist_group("faults_graphs")
 
 from mgt_twin.model.contract import load_contract  # noqa: E402
