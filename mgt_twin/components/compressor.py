@@ -43,14 +43,14 @@ def operating_point(tab, ax, omega: float, omega_nom: float, t_in: float, p_in: 
 
 @core_jit(inline=True)
 def outlet(c_air: np.ndarray, r_air: float, t_in: float, pr: float, eta: float, method: int, t_is_guess: float):
-    """Eqs. (5)-(7): (h_ss,out, specific work h_ss,out - h_in, T_is).
+    """Eqs. (5)-(7): (h_ss,out, h_in = h(T_in), T_is); the specific work is h_ss,out - h_in.
 
     Only the enthalpy: Eq. (8) takes h_ss,out, and the outlet temperature is the casing state.
     ``t_is_guess`` (> 0: last step's T_is) starts the isentropic Newton (thermo.isentropic.compression_h).
     """
     h_in = h_scalar(c_air, t_in)
     h_ss, _, t_is = compression_h(c_air, r_air, t_in, h_in, pr, eta, method, t_is_guess)
-    return h_ss, h_ss - h_in, t_is
+    return h_ss, h_in, t_is
 
 
 @core_jit(inline=True)

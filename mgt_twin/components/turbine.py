@@ -45,14 +45,14 @@ def operating_point(tab, ax, omega: float, omega_nom: float, tit_design: float, 
 
 @core_jit(inline=True)
 def outlet(c_gas: np.ndarray, r_gas: float, t_in: float, pr: float, eta: float, method: int, t_is_guess: float):
-    """Eqs. (5), (6), (10): (h_ss,out, specific work h_in - h_ss,out, T_is).
+    """Eqs. (5), (6), (10): (h_ss,out, h_in = h(T_in), T_is); the specific work is h_in - h_ss,out.
 
     Only the enthalpy: Eq. (11) takes h_ss,out, and the outlet temperature (TOT) is the casing
     state.  ``t_is_guess`` as in :func:`mgt_twin.components.compressor.outlet`.
     """
     h_in = h_scalar(c_gas, t_in)
     h_ss, _, t_is = expansion_h(c_gas, r_gas, t_in, h_in, pr, eta, method, t_is_guess)
-    return h_ss, h_in - h_ss, t_is
+    return h_ss, h_in, t_is
 
 
 @core_jit(inline=True)

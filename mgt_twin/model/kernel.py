@@ -241,9 +241,9 @@ def step_front(x, p, c_air, c_nu, r_air, ctab, cax, ttab, tax, t1, p1, p_amb, m_
     (``isentropic.entropy_lanes``) between the other two.
     """
     status, t1e = front_match(x, p, c_air, c_nu, ctab, cax, ttab, tax, t1, p1, p_amb, m_f, y, c_gas)
-    h2ss, w_c, t_is = compressor.outlet(c_air, r_air, t1e, y[Y.PR_C], y[Y.ETA_C], int(p[P.ISEN_METHOD]),
-                                        x[X.T_IS_C])
-    return status | front_finish(x, p, c_air, y, h2ss, w_c, t_is)
+    h2ss, h_in, t_is = compressor.outlet(c_air, r_air, t1e, y[Y.PR_C], y[Y.ETA_C], int(p[P.ISEN_METHOD]),
+                                         x[X.T_IS_C])
+    return status | front_finish(x, p, c_air, y, h2ss, h_in, t_is)
 
 
 @core_jit(inline=True)
@@ -325,10 +325,11 @@ def front_match(x, p, c_air, c_nu, ctab, cax, ttab, tax, t1, p1, p_amb, m_f, y, 
 
 
 @core_jit(inline=True)
-def front_finish(x, p, c_air, y, h2ss, w_c, t_is):
-    """:func:`step_front` after the compressor's outlet (``h2ss``, specific work ``w_c``,
-    ``t_is``, Eqs. 5-7): its power, the casing (Eq. 8) integrated.  Returns status bits."""
+def front_finish(x, p, c_air, y, h2ss, h_in, t_is):
+    """:func:`step_front` after the compressor's outlet (``h2ss``, ``h_in`` = h(T_in), ``t_is``,
+    Eqs. 5-7): its power, the casing (Eq. 8) integrated.  Returns status bits."""
     x[X.T_IS_C] = t_is                       # the next step's Newton starts here
+    w_c = h2ss - h_in                        # specific work, Eq. (7)
     m_a = y[Y.M_AIR]
     t2 = y[Y.T2]
     p_c = m_a * w_c
@@ -360,9 +361,9 @@ def step_back(x, p, c_air, c_nu, r_air, r_nu, p_el, y, c_gas, dtw, t3n, t6n, q_c
     Three parts, as :func:`step_front`: :func:`back_start`, the turbine's isentropic outlet
     (Eqs. 5, 6, 10) and :func:`back_finish`."""
     status, r_gas = back_start(p, c_air, r_air, r_nu, c_gas, y, dtw, t3n, crossed)
-    h5ss, w_t, t_is = turbine.outlet(c_gas, r_gas, y[Y.T4], y[Y.PR_T], y[Y.ETA_T], int(p[P.ISEN_METHOD]),
-                                     x[X.T_IS_T])
-    return status | back_finish(x, p, c_air, c_nu, p_el, y, c_gas, dtw, t3n, t6n, q_c, q_rl, h5ss, w_t, t_is)
+    h5ss, h_in, t_is = turbine.outlet(c_gas, r_gas, y[Y.T4], y[Y.PR_T], y[Y.ETA_T], int(p[P.ISEN_METHOD]),
+                                      x[X.T_IS_T])
+    return status | back_finish(x, p, c_air, c_nu, p_el, y, c_gas, dtw, t3n, t6n, q_c, q_rl, h5ss, h_in, t_is)
 
 
 @core_jit(inline=True)
@@ -383,13 +384,14 @@ def back_start(p, c_air, r_air, r_nu, c_gas, y, dtw, t3n, crossed):
 
 
 @core_jit(inline=True)
-def back_finish(x, p, c_air, c_nu, p_el, y, c_gas, dtw, t3n, t6n, q_c, q_rl, h5ss, w_t, t_is):
-    """:func:`step_back` after the turbine's outlet (``h5ss``, specific work ``w_t``, ``t_is``):
+def back_finish(x, p, c_air, c_nu, p_el, y, c_gas, dtw, t3n, t6n, q_c, q_rl, h5ss, h_in, t_is):
+    """:func:`step_back` after the turbine's outlet (``h5ss``, ``h_in`` = h(T_in), ``t_is``):
     the turbine casing (Eq. 11), the shaft (Eq. 20), the leak's mixing, the outputs and the
     integration.  Returns status bits."""
     dt = p[P.DT]
     status = 0
     x[X.T_IS_T] = t_is
+    w_t = h_in - h5ss                        # specific work, Eq. (10)
     omega = y[Y.OMEGA]
     m_a = y[Y.M_AIR]
     m_l = y[Y.M_LEAK]
@@ -612,18 +614,16 @@ def run(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u, steps_per_sampl
                     if entropy:
                         isen.entropy_lanes(ca3, False, iso, nl, False)
                     else:
-                        for ln in range(nl):             # compressor.outlet's steps, h_in kept
-                            t_in = iso[isen.W_T_IN, ln]
-                            iso[isen.W_H_IN, ln] = h_scalar(ca, t_in)
-                            iso[isen.W_H_SS, ln], _, iso[isen.W_T_IS, ln] = isen.compression_h(
-                                ca, r_air, t_in, iso[isen.W_H_IN, ln], iso[isen.W_PR, ln], iso[isen.W_ETA, ln],
+                        for ln in range(nl):
+                            iso[isen.W_H_SS, ln], iso[isen.W_H_IN, ln], iso[isen.W_T_IS, ln] = compressor.outlet(
+                                ca, r_air, iso[isen.W_T_IN, ln], iso[isen.W_PR, ln], iso[isen.W_ETA, ln],
                                 int(pb[ln, P.ISEN_METHOD]), iso[isen.W_GUESS, ln])
                     for ln in range(nl):
                         xl = row(xb, ln)
                         pl = row(pb, ln)
                         yl = row(yb, ln)
-                        h_ss = iso[isen.W_H_SS, ln]
-                        st[ln] |= front_finish(xl, pl, ca, yl, h_ss, h_ss - iso[isen.W_H_IN, ln], iso[isen.W_T_IS, ln])
+                        st[ln] |= front_finish(xl, pl, ca, yl, iso[isen.W_H_SS, ln], iso[isen.W_H_IN, ln],
+                                               iso[isen.W_T_IS, ln])
                         m_c, t2, m_g, t5, ua = rec_inputs(pl, yl)
                         recuperator.lane_inputs(lb, ln, n_cells, m_c, t2, m_g, t5, row(cg, ln), ua, _wall_capacity(pl),
                                                 pl[P.FX_G_REC_LOSS], pl[P.T_AMB])
@@ -647,18 +647,15 @@ def run(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u, steps_per_sampl
                     if entropy:
                         isen.entropy_lanes(cg, True, iso, nl, True)
                     else:
-                        for ln in range(nl):             # turbine.outlet's steps, h_in kept
-                            t_in = iso[isen.W_T_IN, ln]
-                            iso[isen.W_H_IN, ln] = h_scalar(row(cg, ln), t_in)
-                            iso[isen.W_H_SS, ln], _, iso[isen.W_T_IS, ln] = isen.expansion_h(
-                                row(cg, ln), iso[isen.W_R, ln], t_in, iso[isen.W_H_IN, ln], iso[isen.W_PR, ln],
+                        for ln in range(nl):
+                            iso[isen.W_H_SS, ln], iso[isen.W_H_IN, ln], iso[isen.W_T_IS, ln] = turbine.outlet(
+                                row(cg, ln), iso[isen.W_R, ln], iso[isen.W_T_IN, ln], iso[isen.W_PR, ln],
                                 iso[isen.W_ETA, ln], int(pb[ln, P.ISEN_METHOD]), iso[isen.W_GUESS, ln])
                     for ln in range(nl):
                         t3n, t6n, q_c, _, q_rl = recuperator.lane_outputs(lb, ln)
-                        h_ss = iso[isen.W_H_SS, ln]
                         st[ln] |= back_finish(row(xb, ln), row(pb, ln), ca, cn, pel[ln], row(yb, ln), row(cg, ln),
-                                              row(dtw, ln), t3n, t6n, q_c, q_rl, h_ss, iso[isen.W_H_IN, ln] - h_ss,
-                                              iso[isen.W_T_IS, ln])
+                                              row(dtw, ln), t3n, t6n, q_c, q_rl, iso[isen.W_H_SS, ln],
+                                              iso[isen.W_H_IN, ln], iso[isen.W_T_IS, ln])
                 if k == 0:
                     for ln in range(nl):
                         _record(out, lo + ln, j, row(yb, ln), row(xb, ln), uj, n_y,

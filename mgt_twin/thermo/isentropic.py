@@ -88,14 +88,15 @@ ISO_ROWS = 12
 
 @core_jit(inline=True)
 def _lane_coeffs(c, ln, r):
-    """Coefficients 0-4 and 6 of range ``r`` of lane ``ln`` of ``c`` (lanes, 2, 7)."""
+    """The seven NASA-7 coefficients (Eqs. 1-3) of range ``r`` of lane ``ln`` of ``c`` (lanes, 2, 7)."""
     return c[ln, r, 0], c[ln, r, 1], c[ln, r, 2], c[ln, r, 3], c[ln, r, 4], c[ln, r, 5], c[ln, r, 6]
 
 
 @core_jit(inline=True)
 def entropy_lanes(c, per_lane: bool, w, nl: int, expand: bool) -> None:
     """:func:`compression_h` (``expand`` False) or :func:`expansion_h` (True), ``ENTROPY``
-    method, for ``nl`` engines side by side, bit for bit: each lane's h_ss,out and T_is.
+    method, for ``nl`` engines side by side, bit for bit: each lane's h_ss,out and T_is
+    (s°(T_is) = s°(T_in) +/- R ln pi, then Eq. 7 or 10 for h_ss,out).
 
     ``w`` (ISO_ROWS, >= nl): rows W_T_IN, W_PR, W_ETA, W_GUESS (the last T_is, <= 0 for
     none), W_R (the gas constant) in; W_H_IN (h(T_in)), W_H_SS and W_T_IS out (the outlets'
