@@ -14,11 +14,11 @@ def add_arguments(p) -> None:
     p.add_argument("--cases", type=a.positive_int, default=40, help="number of cases (default 40)")
     p.add_argument("--seed", type=a.non_negative_int, default=0, help="seed of the case draw")
     p.add_argument("--json", action="store_true", help="print the full JSON (cases and metrics)")
-    p.add_argument("--out", default=None, help="also write the JSON to this file")
+    p.add_argument("--out", default=None, help="also write the JSON to this file ('-': the full JSON on stdout)")
 
 
 def run(args) -> int:
-    from ..atomic import check_writable, write_text
+    from ..atomic import check_writable, is_stdout, write_text
     out = check_writable(args.out, "--out") if args.out else None
     from ..diagnosis.benchmark import bench_diagnosis
 
@@ -30,6 +30,7 @@ def run(args) -> int:
     res = bench_diagnosis(args.cases, args.seed, a.load(args), progress=show)
     text = json.dumps(res, indent=2)
     if out is not None:
-        write_text(out, text)
-    print(text if args.json else json.dumps(res["metrics"], indent=2))
+        write_text(out, text, option="--out")
+    if not is_stdout(out):
+        print(text if args.json else json.dumps(res["metrics"], indent=2))
     return 0

@@ -20,7 +20,8 @@ HELP = "fit the twin to your engine's bags (--out ENGINE.yaml), or refit Table 1
 def add_arguments(p) -> None:
     a.add_config(p)
     p.add_argument("bags", nargs="*", metavar="BAG", help="reference runs of the engine (rosbag2 folders or .mcap)")
-    p.add_argument("--out", default=None, metavar="ENGINE.yaml", help="write the calibrated engine config here")
+    p.add_argument("--out", default=None, metavar="ENGINE.yaml",
+                   help="write the calibrated engine config here ('-': stdout, the summary then on stderr)")
     p.add_argument("--json", action="store_true", help="print the full JSON result (default: a summary)")
     p.add_argument("--report", default=None, metavar="DIR",
                    help="write a report: parameters, per signal before/after, plots of both")
@@ -51,8 +52,9 @@ def run(args) -> int:
         return _table1(args)
     if not args.out:
         raise UserError("calibrate", "--out", "the engine config to write (--out ENGINE.yaml)", "missing")
-    from ..atomic import check_writable
+    from ..atomic import check_writable, is_stdout
     out = check_writable(args.out, "--out", suffix=".yaml")
+    shown = sys.stderr if is_stdout(out) else sys.stdout       # stdout holds the config itself
     if args.report:
         check_writable(args.report, "--report", kind="dir")
     from ..diagnosis.search import noise_floor, objective
@@ -97,12 +99,12 @@ def run(args) -> int:
         print(f"calibrate: {name} ended on a bound of its range (see calibration: in the config); "
               "the engine may lie outside what the calibration set can express", file=sys.stderr)
     if args.json:
-        print(json.dumps(res, indent=2, default=float))
+        print(json.dumps(res, indent=2, default=float), file=shown)
     else:
         summary = {k: res[k] for k in ("config", "calibrate_seconds", "noise_floor_J", "runs", "at_bound",
                                        "signals_missing")}
         summary["undetermined"] = [u["name"] for u in res["undetermined"]]
         for run_ in summary["runs"]:
             run_.pop("signals")
-        print(json.dumps(summary, indent=2))
+        print(json.dumps(summary, indent=2), file=shown)
     return 0

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 from . import args as a
 
@@ -13,7 +12,7 @@ def add_arguments(p) -> None:
     a.add_config(p)
     p.add_argument("bag", help="rosbag2 directory or .mcap file")
     p.add_argument("--effect", action="append", default=None, help="effects to switch on in the twin")
-    p.add_argument("--out", default=None, help="write the full JSON result here")
+    p.add_argument("--out", default=None, help="write the full JSON result here ('-': stdout)")
     p.add_argument("--json", action="store_true", help="print the JSON result (default)")
     p.add_argument("--allow-nan", action="store_true", help="mask NaN samples instead of rejecting the bag")
     p.add_argument("--report", default=None, metavar="DIR",
@@ -24,11 +23,12 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    """Print the JSON result (only its ``overall`` part when ``--out`` is given); with
+    """Print the JSON result (only its ``overall`` part when ``--out`` names a file; with
+    ``--out -`` the full result is the one document on stdout); with
     ``--report DIR`` also write the report for people (:mod:`mgt_twin.validation.report`).
     A progress bar runs on stderr (when stderr is a terminal, or with ``MGT_TWIN_PROGRESS=1``).
     """
-    from ..atomic import check_writable, write_text
+    from ..atomic import check_writable, is_stdout, write_text
     out = check_writable(args.out, "--out") if args.out else None
     report_dir = getattr(args, "report", None)
     if report_dir:
@@ -47,6 +47,9 @@ def run(args) -> int:
     res.pop("_series", None)
     text = json.dumps(res, indent=2)
     if out is not None:
-        write_text(Path(out), text)
-    print(text if out is None else json.dumps(res["overall"], indent=2))
+        write_text(out, text, option="--out")
+    if out is None:
+        print(text)
+    elif not is_stdout(out):
+        print(json.dumps(res["overall"], indent=2))
     return 0

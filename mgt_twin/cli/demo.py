@@ -38,19 +38,18 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     """Steady point, sensitivity, both scenarios, then :func:`demo_hook`."""
-    from ..atomic import write_text
+    from ..atomic import check_writable, make_dirs, write_text
     from ..model.simulate import plot, run_scenario, write_csv
     from ..model.steady import steady_state
     from ..studies.sensitivity import sensitivity
     cfg = a.load(args)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = Path(make_dirs(check_writable(args.out, "--out", kind="dir"), "--out"))
     steady = steady_state(cfg).summary()
-    write_text(out / "steady.json", json.dumps(steady, indent=2))
+    write_text(out / "steady.json", json.dumps(steady, indent=2), option="--out")
     print(f"steady: P_el {steady['power_el_kw']:.2f} kW, eta_el {100 * steady['eta_el']:.2f} %, "
           f"TIT {steady['tit_c']:.0f} C, TOT {steady['tot_c']:.0f} C -> {out / 'steady.json'}")
     sens = sensitivity(cfg)
-    write_text(out / "sensitivity.json", json.dumps(sens, indent=2))
+    write_text(out / "sensitivity.json", json.dumps(sens, indent=2), option="--out")
     print(f"sensitivity -> {out / 'sensitivity.json'}: {sens}")
     for name in ("hot_start", "speed_steps"):
         res = run_scenario(name, cfg)

@@ -19,7 +19,7 @@ def add_arguments(p) -> None:
                    help="an effect the twin already carries (found before, or known): search for what is "
                         "missing besides it (repeatable)")
     p.add_argument("--json", action="store_true", help="print the JSON result (default; the table goes to stderr)")
-    p.add_argument("--out", default=None, help="write the full JSON result here (atomically)")
+    p.add_argument("--out", default=None, help="write the full JSON result here (atomically; '-': stdout)")
     p.add_argument("--closed-loop", action="store_true", help="passed to compare: fuel from the twin's TOT controller")
     p.add_argument("--single-round", action="store_true",
                    help="the older one-effect search (explained/partial/instrument/none only)")
@@ -35,9 +35,10 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     """The JSON result goes to stdout (only the verdict part when ``--out`` is given, the
     full result then in the file, written atomically); the table and the suggested next
-    command go to stderr, so stdout stays clean JSON.
+    command go to stderr, so stdout stays clean JSON (with ``--out -`` the full result is
+    its one document).
     """
-    from ..atomic import check_writable, write_text
+    from ..atomic import check_writable, is_stdout, write_text
     out = check_writable(args.out, "--out") if args.out else None
     if not Path(args.bag).exists():
         raise UserError(str(args.bag), "BAG", "an existing bag directory or .mcap file")
@@ -60,10 +61,11 @@ def run(args) -> int:
         res = diagnose(args.bag, cfg, names, closed_loop=bool(args.closed_loop), progress=prog, given=given)
     text = json.dumps(res, indent=2)
     if out is not None:
-        write_text(out, text)
+        write_text(out, text, option="--out")
+    if out is not None and not is_stdout(out):
         keys = ("bag", "baseline", "verdict", "suggestion", "next_command", "message")
         print(json.dumps({k: res[k] for k in keys} | {"out": str(out)}, indent=2))
-    else:
+    elif out is None:
         print(text)
     print(render_table(res), file=sys.stderr)
     return 0

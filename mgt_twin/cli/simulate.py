@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from . import args as a
@@ -13,14 +14,16 @@ def add_arguments(p) -> None:
     a.add_config(p)
     a.add_effect(p)
     p.add_argument("--scenario", required=True, help="hot_start, speed_steps or a scenario YAML")
-    p.add_argument("--out", required=True, help="CSV output file")
+    p.add_argument("--out", required=True, help="CSV output file ('-': stdout, the summary then on stderr)")
     p.add_argument("--plot", default=None, help="PNG plot file")
 
 
 def run(args) -> int:
-    from ..atomic import check_writable
+    """Write the CSV (and the plot), print a JSON summary (on stderr when the CSV goes to
+    stdout, so stdout stays clean CSV)."""
+    from ..atomic import check_writable, is_stdout
     out = check_writable(args.out, "--out", suffix=".csv")
-    plot_path = check_writable(args.plot, "--plot", suffix=".png") if args.plot else None
+    plot_path = check_writable(args.plot, "--plot", suffix=".png", stdout=False) if args.plot else None
     from ..model.layout import describe_status
     from ..model.scenario import load_scenario
     from ..model.simulate import plot, run_scenario, write_csv
@@ -32,5 +35,5 @@ def run(args) -> int:
     write_csv(res, out)
     events = describe_status(int(res.status[0]))
     print(json.dumps({"scenario": sc.name, "samples": int(res.y.shape[1]), "out": str(out),
-                      "plot": args.plot, "events": events}))
+                      "plot": args.plot, "events": events}), file=sys.stderr if is_stdout(out) else sys.stdout)
     return 0

@@ -338,13 +338,15 @@ def render(res: dict) -> str:
 
 def run_cli(args, cfg: EngineConfig, names, given, out) -> int:
     """The ``mgt-twin diagnose`` call site: JSON on stdout, the table on stderr, and the
-    optional ``--report DIR`` and ``--write-config OUT.yaml``."""
+    optional ``--report DIR`` and ``--write-config OUT.yaml`` (not ``-``: stdout carries
+    the JSON)."""
     import json
     import sys
 
-    from ..atomic import check_writable, write_text
+    from ..atomic import check_writable, is_stdout, write_text
     report = check_writable(args.report, "--report", kind="dir") if args.report else None
-    wcfg = check_writable(args.write_config, "--write-config", suffix=".yaml") if args.write_config else None
+    wcfg = check_writable(args.write_config, "--write-config", suffix=".yaml", stdout=False) \
+        if args.write_config else None
     with Progress() as prog:
         res = diagnose_trusted(args.bag, cfg, names, closed_loop=bool(args.closed_loop), progress=prog, given=given,
                                reference=getattr(args, "reference", None))
@@ -355,10 +357,11 @@ def run_cli(args, cfg: EngineConfig, names, given, out) -> int:
         res["report"] = str(write_diagnosis_report(res, args.bag, cfg, specs, report, bool(args.closed_loop)))
     text = json.dumps(res, indent=2)
     if out is not None:
-        write_text(out, text)
+        write_text(out, text, option="--out")
+    if out is not None and not is_stdout(out):
         keys = ("bag", "baseline", "verdict", "suggestion", "next_command", "message")
         print(json.dumps({k: res.get(k) for k in keys} | {"out": str(out)}, indent=2))
-    else:
+    elif out is None:
         print(text)
     print(render(res), file=sys.stderr)
     return 0
@@ -374,18 +377,17 @@ def write_found_config(res: dict, cfg: EngineConfig, out) -> Path:
     specs = [*res["given_effects"], *((t["spec"] for t in res["chosen"]["terms"]) if res["chosen"] else ())]
     with tempfile.TemporaryDirectory(prefix="mgt_twin_cfg_") as d:
         path = cfg.with_effects(specs).write_with_effects(d)
-        write_text(Path(out), path.read_text())
+        write_text(out, path.read_text(), option="--write-config")
     return Path(out)
 
 
 def write_diagnosis_report(res: dict, bag, cfg: EngineConfig, specs: list[str], out_dir, closed_loop: bool) -> Path:
     """``DIR/verdict.md`` (the paragraph and the ranking), ``DIR/before`` and ``DIR/after``
     (the compare reports of the baseline twin and of the twin with the chosen effects)."""
-    from ..atomic import write_text
+    from ..atomic import make_dirs, write_text
     from ..effects import parse_effects
     from ..validation.report import write_report
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = make_dirs(out_dir, "--report")
     rec = read_bag(bag, cfg)
     given = parse_effects(res["given_effects"])
     write_report(compare(rec, cfg, given, closed_loop=closed_loop, return_series=True), out / "before",
@@ -405,5 +407,5 @@ def write_diagnosis_report(res: dict, bag, cfg: EngineConfig, specs: list[str], 
         b = res["separating_test"]["best"]
         lines += ["", f"Separating test: run `{b['scenario']}`: {b['signals_over_one_band']} signals differ by more "
                   f"than one band; {b['signal']} by {b['difference_bands']} bands."]
-    write_text(out / "verdict.md", "\n".join(lines) + "\n")
+    write_text(out / "verdict.md", "\n".join(lines) + "\n", option="--report")
     return out
