@@ -620,12 +620,18 @@ def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progre
 def write_config(result: dict, base: EngineConfig, out: str | Path, j_before: float, j_after: float) -> Path:
     """A complete engine config: the input config with the fitted values, each with its
     provenance (``calibrated``, the bags, the date, J); map paths rewritten relative to
-    ``out``.  The written file is loaded back, so a config that fails validation gives the
-    usual one-line error (and no file)."""
+    ``out``'s folder when ``out`` is a plain file (or new), absolute when it is stdout
+    (``-``), a device or pipe, or a link (which may be read from its own folder or its
+    target's).  A copy with absolute map paths is loaded back first, in a temporary folder
+    (not beside ``out``, which may be ``/dev/null`` or a folder without room), so a config
+    that fails validation gives the usual one-line error (and no file)."""
+    import tempfile
+
     import yaml
 
-    from ..atomic import write_text
+    from ..atomic import output_kind, write_text
     from ..model.config import load_config
+    relative = output_kind(out) in ("file", "new")
     out = Path(out)
     doc = yaml.safe_load(Path(base.path).read_text())
     date = datetime.date.today().isoformat()
@@ -641,9 +647,11 @@ def write_config(result: dict, base: EngineConfig, out: str | Path, j_before: fl
                       "note": f"calibrated by mgt-twin calibrate from {bags} on {date} (J {j_before:.3f} -> "
                               f"{j_after:.3f}; was {old}, parameter {row['name']}{how}): {row['note']}"})
         doc[sec][name] = entry
-    for key in ("compressor.map_file", "turbine.map_file"):
+    maps = ("compressor.map_file", "turbine.map_file")
+    for key in maps:
         sec, name = key.split(".")
-        doc[sec][name]["value"] = os.path.relpath(base.file(key), out.resolve().parent)
+        doc[sec][name]["value"] = os.path.relpath(base.file(key), out.resolve().parent) if relative \
+            else str(base.file(key))
     doc["calibrated_from"] = {"bags": result["bags"], "date": date, "J_before": round(j_before, 4),
                               "J_after": round(j_after, 4), "base_config": str(base.path),
                               "undetermined": [u["name"] for u in result["undetermined"]],
@@ -652,11 +660,13 @@ def write_config(result: dict, base: EngineConfig, out: str | Path, j_before: fl
     header = (f"# Engine config calibrated by `mgt-twin calibrate` from {bags} on {date}.\n"
               f"# Base: {base.path}.  Fitted entries say source: calibrated.\n")
     text = header + yaml.safe_dump(doc, sort_keys=False, width=120)
-    tmp = out.with_name(out.name + ".check.yaml")
-    tmp.write_text(text)
-    try:
+    check = yaml.safe_load(text)
+    for key in maps:
+        sec, name = key.split(".")
+        check[sec][name]["value"] = str(base.file(key))
+    with tempfile.TemporaryDirectory(prefix="mgt_twin_check_") as d:
+        tmp = Path(d) / (out.name if out.suffix == ".yaml" else "calibrated.yaml")
+        tmp.write_text(yaml.safe_dump(check, sort_keys=False, width=120))
         load_config(tmp)
-    finally:
-        tmp.unlink(missing_ok=True)
-    write_text(out, text)
+    write_text(out, text, option="--out")
     return out
