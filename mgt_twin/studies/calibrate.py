@@ -73,7 +73,9 @@ def calibrate(cfg: EngineConfig | None = None, verbose: bool = False) -> dict[st
 
 
 def write(path: Path, values: dict[str, float]) -> None:
-    """Rewrite the ``value:`` of each calibrated key in place, keeping comments and notes."""
+    """Rewrite the ``value:`` of each calibrated key, keeping comments and notes (written
+    through :func:`mgt_twin.atomic.write_text`: replaced whole, a link to the config kept)."""
+    from ..atomic import write_text
     text = Path(path).read_text()
     for key, v in values.items():
         section, name = key.split(".")
@@ -81,4 +83,4 @@ def write(path: Path, values: dict[str, float]) -> None:
         text, n = pat.subn(lambda m, v=v: f"{m.group(1)}{v:.6g}{m.group(3)}", text, count=1)
         if n != 1:
             raise ConfigError(path, key, "an entry `{value: ...}` to write the calibrated value into")
-    Path(path).write_text(text)
+    write_text(path, text, option="--write")

@@ -65,7 +65,7 @@ def write_calibration_report(res: dict, before: list[dict], after: list[dict], o
     out = Path(out_dir)
     if out.is_dir() and any(out.iterdir()) and not (out / "calibration.json").is_file():
         raise OutputError(out, "--report", "a new folder, or an earlier calibration report to replace", str(out))
-    with atomic_dir(out, overwrite=True) as tmp:
+    with atomic_dir(out, overwrite=True, option="--report") as tmp:
         for i, (b, a) in enumerate(zip(before, after)):
             sub = tmp / (Path(res["bags"][i]).name or f"run{i}")
             write_report(b, sub / "before", title="uncalibrated twin")

@@ -510,11 +510,11 @@ def write_report(result: dict, out_dir: str | Path, *, title: str | None = None,
         raise ValueError("write_report needs compare(..., return_series=True)")
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise OutputError(out, "--report", "a directory for the report (it is an existing file)", str(out))
+        raise OutputError(out, "--report", "a directory for the report (it exists and is not a folder)", str(out))
     if out.is_dir() and any(out.iterdir()) and not is_report(out):
         raise OutputError(out, "--report", "a new folder, or an earlier report to replace (this folder holds "
                           "other files)", str(out))
-    with atomic_dir(out, overwrite=True) as tmp:
+    with atomic_dir(out, overwrite=True, option="--report") as tmp:
         names = [n for n, v in result["signals"].items() if v.get("mean_rel_error_pct") is not None]
         steps = len(names) + 2
         plot_errors(result, tmp / "errors.png")
