@@ -229,8 +229,16 @@ def _dir_refused(option, given, what):
 
 
 # ----------------------------------------------------------------------------- the pre-flight check
-def _probe(folder: Path, option: str | None, given: str, kind: str) -> None:
+def _note(folder: Path, what: str, t: Target) -> str:
+    note = f"{folder} cannot hold the temporary {what} that makes the write atomic"
+    if t.kind == "file" and os.access(t.path, os.W_OK):
+        note += " (the file is not rewritten in place: give '-' and redirect to write it so)"
+    return note
+
+
+def _probe(folder: Path, option: str | None, t: Target, kind: str) -> None:
     """Create and remove a temporary entry in ``folder``: the write's rename needs one."""
+    given = t.given
     try:
         if kind == "dir":
             os.rmdir(tempfile.mkdtemp(dir=folder, prefix=f".{Path(given).name}.", suffix=".tmp"))
@@ -239,8 +247,7 @@ def _probe(folder: Path, option: str | None, given: str, kind: str) -> None:
             os.close(fd)
             os.unlink(name)
     except OSError as exc:
-        raise _fail(exc, given, option, f"{folder} cannot hold the temporary "
-                    f"{'folder' if kind == 'dir' else 'file'} that makes the write atomic") from None
+        raise _fail(exc, t, option, _note(folder, "folder" if kind == "dir" else "file", t)) from None
 
 
 def check_writable(path: str | Path, option: str, *, kind: str = "file", overwrite: bool = True,
@@ -280,7 +287,7 @@ def check_writable(path: str | Path, option: str, *, kind: str = "file", overwri
         parent = parent.parent
     if not parent.is_dir():
         raise _refuse(option, given, "a path below a folder (a parent is a file)")
-    _probe(parent, option, given, kind)
+    _probe(parent, option, t, kind)
     return Path(given)
 
 
@@ -378,10 +385,7 @@ def atomic_file(path: str | Path, *, option: str | None = None) -> Iterator[Path
     try:
         fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{final.name}.", suffix=".tmp")
     except OSError as exc:
-        note = f"{folder} cannot hold the temporary file that makes the write atomic"
-        if t.kind == "file" and os.access(final, os.W_OK):
-            note += " (the file is not rewritten in place: give '-' and redirect to write it so)"
-        raise _fail(exc, t, option, note) from None
+        raise _fail(exc, t, option, _note(folder, "file", t)) from None
     roots = [final, tmp]
     try:
         try:
@@ -453,8 +457,7 @@ def atomic_dir(path: str | Path, *, overwrite: bool = False, create: bool = True
     try:
         work = Path(tempfile.mkdtemp(dir=parent, prefix=f".{final.name}.", suffix=".tmp"))
     except OSError as exc:
-        raise _fail(exc, t, option, f"{parent} cannot hold the temporary folder that makes the write atomic") \
-            from None
+        raise _fail(exc, t, option, _note(parent, "folder", t)) from None
     tmp = work / final.name
     try:
         if create:
