@@ -600,3 +600,22 @@ def test_cli_eacces_as_a_non_root_user(locked):
         pytest.fail("no unprivileged subprocess on this machine (root without setpriv)")
     _assert_one_line_error(proc, "--out", str(locked / "r.json"), "EACCES")
     assert (locked / "r.json").read_text() == "original" and os.listdir(locked) == ["r.json"]
+
+
+def test_cli_calibrate_config_on_stdout(tmp_path, capsys, monkeypatch, spool):
+    """``calibrate --out -``: the config is the one document on stdout (the summary on
+    stderr), with absolute map paths, so it loads wherever it is redirected to."""
+    import yaml
+
+    from mgt_twin.cli.main import main
+    from mgt_twin.model.config import load_config
+    monkeypatch.chdir(ROOT)
+    assert main(["calibrate", "bags/bench_hot_start", "--max-steps", "1", "--out", "-"]) == 0
+    cap = capsys.readouterr()
+    doc = yaml.safe_load(cap.out)
+    assert Path(doc["compressor"]["map_file"]["value"]).is_absolute()
+    assert '"config": "-"' in cap.err
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "elsewhere" / "cal.yaml").write_text(cap.out)
+    load_config(tmp_path / "elsewhere" / "cal.yaml")
+    assert not list(spool.iterdir())
