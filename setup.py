@@ -41,7 +41,7 @@ setup(
     name=PACKAGE_NAME,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*']),
-    package_data={'mgt_twin': ['thermo/data/*.yaml']},
+    package_data={'mgt_twin': ['thermo/data/*.yaml'], 'mgt_truth': ['data/*.yaml']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE_NAME]),
         ('share/' + PACKAGE_NAME, ['package.xml']),
