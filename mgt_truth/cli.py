@@ -1,10 +1,12 @@
-"""Command line of the truth engine: ``python -m mgt_truth record|steady|faults``.
+"""Command line of the truth engine: ``python -m mgt_truth record|simulate|steady|faults``.
 
 ``record --schedule NAME --engine N [--fault SPEC ...] [--seed S] [--duration S]
 [--ambient-c T] [--ambient-pa P] [--fuel-mode closed_loop|open_loop] --out DIR [--overwrite]``
 simulates the engine through the schedule and writes a rosbag2 MCAP bag on the twin's
-topic contract at DIR.  ``steady --engine N [--speed-frac F] [--tot-ref-k T] [--ambient-c T]``
-prints the steady operating point's figures as JSON.  ``faults`` lists the fault names.
+topic contract at DIR.  ``simulate`` (same options, no ``--out``) runs the schedule only and
+prints the wall time of the simulation and the end state as JSON.
+``steady --engine N [--speed-frac F] [--tot-ref-k T] [--ambient-c T]`` prints the steady
+operating point's figures as JSON.  ``faults`` lists the fault names.
 
 Bad input: one line ``error: <argument or field>: expected ..., got ...`` on stderr, exit
 code 2, no traceback.
@@ -40,6 +42,13 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--fuel-mode", default=None, choices=("closed_loop", "open_loop"), help="hot_start only")
     r.add_argument("--out", required=True, metavar="DIR", help="bag directory to write")
     r.add_argument("--overwrite", action="store_true", help="replace an existing bag at --out")
+    m = sub.add_parser("simulate", help="simulate a schedule (no bag) and print its wall time and end state (JSON)")
+    m.add_argument("--schedule", required=True, help="hot_start | speed_steps | load_holds")
+    m.add_argument("--engine", type=int, default=1, choices=(1, 2))
+    m.add_argument("--fault", action="append", default=[], metavar="SPEC")
+    m.add_argument("--duration", type=float, default=None, metavar="S")
+    m.add_argument("--ambient-c", type=float, default=15.0, metavar="T")
+    m.add_argument("--ambient-pa", type=float, default=101325.0, metavar="P")
     s = sub.add_parser("steady", help="print a steady operating point's figures (JSON)")
     s.add_argument("--engine", type=int, default=1, choices=(1, 2))
     s.add_argument("--speed-frac", type=float, default=1.0)
@@ -78,6 +87,20 @@ def _run(args) -> int:
         sp = steady(engine=args.engine, speed_frac=args.speed_frac, tot_ref_k=args.tot_ref_k,
                     ambient_c=args.ambient_c, ambient_pa=args.ambient_pa, faults=args.fault)
         print(json.dumps(sp.figures, indent=2, sort_keys=True))
+        return 0
+    if args.command == "simulate":
+        import time
+
+        from . import simulate
+        if args.schedule not in SCHEDULES:
+            raise UserError("--schedule", "(value)", "one of " + ", ".join(SCHEDULES), args.schedule)
+        t0 = time.perf_counter()
+        run = simulate(args.schedule, engine=args.engine, faults=args.fault, duration_s=args.duration,
+                       ambient_c=args.ambient_c, ambient_pa=args.ambient_pa)
+        wall = time.perf_counter() - t0
+        end = {k: float(v[-1]) for k, v in run.true.items()}
+        print(json.dumps({"schedule": run.schedule.name, "engine": args.engine, "duration_s": run.schedule.duration_s,
+                          "samples": int(run.t.size), "wall_time_s": round(wall, 2), "end_true_si": end}, indent=2))
         return 0
     if args.schedule not in SCHEDULES:
         raise UserError("--schedule", "(value)", "one of " + ", ".join(SCHEDULES), args.schedule)

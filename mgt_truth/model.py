@@ -215,7 +215,7 @@ class TruthModel:
         ntu_eye = p["compressor.casing_ha_in_des_w_k"] * fl_c ** 0.8 / (mcp * cp_amb)
         q_eye = (1.0 - np.exp(-ntu_eye)) * mcp * cp_amb * (T_cw - t_a)
         h_face = h_a + q_eye / mcp
-        T_face = g.t_from_h(h_face, 0.0, t_a + q_eye / (mcp * cp_amb))
+        T_face = g.t_from_h(h_face, 0.0, t_a + q_eye / (mcp * cp_amb), steps=1)   # a few K above t_amb
 
         # ---- compressor ----------------------------------------------------------------
         n_c = (w / self.w_des) * np.sqrt(T_REF_K / T_face)
@@ -226,11 +226,11 @@ class TruthModel:
                                                     p["compressor.eff_speed_coeff"], p["compressor.eff_surge_coeff"],
                                                     p["compressor.eff_choke_coeff"])
         pr_pos = np.maximum(pr_c, 0.3)
-        T2s = g.t_isentropic(T_face, pr_pos, 0.0)
+        T2s = g.t_isentropic(T_face, pr_pos, 0.0, steps=2)
         h2s = g.h_of(T2s)
         h2ad = h_face + (h2s - h_face) / eta_c
         P_c = m_c * (h2ad - h_face)
-        T2ad = g.t_from_h(h2ad, 0.0, T_face + (T2s - T_face) / eta_c)
+        T2ad = g.t_from_h(h2ad, 0.0, T_face + (T2s - T_face) / eta_c, steps=1)
         cp2 = g.cp_of(T2ad)
         ntu_vol = p["compressor.casing_ha_out_des_w_k"] * fl_c ** 0.8 / (mcp * cp2)
         q_vol = (1.0 - np.exp(-ntu_vol)) * mcp * cp2 * (T_cw - T2ad)
@@ -278,7 +278,7 @@ class TruthModel:
         m_exh = m_rh_p + m_leak
         h6 = (m_rh_p * hh[0] + m_leak * h2) / m_exh
         z6 = m_rh_p * z5 / m_exh
-        T6 = g.t_from_h(h6, z6, Th[0])
+        T6 = g.t_from_h(h6, z6, Th[0], steps=2)
         g_shell = (p["recuperator.shell_conductance_w_k"] + fx.shell_extra_w_k) / n_seg
         q_shell = g_shell * (Tw - t_amb)
         cond = np.zeros_like(Tw)
@@ -311,14 +311,14 @@ class TruthModel:
         h4, cp4 = g.mix(r4, H0, z4), g.mix(r4, CP0, z4)
         du4 = g.col(r4, H0 + 1) - g._rb * T4
         pr_tp = np.maximum(pr_t, 1.0 + 1e-6)
-        T5s = g.t_isentropic(T4, 1.0 / pr_tp, z4)
+        T5s = g.t_isentropic(T4, 1.0 / pr_tp, z4, steps=2)
         dh_s = h4 - g.h_of(T5s, z4)
         nu_ratio = (w / self.w_des) / np.sqrt(np.maximum(dh_s, 1.0) / p["turbine.dh_is_des_j_kg"])
         eta_t = fx.turb_eta * turbine_efficiency(p["turbine.eta_des"], nu_ratio)
         h5ad = h4 - eta_t * dh_s
         P_t = m_t * (h4 - h5ad)
         m_tp = np.maximum(m_t, M_FLOOR)
-        T5ad = g.t_from_h(h5ad, z4, T4 - (T4 - T5s) * eta_t)
+        T5ad = g.t_from_h(h5ad, z4, T4 - (T4 - T5s) * eta_t, steps=1)
         cp5 = g.cp_of(T5ad, z4)
         ntu_tc = p["turbine.casing_ha_des_w_k"] * (m_tp / mdes) ** 0.8 / (m_tp * cp5)
         q_gas_tw = (1.0 - np.exp(-ntu_tc)) * m_tp * cp5 * (T5ad - T_tw)

@@ -33,7 +33,7 @@ from mgt_twin.errors import UserError
 from .faults import PlantMods
 from .model import Inputs, TruthModel
 
-RTOL = 1e-5
+RTOL = 1e-4
 SETTLE_SCALE = 1e-2         # heat-capacity scale of the pseudo-transient settle
 SETTLE_S = 60.0             # settle span, s (x 1/SETTLE_SCALE in thermal time)
 _STEADY_CACHE: dict = {}    # steady points computed from cycle_guess, by their exact inputs

@@ -195,16 +195,17 @@ class GasTables:
         return self.col(self.rows(t), HFUEL)
 
     # ---- inversions ---------------------------------------------------------------------
-    def t_from_h(self, h, z=0.0, t_guess=None):
-        """Temperature (K) whose enthalpy is ``h`` (J/kg) at composition z; Newton on h(T)."""
+    def t_from_h(self, h, z=0.0, t_guess=None, steps=NEWTON_STEPS):
+        """Temperature (K) whose enthalpy is ``h`` (J/kg) at composition z; ``steps`` Newton steps
+        on h(T) (quadratic: a guess within 20 K is within ~1e-3 K after one, 1e-9 K after two)."""
         h = np.asarray(h, float)
         t = np.full_like(h, 800.0) if t_guess is None else np.array(t_guess, float) + 0.0 * h
-        for _ in range(NEWTON_STEPS):
+        for _ in range(steps):
             hh, cp = self.hcp(t, z)
             t = t - (hh - h) / cp
         return t
 
-    def t_isentropic(self, t_in, pr, z=0.0, t_guess=None):
+    def t_isentropic(self, t_in, pr, z=0.0, t_guess=None, steps=NEWTON_STEPS):
         """Outlet temperature (K) of an isentropic change from t_in (K) by pressure ratio
         ``pr`` = p_out/p_in at fixed composition: s0(T_out) = s0(T_in) + R ln(pr)
         (ideal gas; the mixing term of s0 cancels).  Newton on s0(T), ds0/dT = cp/T."""
@@ -214,7 +215,7 @@ class GasTables:
         if t_guess is None:      # constant-kappa estimate at the inlet: within ~20 K
             t_guess = t_in * np.power(pr, rg / self.mix(r_in, CP0, z))
         t = np.array(t_guess, float) + 0.0 * target
-        for _ in range(NEWTON_STEPS):
+        for _ in range(steps):
             r = self.rows(t)
             t = t - (self.mix(r, S0, z) - target) * t / self.mix(r, CP0, z)
         return t

@@ -12,8 +12,8 @@ name: "truth engine 1"
 
 design:
   speed_rpm: {value: 100000.0, unit: rpm, source: paper, note: "Table 1 nominal rotational speed; the compressor map's 90 krpm MOOSE line is scaled onto it"}
-  air_flow_kg_s: {value: 0.1602, unit: kg/s, source: assumed, note: "corrected compressor flow at the map design point (Table 1: exhaust flow 0.160 kg/s); reference flow of every flow-scaled coefficient below"}
-  tot_ref_k: {value: 830.0, unit: K, source: tuned, note: "TOT set point of the nominal point: P_el ~10 kWe at 100 krpm, ISO ambient (Table 1)"}
+  air_flow_kg_s: {value: 0.1602, unit: kg/s, source: tuned, note: "corrected compressor flow at the map design point, set for an exhaust flow of ~0.160 kg/s at the nominal point (Table 1); reference flow of every flow-scaled coefficient below"}
+  tot_ref_k: {value: 830.0, unit: K, source: tuned, note: "TOT set point of the nominal point (100 krpm, ISO ambient): P_el 10.45 kWe, electrical efficiency 24.0 % (Table 1: 10 kWe, 25 %)"}
   fuel_nominal_kg_s: {value: 8.95e-4, unit: kg/s, source: tuned, note: "fuel flow of the steady nominal point (open-loop fuel schedules are fractions of it)"}
   p_el_rated_w: {value: 10000.0, unit: W, source: paper, note: "Table 1 nominal electric power (inverter rating)"}
 
@@ -24,7 +24,7 @@ intake:
 
 compressor:
   map_design_flow_raw_kg_s: {value: 0.2495, unit: kg/s, source: moose, note: "design point on the MOOSE 90 krpm line (PR 3.228 there, line coordinate x = 0.78: ~7 % pressure-ratio surge margin)"}
-  pr_des: {value: 2.88, unit: "-", source: assumed, note: "design pressure ratio of a 10 kWe recuperated stage (2.8-3.2 for TIT ~ 1050 K)"}
+  pr_des: {value: 2.88, unit: "-", source: tuned, note: "map pressure ratio at the design point (face at 288.15 K), in the 2.8-3.2 range of a 10 kWe recuperated stage, set for P_el ~10 kWe at the design TOT"}
   eta_des: {value: 0.775, unit: "-", source: assumed, note: "peak isentropic efficiency; MOOSE runs this map at 0.79 (0.25 kg/s machine), a 0.16 kg/s stage is ~1.5 points worse (size effect)"}
   eff_speed_coeff: {value: 0.45, unit: "-", source: assumed, note: "efficiency island: eta x (1 - a (n - 1)^2); ~4 points lost at 70 % corrected speed"}
   eff_surge_coeff: {value: 0.30, unit: "-", source: assumed, note: "efficiency island towards surge: 1 - b (x - x_des)^2 (-18 % relative at the surge line)"}
@@ -43,7 +43,7 @@ plenums:
 
 recuperator:
   segments: {value: 32, unit: "-", source: assumed, note: "axial segments of the counterflow core (>= 30: effectiveness converged to < 0.1 point)"}
-  ha_cold_des_w_k: {value: 2450.0, unit: W/K, source: tuned, note: "air-side film conductance of the whole core at design flow and 600 K (effectiveness ~0.87 at nominal)"}
+  ha_cold_des_w_k: {value: 2450.0, unit: W/K, source: tuned, note: "air-side film conductance of the whole core at design flow and 600 K (effectiveness ~0.89 at nominal; MITIS target 0.90)"}
   ha_hot_des_w_k: {value: 2450.0, unit: W/K, source: tuned, note: "gas-side film conductance of the whole core at design flow and 600 K"}
   htc_flow_exponent: {value: 0.8, unit: "-", source: literature, note: "h ~ Re^0.8 Pr^0.4 (Dittus & Boelter 1930; Incropera, Fundamentals of Heat and Mass Transfer, Eq. 8.60)"}
   t_prop_ref_k: {value: 600.0, unit: K, source: assumed, note: "temperature at which the film conductances are stated"}

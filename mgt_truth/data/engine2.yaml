@@ -15,8 +15,8 @@ name: "truth engine 2"
 
 design:
   speed_rpm: {value: 100000.0, unit: rpm, source: paper, note: "Table 1 nominal rotational speed; the compressor map's 90 krpm MOOSE line is scaled onto it"}
-  air_flow_kg_s: {value: 0.1656, unit: kg/s, source: assumed, note: "engine 1: 0.1602 (a 3 % larger inducer); corrected compressor flow at the map design point (Table 1: exhaust flow 0.160 kg/s); reference flow of every flow-scaled coefficient below"}
-  tot_ref_k: {value: 845.0, unit: K, source: tuned, note: "TOT set point of the nominal point: P_el ~10 kWe at 100 krpm, ISO ambient (Table 1)"}
+  air_flow_kg_s: {value: 0.1656, unit: kg/s, source: tuned, note: "engine 1: 0.1602 (a 3 % larger inducer); corrected compressor flow at the map design point, set for an exhaust flow of ~0.160 kg/s at the nominal point (Table 1); reference flow of every flow-scaled coefficient below"}
+  tot_ref_k: {value: 845.0, unit: K, source: tuned, note: "TOT set point of the nominal point (100 krpm, ISO ambient): P_el 10.69 kWe, electrical efficiency 23.9 % (Table 1: 10 kWe, 25 %)"}
   fuel_nominal_kg_s: {value: 9.12e-4, unit: kg/s, source: tuned, note: "fuel flow of the steady nominal point (open-loop fuel schedules are fractions of it)"}
   p_el_rated_w: {value: 10000.0, unit: W, source: paper, note: "Table 1 nominal electric power (inverter rating)"}
 
@@ -27,7 +27,7 @@ intake:
 
 compressor:
   map_design_flow_raw_kg_s: {value: 0.2440, unit: kg/s, source: moose, note: "engine 1: 0.2495 (further from choke); design point on the MOOSE 90 krpm line (PR 3.228 there, line coordinate x = 0.78: ~7 % pressure-ratio surge margin)"}
-  pr_des: {value: 2.86, unit: "-", source: assumed, note: "engine 1: 2.88; design pressure ratio of a 10 kWe recuperated stage (2.8-3.2 for TIT ~ 1050 K)"}
+  pr_des: {value: 2.86, unit: "-", source: tuned, note: "engine 1: 2.88; map pressure ratio at the design point (face at 288.15 K), in the 2.8-3.2 range of a 10 kWe recuperated stage, set for P_el ~10 kWe at the design TOT"}
   eta_des: {value: 0.770, unit: "-", source: assumed, note: "engine 1: 0.775; peak isentropic efficiency; MOOSE runs this map at 0.79 (0.25 kg/s machine), a 0.16 kg/s stage is ~1.5 points worse (size effect)"}
   eff_speed_coeff: {value: 0.45, unit: "-", source: assumed, note: "efficiency island: eta x (1 - a (n - 1)^2); ~4 points lost at 70 % corrected speed"}
   eff_surge_coeff: {value: 0.30, unit: "-", source: assumed, note: "efficiency island towards surge: 1 - b (x - x_des)^2 (-18 % relative at the surge line)"}
@@ -46,7 +46,7 @@ plenums:
 
 recuperator:
   segments: {value: 36, unit: "-", source: assumed, note: "engine 1: 32; axial segments of the counterflow core (>= 30: effectiveness converged to < 0.1 point)"}
-  ha_cold_des_w_k: {value: 2600.0, unit: W/K, source: tuned, note: "engine 1: 2450 (a 6 % larger core); air-side film conductance of the whole core at design flow and 600 K (effectiveness ~0.87 at nominal)"}
+  ha_cold_des_w_k: {value: 2600.0, unit: W/K, source: tuned, note: "engine 1: 2450 (a 6 % larger core); air-side film conductance of the whole core at design flow and 600 K (effectiveness ~0.89 at nominal; MITIS target 0.90)"}
   ha_hot_des_w_k: {value: 2600.0, unit: W/K, source: tuned, note: "engine 1: 2450; gas-side film conductance of the whole core at design flow and 600 K"}
   htc_flow_exponent: {value: 0.8, unit: "-", source: literature, note: "h ~ Re^0.8 Pr^0.4 (Dittus & Boelter 1930; Incropera, Fundamentals of Heat and Mass Transfer, Eq. 8.60)"}
   t_prop_ref_k: {value: 600.0, unit: K, source: assumed, note: "temperature at which the film conductances are stated"}
@@ -75,7 +75,7 @@ turbine:
   dh_is_des_j_kg: {value: 253050.0, unit: J/kg, source: tuned, note: "isentropic enthalpy drop at the nominal point: U/C0 there is the design (peak-efficiency) blade-speed ratio"}
   t4_des_k: {value: 1032.2, unit: K, source: tuned, note: "turbine inlet temperature of the nominal point (reference of the corrected speed n_t)"}
   speed_flow_coeff: {value: 0.05, unit: "-", source: literature, note: "engine 1: 0.06; flow x (1 - k (n_t^2 - 1)): a radial turbine's flow parameter falls with speed (Watson & Janota 1982, ch. 5: ~5-10 % over the speed range)"}
-  casing_heat_capacity_j_k: {value: 5500.0, unit: J/K, source: assumed, note: "scroll, shroud and exhaust diffuser, ~10 kg of cast steel"}
+  casing_heat_capacity_j_k: {value: 5500.0, unit: J/K, source: assumed, note: "engine 1: 5000; scroll, shroud and exhaust diffuser, ~10 kg of cast steel"}
   casing_ha_des_w_k: {value: 30.0, unit: W/K, source: assumed, note: "exhaust gas -> casing at design flow, ~ m^0.8"}
   casing_nc_coeff: {value: 0.11, unit: W/K^1.25, source: literature, note: "engine 1: 0.10; lagged casing to the test cell, Q = C dT^1.25 (laminar natural convection h ~ dT^0.25, McAdams / Holman Table 7-2; C = 1.9 W/(m^2 K^1.25) x 0.05 m^2 equivalent bare area)"}
   g_to_compressor_w_k: {value: 1.1, unit: W/K, source: assumed, note: "engine 1: 1.2; conduction turbine casing -> compressor housing through the bearing carrier and shaft (~0.5 kW at nominal)"}

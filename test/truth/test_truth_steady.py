@@ -39,6 +39,11 @@ def test_nominal_meets_table_1(nominal):
     assert 0.85 <= f["effectiveness"] <= 0.90, f
     assert 2.75 <= f["pr"] <= 3.25, f
     assert f["tit_k"] > f["tot_k"] + 100.0
+    # the tuned references of the config are those of this point
+    spec = model_for(eng).spec
+    assert abs(f["fuel_kg_s"] / spec["design.fuel_nominal_kg_s"] - 1.0) < 0.01
+    assert abs(f["tit_k"] - spec["turbine.t4_des_k"]) < 2.0
+    assert abs(f["eta_t"] / spec["turbine.eta_des"] - 1.0) < 1e-3       # at its design blade-speed ratio
 
 
 def test_engines_differ_by_a_few_percent():
