@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -14,6 +15,7 @@ if str(ROOT) not in sys.path:
 
 # every rclpy context a test makes in this process: localhost discovery and the shipped Fast
 # DDS profile (user data on UDP loopback; mgt_twin.ros.domain), set before the first one
+from mgt_twin.model.layout import Y  # noqa: E402
 from mgt_twin.ros.domain import localhost_environ  # noqa: E402
 
 localhost_environ(os.environ)
@@ -36,6 +38,40 @@ def pytest_configure(config):
         except ImportError as exc:
             raise pytest.UsageError(f"CI is set but rclpy cannot be imported ({exc}): the ROS tests would be "
                                     "skipped") from None
+
+
+# --- the kernel against a reference: its recorded outputs, or another build of it -----------
+BASELINE_COLS = 49            # Y.TIME .. Y.TOT_REF: the outputs every model version has
+REFERENCE = ROOT / "test" / "data" / "kernel_reference.json"   # tools/record_kernel_reference.py
+# Tolerance against the recorded reference, which another machine may have written.  The
+# same source compiled for another CPU (or linked to another BLAS kernel) may round the
+# last bits of a few operations differently; the iterations then stop on the same root
+# one step apart.  The loosest stop is the matching's (simulation.matching_tolerance,
+# 1e-9 of the flow), so outputs may move by that much relative; REF_RTOL leaves 10x.
+# Columns that pass through zero (rates, power at idle) are judged against their largest
+# magnitude over the run; the matching residual, which is anything below that tolerance,
+# against twice the tolerance.
+REF_RTOL = 1e-8
+REF_ATOL = np.full(BASELINE_COLS, 1e-12)
+REF_ATOL[Y.MATCH_RESIDUAL] = 2e-9
+
+
+def baseline_cols(y: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(y[..., :BASELINE_COLS])
+
+
+def assert_near_reference(got: np.ndarray, want: np.ndarray, scale: np.ndarray, what: str) -> None:
+    """|got - want| <= REF_RTOL * max(|want|, scale of its column), column by column.
+
+    ``scale`` is each column's typical magnitude over the run, so a column that crosses zero
+    (a rate, a residual) is judged against the size of what it is made of."""
+    bound = REF_RTOL * np.maximum(np.abs(want), scale) + REF_ATOL
+    bad = np.argwhere(~(np.abs(got - want) <= bound))
+    if len(bad):
+        idx = tuple(bad[0])
+        col = Y(idx[-1]).name
+        raise AssertionError(f"{what}: {len(bad)} values off the reference, first {col} at {idx}: "
+                             f"{got[idx]!r} against {want[idx]!r} (bound {bound[idx]:.3g})")
 
 
 @pytest.fixture(scope="session")

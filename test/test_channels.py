@@ -1,12 +1,13 @@
-"""The kernel's generic effect channels (issue 11): complete, neutral to the last bit,
-energy-conserving, and never run from a stale compiled kernel."""
+"""The kernel's generic effect channels: complete, neutral to the last bit, energy-conserving,
+and never run from a stale compiled kernel; the kernel against its recorded reference."""
 from __future__ import annotations
 
-import hashlib
+import json
 import shutil
 
 import numpy as np
 import pytest
+from conftest import BASELINE_COLS, REFERENCE, assert_near_reference, baseline_cols
 
 from mgt_twin.effects import REGISTRY
 from mgt_twin.model import channels, jitcache
@@ -14,47 +15,6 @@ from mgt_twin.model.layout import FX_NEUTRAL, HEAT_FIELDS, HEAT_SITES, NP, NX, N
 from mgt_twin.model.plant import Plant, parameter_row
 from mgt_twin.model.simulate import run_scenario
 from mgt_twin.model.steady import steady_state
-
-# SHA-256 of the outputs (the 49 columns Y.TIME .. Y.TOT_REF) of the shipped hot_start run and
-# of the nominal steady point, recorded with main commit 3f761c2 (exact isentropic method, direct
-# Newton steady solver) -- the kernel *before* the effect
-# channels existed.  With every channel neutral the kernel must reproduce them bit for bit.
-# A deliberate change of the kernel's arithmetic (a new model version) re-records them:
-#   git worktree add /tmp/old <commit>; PYTHONPATH=/tmp/old python -c "..." (see _digest).
-BASELINE_COLS = 49
-# recorded on commit dfd303e (issue 10's power meter and reference shaper, no effect channels yet):
-#   hot start 04f6ccdf..., steady 0283573c...
-# Re-recorded on branch core3 (issue 10 throughput), whose kernel arithmetic changed on purpose:
-# exact matching slope, closed-form Eq. 21 inverse, 2-pass recuperator cells, 1e-6 T Newton stop,
-# multipliers for 1/3 and 1/5 in h and s°, a quadratic Taylor factor for the last pass's exp.
-# Against dfd303e's arithmetic (with neutral channels,
-# i.e. main 427e256) its hot_start and speed_steps move by < 1.3e-6 K, 1.1e-4 W of P_el and 3e-9 in
-# beta (test_kernel_core checks each shortcut against its slow reference); no pre-channel kernel
-# exists with the new arithmetic, so the first two digests are the neutral-channel kernel of core3
-# and the check that stays exact is the one below: every library effect at neutral = that run.
-# Re-recorded on branch core4 (issue 10, ensemble): the matching starts from beta extrapolated over
-# the last three steps (kernel._beta_start) and remembers its Newton-refined beta, so the accepted
-# root moves inside the matching tolerance: hot_start and speed_steps within 1.3e-7 K, 6.4e-6 W of
-# P_el, 1.3e-9 in beta, 1.1e-4 Pa (core3's hot start d08d8426...; the steady digest is unchanged).
-# Then (core4 too) each bounded-recuperator cell starts from its own memory of the last step
-# (recuperator._own_stream): hot_start and speed_steps within 4.1e-7 K, 4.7e-6 W, 1.1e-10 in beta
-# of the predictor commit (its hot start 5b1fb342...); steady unchanged (a steady solve has no memory).
-# Re-recorded on branch core5 (issue 10, step cost): the isentropic Newton on T(s°) starts from the
-# last step's T_is (X.T_IS_C, X.T_IS_T) instead of the constant-kappa outlet, so it stops one to
-# three steps earlier on the same root (nasa7.NEWTON_STOP, ~1e-12 T).  Against main ee1a664 (its
-# hot start c37d3b41...): hot_start and speed_steps within 2.2e-10 K, 5e-8 W of P_el and P_t,
-# 2.6e-8 Pa, 3e-13 in beta (every state <= 3e-13 relative); steady unchanged (no memory there).
-# Re-recorded in session 14 (issue 10, ensemble): divisions off the matching's serial chain
-# (a beta lookup multiplies by 1/dbeta, stored in the map's ax; corrected flows divide once;
-# 1/p5 and 1/m_gas taken before they are needed).  Against main 60ff66e (its hot start
-# 92b2b55a..., steady 75ad3d8f...): hot_start and speed_steps within 3.1e-12 K, 2.9e-10 W of
-# P_el, 8.4e-10 Pa, 7e-15 in beta; the steady point within 4.6e-13 K, 2.2e-10 W, 2.9e-10 Pa.
-HOT_START_SHA = "bfab7aae4f736dea8a5b5272a6e3476a78e9575e86eb8516cf99ed0ea8bf1d57"
-STEADY_SHA = "0e0e78c85d1d4b79e66e18b83dbe1cd057b71fe7b1aac58304c59997608fc014"
-
-
-def _digest(y: np.ndarray) -> str:
-    return hashlib.sha256(np.ascontiguousarray(y[..., :BASELINE_COLS]).tobytes()).hexdigest()
 
 
 def test_counts_come_from_the_enums():
@@ -88,12 +48,26 @@ def test_a_forgotten_column_is_refused(cfg, monkeypatch):
         plant.parameter_row(cfg, gas_model(cfg))
 
 
-def test_all_neutral_is_the_pre_channel_kernel_to_the_last_bit(cfg, hot_start, nominal):
-    assert _digest(hot_start.y[0]) == HOT_START_SHA
-    assert _digest(nominal.y) == STEADY_SHA
-    # every library effect at its neutral values leaves the run bit-identical too
+def test_all_neutral_effects_leave_the_kernel_unchanged_to_the_last_bit(cfg, hot_start, nominal):
+    """Every library effect at its neutral values gives the run with no effect object at all,
+    bit for bit: the same kernel, compiled once, in the same process."""
     neutral = [cls(**cls.neutral) for cls in REGISTRY.values()]
-    assert _digest(run_scenario("hot_start", cfg, neutral).y[0]) == HOT_START_SHA
+    assert np.array_equal(baseline_cols(run_scenario("hot_start", cfg, neutral).y[0]), baseline_cols(hot_start.y[0]))
+    assert np.array_equal(baseline_cols(steady_state(cfg, effects=neutral).y), baseline_cols(nominal.y))
+
+
+def test_kernel_matches_its_recorded_reference(hot_start, nominal):
+    """The kernel's outputs equal the recorded model version within REF_RTOL (see there):
+    a change of the arithmetic beyond the iterations' stopping rules fails here."""
+    ref = json.loads(REFERENCE.read_text())
+    assert ref["columns"] == BASELINE_COLS
+    want_hot = np.asarray(ref["hot_start_every_10th"])
+    got_hot = baseline_cols(hot_start.y[0])[::10]
+    assert got_hot.shape == want_hot.shape
+    scale = np.max(np.abs(want_hot), axis=0)
+    assert_near_reference(got_hot, want_hot, scale, "hot_start")
+    want_st = np.asarray(ref["steady_nominal"])
+    assert_near_reference(baseline_cols(nominal.y), want_st, scale, "steady point")
 
 
 def _all_channels_plant(cfg) -> Plant:
