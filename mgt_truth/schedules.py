@@ -24,7 +24,7 @@ Each takes ``duration_s`` (default 900 s), ``ambient_c`` (test-cell temperature,
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from mgt_twin.errors import UserError
 
@@ -96,6 +96,8 @@ def hot_start(duration_s=None, ambient_c=15.0, ambient_pa=101325.0, fuel_mode="c
     closed = fuel_mode == "closed_loop"
     segs = (Segment(0.0, ramp, (0.30, 1.00), (0.0, 0.0), closed, (0.21, 1.00)),
             Segment(ramp, d, (1.00, 1.00), (0.0, 0.0), closed, (1.00, 1.00)))
+    if closed:       # the desk's open-loop set point is not used in the TOT loop: log it at nominal
+        segs = (replace(segs[0], fuel_frac=(1.0, 1.0)), segs[1])
     return Schedule("hot_start", f"hot restart 30 -> 100 % speed over {ramp:g} s, "
                     + ("TOT loop (TOT_ref from the start TOT -> design)" if closed else "open-loop fuel 21 -> 100 %")
                     + ", then held", d, ac, ap, segs,
