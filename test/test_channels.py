@@ -129,8 +129,9 @@ def test_ramp_moves_its_multiplier_with_running_time_only(cfg):
 
 def test_kernel_cache_is_keyed_to_the_layout(tmp_path, monkeypatch):
     """An appended effect column (layout.py) or a changed channel file gets a new cache dir."""
-    for d in ("thermo", "components", "control", "model"):
-        shutil.copytree(jitcache._PKG / d, tmp_path / d, ignore=shutil.ignore_patterns("__pycache__"))
+    for rel in jitcache.COMPILED_FILES:
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(jitcache._PKG / rel, tmp_path / rel)
     monkeypatch.setattr(jitcache, "_PKG", tmp_path)
     k0 = jitcache.source_key()
     lay = tmp_path / "model" / "layout.py"
