@@ -94,6 +94,7 @@ def _run(args) -> int:
         from . import simulate
         if args.schedule not in SCHEDULES:
             raise UserError("--schedule", "(value)", "one of " + ", ".join(SCHEDULES), args.schedule)
+        _check_ranges(args)
         t0 = time.perf_counter()
         run = simulate(args.schedule, engine=args.engine, faults=args.fault, duration_s=args.duration,
                        ambient_c=args.ambient_c, ambient_pa=args.ambient_pa)
@@ -106,6 +107,7 @@ def _run(args) -> int:
         raise UserError("--schedule", "(value)", "one of " + ", ".join(SCHEDULES), args.schedule)
     if args.seed < 0:
         raise UserError("--seed", "(value)", "a non-negative integer", args.seed)
+    _check_ranges(args)
     faults = parse_faults(args.fault)
     kw = {"duration_s": args.duration, "ambient_c": args.ambient_c, "ambient_pa": args.ambient_pa}
     if args.fuel_mode is not None:
@@ -118,3 +120,13 @@ def _run(args) -> int:
     path = record(sc, engine=args.engine, faults=faults, seed=args.seed, out=args.out, overwrite=args.overwrite)
     print(path)
     return 0
+
+
+def _check_ranges(args) -> None:
+    """The run options against the schedules' ranges, named as the command line names them."""
+    from .schedules import MAX_DURATION_S, MIN_DURATION_S
+    for opt, v, lo, hi, unit in (("--duration", args.duration, MIN_DURATION_S, MAX_DURATION_S, "s"),
+                                 ("--ambient-c", args.ambient_c, -30.0, 45.0, "degC"),
+                                 ("--ambient-pa", args.ambient_pa, 80000.0, 106000.0, "Pa")):
+        if v is not None and not lo <= v <= hi:
+            raise UserError(opt, "(value)", f"a number in [{lo:g}, {hi:g}] {unit}", v)

@@ -71,8 +71,10 @@ def test_input_fault_corrupts_the_reading_not_the_engine(run):
     (["record", "--schedule", "speed_steps", "--fault", "recuperator_fouling:htc_scale=abc", "--out", "x"], "htc_scale"),
     (["record", "--schedule", "speed_steps", "--fault", "recuperator_fouling:ua=0.8", "--out", "x"], "ua"),
     (["record", "--schedule", "speed_steps", "--fault", "shaft_speed.bias", "--out", "x"], "offset"),
-    (["record", "--schedule", "speed_steps", "--duration", "-5", "--out", "x"], "duration_s"),
-    (["record", "--schedule", "speed_steps", "--ambient-c", "80", "--out", "x"], "ambient_c"),
+    (["record", "--schedule", "speed_steps", "--duration", "-5", "--out", "x"], "--duration"),
+    (["record", "--schedule", "speed_steps", "--ambient-c", "80", "--out", "x"], "--ambient-c"),
+    (["record", "--schedule", "speed_steps", "--duration", "abc", "--out", "x"], "--duration"),
+    (["simulate", "--schedule", "hot_start", "--ambient-pa", "5", "--engine", "2"], "--ambient-pa"),
     (["record", "--schedule", "speed_steps", "--seed", "-1", "--out", "x"], "--seed"),
     (["record", "--schedule", "speed_steps"], "--out"),
 ])
