@@ -28,7 +28,7 @@ the line through the end nodes to round-off, checked in ``test/truth``).  The en
 not depend on T: it cancels in every isentropic calculation (same composition at both
 ends), so linear interpolation in z is exact for entropy *differences* too.  The
 right-hand side therefore reads the z = 0 and z = z_max columns only, with linear
-interpolation in T on the 1 K grid (numpy indexing; error < 0.05 J/kg in h, checked
+interpolation in T on the 1 K grid (numpy indexing; error < 0.05 J/kg in h and < 1e-6 in cp, checked
 against Cantera in the tests).
 
 Inversions (T from h, T from s at a pressure ratio) are Newton iterations on the tables
