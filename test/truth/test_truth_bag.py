@@ -16,13 +16,13 @@ from mgt_twin.model.config import load_config
 from mgt_twin.model.contract import load_contract
 
 ROOT = Path(__file__).resolve().parents[2]
-DURATION_S = 40.0
+DURATION_S = 20.0
 
 
 @pytest.fixture(scope="module")
 def run():
     return mgt_truth.simulate("load_holds", engine=2, duration_s=DURATION_S, ambient_c=5.0,
-                              faults=["turbine_wear:eta_scale=0.97,flow_scale=1.02,t_on_s=15",
+                              faults=["turbine_wear:eta_scale=0.97,flow_scale=1.02,t_on_s=8",
                                       "fuel_mass_flow.scale:factor=0.97"])
 
 
@@ -44,7 +44,7 @@ def test_bag_reads_back_with_every_sample(run, tmp_path):
     assert md["generator"] == "mgt_truth" and md["engine"] == 2 and md["seed"] == 11
     assert md["schedule"]["name"] == "load_holds" and md["ambient"]["t_c"] == 5.0
     assert [f["twin_name"] for f in md["faults"]] == ["turbine_deterioration", "fuel_mass_flow.scale"]
-    assert md["faults"][0]["params"] == {"eta_scale": 0.97, "flow_scale": 1.02} and md["faults"][0]["t_on_s"] == 15.0
+    assert md["faults"][0]["params"] == {"eta_scale": 0.97, "flow_scale": 1.02} and md["faults"][0]["t_on_s"] == 8.0
 
 
 def test_many_seeds_from_one_simulation(run, tmp_path):
