@@ -76,6 +76,18 @@ class Run:
                 "ambient": {"t_c": self.schedule.ambient_c, "t_k": self.schedule.t_amb_k,
                             "p_pa": self.schedule.ambient_pa}}
 
+    def bench_record(self, seed: int, noise: bool = True):
+        """This run as the twin reads a bag of it (``mgt_twin.io.bag.BenchRecord``), in memory:
+        the same readings, noise and commands a :meth:`record` bag holds, without the write
+        and read (what a benchmark of many cases needs)."""
+        from mgt_twin.io.bag import BenchRecord
+        meas = self.measured(seed, noise=noise)
+        signals = {k: np.asarray(v, float) for k, v in meas.items()}
+        mask = {k: np.isfinite(v) for k, v in signals.items()}
+        return BenchRecord(f"mgt_truth:{self.schedule.name}:engine{self.engine}:seed{seed}", self.t - self.t[0],
+                           signals, mask, {k: np.asarray(v, float) for k, v in self.commands.items()},
+                           metadata=self.metadata(seed, noise))
+
     def record(self, seed: int, out: str | Path, *, overwrite: bool = False, noise: bool = True) -> Path:
         """Write this run as a rosbag2 MCAP bag on the topic contract (``mgt_twin.io.bag.write_bag``)."""
         from mgt_twin.io.bag import write_bag

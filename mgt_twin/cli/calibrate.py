@@ -25,6 +25,9 @@ def add_arguments(p) -> None:
     p.add_argument("--json", action="store_true", help="print the full JSON result (default: a summary)")
     p.add_argument("--report", default=None, metavar="DIR",
                    help="write a report: parameters, per signal before/after, plots of both")
+    p.add_argument("--baseline", default=None, metavar="FILE.json",
+                   help="write the learned healthy baseline here (default: beside --out, ENGINE.baseline.json; "
+                        "'none': do not learn one)")
     p.add_argument("--max-steps", type=a.positive_int, default=None,
                    help="at most this many least-squares evaluations (default: studies.calibration.MAX_NFEV, 25)")
     p.add_argument("--table1", action="store_true", help="refit the config's calibrated numbers to Table 1")
@@ -41,6 +44,20 @@ def _table1(args) -> int:
     return 0
 
 
+def _baseline_path(args, out) -> Path | None:
+    """Where the healthy baseline goes: ``--baseline``, else beside a file ``--out``
+    (``ENGINE.baseline.json``); none for ``--baseline none`` or an ``--out`` that is not a
+    file (stdout, a device: then give ``--baseline FILE``)."""
+    from ..atomic import check_writable, output_kind
+    if args.baseline is not None:
+        if args.baseline.lower() == "none":
+            return None
+        return check_writable(args.baseline, "--baseline", suffix=".json")
+    if output_kind(out) not in ("file", "new"):
+        return None
+    return check_writable(Path(out).with_suffix(".baseline.json"), "--baseline", suffix=".json")
+
+
 def run(args) -> int:
     from ..errors import UserError
     if args.table1 or args.write or not args.bags:
@@ -55,6 +72,7 @@ def run(args) -> int:
     from ..atomic import check_writable, is_stdout
     out = check_writable(args.out, "--out", suffix=".yaml")
     shown = sys.stderr if is_stdout(out) else sys.stdout       # stdout holds the config itself
+    baseline_out = _baseline_path(args, out)
     if args.report:
         check_writable(args.report, "--report", kind="dir")
     from ..diagnosis.search import noise_floor, objective
@@ -67,6 +85,16 @@ def run(args) -> int:
         recs = [read_bag(b, cfg, allow_nan=True, progress=prog.stage(f"reading {Path(b).name}")) for b in args.bags]
         res = calibrate(recs, cfg, max_nfev=args.max_steps or MAX_NFEV, progress=prog.stage("fitting"))
         fitted = res.pop("_cfg")
+        recs_fit, outputs = res.pop("_records"), res.pop("_outputs")
+        baseline = None
+        if baseline_out is not None:
+            from ..studies.baseline import held_out_scores, learn
+            adv = prog.stage("healthy baseline")
+            baseline = learn(recs_fit, outputs, fitted)
+            res["healthy_baseline"] = {"file": str(baseline_out), "points": int(baseline.x.shape[0]),
+                                       "signals": sorted(baseline.signals),
+                                       "held_out": held_out_scores(recs_fit, outputs, fitted, baseline)}
+            adv(1.0)
         adv = prog.stage("scoring")
         before = [compare(r, cfg, return_series=bool(args.report)) for r in recs]
         after = [compare(r, fitted, return_series=bool(args.report)) for r in recs]
@@ -75,7 +103,9 @@ def run(args) -> int:
         ev_a = [objective(r) for r in after]
         j_b = sum(e.j for e in ev_b) / len(ev_b)
         j_a = sum(e.j for e in ev_a) / len(ev_a)
-        path = write_config(res, cfg, out, j_b, j_a)
+        if baseline is not None:
+            baseline.write(baseline_out, option="--baseline")
+        path = write_config(res, cfg, out, j_b, j_a, baseline_out)
         res["config"] = str(path)
         res["noise_floor_J"] = round(noise_floor(cfg), 4)
         res["runs"] = [{"bag": r.source, "J_before": round(b.j, 4), "J_after": round(e.j, 4),
@@ -103,6 +133,10 @@ def run(args) -> int:
     else:
         summary = {k: res[k] for k in ("config", "calibrate_seconds", "noise_floor_J", "runs", "at_bound",
                                        "signals_missing")}
+        if "healthy_baseline" in res:
+            hb = res["healthy_baseline"]
+            summary["healthy_baseline"] = {"file": hb["file"], "held_out": [
+                {k: h[k] for k in ("bag", "signals_within", "signals_scored")} for h in hb["held_out"]]}
         summary["undetermined"] = [u["name"] for u in res["undetermined"]]
         for run_ in summary["runs"]:
             run_.pop("signals")

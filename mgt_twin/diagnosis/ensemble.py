@@ -68,9 +68,12 @@ class EnsembleEvaluator:
     """Evaluate lists of effect sets on one bag (see the module docstring)."""
 
     def __init__(self, rec: BenchRecord, cfg: EngineConfig, given=(), closed_loop: bool = False,
-                 reference: BenchRecord | None = None, start_kind: str | None = None) -> None:
+                 reference: BenchRecord | None = None, start_kind: str | None = None,
+                 baseline=None) -> None:
         self.rec, self.cfg, self.closed_loop = rec, cfg, closed_loop
         self.offset: dict[str, np.ndarray] = {}
+        self.extra_band: dict[str, np.ndarray] = {}
+        self.envelope: dict = {}
         self.given = list(given)
         g_plant, g_faults = split_faults(self.given)
         self.g_plant = g_plant
@@ -95,6 +98,8 @@ class EnsembleEvaluator:
         self._scored: dict[tuple, Evaluation] = {}
         if reference is not None:
             self.offset = self._reference_offset(reference)
+        elif baseline is not None:
+            self._baseline_offset(baseline)
 
     def _steady_start(self, effects) -> tuple[Plant, dict]:
         """The steady start of ``drive.initial_plant`` (speed and TOT averaged over its 10 s
@@ -153,6 +158,28 @@ class EnsembleEvaluator:
                 continue
             out[name] = _smooth(_fill(np.where(ok, meas - twin, 0.0), ok), n)
         return out
+
+    def _baseline_offset(self, baseline) -> None:
+        """The healthy baseline's expected residual at this run's operating condition, added
+        to every twin output before scoring, and its standard deviation, which widens each
+        signal's band (:mod:`mgt_twin.studies.baseline`): what the diagnosis then explains is
+        what lies beyond the healthy engine's own departure from the twin, on any schedule.
+        The SD enters as a band (the accuracy a band stands for is ``1 / sigma_per_accuracy``
+        noise SDs).  ``envelope`` records the share of the run outside the healthy envelope."""
+        y = self._simulate([[]])[0]
+        if y is None:
+            return
+        pred = baseline.predict(self.rec_c, y, self.cfg)
+        names = dict(self.outputs)
+        for name, d in pred["signals"].items():
+            if name not in names:
+                continue
+            self.offset[name] = d["offset"]
+            self.extra_band[name] = d["sd"] / self.sigma_per_band
+        outside = pred["outside"]
+        self.envelope = {"baseline": str(baseline.path) if baseline.path else None,
+                         "outside_fraction": round(float(outside.mean()), 4),
+                         "outside_s": round(float(outside.sum() / float(self.cfg["sensors.sample_rate_hz"])), 1)}
 
     # --- one plant part per row --------------------------------------------------------
     def _initial_states(self, pl: Plant, plants: list[list[Effect]]) -> np.ndarray:
@@ -272,7 +299,7 @@ class EnsembleEvaluator:
             if name in self.offset:
                 twin = twin + self.offset[name]
             ok = rec.mask[name] & in_ok & np.isfinite(meas)
-            entry, ser = score_signal(sig, self.cfg, meas, twin, ok, t)
+            entry, ser = score_signal(sig, self.cfg, meas, twin, ok, t, self.extra_band.get(name))
             signals[name] = entry
             if ser is not None:
                 zz = ser["err_pct"] / np.maximum(ser["band_pct"] * self.sigma_per_band, 1e-12)

@@ -210,16 +210,36 @@ def on_run_aliases(sel, chosen: Model | None, same: list[Model] = (), error_vari
     return sorted(out, key=lambda m: bic(m.ev, m.k()))
 
 
+ENVELOPE_NOTE_FRACTION = 0.1   # the verdict notes the envelope when more of the run than this lies outside it
+
+
+def _baseline(baseline, cfg: EngineConfig):
+    """The healthy baseline to judge with: the one given (object or file), else the config's."""
+    from ..model.config import BASELINE_KEY
+    from ..studies.baseline import HealthyBaseline
+    if isinstance(baseline, HealthyBaseline):
+        return baseline
+    if baseline:
+        return HealthyBaseline.load(baseline, where="--baseline")
+    path = cfg.extra.get(BASELINE_KEY)
+    return HealthyBaseline.load(path) if path else None
+
+
 def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None,
                      effects: list[str] | None = None, *, closed_loop: bool = False,
                      progress: Progress | None = None, given=(), separate: bool = True,
-                     reference: str | Path | BenchRecord | None = None) -> dict:
+                     reference: str | Path | BenchRecord | None = None, baseline=None) -> dict:
     """Diagnose ``bag``; JSON-ready dict (``verdict``, ``chosen``, ``ranking``, ...).
 
-    ``reference``: a run of the healthy engine on the same schedule (same samples); its
-    residual is the twin's known model error and is added to the twin before scoring
-    (:meth:`EnsembleEvaluator._reference_offset`), so the diagnosis explains what changed
-    since that run."""
+    ``baseline``: the healthy baseline the run is judged against
+    (:class:`~mgt_twin.studies.baseline.HealthyBaseline`, or its file); ``None`` takes the
+    config's (``healthy_baseline:``, written by ``mgt-twin calibrate``) when it has one,
+    ``False`` none.  Its expected healthy residual at the run's operating condition is added
+    to the twin and its uncertainty widens the bands, so the diagnosis explains what lies
+    beyond the healthy engine on any schedule.  ``reference``: the special case of a run of
+    the healthy engine on the same schedule (same samples); its residual is added to the
+    twin before scoring (:meth:`EnsembleEvaluator._reference_offset`), so the diagnosis
+    explains what changed since that run (it replaces the baseline)."""
     t0 = time.perf_counter()
     cfg = cfg if cfg is not None else load_config()
     prog = progress if progress is not None else Progress(enabled=False)
@@ -230,7 +250,8 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
     ref = None
     if reference is not None:
         ref = reference if isinstance(reference, BenchRecord) else read_bag(reference, cfg)
-    ev = EnsembleEvaluator(rec, cfg, given, closed_loop, reference=ref)
+    bl = None if ref is not None or baseline is False else _baseline(baseline, cfg)
+    ev = EnsembleEvaluator(rec, cfg, given, closed_loop, reference=ref, baseline=bl)
     base = ev.evaluate([[]])[0]
     adv(1.0)
     # the noise floor: what a perfect twin scores on this bag (input noise and the initial
@@ -261,9 +282,13 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
     alt_models = on_run_aliases(sel, chosen, same, err_var)
     alts = [_row(m, base) | {"prediction_difference_D2": _d2(chosen, m, err_var)} for m in alt_models]
     verdict, message = decide(base, chosen.ev if chosen else None, _terms(chosen) if chosen else [], alts, j_noise)
+    if ev.envelope.get("outside_fraction", 0.0) > ENVELOPE_NOTE_FRACTION:
+        message += (f" (outside the healthy envelope for {ev.envelope['outside_s']:.0f} s of the run: the "
+                    "baseline's uncertainty widened the bands there)")
     res = {
         "bag": bag_name, "closed_loop": bool(closed_loop),
         "reference": str(ref.source) if ref is not None else None, "given_effects": [e.spec() for e in given],
+        "healthy_baseline": ev.envelope or None,
         "baseline": {"J": round(base.j, 4), "signals_within": base.within, "signals_scored": base.scored,
                      "BIC": round(bic(base, 0), 2)},
         "noise_floor_J": round(j_noise, 4),

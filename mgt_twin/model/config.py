@@ -19,7 +19,9 @@ from ..errors import ConfigError
 from ..paths import default_config
 
 SOURCES = ("paper", "assumed", "calibrated")
-TOP_LEVEL = ("schema", "effects", "instruments", "calibration", "calibrated_from")   # besides the sections
+TOP_LEVEL = ("schema", "effects", "instruments", "calibration", "calibrated_from",   # besides the sections
+             "healthy_baseline")
+BASELINE_KEY = "healthy_baseline.file"      # in EngineConfig.extra: the learned healthy baseline, or None
 ENTRY_KEYS = ("value", "unit", "source", "note")        # fields of one parameter
 
 # key -> expected form.  pos: > 0; nonneg: >= 0; frac: in (0, 1]; unit: in [0, 1];
@@ -211,6 +213,8 @@ class EngineConfig:
             if form == "path":
                 section, name = key.split(".")
                 doc[section][name]["value"] = str(self.file(key))
+        if self.extra.get(BASELINE_KEY):
+            doc["healthy_baseline"]["file"] = self.extra[BASELINE_KEY]
         doc["effects"] = list(self.effects)
         out = Path(directory) / f"{self.path.stem}_with_effects.yaml"
         out.write_text(yaml.safe_dump(doc, sort_keys=False))
@@ -308,8 +312,24 @@ def load_config(path: str | Path | None = None) -> EngineConfig:
     if not isinstance(cal, dict):
         raise ConfigError(path, "calibration", "a mapping of parameter name -> {target, lower, upper, prior, note}",
                           type(cal).__name__)
+    extra[BASELINE_KEY] = _baseline_section(path, doc.get("healthy_baseline"))
     return EngineConfig(path.resolve(), values, prov, effects=_effects_section(path, doc.get("effects")),
-                        instruments=_instruments(path, doc.get("instruments")), calibration=cal)
+                        instruments=_instruments(path, doc.get("instruments")), calibration=cal, extra=extra)
+
+
+def _baseline_section(path: Path, sec: Any) -> str | None:
+    """The optional ``healthy_baseline:`` section ``{file, source, note}`` that ``mgt-twin
+    calibrate`` writes: the file of the learned healthy baseline (relative to the config),
+    which ``diagnose`` then judges runs against (:mod:`mgt_twin.studies.baseline`)."""
+    if sec is None:
+        return None
+    if not isinstance(sec, dict) or not isinstance(sec.get("file"), str):
+        raise ConfigError(path, "healthy_baseline", "a mapping {file: BASELINE.json, source, note}", sec)
+    refuse_unknown(path, "healthy_baseline.", sec, ["file", "source", "note"])
+    f = (path.parent / sec["file"]).resolve()
+    if not f.is_file():
+        raise ConfigError(path, "healthy_baseline.file", "an existing healthy-baseline file", sec["file"])
+    return str(f)
 
 
 def _effects_section(path: Path, sec: Any) -> tuple[str, ...]:

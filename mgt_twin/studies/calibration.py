@@ -613,11 +613,14 @@ def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progre
                 "residual_rms_band": float(info1["s"])},
         "calibrate_seconds": round(seconds, 2),
         "_cfg": cfg_fit,
+        "_records": recs,
+        "_outputs": list(model.last_y),         # the calibrated twin on each run (the healthy baseline's data)
     }
 
 
 # --- output -----------------------------------------------------------------------------
-def write_config(result: dict, base: EngineConfig, out: str | Path, j_before: float, j_after: float) -> Path:
+def write_config(result: dict, base: EngineConfig, out: str | Path, j_before: float, j_after: float,
+                 baseline_file: str | Path | None = None) -> Path:
     """A complete engine config: the input config with the fitted values, each with its
     provenance (``calibrated``, the bags, the date, J); map paths rewritten relative to
     ``out``'s folder when ``out`` is a plain file (or new), absolute when it is stdout
@@ -657,6 +660,15 @@ def write_config(result: dict, base: EngineConfig, out: str | Path, j_before: fl
                               "undetermined": [u["name"] for u in result["undetermined"]],
                               "confounded": [c["name"] for c in result.get("confounded", [])],
                               "at_bound": result["at_bound"]}
+    if baseline_file is not None:
+        bf = Path(baseline_file)
+        doc["healthy_baseline"] = {
+            "file": os.path.relpath(bf.resolve(), out.resolve().parent) if relative else str(bf.resolve()),
+            "source": "calibrated",
+            "note": f"the calibrated twin's residual on {bags}, learned over the operating condition by "
+                    f"mgt-twin calibrate on {date} (mgt_twin.studies.baseline); diagnose judges runs against it"}
+    elif "healthy_baseline" in doc:
+        doc.pop("healthy_baseline")            # the base config's baseline belongs to the base's calibration
     header = (f"# Engine config calibrated by `mgt-twin calibrate` from {bags} on {date}.\n"
               f"# Base: {base.path}.  Fitted entries say source: calibrated.\n")
     text = header + yaml.safe_dump(doc, sort_keys=False, width=120)
@@ -664,6 +676,8 @@ def write_config(result: dict, base: EngineConfig, out: str | Path, j_before: fl
     for key in maps:
         sec, name = key.split(".")
         check[sec][name]["value"] = str(base.file(key))
+    if baseline_file is not None:
+        check["healthy_baseline"]["file"] = str(Path(baseline_file).resolve())
     with tempfile.TemporaryDirectory(prefix="mgt_twin_check_") as d:
         tmp = Path(d) / (out.name if out.suffix == ".yaml" else "calibrated.yaml")
         tmp.write_text(yaml.safe_dump(check, sort_keys=False, width=120))

@@ -45,11 +45,13 @@ def json_safe(d: dict) -> dict:
 
 
 def score_signal(sig, cfg: EngineConfig, meas_si: np.ndarray, twin_si: np.ndarray, ok: np.ndarray,
-                 t: np.ndarray) -> tuple[dict, dict | None]:
+                 t: np.ndarray, extra_band_si: np.ndarray | None = None) -> tuple[dict, dict | None]:
     """Scores of one signal (see the module docstring) and its series for the report.
 
     Shared by :func:`mgt_twin.validation.compare.compare` and :func:`mgt_twin.ros.replay.score`, so the batch and the live
-    comparison are the same arithmetic.
+    comparison are the same arithmetic.  ``extra_band_si`` (SI, per sample) widens the band
+    in quadrature: the uncertainty of a healthy baseline the twin is judged with
+    (:mod:`mgt_twin.studies.baseline`), on top of the instrument's accuracy.
     """
     mw = sig.from_si(meas_si)
     tw = sig.from_si(twin_si)
@@ -66,6 +68,8 @@ def score_signal(sig, cfg: EngineConfig, meas_si: np.ndarray, twin_si: np.ndarra
     diff = np.where(ok, tw - mw, 0.0)
     err = 100.0 * diff / den
     band_abs = np.where(ok, sig.accuracy(cfg, np.where(ok, meas_si, twin_si)), 0.0)
+    if extra_band_si is not None:
+        band_abs = np.where(ok, np.hypot(band_abs, extra_band_si), 0.0)
     band = 100.0 * band_abs / den
     rng = float(np.ptp(mw[ok])) or float(np.abs(mw[ok]).mean()) or 1.0
     fail = ok & (np.abs(err) > band)
