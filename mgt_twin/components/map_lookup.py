@@ -9,7 +9,7 @@ Table layout: ``tab[k, i_speed, j_beta]`` with k = 0 pressure ratio, 1 corrected
 (kg/s), 2 isentropic efficiency; ``ax = [speed0, dspeed, n_speed, beta0, dbeta, n_beta,
 1/dbeta]``.  The reciprocal lets a lookup multiply where it would divide: the matching's
 serial chain runs through beta, and a division costs it ~3x a multiplication's latency
-(``docs/benchmarks.md``, session 14).  The speed's division stays: the corrected speed is
+(``docs/benchmarks.md``, "Kernel design findings").  The speed's division stays: the corrected speed is
 known before the matching starts, so that division is off the chain.
 """
 from __future__ import annotations

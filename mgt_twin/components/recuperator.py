@@ -149,8 +149,8 @@ def _wall_pair_h(c1: np.ndarray, m1: float, t1_in: float, h1_in: float, tw1: flo
 # is ~1e-3 K per unit of that move.  test/test_kernel_core.py (1e-6 K against converged cells,
 # with a stale memory too) fails at 1e-3 and passes at 1e-4; at 1e-5 the hot start and the
 # speed steps move by <= 2.3e-7 K against 1e-6.  The linear path alone is the exception in a
-# transient: counted in session 12 (16 engines, one step every 2 s), 92 % of the cells of the hot
-# start and 91 % of the speed steps' moved the exponent by more and took the two further passes.
+# transient: counted on 16 engines, one step every 2 s, 92 % of the cells of the hot start and
+# 91 % of the speed steps' moved the exponent by more and took the two further passes.
 _OWN_DX = 1e-5
 
 

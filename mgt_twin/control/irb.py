@@ -19,15 +19,15 @@ Why the reference is shaped first.  N_ref reaches the 100 Hz loop as a 10 Hz sta
 (one value per sample period T_s).  Slew-limited alone, each stair is crossed in one or
 two 10 ms ticks: the feed-forward then sees a one-tick acceleration of a whole stair and
 the proportional term a stair-sized error -- a power kick of 0.3-1 kW at every sample
-during the hot-start ramp, exactly on the tick the 10 Hz record samples (issue 10's
-energy audit: recorded P_el 0.6-1.2 kW below the true mean).  The shaper ramps from
+during the hot-start ramp, exactly on the tick the 10 Hz record samples (an energy audit
+of the record shows it: recorded P_el 0.6-1.2 kW below the true mean).  The shaper ramps from
 where it is to each new sample over one sample period, i.e. at the rate the last two
 samples imply, so a staircase becomes the continuous ramp it samples (constant dref,
 constant feed-forward, no kicks) at the cost of one sample period (0.1 s) of delay.  It
 needs no future sample, so the live IRB node and the batch kernel run the same law, and
 its memory (last sample, shaped value, rate) is plain state: kernel columns X.NREF_* or
 the attributes of :class:`IRBSpeedController`.  A step larger than the slew limit allows
-is still shaped by the slew limiter, as before.
+is still shaped by the slew limiter.
 """
 from __future__ import annotations
 

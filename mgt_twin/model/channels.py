@@ -213,7 +213,7 @@ def end_step(p, x, m_leak: float, p_pe: float) -> None:
 
 @core_jit(inline=True)
 def compressor_lines(p, cax, n_norm: float, pr: float, m: float, eta: float):
-    """Per-engine calibration of the compressor map (issue 12, ``P.CAL_*``): PR - 1 times
+    """Per-engine calibration of the compressor map (``P.CAL_*``): PR - 1 times
     ``CAL_PR_SCALE`` (1 + c1 d + c2 d^2), corrected flow and efficiency times
     (1 + c1 d + c2 d^2), d = n - 1 at the map's normalised corrected speed n (clamped to the
     map's speed range, as the lookup clamps it).  Zero at design speed, so the design point
@@ -235,7 +235,7 @@ def compressor_lines(p, cax, n_norm: float, pr: float, m: float, eta: float):
 
 @core_jit(inline=True)
 def ua_flow_factor(p, m_g: float) -> float:
-    """UA x (m_gas / M_REF)^n (issue 12, ``P.CAL_UA_FLOW_EXP``): the film coefficients of a
+    """UA x (m_gas / M_REF)^n (``P.CAL_UA_FLOW_EXP``): the film coefficients of a
     recuperator rise with flow (n ~ 0.6-0.8 turbulent, ~0 for laminar microchannels), so
     one constant UA cannot hold both the part-load and the full-load effectiveness."""
     n = p[P.CAL_UA_FLOW_EXP]

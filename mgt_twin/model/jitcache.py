@@ -29,7 +29,7 @@ _PKG = Path(__file__).resolve().parents[1]   # the mgt_twin package
 _CORE_DIRS = ("thermo", "components", "control", "model")
 ENV_BASE = "MGT_TWIN_CACHE_DIR"          # base directory (default: $XDG_CACHE_HOME/mgt_twin)
 FIRST_COMPILE_GUESS_S = 200              # s, shown before the very first compile (measured: 60-300 s on 2 cores;
-                                         # the batch kernel with its recuperator lanes 190-220 s, session 10)
+                                         # the batch kernel with its recuperator lanes 190-220 s)
 _STATE = {"dir": None, "announced": False, "t0": None, "entry": None, "checked": set()}
 
 
@@ -54,7 +54,7 @@ def _writable(d: Path) -> bool:
     its own in every call: with one shared name, processes starting together (the nodes of
     ``mgt-twin launch``) removed each other's probe, and the loser, finding its unlink
     failed, took the cold fallback cache in the temp directory and compiled the kernel
-    for minutes (session 11: found by two benchmark processes started at once)."""
+    for minutes (two benchmark processes started at once show it)."""
     try:
         d.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=d, prefix=".probe-"):
@@ -86,8 +86,8 @@ def configure() -> Path:
 
 def _compile_record(base: Path, entry: str) -> Path:
     """Where the last cold compile of ``entry`` is timed: one file per entry point, since
-    each compiles a different set of functions, and one shared record announced a cold
-    compile of the steady solver and the batch kernel (213 s and 195 s, session 11) as
+    each compiles a different set of functions: one shared record would announce a cold
+    compile of the steady solver or the batch kernel (about 200 s each on 2 cores) as
     "about 10 s" after a short, partly cached compile of another entry."""
     return base / f"last_compile_{entry}_s"
 

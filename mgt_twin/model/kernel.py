@@ -58,7 +58,7 @@ def _cycle_residual(p, ctab, cax, ttab, tax, omega, t1, p1, p_amb, t2, t3, t4, t
     dps = p[P.FX_DP_SCALE]
     pr_c, m_a, eta_c, nc, st_c, dpr_c, dm = compressor.operating_point_d(
         ctab, cax, omega, p[P.OMEGA_NOM], t1, p1, beta, t_ref, p_ref, p[P.C_FLOW_SCALE] * p[P.FX_FLOW_C])
-    pr_c, m_a, eta_c = fx.compressor_lines(p, cax, nc, pr_c, m_a, eta_c)   # per-engine calibration (issue 12)
+    pr_c, m_a, eta_c = fx.compressor_lines(p, cax, nc, pr_c, m_a, eta_c)   # per-engine calibration (P.CAL_*)
     m_c = m_a - p[P.FX_LEAK_NOW]        # effect channel: the leak bypasses cold side, combustor, turbine
     m_g = m_c + m_f
     m_x = m_a + m_f                     # exhaust pipe: turbine flow + leak
@@ -190,7 +190,7 @@ def _power_meter(x, p, p_el):
     last *complete* sample period [t_j - T_s, t_j), which at a sample instant t_j is the
     period just ended -- then adds this step's P_el (held over the step, so the mean of the
     steps is the exact time mean).  One 10 ms value would alias the IRB's 100 Hz dynamics
-    into the 10 Hz record (issue 10's energy audit).  The period starts with the first step
+    into the 10 Hz record (``test/test_energy_audit.py``).  The period starts with the first step
     of a start state (PEL_COUNT = 0), which both the batch run and the live plant node
     make the first step of a sample; before a complete period the reading is this step's
     P_el.  State in the appended columns X.PEL_*, so batch and live record the same.
@@ -216,7 +216,7 @@ def _wall_capacity(p) -> float:
 def rec_inputs(p, y):
     """The recuperator's stream inputs of this step, from what :func:`step_front` wrote into ``y``:
     (m_cold, T_cold,in, m_hot, T_hot,in, UA).  The cold flow is the air less the leak (effect
-    channel), the UA moves with the gas flow (issue 12).  One function for the scalar step and
+    channel), the UA moves with the gas flow (``P.CAL_UA_FLOW_EXP``).  One function for the scalar step and
     the lanes of :func:`run`, so both hand the recuperator the same numbers."""
     m_c = y[Y.M_AIR] - y[Y.M_LEAK]
     m_g = y[Y.M_GAS]

@@ -39,21 +39,21 @@ class X(IntEnum):
     T_RUN = 43           # s of running since the start (not advanced while speed or wall are held): ramps
     M_LEAK = 44          # recuperator cold-to-hot leak flow of the last step, kg/s
     P_PE_LAST = 45       # generator + power-electronics loss of the last step, W
-    # --- IRB reference shaper memory (issue 10, control/irb.shape_reference) ---
+    # --- IRB reference shaper memory (control/irb.shape_reference) ---
     NREF_STARTED = 46    # 0 in a start state: the shaper starts at IRB_REF on the first tick
     NREF_SAMPLE = 47     # last N_ref sample the shaper saw, rad/s
     NREF_SHAPED = 48     # shaped reference (input of the slew limiter), rad/s
     NREF_RATE = 49       # slope of the shaper's current ramp, rad/s^2
-    # --- power meter, P_el averaged over each sample period (issue 10) ---
+    # --- power meter, P_el averaged over each sample period ---
     PEL_SUM = 50         # sum of the per-step P_el over the current sample period, W
     PEL_COUNT = 51       # steps summed so far in the current sample period
     PEL_MEAN = 52        # mean P_el of the last complete sample period, W
     PEL_HAVE = 53        # 1 once PEL_MEAN holds a complete period (0: report the step's P_el)
-    # --- matching predictor memory (issue 10): the start of the next step's Newton on beta ---
+    # --- matching predictor memory: the start of the next step's Newton on beta ---
     BETA_C1 = 54         # beta matched one step before X.BETA_C
     BETA_C2 = 55         # beta matched two steps before X.BETA_C
     BETA_HIST = 56       # how many of BETA_C1, BETA_C2 hold matched betas (0 in a start state, then 1, 2)
-    # --- bounded recuperator's memory of the last step (issue 10; recuperator.step's ``mem``) ---
+    # --- bounded recuperator's memory of the last step (recuperator.step's ``mem``) ---
     REC_E_C0 = 57        # cold stream's factor E = exp(-UA_cell/(m c_p,mean)) per cell, REC_E_C0 .. +MAX_CELLS-1
     REC_K_C0 = 81        # cold stream's dT/dh = 1/c_p,mean per cell
     REC_E_H0 = 105       # hot stream's factor E per cell
@@ -100,7 +100,7 @@ class P(IntEnum):
     FX_DP_SCALE = 61     # multiplier on all pressure losses
     SPEED_HELD = 62      # 1 holds the shaft speed; P_el then closes Eq. (20) (steady solves)
     IRB_JFF = 63         # IRB's rotor-inertia estimate for its acceleration feed-forward, kg m^2
-    # --- generic effect channels (issue 11).  Neutral values: FX_NEUTRAL below, same order ---
+    # --- generic effect channels.  Neutral values: FX_NEUTRAL below, same order ---
     # Heat sites s = 0..4 (HEAT_SITES), HEAT_FIELDS columns each, from FX_HEAT_INLET_Q0:
     #   Q_raw = Q0 + G (T[A] - T[B])   (T selectors: TSEL below), W into the site;
     #   TAU > 0: the site receives Q_raw through a first-order lag (state X.Q_LAG_*);
@@ -139,7 +139,7 @@ class P(IntEnum):
     FX_RAMP_RATE = 114   # relative change of that multiplier per hour of running, 1/h
     FX_RAMP_BASE = 115   # value of that multiplier at the start of the run
     FX_LEAK_NOW = 116    # kernel-written each step: the leak flow the matching uses (X.M_LEAK), kg/s
-    # --- per-engine calibration channels (issue 12): set from the config by parameter_row,
+    # --- per-engine calibration channels: set from the config by parameter_row,
     # so the engines of one ensemble (the calibration's Jacobian) may differ in them although
     # they share one compressor map table.  Neutral values: CAL_NEUTRAL below.
     CAL_PR_SCALE = 117   # multiplier on PR - 1 of the compressor map (Eq. 4); the calibration's pr_design
@@ -236,14 +236,14 @@ class Y(IntEnum):
     TOT_MEAS = 37; STATUS = 38; MATCH_RESIDUAL = 39; Q_INLET = 40; Q_REC_LOSS = 41
     DT2 = 42; DT4 = 43; DT5 = 44; DTW = 45; DOMEGA = 46   # time derivatives, for steady checks
     N_REF_RPM = 47; TOT_REF = 48
-    # effect channels (issue 11)
+    # effect channels
     Q_HX_INLET = 49; Q_HX_C_CASING = 50; Q_HX_COMBUSTOR = 51; Q_HX_T_CASING = 52; Q_HX_WALL = 53  # W per heat site
     Q_FX_ENV = 54        # net heat the heat sites take in from the test cell, W (energy balance)
     Q_GEN_INLET = 55     # generator + power-electronics loss released into the intake air, W
     M_LEAK = 56          # recuperator cold-to-hot leak, kg/s
     DP_INTAKE = 57       # extra intake loss, Pa
     DP_EXHAUST = 58      # extra exhaust back-pressure, Pa
-    P_EL_INST = 59   # P_el of this 10 ms step (issue 10); Y.P_EL is the power meter's period mean
+    P_EL_INST = 59   # P_el of this 10 ms step; Y.P_EL is the power meter's period mean
 
 
 NY = len(Y)

@@ -5,10 +5,9 @@ each copy of it is counted with an atomic add and subtract (``NRT_incref`` /
 ``NRT_decref``).  ``kernel.run`` hands each engine of a block its rows of the block's
 state, parameter, output and scratch arrays at every step -- about a dozen row views per
 engine and step, whose counts straddle the step's branches, so numba's pruning keeps
-them.  Measured with ``perf`` on the 64-engine ensemble (one thread, session 11): 6.7 %
-of all samples sat on the two atomic instructions.  A row view here carries no meminfo
-(a NULL one, which ``NRT_incref`` / ``NRT_decref`` skip), so it costs two pointer
-operations.
+them.  Measured with ``perf`` on the 64-engine ensemble (one thread): 6.7 % of all
+samples sat on the two atomic instructions.  A row view here carries no meminfo (a NULL
+one, which ``NRT_incref`` / ``NRT_decref`` skip), so it costs two pointer operations.
 
 Safe only where the caller keeps the parent alive for as long as the view is used: in
 ``kernel.run`` the block's arrays live for the whole block, its row views for one step.

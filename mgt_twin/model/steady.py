@@ -320,7 +320,7 @@ def steady_state(cfg: EngineConfig | None = None, *, speed_rpm: float | None = N
     # Two effect memories are not Newton unknowns: the recuperator leak (set from the last
     # step's pressures) and the conversion loss released into the intake.  Where they act,
     # the solve is repeated with them taken from its own answer until they are at rest (a
-    # fixed point; they change the cycle only a little); elsewhere one solve, as before.
+    # fixed point; they change the cycle only a little); otherwise one solve.
     memories = pr[P.FX_LEAK] != 0.0 or pr[P.FX_GEN_TO_INLET] != 0.0
     for _pass in range(MEMORY_PASSES if memories else 1):
         its, ok, st = newton(z, mode, target, x0, pr, pl.c_air, pl.c_nu, pl.r_air, pl.r_nu, m.ctab, m.cax, m.ttab,

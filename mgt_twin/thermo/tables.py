@@ -1,4 +1,4 @@
-"""Tabulated h(T), T(h) and s°(T) of air and of stoichiometric products (issue 10).
+"""Tabulated h(T), T(h) and s°(T) of air and of stoichiometric products.
 
 Why two tables suffice.  Burning ``far`` kg of fuel per kg of air gives products whose
 mass fractions are linear in ``far`` (``thermo/gas.py``, Eq. 18), so the products at any
