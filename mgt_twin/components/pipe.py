@@ -27,8 +27,8 @@ def inlet_pressure(p_out: float, t_in: float, m: float, a: float, b: float, t_re
     Needed downstream of the turbine, where the matching knows the discharge pressure
     and walks the losses back upstream.  With k m = m sqrt(T_in/T_ref) p_ref (the corrected
     flow times p_in), Eq. (21) is p_out = p_in - a (k m)^2 / p_in - b k m, a quadratic in
-    p_in whose positive root is taken (one square root, where a fixed point took 4 passes
-    of 3 divisions each on the matching's serial chain and stopped ~1e-9 short).
+    p_in whose positive root is taken (one square root, where a fixed point would take 4
+    passes of 3 divisions each on the matching's serial chain and stop ~1e-9 short).
     """
     km = m * (t_in / t_ref) ** 0.5 * p_ref
     q = p_out + b * km
