@@ -16,8 +16,8 @@ sender flooding them as fast as it can:
 Also reported, not counted as a wedge: a new receiver that got nothing within
 ``--recv-wait`` s (discovery slow under load, or a receiver starved for good).  Ends at
 the first wedge (exit 1) or after ``--rounds`` (exit 0).  Every child is in a process
-group of its own and killed at the end, also on Ctrl-C.  Results of this host:
-``docs/benchmarks.md``, "Session 9".
+group of its own and killed at the end, also on Ctrl-C.  What it shows and what the
+project changed for it: ``docs/benchmarks.md``, "ROS transport".
 """
 from __future__ import annotations
 

@@ -10,7 +10,7 @@ everything inlined into the block loop: controllers' callers, ``step_front``, ``
 hottest instruction windows of that function (``objdump``: no source lines in a release
 build).
 
-Why this way (docs/benchmarks.md, session 12): numba's JIT code has no symbols for
+Why this way (docs/benchmarks.md, "Where the kernel spends its time"): numba's JIT code has no symbols for
 ``perf``.  The kernel's object code is the one numba loads from its cache; it is kept here
 as it is loaded, and every sample is mapped onto its symbol table by the address of
 ``run``.  A build with ``NUMBA_DEBUGINFO=1`` gives source lines, but it is another

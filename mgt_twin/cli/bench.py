@@ -53,7 +53,7 @@ def run(args) -> int:
             res["live_error"] = f"{type(exc).__name__}: {exc}"
     if not args.no_studies:
         # each study in a fresh process: a calibration after the ensemble benchmark in one
-        # process trips numba's cache loader (SystemError from _numba_unpickle, seen here)
+        # process trips numba's cache loader (SystemError from _numba_unpickle)
         for mod, fn in (("mgt_twin.studies.benchmark", "calibrate_bench"),
                         ("mgt_twin.diagnosis.benchmark", "diagnose_seconds")):
             res.update(_study(mod, fn, args.config))

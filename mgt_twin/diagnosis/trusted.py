@@ -1,4 +1,4 @@
-"""``diagnose`` as issue 13 asks: joint fits, forward selection, honest verdicts.
+"""``diagnose``: joint fits, forward selection, honest verdicts.
 
 :func:`diagnose_trusted` reads the bag once, builds one
 :class:`~mgt_twin.diagnosis.ensemble.EnsembleEvaluator` (the initial state estimated once
@@ -6,8 +6,8 @@ and shared), fits every candidate through the ensemble kernel and selects up to 
 effects by the penalised criterion (:mod:`~mgt_twin.diagnosis.selection`), then decides the
 verdict (:mod:`~mgt_twin.diagnosis.verdict`): for ``ambiguous`` it adds the separating test
 (:mod:`~mgt_twin.diagnosis.separating`), for ``outside_library`` the residual's signature
-(:mod:`~mgt_twin.diagnosis.signature`).  The older one-effect search
-(:func:`mgt_twin.diagnosis.search.diagnose`) stays for the shipped-bag tests.
+(:mod:`~mgt_twin.diagnosis.signature`).  The one-effect-at-a-time search
+(:func:`mgt_twin.diagnosis.search.diagnose`, ``--single-round``) serves the shipped-bag tests.
 """
 from __future__ import annotations
 

@@ -3,8 +3,8 @@
 * ``none`` -- the baseline twin is already *explained*: nothing is missing.
 * ``explained`` -- the chosen set of plant effects leaves ``J`` within
   ``EXPLAINED_FACTOR`` (1.2) x the noise floor **and** every scored signal within its band.
-  (``J <= 1`` alone is not enough: a hand-made CSV log got "explained" with 4 of 13 signals
-  outside their bands, issue 13.)
+  (``J <= 1`` alone is not enough: a mean over 13 signals can stay low while 4 of them are
+  outside their bands, as on a hand-made CSV log.)
 * ``instrument`` -- as explained, by a set that is an instrument fault alone; the channel,
   the form and the fitted value are named.
 * ``ambiguous`` -- two or more candidate sets fit within noise of each other (BIC within
@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-EXPLAINED_FACTOR = 1.2     # J within 1.2 x the noise floor (issue 13)
+EXPLAINED_FACTOR = 1.2     # J within 1.2 x the noise floor
 CLEAR_FACTOR = 1.2         # "clearly above noise": J above EXPLAINED_FACTOR x floor, or a signal out of band
 ALIAS_D2 = 2.0             # two fitted hypotheses whose predictions differ by D^2 < 2 (see prediction_d2)
                            # cannot be told apart on this run: Kass & Raftery's "bare mention" of 2 ln B

@@ -12,13 +12,13 @@ under ``mgt-twin launch`` with the IRB killed 80 times (40 on a quiet machine, 4
 two CPU hogs), DDS alone: the plant named the loss 0.02-0.4 s after the kill, but 1.0 s
 after it in 2 kills (the launcher's status had reached another subscriber within 0.1 s),
 and in 2 more the plant's report itself reached that subscriber 1.0 s late -- the 0.5 s
-promise of the fault acceptance broken (the CI failure of ``test/test_launch_faults.py``).
+promise of the fault acceptance (``test/test_launch_faults.py``) broken.
 With the pipe, 20 kills beside the same hogs: at most 0.16 s, though 4 of them still had
-a DDS stall of the fuel loop.  (Since session 9 the shipped Fast DDS profile,
-``config/fastdds_localhost.xml``, gives every participant UDP loopback locators for its
-user data, so no shared-memory port is pushed to any more -- it does not remove the
-transport, it takes it out of the data path -- and kill loops showed the transport could
-also wedge a live process for good; the pipe stays: it costs nothing and needs no DDS.)
+a DDS stall of the fuel loop.  (The shipped Fast DDS profile, ``config/fastdds_localhost.xml``,
+gives every participant UDP loopback locators for its user data, so no shared-memory port
+is pushed to -- it does not remove the transport, it takes it out of the data path; kill
+loops showed the transport can also wedge a live process for good.  The pipe stays with
+that profile: it costs nothing and needs no DDS.)
 
 So the launcher also writes the notice into a pipe it hands to the plant it starts (the
 read end's number in ``MGT_TWIN_LAUNCHER_FD``), and the plant polls that pipe on a wall

@@ -154,7 +154,7 @@ class OverspeedTrip:
     The generator is the rotor's only brake (Eq. 20).  When the speed loop fails -- a
     controller acting on stale samples, a set point above what the engine may run, a
     turbine surplus larger than the IRB's generating limit -- the rotor accelerates
-    without bound: a twin without a trip once ran to 630 krpm in a fault test, far outside
+    without bound: a twin without a trip can run to 630 krpm in a fault test, far outside
     its maps, where a real rotor bursts.  Every gas turbine's control unit therefore acts
     above a fixed speed, whatever the loops do; the plant node does the same, so a control
     fault ends in a loud, safe state (ERROR, no fuel, the rotor run down) instead of

@@ -2,18 +2,18 @@
 
 A lockstep node started into a running graph receives the history of its transient-local
 inputs in one burst; it lets the burst settle for a wall time, then acts on the newest
-sample (the IRB, fuel and sensor nodes' *Start* / *Restarts*).  That wait used to be a
-timer created inside the subscription callback that saw the first sample of the burst,
-and cancelled in its own callback.  Timers created, cancelled or reset at run time are
-where the events executors have had their races (rclcpp issues 2177, 2803, 2889: an
+sample (the IRB, fuel and sensor nodes' *Start* / *Restarts*).  The wait is not a timer
+created inside the subscription callback that sees the first sample of the burst and
+cancelled in its own callback: timers created, cancelled or reset at run time are where
+the events executors have had their races (rclcpp's reports 2177, 2803 and 2889: an
 entity added under load whose event is dropped, a one-shot timer created in an
-overrunning callback never run, a heap left unordered by a reset).  A lost settle timer
-would leave the node alive and silent, so the wait no longer depends on one: a single
-periodic timer, created with the node on the steady clock and never cancelled, polls a
-deadline that the callbacks only set and clear.  (The silent respawned node seen in CI,
-``docs/benchmarks.md`` "Session 9", is better explained by Fast DDS's shared-memory
-transport, which ``config/fastdds_localhost.xml`` now keeps out of the data path; here no
-lost timer was ever observed.)
+overrunning callback never run, a heap left unordered by a reset), and a lost settle
+timer would leave the node alive and silent.  So a single periodic timer, created with
+the node on the steady clock and never cancelled, polls a deadline that the callbacks
+only set and clear.  (A silent respawned node is better explained by Fast DDS's
+shared-memory transport, ``docs/benchmarks.md`` "ROS transport", which
+``config/fastdds_localhost.xml`` keeps out of the data path; a lost timer has not been
+observed.)
 """
 from __future__ import annotations
 
@@ -77,9 +77,7 @@ def run_start_pending(burst, polls: int, have_reading: bool, max_polls: int = RU
     after a step).  A node restarted into a young run -- younger than its reader's depth --
     sees step 0 first as well, because its history burst starts there; should the rest of
     the burst come a settle period late (under load), a restarted fuel controller would
-    answer step 0 as the start, from the run's initial state: not bumpless.  (Found while
-    chasing the restart test's failures of sessions 9 and 10, which were that test's own
-    late-matching reader, ``test_faults.py``.)  So step 0 counts as the start only once it
+    answer step 0 as the start, from the run's initial state: not bumpless.  So step 0 counts as the start only once it
     stayed the newest for ``RUN_START_POLLS`` settle periods with no reading in (a reading
     means the plant has stepped: wait for the burst's newer samples), and after
     ``max_polls`` periods in any case.

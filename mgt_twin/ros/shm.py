@@ -7,7 +7,7 @@ range whatever the profile says, so the segment is made even though the data pat
 use it (``config/fastdds_localhost.xml``).  A process that ends cleanly removes both; a
 SIGKILLed one never does, so every killed node -- the fault tests kill dozens, a user's
 crashed node one each time -- leaves 0.55 MB of RAM behind in ``/dev/shm`` until the host
-reboots (measured here: 647 of them, 343 MB, after a day of kill loops and three CI runs).
+reboots (a day of kill loops and test runs can leave hundreds of them, hundreds of MB).
 
 A segment whose lock file nobody holds belongs to no live process: :func:`clean_dead_segments`
 removes it and its lock file, as Fast DDS's own ``fastdds shm clean`` does.  A live owner's

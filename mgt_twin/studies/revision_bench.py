@@ -1,7 +1,7 @@
 """``mgt-twin bench --against REV``: the kernel's per-step cost against another commit, in one run.
 
 A speed change of a few percent is invisible between two benchmark runs on a shared
-machine (issue 10: the same tree measured 1509-1849 x real time within one day).  What can
+machine (the same tree can measure 1509-1849 x real time within one day).  What can
 be trusted is a ratio of the two trees measured *alternately*, in the same minutes, under
 the same load.  This module exports ``REV`` with ``git archive`` into a temporary folder,
 then times the ``hot_start`` scenario (one engine, plant + controllers + thermocouple, no
@@ -10,8 +10,8 @@ interpreter per tree and round -- this tree, then ``REV``, ``rounds`` times -- a
 the medians and their ratio.  With ``--against-ensemble`` each interpreter then runs the
 256-engine ensemble once as well (``ensemble_ratio``).
 
-Issue 11's cost acceptance reads this figure: with every effect channel neutral, the step
-of the commit that added the channels may cost at most 20 % more than its parent's.
+The effect channels' cost goal reads this figure: with every effect channel neutral, the
+step of the commit that added the channels may cost at most 20 % more than its parent's.
 
 Each interpreter compiles the tree's kernel on its first use (numba's cache is keyed to the
 tree's sources, :mod:`mgt_twin.model.jitcache`), outside the timed runs.
@@ -32,8 +32,8 @@ from ..errors import UserError
 from ..paths import PACKAGE_DIR
 
 ROUNDS = 3
-# Times hot_start in the tree on sys.path: the same public objects exist in every tree of the
-# issue-8 layout.  The fastest of the repeats, not their median: on a shared machine the
+# Times hot_start in the tree on sys.path: the same public objects exist in every tree with
+# mgt_twin/studies/benchmark.py.  The fastest of the repeats, not their median: on a shared machine the
 # other load only ever adds time, so the minimum is the estimate of the step's own cost.
 _SNIPPET = """
 import json, sys, time
@@ -90,7 +90,7 @@ def export_revision(rev: str, dest: Path) -> str:
         tf.extractall(dest, filter="data")
     tar_path.unlink()
     if not (dest / "mgt_twin" / "studies" / "benchmark.py").is_file():
-        raise UserError("--against", "REV", "a commit with mgt_twin/studies/benchmark.py (the layout of issue 8)", rev)
+        raise UserError("--against", "REV", "a commit with mgt_twin/studies/benchmark.py (the package's layers)", rev)
     return sha
 
 
@@ -119,10 +119,10 @@ def against(rev: str, repeats: int = 5, rounds: int = ROUNDS, base: str | None =
     With ``ensemble_n`` each interpreter also runs that many engines once, and the dict gets
     their engine-seconds per second in each tree (``ensemble_sim_seconds_per_second_rounds``,
     ``..._against_rounds``) and the median of the paired ratios (``ensemble_ratio``, > 1 is
-    faster).  Why: the ensemble figure is the one issue 10 still misses, and two separate
-    bench runs of it differ by +-20 % on this machine.  Alternated rounds still scatter: the
-    same kernel against itself gave 1.155 over 5 rounds (docs/benchmarks.md, "Session 8"),
-    so read a ratio against that, or take more rounds.
+    faster).  Why: two separate bench runs of the ensemble figure differ by +-20 % on a
+    shared 2-core machine.  Alternated rounds still scatter: the same kernel against itself
+    gave 1.155 over 5 rounds (docs/benchmarks.md, "How far a ratio can be trusted"), so read
+    a ratio against that, or take more rounds.
     """
     log = log if log is not None else (lambda s: print(s, file=sys.stderr, flush=True))
     with tempfile.TemporaryDirectory(prefix="mgt_twin_rev_") as tmp:

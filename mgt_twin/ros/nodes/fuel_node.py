@@ -59,7 +59,7 @@ from ..settle import SettleWait, run_start_pending
 
 NODE_NAME = "fuel_controller"
 RESTART_WAIT_PERIODS = 60      # lockstep restart: most settle periods (0.3 s) to wait for a live flow reading;
-#                                20 (6 s) once ran out in CI over UDP loopback (the volatile flow reader matched late)
+#                                over UDP loopback under load a volatile reader can match late, and 6 s can run out
 PARAMS = SHARED + (
     Param("fuel_closed_loop", True, "closed loop on TOT_ref before any cmd/fuel_closed_loop (no scenario)"),
     Param("tot_ref_k", 0.0, "TOT set point before any cmd/tot_ref, K (0: config design value)", 0.0, 1300.0),

@@ -30,15 +30,15 @@ periods with no power reading in (:func:`mgt_twin.ros.settle.run_start_pending`)
 Stalls.  In lockstep the plant steps only on the IRB's answers, so any queue of speed
 samples in front of the IRB would become a loop delay that never drains: after a stall of
 the IRB's link (the plant declared the command lost and stepped on with its stand-in
-governor), a reader with the loop's deep queue answered every queued sample in turn, one
-plant step per answer, so the IRB kept acting on samples as old as the stall -- seconds of
-delay in a 100 Hz speed loop, which drove the shaft to 155-236 krpm after a speed step
+governor), a reader that answers every sample of the loop's deep queue in turn gets one
+plant step per answer, so the IRB would keep acting on samples as old as the stall -- seconds
+of delay in a 100 Hz speed loop, which drives the shaft to 155-236 krpm after a speed step
 (`test_launch_faults.py::test_irb_stall_in_lockstep...`).  So in lockstep the IRB answers
 only the newest speed sample queued (:func:`mgt_twin.ros.messages.newest` takes and drops
 the older ones; the plant waits for the answer to each step, so in normal operation no
 more than one is ever queued), and it reads the newest power reading in every mode.  The
-queues stay deep: a depth-1 reader of the transient-local speed topic once never answered
-after a respawn (CI, not traced).  A speed sample more than ``resume_gap_s`` after the last
+queues stay deep: with a depth-1 reader of the transient-local speed topic a respawned IRB
+has been seen never to answer (cause not traced).  A speed sample more than ``resume_gap_s`` after the last
 one answered means the plant's stand-in governor held the shaft meanwhile: the IRB
 re-engages bumpless from the measured power and speed (as after a restart) instead of
 going on from its pre-stall state.

@@ -144,9 +144,9 @@ class ResidualMonitorNode(Node):
         self._summary, self._ratios = None, {}
         # transient local, as both writers offer (sensor node, replay driver): a reader matched
         # a moment late gets the samples published before the match.  Volatile, the side that
-        # matched late lost its first samples, so the unstamped signals (Float64: P_el, air
-        # flow), paired by arrival order, were paired a few samples apart (CI: J 20.95 live
-        # against compare's 15.0 on the same span, test_replay.py)
+        # matched late would lose its first samples, and the unstamped signals (Float64: P_el,
+        # air flow), paired by arrival order, would be paired a few samples apart (a live J
+        # far above compare's on the same span, which test_replay.py checks)
         qos = loop_qos(latched=True)
         for name, ch in self.ch.items():
             sig = ch.sig
