@@ -1,4 +1,4 @@
-"""Every bad input a clear error (issue 9): bags, CSV logs, configs, arguments and output paths.
+"""Every bad input a clear error: bags, CSV logs, configs, arguments and output paths.
 
 Each case runs the command line (:func:`mgt_twin.cli.main.main`, in-process for speed; a
 representative handful through ``python -m mgt_twin.cli`` in a fresh interpreter) and

@@ -58,7 +58,7 @@ def test_bands_follow_the_declared_instruments(cfg):
     fs = cfg.instruments["compressor_outlet_pressure"].full_scale
     for reading in (1.1e5, 2.6e5):
         assert p2.accuracy(cfg, reading) == pytest.approx(0.002 * fs)
-    # the issue's figure: at a hot start's 1.1 bar a 4 bar transducer's band is ~0.7 % of reading
+    # at a hot start's 1.1 bar a 4 bar transducer's band is ~0.7 % of reading
     assert 100 * p2.accuracy(cfg, 1.1e5) / 1.1e5 == pytest.approx(0.727, abs=0.01)
     ffs = cfg.instruments["fuel_mass_flow"].full_scale
     for m in (2e-4, 8e-4):
@@ -78,9 +78,9 @@ def test_bands_follow_the_declared_instruments(cfg):
 
 def test_speed_line_corrections_reach_the_engine(cfg):
     """Each compressor.speed_* coefficient changes the engine away from design speed and
-    nothing at design speed.  (On the merged model the scaled map tables were cached per
-    design values without these keys: every speed_* parameter had a zero Jacobian column,
-    the fit left them at their prior and the calibration failed its acceptance.)"""
+    nothing at design speed.  (A map-table cache keyed on the design values without these
+    keys would give every speed_* parameter a zero Jacobian column: the fit would leave them
+    at their prior and the calibration would miss its goal.)"""
     from mgt_twin.model.steady import steady_state
     part = 0.8 * cfg["design.speed_rpm"]
     base = steady_state(cfg, speed_rpm=part, m_f=6e-4).y
@@ -156,7 +156,7 @@ def test_calibrated_twin_is_within_band_on_the_fit_and_the_held_out_run(fitted):
         ev = objective(compare(bag, cal))
         results[bag.name] = (ev.within, round(ev.j, 3))
     print("calibrated:", results, "noise floor", round(floor, 3), "seconds", res["calibrate_seconds"])
-    # issue 12's acceptance: >= 12 of 13 within band and J <= 1.5 x the noise floor, on the fit
+    # the calibration goal: >= 12 of 13 within band and J <= 1.5 x the noise floor, on the fit
     # run and on the run the fit never saw (uncalibrated: 11 of 13 outside, J 9.6 / 11.5)
     for name, (within, j) in results.items():
         assert within >= 12 and j <= 1.5 * floor, (name, results, floor)
@@ -303,7 +303,7 @@ def test_csv_with_unmeasured_channels_and_gauge_pressure(tmp_path, cfg):
     assert r["overall"]["signals_scored"] == 11
 
 
-# --- diagnosis on top of the calibration (issue 12): the bench engine is the truth, the
+# --- diagnosis on top of the calibration: the bench engine is the truth, the
 # calibrated config the twin; short scenarios and small candidate sets keep these lean (the
 # full library runs in `mgt-twin bench-diagnosis`)
 BENCH = ROOT / "config" / "bench_engine.yaml"

@@ -1,4 +1,4 @@
-"""The kernel's generic effect channels (issue 11): complete, neutral to the last bit,
+"""The kernel's generic effect channels: complete, neutral to the last bit,
 energy-conserving, and never run from a stale compiled kernel."""
 from __future__ import annotations
 
@@ -16,39 +16,15 @@ from mgt_twin.model.simulate import run_scenario
 from mgt_twin.model.steady import steady_state
 
 # SHA-256 of the outputs (the 49 columns Y.TIME .. Y.TOT_REF) of the shipped hot_start run and
-# of the nominal steady point, recorded with main commit 3f761c2 (exact isentropic method, direct
-# Newton steady solver) -- the kernel *before* the effect
-# channels existed.  With every channel neutral the kernel must reproduce them bit for bit.
-# A deliberate change of the kernel's arithmetic (a new model version) re-records them:
+# of the nominal steady point, with every effect channel neutral.  The first 49 columns are the
+# outputs a kernel without effect channels has, so these digests hold the channels to being
+# neutral to the last bit; the check that stays exact whatever the arithmetic is the one below:
+# every library effect at neutral gives the same run.
+# A deliberate change of the kernel's arithmetic (a new model version: e.g. a faster but not
+# bit-identical Newton start or division order) re-records them, and its commit says by how
+# much the outputs moved against the previous digests:
 #   git worktree add /tmp/old <commit>; PYTHONPATH=/tmp/old python -c "..." (see _digest).
 BASELINE_COLS = 49
-# recorded on commit dfd303e (issue 10's power meter and reference shaper, no effect channels yet):
-#   hot start 04f6ccdf..., steady 0283573c...
-# Re-recorded on branch core3 (issue 10 throughput), whose kernel arithmetic changed on purpose:
-# exact matching slope, closed-form Eq. 21 inverse, 2-pass recuperator cells, 1e-6 T Newton stop,
-# multipliers for 1/3 and 1/5 in h and s°, a quadratic Taylor factor for the last pass's exp.
-# Against dfd303e's arithmetic (with neutral channels,
-# i.e. main 427e256) its hot_start and speed_steps move by < 1.3e-6 K, 1.1e-4 W of P_el and 3e-9 in
-# beta (test_kernel_core checks each shortcut against its slow reference); no pre-channel kernel
-# exists with the new arithmetic, so the first two digests are the neutral-channel kernel of core3
-# and the check that stays exact is the one below: every library effect at neutral = that run.
-# Re-recorded on branch core4 (issue 10, ensemble): the matching starts from beta extrapolated over
-# the last three steps (kernel._beta_start) and remembers its Newton-refined beta, so the accepted
-# root moves inside the matching tolerance: hot_start and speed_steps within 1.3e-7 K, 6.4e-6 W of
-# P_el, 1.3e-9 in beta, 1.1e-4 Pa (core3's hot start d08d8426...; the steady digest is unchanged).
-# Then (core4 too) each bounded-recuperator cell starts from its own memory of the last step
-# (recuperator._own_stream): hot_start and speed_steps within 4.1e-7 K, 4.7e-6 W, 1.1e-10 in beta
-# of the predictor commit (its hot start 5b1fb342...); steady unchanged (a steady solve has no memory).
-# Re-recorded on branch core5 (issue 10, step cost): the isentropic Newton on T(s°) starts from the
-# last step's T_is (X.T_IS_C, X.T_IS_T) instead of the constant-kappa outlet, so it stops one to
-# three steps earlier on the same root (nasa7.NEWTON_STOP, ~1e-12 T).  Against main ee1a664 (its
-# hot start c37d3b41...): hot_start and speed_steps within 2.2e-10 K, 5e-8 W of P_el and P_t,
-# 2.6e-8 Pa, 3e-13 in beta (every state <= 3e-13 relative); steady unchanged (no memory there).
-# Re-recorded in session 14 (issue 10, ensemble): divisions off the matching's serial chain
-# (a beta lookup multiplies by 1/dbeta, stored in the map's ax; corrected flows divide once;
-# 1/p5 and 1/m_gas taken before they are needed).  Against main 60ff66e (its hot start
-# 92b2b55a..., steady 75ad3d8f...): hot_start and speed_steps within 3.1e-12 K, 2.9e-10 W of
-# P_el, 8.4e-10 Pa, 7e-15 in beta; the steady point within 4.6e-13 K, 2.2e-10 W, 2.9e-10 Pa.
 HOT_START_SHA = "bfab7aae4f736dea8a5b5272a6e3476a78e9575e86eb8516cf99ed0ea8bf1d57"
 STEADY_SHA = "0e0e78c85d1d4b79e66e18b83dbe1cd057b71fe7b1aac58304c59997608fc014"
 

@@ -108,11 +108,11 @@ def test_objective_is_mean_error_in_band_units():
 # --- the shipped bags ----------------------------------------------------------------------
 
 # On the 400 s shipped bags the whole library (16 plant effects, 80 instrument faults) costs
-# minutes per run until the ensemble search of issue 13; these tests fit the three original
-# candidates, the two others that warm the intake or lower its pressure, and every
-# output-channel instrument fault (no re-run).  Not here: intake_heat_soak, which at
-# tau_s -> 0 *is* turbine_compressor_heat (an ambiguity for issue 13 to report).  Each
-# library effect is recovered on its own bag in test/test_effect_library.py.
+# minutes per run in this one-effect-at-a-time search; these tests fit three candidates, the
+# two others that warm the intake or lower its pressure, and every output-channel instrument
+# fault (no re-run).  Not here: intake_heat_soak, which at tau_s -> 0 *is*
+# turbine_compressor_heat (an ambiguity, which diagnose_trusted reports).  Each library
+# effect is recovered on its own bag in test/test_effect_library.py.
 def _shipped_candidates() -> list[str]:
     from mgt_twin.effects import fault_names
     return (["turbine_compressor_heat", "efficiency_scale", "recuperator_heat_loss", "generator_heat_to_intake",

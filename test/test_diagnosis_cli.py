@@ -1,4 +1,4 @@
-"""``mgt-twin diagnose`` for people (issue 13 part 5) and the separating test, kept lean:
+"""``mgt-twin diagnose`` for people (report, written config) and the separating test, kept lean:
 one 90 s bag in tmp_path, two or three candidates.
 
 The bag here is recorded by the shipped engine itself: these tests check what the command

@@ -1,11 +1,11 @@
-"""Forward selection's later rounds (issue 13, two effects at once): the joint Gauss-Newton
+"""Forward selection's later rounds (two effects at once): the joint Gauss-Newton
 refit, the added-effect margin and the kernel aliases of a chosen set.
 
 The fits run on a synthetic evaluator (no kernel): residuals linear in two effects'
 parameters whose signatures nearly coincide, so a coordinate fit that holds the first
-effect cannot reach the pair's optimum -- the situation of bench-diagnosis seed 1, case 5
-(compressor efficiency 0.904 alone; with the true 2.18 x bearing loss the pair's optimum is
-0.93).
+effect cannot reach the pair's optimum -- as in a bench-diagnosis case of a worn compressor
+with a bearing loss (compressor efficiency 0.904 fitted alone; with the true 2.18 x bearing
+loss the pair's optimum is 0.93).
 """
 from __future__ import annotations
 

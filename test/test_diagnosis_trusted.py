@@ -1,4 +1,4 @@
-"""Issue 13: a diagnosis that is honest on data the twin did not make.
+"""A diagnosis that is honest on data the twin did not make.
 
 The bags here are recorded (in memory) from the benchmark's truth engine -- the shipped
 config with changed UA, bearing and turbine losses (``benchmark.TRUTH_CHANGES``), not the

@@ -1,4 +1,4 @@
-"""The effect library (issue 11): listed, with signatures that hold, each one recorded on a
+"""The effect library: listed, with signatures that hold, each one recorded on a
 synthetic bench and recovered by ``diagnose --effects NAME``; instrument faults; plugins.
 
 The recording tests use short scenarios (``test/data/fx_*.yaml``): the truth is the twin

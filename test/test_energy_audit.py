@@ -1,11 +1,11 @@
 """Energy audit of both scenarios from the 10 Hz record, with Cantera as the enthalpy oracle.
 
-Issue 10 found two model faults with such an audit: the hot start closed its energy
-balance only to 1.05 % of the fuel energy, because the 10 Hz N_ref staircase kicked the
-IRB's feed-forward at every sample and the record took P_el from exactly that 10 ms
-step (recorded 10.00 kW against 11.20 kW true at 140-150 s, measured before the fix).
-The fix (control/irb.py: a reference shaper; kernel._power_meter: P_el averaged over
-the sample period) is checked here three ways:
+Such an audit finds two model faults of a plain record: the hot start closes its energy
+balance only to 1.05 % of the fuel energy when the 10 Hz N_ref staircase kicks the IRB's
+feed-forward at every sample and the record takes P_el from exactly that 10 ms step
+(recorded 10.00 kW against 11.20 kW true at 140-150 s).  The model's answer
+(control/irb.py: a reference shaper; kernel._power_meter: P_el averaged over the sample
+period) is checked here three ways:
 
 * the whole-engine energy balance of each scenario, integrated from what the run
   *records* at 10 Hz, closes to 1e-4 of the fuel energy with every heat store counted
@@ -16,8 +16,8 @@ the sample period) is checked here three ways:
 * the recorded P_el equals the mean of the true per-step P_el (a 100 Hz run through the
   live path: ``Plant.step`` as the plant node calls it, the IRB of the kernel and the
   IRB node's :class:`IRBSpeedController` side by side) over each sample period to 0.1 %;
-* the 10 Hz staircase of the hot-start ramp no longer kicks the IRB (before: 1413 W
-  step-to-step changes of P_el during the ramp; after: 1.5 W).
+* the 10 Hz staircase of the hot-start ramp does not kick the IRB (step-to-step changes
+  of P_el during the ramp of 1.5 W, where the raw staircase gives 1413 W).
 """
 from __future__ import annotations
 
@@ -31,8 +31,8 @@ from mgt_twin.model.layout import NY, P, U, X, Y
 from mgt_twin.model.plant import Plant
 from mgt_twin.model.scenario import build_inputs, initialise, load_scenario
 
-AUDIT_TOL = 1e-4          # of the fuel energy (issue 10 acceptance)
-METER_TOL = 1e-3          # recorded P_el against the mean of the true P_el (issue 10 acceptance)
+AUDIT_TOL = 1e-4          # of the fuel energy (the energy goal)
+METER_TOL = 1e-3          # recorded P_el against the mean of the true P_el (the power-meter goal)
 T0 = 298.15               # K, reference temperature of the heating value
 SCENARIOS = ("hot_start", "speed_steps")
 
@@ -165,12 +165,12 @@ def test_energy_balance_closes_from_the_record(cfg, streams, name):
 
 
 def test_audit_detects_a_single_10ms_power_sample(cfg, streams):
-    """The audit can fail: the hot start with the old record (P_el as one 10 ms value per
+    """The audit can fail: the hot start with a plain record (P_el as one 10 ms value per
     sample) and the raw staircase reaching the IRB misses the tolerance by far.
 
-    The old model is rebuilt from this one: one input row per step (the 10 Hz rows held
+    The plain model is built from this one: one input row per step (the 10 Hz rows held
     over their 10 steps), so the shaper's period is one step (no shaping) and every step
-    is recorded; every 10th row is the old 10 Hz record.  Fuel is open loop here, so the
+    is recorded; every 10th row is the plain 10 Hz record.  Fuel is open loop here, so the
     fuel law running every step changes nothing.
     """
     pl, u, x0, _, _ = _run(cfg, "hot_start")

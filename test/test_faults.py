@@ -35,13 +35,12 @@ ROOT = Path(__file__).resolve().parents[1]
 rclpy = pytest.importorskip("rclpy")
 # One pytest worker runs this file's tests one after the other (``make test`` distributes
 # by group, ``--dist loadgroup``).  Side by side -- a four-process lockstep graph on one
-# worker, a restart rig on the other, as load scheduling paired them -- 9 of 45 runs of
-# the four lockstep tests failed on this 2-core machine in session 14 (none with the
-# graph alone, 10 runs, or the rigs alone, 20; none in 8 runs grouped).  Seen: a rig's
-# fuel node answered a TOT sample (j = 60) its own publisher never sent; the graph's
-# watcher had not yet discovered the fuel controller at the kill (node names logged).
-# The leased domains were distinct; the first is not explained (docs/benchmarks.md,
-# "Session 14").
+# worker, a restart rig on the other, as load scheduling pairs them -- 9 of 45 runs of
+# the four lockstep tests failed on a 2-core machine (none with the graph alone, 10 runs,
+# or the rigs alone, 20; none in 8 runs grouped).  Seen: a rig's fuel node answered a TOT
+# sample (j = 60) its own publisher never sent; the graph's watcher had not yet discovered
+# the fuel controller at the kill (node names logged).  The leased domains were distinct;
+# the first is not explained (docs/benchmarks.md, "ROS tests on one worker").
 pytestmark = pytest.mark.xdist_group("faults_graphs")
 
 from mgt_twin.model.contract import load_contract  # noqa: E402
@@ -87,9 +86,8 @@ class Watcher:
         fc = c.internal["fuel_command"]
         # transient local: a restarted controller's first commands reach this reader even
         # when it matches the new publisher late (the controller's publisher keeps them).
-        # A volatile reader once missed them and took a later command, wound up towards the
+        # A volatile reader can miss them and take a later command, wound up towards the
         # valve limit, for the first: "not bumpless" with the node's log saying bumpless
-        # (session 11; likely the CI failures of sessions 9 and 10 too)
         self.node.create_subscription(msg_class(fc.msg_type), fc.topic,
                                       lambda m: self.cmds.append((time.monotonic(), decode(m, fc.field)[0])),
                                       loop_qos(latched=True))
@@ -229,8 +227,8 @@ def test_fuel_controller_killed_and_restarted(graph, cfg):
     before = w.diag[w.diag.index(ok) - 1]                                 # the status just before
     m_before = float(before[3]["fuel_flow_kg_s"])                         # applied flow then
     # the flow may ramp on between that status and the restart's first answer: diagnostics
-    # come every 0.5 s wall, and under load the ramp of that gap alone once exceeded the
-    # 10 % allowance (CI, session 8)
+    # come every 0.5 s wall, and under load the ramp of that gap alone can exceed the
+    # 10 % allowance
     ramp_on = RAMP_KG_S2 * max(t_ok - float(before[3]["sim_time_s"]), 0.0) if before[3]["fuel"] == "ramp" else 0.0
     print(f"fuel controller restarted: OK again at sim {t_ok:.2f} s; fuel ramped down to {m_before:.3e} kg/s, "
           f"first new command {first_new:.3e} kg/s (ramp since that status {ramp_on:.1e} kg/s)")
@@ -252,7 +250,7 @@ def test_fuel_controller_killed_and_restarted(graph, cfg):
     applied = float(d[3]["fuel_flow_kg_s"])
     # the status reports the command applied when it was sent; the newest command may be a
     # later one (lockstep runs faster than wall time, the PI output is rising: 6 % apart
-    # once in CI, session 11), so it is compared with the commands received up to then
+    # under load), so it is compared with the commands received up to then
     sent = [v for t, v in w.cmds if t <= d[0]][-20:]
     cmd = min(sent, key=lambda v: abs(applied - v))
     print(f"TOT loop closed again: fuel {applied:.3e} kg/s at sim {float(d[3]['sim_time_s']):.2f} s, "

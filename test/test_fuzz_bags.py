@@ -1,4 +1,4 @@
-"""Byte flips in a shipped bag: refused with one clear line, or read exactly as before (issue 9).
+"""Byte flips in a shipped bag: refused with one clear line, or read exactly as unflipped.
 
 100 copies of ``bags/hot_start_clean``, each with one bit of its MCAP file flipped at a
 position drawn with a fixed seed.  Each copy must either be refused with a one-line

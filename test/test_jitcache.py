@@ -40,8 +40,8 @@ def test_cold_cache_prints_one_notice_then_silence(tmp_path):
 def test_processes_starting_together_all_take_the_keyed_cache(tmp_path):
     """Processes that import mgt_twin at the same moment (the nodes of ``mgt-twin launch``)
     must all take the keyed cache under the base directory.  With one shared probe file
-    name they removed each other's probe, and a loser took the cold fallback cache in the
-    temp directory and compiled for minutes (session 11).  Checked with threads probing
+    name they would remove each other's probe, and a loser would take the cold fallback
+    cache in the temp directory and compile for minutes.  Checked with threads probing
     in a tight loop, the way the race ran, and with processes started together."""
     import threading
 

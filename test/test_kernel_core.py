@@ -1,6 +1,6 @@
-"""The fast core's shortcuts (issue 10, throughput) against slow, independent references.
+"""The fast core's shortcuts against slow, independent references.
 
-Each cheaper form in the kernel is checked here against the plain form it replaced, written
+Each cheaper form in the kernel is checked here against the plain form it stands for, written
 out in Python: the exact matching slope against a central difference, the closed-form inverse
 of the pipe loss against Eq. 21 itself, the walked beta(pr) against a bisection, the bounded
 recuperator (2 passes, neighbour-predicted mean c_p; or one division from each cell's memory

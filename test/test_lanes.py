@@ -1,4 +1,4 @@
-"""The ensemble's blocked step (issue 10, ensemble throughput) against the one-engine step.
+"""The ensemble's blocked step against the one-engine step.
 
 ``kernel.run`` steps blocks of engines together, with their recuperators side by side
 (``recuperator.step_lanes``, vectorised across engines).  Its promise is that every engine's

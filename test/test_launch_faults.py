@@ -1,4 +1,4 @@
-"""Fault acceptance under the real ``mgt-twin launch`` (issue 9): every node killed in turn.
+"""Fault acceptance under the real ``mgt-twin launch``: every node killed in turn.
 
 One ``python -m mgt_twin.cli.main launch --respawn`` per mode (free-running at wall speed,
 and lockstep), steady start at 80 % speed, noise off.  For the fuel controller, the sensor
@@ -328,11 +328,11 @@ def test_irb_stall_in_lockstep_hands_back_without_a_loop_delay(cfg, tmp_path):
     plant declares the command lost and steps on with its stand-in governor, the IRB comes
     back: a speed step right then must be followed as from a fresh loop.
 
-    The failure this guards against (CI, session 6): the IRB's deep speed queue held every
-    sample the plant published during the stall, and in lockstep each answer lets the plant
-    take one step, so the IRB went on answering samples as old as the stall -- a loop delay
-    of seconds that never drained.  A speed step then drove the shaft to 155-236 krpm (runs
-    of this test before the fix); in CI a fuel transient did the same (630 krpm).
+    The failure this guards against: the IRB's deep speed queue holds every sample the
+    plant published during the stall, and in lockstep each answer lets the plant take one
+    step, so an IRB that answers them in turn goes on answering samples as old as the
+    stall -- a loop delay of seconds that never drains.  A speed step then drives the shaft
+    to 155-236 krpm, and a fuel transient can do the same (630 krpm).
     """
     target = 1.1 * SPEED_FRAC * cfg["design.speed_rpm"]
     with DeskGraph(tmp_path) as g:

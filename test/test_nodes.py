@@ -360,8 +360,8 @@ def test_clock_matches_wall(cfg, dom):
     after a late step are left out of the wall comparison (counted and printed), and the
     rest must agree within 0.1 % of each signal's largest magnitude in the run.  The plant
     lists every late step of the run here (``late_steps_listed`` above the run's 800 steps;
-    its default lists the newest 100, and a CI run under load once had more, so late steps
-    passed for timely ones and their samples were compared)."""
+    its default lists the newest 100, and a run under load can have more: late steps would
+    then pass for timely ones and their samples be compared)."""
     seconds = 8.0
     n = int(round(seconds / 0.1)) + 1
     every = ("--param", f"plant:late_steps_listed:={int(round(seconds / 0.01)) + 100}")

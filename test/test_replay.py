@@ -43,7 +43,7 @@ def test_replay_matches_compare(cfg, tmp_path):
 
 
 def test_diagnostics_show_the_error_falling_with_the_found_effect(cfg, tmp_path):
-    """Issue 13, "for people": replayed with the config ``diagnose --write-config`` writes
+    """Diagnosis for people: replayed with the config ``diagnose --write-config`` writes
     (here the effect ``bags/hot_start_heat`` hides), the residual monitor's summary on
     /diagnostics reports a J far below the baseline twin's, on the same span, and close to
     what compare scores; its recent-window J is what an operator watches fall."""

@@ -1,4 +1,4 @@
-"""Calibration to Table 1 and the steady-state JSON of ``mgt-twin steady`` (issue: physics core)."""
+"""Calibration to Table 1 and the steady-state JSON of ``mgt-twin steady``."""
 from __future__ import annotations
 
 import json

@@ -3,7 +3,7 @@ Fast DDS's shared memory (``config/fastdds_localhost.xml``, set by
 ``mgt_twin.ros.domain.localhost_environ``).
 
 Why it matters: with shared memory a SIGKILLed peer can wedge a live process for good
-(``tools/dds_wedge.py``; docs/benchmarks.md, "Session 9").  Checked here the way it can
+(``tools/dds_wedge.py``; docs/benchmarks.md, "ROS transport").  Checked here the way it can
 be seen from outside: two processes with the environment every node gets
 (:func:`mgt_twin.ros.domain.ros_env`) exchange messages, and neither has mapped a Fast
 DDS shared-memory *port* (``/dev/shm/fastdds_port*``: a port is mapped by its owner and

@@ -1,7 +1,7 @@
-"""Validation on the SHIPPED bags (bags/README.md): the issue's acceptance, and the
+"""Validation on the SHIPPED bags (bags/README.md): compare's acceptance, and the
 "add the effect and watch the error fall" story.
 
-* ``mgt-twin compare bags/hot_start_heat --json``: the issue's JSON keys; the baseline twin is
+* ``mgt-twin compare bags/hot_start_heat --json``: compare's JSON keys; the baseline twin is
   outside the band on compressor outlet pressure and temperature in at least one failing
   window, inside it on shaft speed;
 * ``bags/hot_start_clean`` (no effect): every signal ``within_uncertainty`` -- the noise floor;
@@ -35,7 +35,7 @@ OUTPUTS = {"compressor_outlet_temperature", "compressor_outlet_pressure", "recup
 
 @pytest.fixture(scope="module")
 def heat_cli():
-    """The issue's acceptance command, run as a user runs it."""
+    """The acceptance command, run as a user runs it."""
     proc = run_cli("compare", str(HEAT), "--json")
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout)
@@ -108,7 +108,7 @@ def test_shipped_clean_bag_within_uncertainty(clean, cfg):
         if name != "electrical_power":        # power: short windows at its zero crossing (light-off)
             wins = v["failing_windows"]
             if name == "turbine_outlet_temperature":
-                # Known limit (merged model, this session): the TOT band is now Table 2's class-1
+                # Known limit: the TOT band is Table 2's class-1
                 # tolerance of the reading in degC (0.4 %, floor 1.5 K), narrower than 0.4 % of
                 # the reading in K, and the twin's light-off transient (initial state estimated
                 # from the bag's first 3 s) leaves short windows in the first ~45 s.  After the

@@ -155,8 +155,8 @@ def kernel_aliases(sel, chosen: Model | None) -> list[Model]:
     kernel columns (:func:`_form`), so with their own fitted values they are one hypothesis
     (``efficiency_scale``'s compressor efficiency and ``compressor_deterioration``'s, both
     ``P.FX_ETA_C``).  Why not ``selection``'s exact test alone: it needs the two fits to land
-    on the same value to the last digit; 0.8679 against 0.8682 made them an "ambiguity"
-    (bench-diagnosis seed 2, case 3) and, before, a wrong "explained" (seed 0, case 31)."""
+    on the same value to the last digit; 0.8679 against 0.8682 makes them an "ambiguity"
+    (bench-diagnosis seed 2, case 3) or a wrong "explained"."""
     if chosen is None or len(chosen.terms) != 1 or chosen.k() == 0:
         return list(sel.aliases)
     form = _form(chosen)

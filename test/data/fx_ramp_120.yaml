@@ -1,4 +1,4 @@
-# Short hot start for the effect recording tests (issue 11): recuperator hot, 10 s held at
+# Short hot start for the effect recording tests (test_effect_library.py): recuperator hot, 10 s held at
 # 50 % (compare estimates the start from the first seconds), fuel and N_ref ramped to 100 %
 # over 40 s (open loop), then held to 120 s.  Long enough
 # for the casings and the heat soak to move, short enough to keep one twin run ~0.1 s.

@@ -1,4 +1,4 @@
-# Load steps for the lag time constants (issue 11's recording test of intake_heat_soak): a
+# Load steps for the lag time constants (test_effect_library.py's recording of intake_heat_soak): a
 # lag is identifiable only from the response after a step, for several time constants.
 # Hot start at 50 %, ramp to 100 % over 20 s, then steps 100 -> 60 -> 100 -> 70 -> 100 %
 # every 100 s, each held 2.5 x the 40 s lag.  On the 120 s ramp of the other recording

@@ -1,4 +1,4 @@
-# Speed and fuel steps for the instrument-fault tests (issue 11): a slow or late channel
+# Speed and fuel steps for the instrument-fault tests (test_effect_library.py): a slow or late channel
 # shows on fast changes.  Hot start at 60 % speed, N_ref stepped to 100 % at 10 s with the
 # fuel ramped up over 10 s, then down to 80 % / 70 % fuel at 60 s; open-loop fuel.
 name: fx_steps_100
