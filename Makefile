@@ -17,7 +17,7 @@ TESTS ?= test
 # ROS_DOMAIN_ID).
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: venv install lint test demo bench clean distclean
+.PHONY: venv install lint test demo bench docs-figures docs-bench clean distclean
 
 venv: $(VENV)/.stamp
 
@@ -65,6 +65,19 @@ demo: install
 
 bench: install
 	$(VENV)/bin/mgt-twin bench --json
+
+# Every generated figure of README.md, bags/README.md and docs/ (tools/doc_figures.py): the
+# bag figures from bags/figures.json, the config figures solved from config/.  BENCH=FILE and
+# DIAGNOSIS="FILE ..." also write the machine tables from results recorded by `docs-bench` or
+# `tools/doc_figures.py measure`.
+docs-figures: install
+	$(VPY) tools/doc_figures.py $(if $(BENCH),--bench $(BENCH)) $(if $(DIAGNOSIS),--diagnosis $(DIAGNOSIS))
+
+# mgt-twin bench --json recorded with the commit, the CPU, the cores and the load
+# (out/bench.json), then the benchmark table of README.md and docs/benchmarks.md.
+docs-bench: install
+	$(VPY) tools/doc_figures.py measure out/bench.json -- bench --json
+	$(VPY) tools/doc_figures.py --bench out/bench.json
 
 clean:
 	rm -rf build install log out .pytest_cache *.egg-info

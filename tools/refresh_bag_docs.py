@@ -1,19 +1,22 @@
-"""Re-record the shipped bench bags and regenerate every figure the docs quote from them.
+"""Re-record the shipped bench bags and measure every figure the docs quote from them.
 
 Run from the repository root after a change of the model (a test,
 ``test_validation.py::test_shipped_heat_bag_is_what_the_model_records``, says when)::
 
-    .venv/bin/python tools/refresh_bag_docs.py            # re-record, re-measure, rewrite
-    .venv/bin/python tools/refresh_bag_docs.py --no-record # re-measure and rewrite only
+    .venv/bin/python tools/refresh_bag_docs.py                          # re-record, re-measure, rewrite
+    .venv/bin/python tools/refresh_bag_docs.py --no-record              # re-measure and rewrite only
+    .venv/bin/python tools/refresh_bag_docs.py --no-record --no-reports # ... and keep bags/reports/
 
 It
 
 1. records the five bags of ``bags/README.md`` with ``bench-record`` (the exact commands
    listed there; recordings are deterministic);
-2. compares the twin with each (baseline twin, and with the hidden effect on the heat bag);
-3. rewrites the generated tables in ``bags/README.md`` and ``docs/validation.md`` (between
-   ``<!-- BEGIN GENERATED ... -->`` / ``<!-- END GENERATED -->`` markers), the model
-   commit and config hash, and ``bags/figures.json`` (the numbers, for tests and people);
+2. compares the twin with each (baseline twin, and with the hidden effect on the heat bag)
+   and measures the studies the docs quote: ``diagnose`` on the heat and the clean bag,
+   ``calibrate`` on the bench engine's hot start with its held-out run, the conductance
+   sweep, the closed-loop speed steps and the replay span (a few minutes on 2 cores);
+3. writes ``bags/figures.json`` (the numbers, for tests and people) and rewrites every
+   generated block of the docs from it (``tools/doc_figures.py``);
 4. rewrites the two reference reports in ``bags/reports/``.
 
 Commit the result only from a clean tree (the bags carry the git commit of the model that
@@ -24,7 +27,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import re
 import subprocess
 import sys
 from pathlib import Path
@@ -45,9 +47,9 @@ COLUMNS = (  # column title, bag, effects
     ("`hot_start_clean`", "hot_start_clean", []),
     ("`speed_steps`", "speed_steps", []),
 )
-SHORT = ("compressor_outlet_pressure", "compressor_outlet_temperature", "shaft_speed", "electrical_power")
-BEGIN = "<!-- BEGIN GENERATED: tools/refresh_bag_docs.py {} -->"
-END = "<!-- END GENERATED -->"
+SWEEP_W_K = (0.0, 1.0, 2.0, 2.25, 2.5, 2.75, 3.0, 4.0)   # turbine_compressor_heat conductances swept on the heat bag
+SETTLED_S = 40.0          # the heat bag's settled window: its last 40 s
+REPLAY_SPAN_S = 60.0      # the span test_replay.py replays
 
 
 def record() -> None:
@@ -74,48 +76,120 @@ def measure() -> dict:
         out[title] = {"bag": bag, "effects": fx,
                       "signals": {k: {key: v[key] for key in ("mean_rel_error_pct", "uncertainty_pct",
                                                                "within_uncertainty")}
-                                  | {"failing_windows": len(v["failing_windows"])}
+                                  | {"failing_windows": [[round(a, 1), round(b, 1)] for a, b in v["failing_windows"]]}
                                   for k, v in res["signals"].items()},
                       "inside": res["overall"]["signals_within_uncertainty"],
-                      "scored": res["overall"]["signals_scored"]}
+                      "scored": res["overall"]["signals_scored"],
+                      "initial_state": res["overall"]["initial_state"]}
         print(f"compare {bag} {fx}: inside {out[title]['inside']}/{out[title]['scored']}", flush=True)
     return out
 
 
-def _cell(v: dict, windows: bool) -> str:
-    txt = f"{v['mean_rel_error_pct']:.2f} / {v['uncertainty_pct']:.2f}"
-    if not v["within_uncertainty"]:
-        txt = f"**{txt} ✗**"
-    if windows and v["failing_windows"]:
-        txt += f" ({v['failing_windows']} w)"
-    return txt
+def _ev(res: dict) -> dict:
+    from mgt_twin.diagnosis.search import objective
+    ev = objective(res)
+    return {"J": round(ev.j, 4), "inside": ev.within, "scored": ev.scored}
 
 
-def table(fig: dict, names, windows: bool, sep: str) -> str:
-    cols = list(fig)
-    first = next(iter(fig.values()))["signals"]
-    rows = ["| signal | " + " | ".join(cols) + " |", "|---|" + "---:|" * len(cols)]
-    for n in names or first:
-        label = f"`{n}`" if windows else n.replace("_", " ")
-        rows.append(f"| {label} | " + " | ".join(_cell(fig[c]["signals"][n], windows) for c in cols) + " |")
-    rows.append("| signals inside the band | " + " | ".join(f"{fig[c]['inside']}{sep}{fig[c]['scored']}"
-                                                          for c in cols) + " |")
-    return "\n".join(rows)
+def measure_studies() -> dict:
+    """The figures the docs quote beyond the per-signal table: diagnose, calibrate, the
+    conductance sweep, the settled heat-bag readings, closed loop, the replay span."""
+    import numpy as np
+
+    from mgt_twin.diagnosis.search import noise_floor
+    from mgt_twin.diagnosis.trusted import diagnose_trusted
+    from mgt_twin.effects import parse_effects
+    from mgt_twin.io.bag import read_bag
+    from mgt_twin.model.config import load_config
+    from mgt_twin.model.scenario import load_scenario
+    from mgt_twin.ros.replay import head
+    from mgt_twin.studies.calibration import MAX_NFEV, calibrate
+    from mgt_twin.validation.compare import compare
+    from mgt_twin.validation.report import hints
+    cfg = load_config()
+    out: dict = {}
+    heat = read_bag(ROOT / "bags" / "hot_start_heat", cfg)
+    heat.source = "bags/hot_start_heat"
+    base = compare(heat, cfg, return_series=True)
+    h = hints(base)[0]
+    out["hint_heat"] = {"title": h["title"], "effect": h["effect"]}
+    ser = base.pop("_series")
+    t = np.asarray(ser["time"])
+    late = t >= t[-1] - SETTLED_S
+    p2, t2 = ser["compressor_outlet_pressure"], ser["compressor_outlet_temperature"]   # wire units: Pa, degC
+    out["settled_heat"] = {"window_s": SETTLED_S,
+                           "p2_twin_bar": float(np.nanmean(p2["twin"][late]) / 1e5),
+                           "p2_bench_bar": float(np.nanmean(p2["meas"][late]) / 1e5),
+                           "t2_bench_minus_twin_k": float(np.nanmean(t2["meas"][late] - t2["twin"][late]))}
+    print("settled heat bag", out["settled_heat"], flush=True)
+    rows = []
+    for g in SWEEP_W_K:
+        res = compare(heat, cfg, parse_effects([f"turbine_compressor_heat:conductance_w_k={g}"]))
+        rows.append({"conductance_w_k": g, **_ev(res),
+                     "p2_pct": res["signals"]["compressor_outlet_pressure"]["mean_rel_error_pct"],
+                     "t2_pct": res["signals"]["compressor_outlet_temperature"]["mean_rel_error_pct"]})
+        print("sweep", rows[-1], flush=True)
+    out["sweep"] = {"rows": rows}
+    steps = compare(ROOT / "bags" / "speed_steps", cfg, closed_loop=True)
+    out["closed_loop_steps"] = {"fuel_mass_flow": {k: steps["signals"]["fuel_mass_flow"][k] for k in
+                                                   ("mean_rel_error_pct", "uncertainty_pct", "bias_pct")}}
+    out["initial_state"] = {}
+    out["recorded_wall_k"] = float(load_scenario("hot_start").initial["recuperator_wall_k"])
+    span = head(heat, REPLAY_SPAN_S)
+    found = [f"turbine_compressor_heat:conductance_w_k={SWEEP_W_K[4]}"]
+    out["replay_span"] = {"span_s": REPLAY_SPAN_S, "rows": [
+        {"twin": "baseline", **_ev(compare(span, cfg))},
+        {"twin": f"`--effect {found[0]}`", **_ev(compare(span, cfg, parse_effects(found)))}]}
+    print("replay span", out["replay_span"], flush=True)
+    for key, bag in (("diagnose_heat", "hot_start_heat"), ("diagnose_clean", "hot_start_clean")):
+        rec = heat if bag == "hot_start_heat" else read_bag(ROOT / "bags" / bag, cfg)
+        rec.source = f"bags/{bag}"
+        d = diagnose_trusted(rec, cfg)
+        out[key] = {k: d[k] for k in ("verdict", "message", "baseline", "noise_floor_J", "noise_floor", "chosen",
+                                      "twin_runs", "kernel_calls", "evaluations")}
+        out[key]["chosen"] = ({k: d["chosen"][k] for k in ("terms", "J", "signals_within", "signals_scored")}
+                              if d["chosen"] else None)
+        print(key, out[key]["verdict"], out[key]["message"], flush=True)
+    # the bench engine: calibrated on its hot start, checked on its speed steps
+    bench_cfg = load_config(ROOT / "config" / "bench_engine.yaml")
+    fit_rec = read_bag(ROOT / "bags" / "bench_hot_start", cfg, allow_nan=True)
+    fit_rec.source = "bags/bench_hot_start"
+    cal = calibrate([fit_rec], cfg, max_nfev=MAX_NFEV)
+    fitted = cal.pop("_cfg")
+    held = ROOT / "bags" / "bench_speed_steps"
+    params = []
+    for p in cal["parameters"]:
+        ref = cfg[p["target"]]
+        truth = bench_cfg[p["target"]]
+        truth = (truth / ref if ref else None) if p["kind"] == "scale" else truth
+        if p["kind"] == "value" and truth == 0.0 and p["name"].startswith("speed_"):
+            truth = None                  # the bench engine's own map is distorted instead
+        params.append({k: p[k] for k in ("name", "kind", "value", "standard_error", "determined", "confounded",
+                                         "at_bound")} | {"truth": truth})
+    out["calibration"] = {
+        "noise_floor_J": round(noise_floor(cfg), 4),
+        "fit": {"before": _ev(compare(fit_rec, cfg)), "after": _ev(compare(fit_rec, fitted))},
+        "held_out": {"before": _ev(compare(held, cfg)), "after": _ev(compare(held, fitted))},
+        "fit_stats": {k: cal["fit"][k] for k in ("nfev", "kernel_calls", "engines_run", "message")},
+        "parameters": params, "undetermined": [u["name"] for u in cal["undetermined"]],
+        "confounded": cal["confounded"]}
+    print("calibration", out["calibration"]["fit"], out["calibration"]["held_out"], flush=True)
+    return out
 
 
-def replace_block(path: Path, key: str, body: str) -> None:
-    text = path.read_text()
-    b, e = BEGIN.format(key), END
-    pat = re.compile(re.escape(b) + r".*?" + re.escape(e), re.S)
-    if not pat.search(text):
-        raise SystemExit(f"{path}: no generated block {b!r}")
-    path.write_text(pat.sub(lambda _m: f"{b}\n{body}\n{e}", text, count=1))
-
-
-def provenance() -> tuple[str, str]:
+def provenance(recorded: bool) -> tuple[str, str, str]:
+    """(commit the bags were recorded by, config SHA-256, commit the figures are measured at)."""
     commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+                           capture_output=True, text=True).stdout.strip()
+    measured = commit + ("+dirty" if dirty else "")
     sha = hashlib.sha256((ROOT / "config" / "micro10.yaml").read_bytes()).hexdigest()
-    return commit, sha
+    if recorded:
+        return measured, sha, measured
+    import yaml
+    meta = yaml.safe_load((ROOT / "bags" / "hot_start_heat" / "metadata.yaml").read_text())
+    info = json.loads(meta["rosbag2_bagfile_information"]["custom_data"]["mgt_twin"])
+    return info["git_commit"], sha, measured
 
 
 def reports() -> None:
@@ -134,18 +208,25 @@ def reports() -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--no-record", action="store_true", help="keep the bags, re-measure and rewrite the docs")
+    ap.add_argument("--no-reports", action="store_true", help="keep the reference reports in bags/reports/")
     a = ap.parse_args(argv)
     if not a.no_record:
         record()
     fig = measure()
-    commit, sha = provenance()
+    studies = measure_studies()
+    for title in fig:                       # the initial state compare estimated, per bag
+        studies["initial_state"].setdefault(fig[title]["bag"], fig[title].pop("initial_state"))
+        fig[title].pop("initial_state", None)
+    commit, sha, measured = provenance(not a.no_record)
     (ROOT / "bags" / "figures.json").write_text(json.dumps({"model_commit": commit, "config_sha256": sha,
-                                                            "columns": fig}, indent=2) + "\n")
-    replace_block(ROOT / "bags" / "README.md", "full table", table(fig, None, True, " of "))
-    replace_block(ROOT / "docs" / "validation.md", "short table", table(fig, SHORT, False, " / "))
-    replace_block(ROOT / "bags" / "README.md", "provenance",
-                  f"Model version: git commit `{commit}` (config `config/micro10.yaml`, SHA-256 `{sha}`).")
-    reports()
+                                                            "measured_at_commit": measured,
+                                                            "columns": fig, "studies": studies}, indent=2) + "\n")
+    sys.path.insert(0, str(ROOT / "tools"))
+    import doc_figures
+    for s in doc_figures.write(doc_figures.render_all()):
+        print("rewritten:", s)
+    if not a.no_reports:
+        reports()
     return 0
 
 
