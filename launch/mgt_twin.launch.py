@@ -16,7 +16,7 @@ process that starts rclpy needs
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and its own ``ROS_DOMAIN_ID`` in this
 project; set them in the environment before launching.  Each node also sets
 ``FASTDDS_DEFAULT_PROFILES_FILE`` to the installed ``config/fastdds_localhost.xml`` unless it
-is set (user data on UDP loopback, not shared memory: ``docs/nodes.md``, *Transport*).
+is set (user data on UDP loopback, not shared memory: ``docs/ros.md``, *Transport*).
 """
 import os
 

@@ -363,8 +363,8 @@ def test_confounded_parameters_are_fitted_under_the_prior_not_pinned(cfg, tmp_pa
     """The gas-side recuperator loss and the turbine-recuperator duct loss reach the
     measurements only through their sum (the turbine outlet pressure): on the bench engine's
     90 s hot start each alone is well seen, together they are not separable.  Pinning both
-    at the prior threw the determined sum away (turbine outlet pressure 1.6-2.4 bands off on
-    every other schedule); fitted under the prior they are named ``confounded``, written to
+    at the prior would throw the determined sum away (turbine outlet pressure 1.6-2.4 bands
+    off on every other schedule); fitted under the prior they are named ``confounded``, written to
     the calibrated config, and the other schedules' turbine outlet pressure is in band."""
     from mgt_twin.diagnosis.benchmark import REF_SCENARIO, record, truth_engine
     from mgt_twin.studies.calibration import write_config
