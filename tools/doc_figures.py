@@ -45,6 +45,7 @@ END = "<!-- figures:{} end -->"
 _BLOCK = re.compile(r"<!-- figures:([a-z0-9-]+) begin -->\n(.*?)<!-- figures:\1 end -->", re.S)
 PAGES = ("README.md", "bags/README.md", "docs/*.md")
 RESULT_BLOCKS = ("bench", "bench-diagnosis")     # machine figures: only from a result file
+MODEL_PATHS = ("mgt_twin", "config", "msg_defs")  # uncommitted changes here mark a result "+dirty"
 
 HEAT = "`hot_start_heat`"
 HEAT_FX = "`hot_start_heat` `--effect turbine_compressor_heat`"
@@ -94,6 +95,20 @@ def _windows(v: dict) -> int:
     return len(w) if isinstance(w, list) else int(w)
 
 
+def _param(effect: str, name: str, value: float) -> str:
+    """``conductance 2.52 W/K`` from the effect's declared units (``conductance_w_k = 2.52`` without)."""
+    try:
+        from mgt_twin.effects import REGISTRY
+        unit = REGISTRY[effect].units.get(name)
+    except Exception:  # noqa: BLE001 - the library not importable: the plain form
+        unit = None
+    if not unit:
+        return f"{name} = {value:.2f}"
+    suffix = "_" + unit.lower().replace("/", "_")
+    base = name[:-len(suffix)] if name.endswith(suffix) else name
+    return f"{base.replace('_', ' ')} {value:.2f} {unit}"
+
+
 def _short(sha: str) -> str:
     dirty = sha.endswith("+dirty")
     return sha[:9] + (" (uncommitted changes)" if dirty else "")
@@ -122,9 +137,9 @@ def signal_table(fig: dict, names=None, windows: bool = True, sep: str = " of ")
 
 
 def render_bags_provenance(fig: dict) -> str:
-    return (f"Recorded by the model of git commit `{fig['model_commit']}` (config `config/micro10.yaml`, "
-            f"SHA-256 `{fig['config_sha256']}`); the figures below measured at commit "
-            f"`{_short(fig['measured_at_commit'])}`.")
+    return (f"Recorded by the model of git commit `{fig['model_commit']}` (config `config/micro10.yaml` with "
+            f"SHA-256 `{fig['recorded_config_sha256']}`). The figures below were measured at commit "
+            f"`{_short(fig['measured_at_commit'])}` with the config of SHA-256 `{fig['config_sha256']}`.")
 
 
 def render_bags_table(fig: dict) -> str:
@@ -153,6 +168,7 @@ def render_tour(fig: dict) -> str:
     hint = st["hint_heat"]
     term = d["chosen"]["terms"][0]
     (par, val), = term["parameters"].items()
+    par = _param(term["effect"], par, val)
     return "\n".join([
         "| step | on `bags/hot_start_heat` |",
         "|---|---|",
@@ -161,7 +177,7 @@ def render_tour(fig: dict) -> str:
         f"{_pct(t2['mean_rel_error_pct'])} against {_pct(t2['uncertainty_pct'])}; shaft speed inside "
         f"({_pct(n['mean_rel_error_pct'])} against {_pct(n['uncertainty_pct'])}) |",
         f"| report | first hint: *{hint['title'].lower()}* → `--effect {hint['effect']}` |",
-        f"| diagnose | `{d['verdict']}`: `{term['effect']}`, {par} = {val:.2f}; J {d['baseline']['J']:.2f} → "
+        f"| diagnose | `{d['verdict']}`: `{term['effect']}`, {par}; J {d['baseline']['J']:.2f} → "
         f"{d['chosen']['J']:.2f} (noise floor {d['noise_floor_J']:.2f}) |",
         f"| compare with the effect | {fx['inside']} of {fx['scored']} inside; compressor outlet pressure "
         f"{_pct(_sig(fig, HEAT_FX, 'compressor_outlet_pressure')['mean_rel_error_pct'])} |",
@@ -229,7 +245,7 @@ def render_validation_noise(fig: dict) -> str:
     for label, names in groups:
         e = [sig[k]["mean_rel_error_pct"] for k in names]
         b = [sig[k]["uncertainty_pct"] for k in names]
-        rng = (lambda v: f"{min(v):.2f}" if max(v) - min(v) < 0.005 else f"{min(v):.2f}–{max(v):.2f}")
+        rng = (lambda v: f"{min(v):.2f}" if f"{min(v):.2f}" == f"{max(v):.2f}" else f"{min(v):.2f}–{max(v):.2f}")
         rows.append(f"| {label} | {rng(e)} | {rng(b)} |")
     win = [w for k, v in sig.items() for w in (v["failing_windows"] if isinstance(v["failing_windows"], list) else [])]
     rows += ["", f"{fig['columns'][CLEAN]['inside']} of {fig['columns'][CLEAN]['scored']} inside. Failing windows: "
@@ -246,7 +262,8 @@ def render_validation_initial(fig: dict) -> str:
         rows.append(f"* `{label}`: hot start, T_wall estimated at {st[label]['recuperator_wall_k']:.1f} K "
                     f"(recorded with {wall:.0f} K).")
     s = st["speed_steps"]
-    rows.append(f"* `speed_steps`: steady start at {s['speed_rpm']:,.0f} rpm, TOT {s['tot_k'] - 273.15:.1f} °C.")
+    rows.append(f"* `speed_steps`: steady start at {s['speed_rpm']:,.0f} rpm, TOT {s['tot_k'] - 273.15:.1f} °C."
+                .replace(",", " "))
     return "\n".join(rows)
 
 
@@ -293,10 +310,12 @@ def render_calibration(fig: dict) -> str:
     rows += ["", f"Noise floor of these bags: J {c['noise_floor_J']:.3f}; so the fit ends at "
              f"{c['fit']['after']['J'] / c['noise_floor_J']:.2f} × and the held-out run at "
              f"{c['held_out']['after']['J'] / c['noise_floor_J']:.2f} × the floor. The fit took {f['nfev']} evaluations, "
-             f"{f['kernel_calls']} kernel calls and {f['engines_run']} engine runs (status: {f['message']}).", "",
+             f"{f['kernel_calls']} kernel calls and {f['engines_run']} engine runs "
+             f"(least squares: {f['message'].rstrip('.')}).", "",
              "| parameter | fitted | ± | bench engine's own | note |", "|---|---:|---:|---:|---|"]
     for p in c["parameters"]:
-        se = f"{p['standard_error']:.3f}" if p["standard_error"] is not None else "—"
+        se = p["standard_error"]
+        se = "—" if se is None else (f"{se:.3f}" if se >= 5e-4 else f"{se:.1e}")
         truth = f"{p['truth']:.3f}" if p["truth"] is not None else "—"
         note = "confounded" if p["confounded"] else ("not determined" if not p["determined"] else "")
         if p["at_bound"]:
@@ -388,7 +407,7 @@ BENCH_ROWS = (  # key, what, goal (text), test(value) -> met, format
      lambda v: v >= 20000, "{:.0f}"),
     ("ensemble_speedup_over_one_engine", "the ensemble over one engine", "—", None, "{:.2f}"),
     ("live_late_tick_fraction", "plant ticks > 2 ms late, four node processes at wall time", "< 1 %",
-     lambda v: v < 0.01, "{:.2%}"),
+     lambda v: v < 0.01, "pct"),
     ("lockstep_speedup", "simulated / wall s, 60 s of `hot_start` in lockstep", "≥ 5 (aim 10)",
      lambda v: v >= 5, "{:.1f}"),
     ("calibrate_seconds", "`calibrate bags/bench_hot_start`, s", "≤ 60", lambda v: v <= 60, "{:.1f}"),
@@ -427,17 +446,22 @@ def render_bench(env: dict | None) -> str:
     for key, what, goal, ok, fmt in BENCH_ROWS:
         if key not in r or not isinstance(r[key], (int, float)):
             continue
-        val = fmt.format(r[key])
+        val = f"{100 * r[key]:.2f} %" if fmt == "pct" else fmt.format(r[key])
         if key == "diagnose_seconds" and "diagnose_verdict" in r:
             val += f" (`{r['diagnose_verdict']}`)"
         if key == "step_cost_ratio":
             what += f" `{str(r.get('against_rev', '?'))[:9]}`"
         mark = "" if ok is None else (" ✓" if ok(r[key]) else " ✗")
         rows.append(f"| `{key}` | {what} | {val} | {goal}{mark} |")
+    la = [x[0] for x in (env.get("load_average_start"), env.get("load_average_end")) if x]
+    if la and env.get("cores") and max(la) > env["cores"]:
+        rows += ["", f"The machine was busy with other work (load average above its {env['cores']} cores): these "
+                 "figures are lower bounds of what the code does on a quiet machine, and a goal marked ✗ here "
+                 "says more about the load than about the code."]
     missing = [k for k in ("live_error", "calibrate_bench_error", "diagnose_seconds_error") if k in r]
     if missing:
         rows += ["", "Not measured: " + "; ".join(f"{k}: {r[k]}" for k in missing) + "."]
-    rows += ["", BENCH_HOWTO]
+    rows += ["", BENCH_HOWTO.replace("Make it with", "Measure it again with", 1)]
     return "\n".join(rows)
 
 
@@ -461,8 +485,11 @@ def render_bench_diagnosis(envs: list[dict] | None) -> str:
         return "No result recorded. " + DIAG_HOWTO
     res = [_result(e) for e in envs]
     seeds = [r.get("seed", "?") for r in res]
-    rows = [f"`mgt-twin bench-diagnosis --cases {res[0]['metrics']['cases']}`; " +
-            "; ".join(f"seed {s}: {_machine(e)}" for s, e in zip(seeds, envs)) + ".", "",
+    machines = [_machine(e) for e in envs]
+    where = (machines[0].replace("result file", "result files") if len(set(machines)) == 1
+             else "; ".join(f"seed {s}: {m}" for s, m in zip(seeds, machines)))
+    rows = [f"`mgt-twin bench-diagnosis --cases {res[0]['metrics']['cases']}`, seeds "
+            f"{', '.join(str(s) for s in seeds)}: {where}.", "",
             "| metric | " + " | ".join(f"seed {s}" for s in seeds) + " | goal |",
             "| --- |" + " ---: |" * len(seeds) + " --- |"]
     for key, label, goal in DIAG_ROWS:
@@ -473,7 +500,7 @@ def render_bench_diagnosis(envs: list[dict] | None) -> str:
         rows.append(f"| {label} | " + " | ".join(vals) + f" | {goal} |")
     rows.append("| verdicts | " + " | ".join(", ".join(f"{k} {v}" for k, v in sorted(r["metrics"]["verdicts"].items()))
                                           for r in res) + " | |")
-    rows += ["", DIAG_HOWTO]
+    rows += ["", DIAG_HOWTO.replace("Make it with", "Measure it again with", 1)]
     return "\n".join(rows)
 
 
@@ -533,8 +560,8 @@ def cpu_model() -> str:
 
 def git_state(root: Path = ROOT) -> tuple[str, bool]:
     sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True).stdout.strip()
-    dirty = bool(subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
-                                capture_output=True, text=True).stdout.strip())
+    dirty = bool(subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", *MODEL_PATHS],
+                                cwd=root, capture_output=True, text=True).stdout.strip())
     return sha, dirty
 
 

@@ -50,6 +50,7 @@ COLUMNS = (  # column title, bag, effects
 SWEEP_W_K = (0.0, 1.0, 2.0, 2.25, 2.5, 2.75, 3.0, 4.0)   # turbine_compressor_heat conductances swept on the heat bag
 SETTLED_S = 40.0          # the heat bag's settled window: its last 40 s
 REPLAY_SPAN_S = 60.0      # the span test_replay.py replays
+MODEL_PATHS = ("mgt_twin", "config", "msg_defs")   # what makes a figure: uncommitted changes here mark it +dirty
 
 
 def record() -> None:
@@ -177,19 +178,27 @@ def measure_studies() -> dict:
     return out
 
 
+def _bag_info(name: str = "hot_start_heat") -> dict:
+    import yaml
+    meta = yaml.safe_load((ROOT / "bags" / name / "metadata.yaml").read_text())
+    return json.loads(meta["rosbag2_bagfile_information"]["custom_data"]["mgt_twin"])
+
+
+def recorded_config_sha() -> str:
+    """The config SHA-256 the heat bag was recorded with (its metadata)."""
+    return _bag_info()["config_sha256"]
+
+
 def provenance(recorded: bool) -> tuple[str, str, str]:
     """(commit the bags were recorded by, config SHA-256, commit the figures are measured at)."""
     commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
-    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", *MODEL_PATHS], cwd=ROOT,
                            capture_output=True, text=True).stdout.strip()
     measured = commit + ("+dirty" if dirty else "")
     sha = hashlib.sha256((ROOT / "config" / "micro10.yaml").read_bytes()).hexdigest()
     if recorded:
         return measured, sha, measured
-    import yaml
-    meta = yaml.safe_load((ROOT / "bags" / "hot_start_heat" / "metadata.yaml").read_text())
-    info = json.loads(meta["rosbag2_bagfile_information"]["custom_data"]["mgt_twin"])
-    return info["git_commit"], sha, measured
+    return _bag_info()["git_commit"], sha, measured
 
 
 def reports() -> None:
@@ -218,8 +227,9 @@ def main(argv=None) -> int:
         studies["initial_state"].setdefault(fig[title]["bag"], fig[title].pop("initial_state"))
         fig[title].pop("initial_state", None)
     commit, sha, measured = provenance(not a.no_record)
-    (ROOT / "bags" / "figures.json").write_text(json.dumps({"model_commit": commit, "config_sha256": sha,
-                                                            "measured_at_commit": measured,
+    (ROOT / "bags" / "figures.json").write_text(json.dumps({"model_commit": commit,
+                                                            "recorded_config_sha256": recorded_config_sha(),
+                                                            "config_sha256": sha, "measured_at_commit": measured,
                                                             "columns": fig, "studies": studies}, indent=2) + "\n")
     sys.path.insert(0, str(ROOT / "tools"))
     import doc_figures
