@@ -179,7 +179,7 @@ def render_tour(fig: dict) -> str:
         f"| report | first hint: *{hint['title'].lower()}* → `--effect {hint['effect']}` |",
         f"| diagnose | `{d['verdict']}`: `{term['effect']}`, {par}; J {d['baseline']['J']:.2f} → "
         f"{d['chosen']['J']:.2f} (noise floor {d['noise_floor_J']:.2f}) |",
-        f"| compare with the effect | {fx['inside']} of {fx['scored']} inside; compressor outlet pressure "
+        f"| compare `--effect {' '.join(fx['effects'])}` | {fx['inside']} of {fx['scored']} inside; compressor outlet pressure "
         f"{_pct(_sig(fig, HEAT_FX, 'compressor_outlet_pressure')['mean_rel_error_pct'])} |",
     ])
 
