@@ -377,7 +377,7 @@ def test_clock_matches_wall(cfg, dom):
     assert df["late_commands"] == "0", df
     compare(fast, batch(cfg, seconds))
     # how many wall steps miss their deadline is a speed figure of the machine, measured by
-    # `mgt-twin bench` (live_late_tick_fraction), not asserted here: under CI load it can be
+    # `mgt-twin bench` (live_late_tick_fraction), not asserted here: under a loaded CI machine it can be
     # most of them.  What must hold is that every step that got its answers in time agrees.
     assert keep, f"every wall sample followed a late step: {dw['late_steps']}"
     worst = {}

@@ -16,6 +16,7 @@ markers is this tool's output, so edit the renderer here, never the block.  The 
   (compare per signal, diagnose, calibrate, the conductance sweep, the replay span);
 * the shipped configs -- the Table 1 point and the sensitivity study, solved here (a few
   steady solves, so the first run in a tree compiles the steady solver);
+* the code -- the effect library's table, from its registry;
 * result files of ``mgt-twin bench --json`` and ``mgt-twin bench-diagnosis --json``, as
   written by ``measure`` (the result plus the commit, the CPU model, the core count and
   the load average before and after).  These are machine figures: without ``--bench`` /
@@ -398,6 +399,26 @@ def render_sensitivity(cf: dict) -> str:
     return "\n".join(rows)
 
 
+# --- the effect library (the code) ------------------------------------------------------------------
+def render_effects_table(_=None) -> str:
+    """docs/effects.md: the built-in plant effects with their search ranges, from the registry."""
+    from mgt_twin.effects import BUILTIN, REGISTRY
+    plant = [n for n in BUILTIN if getattr(REGISTRY[n], "kind", "plant") == "plant"]
+    rows = [f"{len(plant)} built-in plant effects (`mgt-twin effects --json` has every field):", "",
+            "| name | parameters (search range, unit) | acts on |", "| --- | --- | --- |"]
+    def rng(c, k, lo_hi):
+        unit = c.units.get(k, "")
+        unit = "" if unit in ("", "-") else f", {unit}"
+        sep = " to " if lo_hi[0] < 0 else "–"
+        return f"{k} ({lo_hi[0]:g}{sep}{lo_hi[1]:g}{unit})"
+    for n in plant:
+        c = REGISTRY[n]
+        params = ", ".join(rng(c, k, v) for k, v in c.search.items())
+        mark = " ¹" if not getattr(c, "diagnosis_candidate", True) else ""
+        rows.append(f"| `{n}`{mark} | {params} | {c.acts_on} |")
+    return "\n".join(rows)
+
+
 # --- machine results: mgt-twin bench / bench-diagnosis --------------------------------------------
 BENCH_ROWS = (  # key, what, goal (text), test(value) -> met, format
     ("steady_point_ms", "one direct steady solve, ms", "≤ 5", lambda v: v <= 5, "{:.2f}"),
@@ -514,6 +535,7 @@ BAG_BLOCKS = {
     "diagnose": render_diagnose, "calibration": render_calibration, "replay": render_replay,
 }
 CONFIG_BLOCKS = {"table1": render_table1, "sensitivity": render_sensitivity}
+CODE_BLOCKS = {"effects-table": render_effects_table}
 
 
 def render_all(fig: dict | None = None, cf: dict | None = None) -> dict[str, str]:
@@ -522,6 +544,7 @@ def render_all(fig: dict | None = None, cf: dict | None = None) -> dict[str, str
     cf = cf if cf is not None else config_figures()
     out = {k: f(fig) for k, f in BAG_BLOCKS.items()}
     out.update({k: f(cf) for k, f in CONFIG_BLOCKS.items()})
+    out.update({k: f() for k, f in CODE_BLOCKS.items()})
     return out
 
 
