@@ -1,4 +1,4 @@
-"""``diagnose`` as issue 13 asks: joint fits, forward selection, honest verdicts.
+"""``diagnose``: joint fits, forward selection, honest verdicts.
 
 :func:`diagnose_trusted` reads the bag once, builds one
 :class:`~mgt_twin.diagnosis.ensemble.EnsembleEvaluator` (the initial state estimated once
@@ -6,8 +6,8 @@ and shared), fits every candidate through the ensemble kernel and selects up to 
 effects by the penalised criterion (:mod:`~mgt_twin.diagnosis.selection`), then decides the
 verdict (:mod:`~mgt_twin.diagnosis.verdict`): for ``ambiguous`` it adds the separating test
 (:mod:`~mgt_twin.diagnosis.separating`), for ``outside_library`` the residual's signature
-(:mod:`~mgt_twin.diagnosis.signature`).  The older one-effect search
-(:func:`mgt_twin.diagnosis.search.diagnose`) stays for the shipped-bag tests.
+(:mod:`~mgt_twin.diagnosis.signature`).  The one-effect-at-a-time search
+(:func:`mgt_twin.diagnosis.search.diagnose`, ``--single-round``) serves the shipped-bag tests.
 """
 from __future__ import annotations
 
@@ -155,8 +155,8 @@ def kernel_aliases(sel, chosen: Model | None) -> list[Model]:
     kernel columns (:func:`_form`), so with their own fitted values they are one hypothesis
     (``efficiency_scale``'s compressor efficiency and ``compressor_deterioration``'s, both
     ``P.FX_ETA_C``).  Why not ``selection``'s exact test alone: it needs the two fits to land
-    on the same value to the last digit; 0.8679 against 0.8682 made them an "ambiguity"
-    (bench-diagnosis seed 2, case 3) and, before, a wrong "explained" (seed 0, case 31)."""
+    on the same value to the last digit; 0.8679 against 0.8682 makes them an "ambiguity"
+    (bench-diagnosis seed 2, case 3) or a wrong "explained"."""
     if chosen is None or len(chosen.terms) != 1 or chosen.k() == 0:
         return list(sel.aliases)
     form = _form(chosen)
