@@ -546,7 +546,8 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
         key, _mtype, _, rng = wanted[topic]
         stamps = np.asarray(st, np.int64)
         vals = np.asarray(vs, float)
-        skew = float(np.median(stamps - np.asarray(lg, np.int64))) / 1e9
+        # log times are MCAP's uint64 (up to 2**64 - 1 ns): compared as floats, exact to well under a microsecond
+        skew = float(np.median(stamps.astype(float) - np.asarray(lg, float))) / 1e9
         if abs(skew) > MAX_STAMP_SKEW_S:
             raise BagError(path, topic, f"header stamps within {MAX_STAMP_SKEW_S:g} s of the log time (the "
                            "publisher's clock is unset or foreign, e.g. stamps counted from 0) -- fix the stamps",

@@ -398,6 +398,7 @@ def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
         summary_sig[name] = {"column": e["column"], "unit": e["unit"], "implausible": int(implausible.sum()),
                              "unreadable": unreadable, "empty": empty, "samples_left_out": int((~np.isfinite(g)).sum())}
     commands: dict[str, np.ndarray] = {}
+    summary_cmd: dict[str, dict] = {}
     key_out = {"n_ref": "n_ref_rpm", "tot_ref": "tot_ref_k", "fuel_mode": "fuel_closed_loop",
                "fuel_open_loop": "fuel_open_loop_kg_s"}
     for name, e in cmap.commands.items():
@@ -419,6 +420,7 @@ def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
             if unreadable > MOSTLY_BAD * len(x):
                 raise UserError(csv_path, f"column {e['column']!r}", f"numbers for the {name} command", "mostly text")
         si = x * scale + off
+        implausible = np.zeros(len(si), bool)
         if e["kind"] != "bool":
             lo, hi = _si_range(con.commands[name], name)
             fin = si[np.isfinite(si)]
@@ -429,6 +431,14 @@ def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
                                 f"values in {_pretty_range(e['kind'], e['unit'], lim)}; check the unit "
                                 f"({e['unit']})", f"{(fin.min() - off) / scale:.4g}..{(fin.max() - off) / scale:.4g} "
                                 f"{e['unit']}")
+            # a set point outside the command's range is a spoilt cell: held like an empty one, and counted
+            implausible = np.isfinite(si) & ((si < lo) | (si > hi))
+            si[implausible] = np.nan
+        if "column" in e:
+            summary_cmd[name] = {"column": e["column"], "unit": e["unit"], "implausible": int(implausible.sum()),
+                                 "unreadable": unreadable,
+                                 "empty": int((~np.isfinite(si)).sum()) - unreadable - int(implausible.sum()),
+                                 "held": int((~np.isfinite(si)).sum())}
         g = to_grid(si, hold=True)
         if not np.isfinite(g).all():
             first = g[np.isfinite(g)]
@@ -445,6 +455,6 @@ def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
     out = write_bag(out_dir, cfg, measured, commands, start_ns=start_ns, metadata=meta, omit_nan=True, overwrite=overwrite,
                     contract=con)
     return {"bag": str(out), "rows": len(rows), "samples": n, "duration_s": round(float(grid[-1]), 3),
-            "resampled_from_hz": meta["resampled_from_hz"], "signals": summary_sig,
+            "resampled_from_hz": meta["resampled_from_hz"], "signals": summary_sig, "commands": summary_cmd,
             "not_measured": list(cmap.not_measured),
             "samples_left_out": int(sum(v["samples_left_out"] for v in summary_sig.values()))}

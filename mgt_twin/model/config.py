@@ -132,6 +132,7 @@ class Instrument:
 
 INSTRUMENT_KEYS = {"full_scale": "pos", "pct_reading": "nonneg", "pct_full_scale": "nonneg",
                    "floor": "nonneg"}
+INSTRUMENT_FIELDS = (*INSTRUMENT_KEYS, "tau_s", "unit", "source", "note")   # every key an instrument may have
 
 
 # The effect library (mgt_twin.effects) sits above the model: its effects are written
@@ -242,6 +243,50 @@ def refuse_unknown(source: object, where: str, keys, valid, cls: type | None = N
                                        f"a known key ({shown}){nearest(k, valid)}", "unknown key")
 
 
+def read_yaml(path: Path, cls: type = ConfigError) -> Any:
+    """The YAML document of the file ``path``, or a one-line ``cls`` error naming the file.
+
+    Read as bytes, so YAML's own encoding rules apply (UTF-8, or UTF-16 with a byte-order
+    mark).  Refused: an unreadable file; text that is not UTF-8 or holds control characters
+    (a Latin-1 export, a NUL byte); invalid YAML (with its line); a value its explicit tag
+    cannot convert (``!!float abc`` -- PyYAML raises ValueError, KeyError or AttributeError for
+    those, not a YAMLError); nesting deeper than the parser's recursion allows.
+    """
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise cls(path, "(file)", "a readable file", type(exc).__name__) from None
+    try:
+        return yaml.safe_load(data)
+    except yaml.reader.ReaderError as exc:
+        c = exc.character
+        raise cls(path, "(file)", "UTF-8 text (or UTF-16 with a byte-order mark) without control characters",
+                  f"{f'byte 0x{c:02x}' if isinstance(c, int) else repr(c)} at position {exc.position}") from None
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        raise cls(path, f"line {mark.line + 1}" if mark else "(file)", "valid YAML"
+                  + (f" ({' '.join(str(exc.problem).split())})" if exc.problem else "")) from None
+    except yaml.YAMLError:
+        raise cls(path, "(file)", "valid YAML") from None
+    except RecursionError:
+        raise cls(path, "(file)", "valid YAML nested at most a few hundred levels deep", "deeper") from None
+    except (ValueError, TypeError, KeyError, AttributeError, OverflowError) as exc:
+        raise cls(path, "(file)", "valid YAML: a value its explicit tag (!!float, !!int, !!bool, !!timestamp, ...) "
+                  "can convert", type(exc).__name__) from None
+
+
+def real(v: Any) -> float | None:
+    """``float(v)`` of a real number (not a bool) that a float holds finitely, else None
+    (a 400-digit integer, NaN and inf included)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return None
+    try:
+        f = float(v)
+    except OverflowError:
+        return None
+    return f if math.isfinite(f) else None
+
+
 def _check(path: Path, key: str, form: str, entry: Any) -> Any:
     if not isinstance(entry, dict) or "value" not in entry:
         raise ConfigError(path, key, "a mapping {value, unit, source, note}", entry)
@@ -259,9 +304,10 @@ def _check(path: Path, key: str, form: str, entry: Any) -> Any:
         if not isinstance(v, str) or not (path.parent / v).is_file():
             raise ConfigError(path, key, _EXPECT[form] + " (relative to the config file)", v)
         return v
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+    f = real(v)
+    if f is None:
         raise ConfigError(path, key, _EXPECT[form], v)
-    v = float(v)
+    v = f
     ok = {"real": True, "pos": v > 0, "nonneg": v >= 0, "frac": 0 < v <= 1, "unit": 0 <= v <= 1,
           "int": v >= 1 and v == int(v)}[form]
     if not ok:
@@ -274,12 +320,7 @@ def load_config(path: str | Path | None = None) -> EngineConfig:
     path = Path(path) if path is not None else default_config()
     if not path.is_file():
         raise ConfigError(path, "(file)", "an existing engine config YAML file")
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        line = getattr(getattr(exc, "problem_mark", None), "line", None)
-        where = f"line {line + 1}" if line is not None else "(file)"
-        raise ConfigError(path, where, "valid YAML") from None
+    doc = read_yaml(path)
     if not isinstance(doc, dict):
         raise ConfigError(path, "(top level)", "a mapping of sections")
     # unknown sections and keys are typos (a misspelt key would leave the shipped value in use)
@@ -360,28 +401,41 @@ def _effects_section(path: Path, sec: Any) -> tuple[str, ...]:
 
 
 def _instruments(path: Path, sec: Any) -> dict[str, Instrument]:
-    """The ``instruments:`` section: signal name -> Instrument (names checked by the contract)."""
+    """The ``instruments:`` section: signal name -> Instrument.
+
+    Names are contract signals (``msg_defs/topics.yaml``) and keys those of
+    ``INSTRUMENT_FIELDS``: a misspelt one would leave the legacy accuracy, or a zero term, in
+    use without a word.  ``unit``, when given, is the channel's wire unit -- the unit the
+    full scale and floor are in (a full scale declared in kPa on a Pa channel would shrink
+    the band a thousandfold)."""
     if sec is None:
         return {}
     if not isinstance(sec, dict):
         raise ConfigError(path, "instruments", "a mapping of contract signal name -> instrument", type(sec).__name__)
+    from .contract import load_contract
+    signals = load_contract().signals
+    refuse_unknown(path, "instruments.", sec, signals)
     out = {}
     for name, d in sec.items():
         if not isinstance(d, dict):
             raise ConfigError(path, f"instruments.{name}", "a mapping {full_scale, pct_reading, pct_full_scale, "
                               "floor, tau_s, unit, source, note}", d)
+        refuse_unknown(path, f"instruments.{name}.", d, INSTRUMENT_FIELDS)
+        if "unit" in d and d["unit"] != signals[name].unit:
+            raise ConfigError(path, f"instruments.{name}.unit", f"{signals[name].unit} (the channel's wire unit, "
+                              "msg_defs/topics.yaml: full_scale and floor are in it)", d["unit"])
         if d.get("source") not in SOURCES:
             raise ConfigError(path, f"instruments.{name}.source", "one of " + "|".join(SOURCES), d.get("source"))
         vals = {}
         for k, form in INSTRUMENT_KEYS.items():
             v = d.get(k, 0.0 if k != "full_scale" else None)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)) \
-                    or (form == "pos" and v <= 0) or v < 0:
+            f = real(v)
+            if f is None or (form == "pos" and f <= 0) or f < 0:
                 raise ConfigError(path, f"instruments.{name}.{k}", _EXPECT[form], v)
-            vals[k] = float(v)
+            vals[k] = f
         tau = d.get("tau_s")
-        if tau is not None and (isinstance(tau, bool) or not isinstance(tau, (int, float)) or not tau >= 0):
-            raise ConfigError(path, f"instruments.{name}.tau_s", "a number >= 0 (s) or absent", tau)
+        if tau is not None and (real(tau) is None or real(tau) < 0):
+            raise ConfigError(path, f"instruments.{name}.tau_s", "a finite number >= 0 (s) or absent", tau)
         out[name] = Instrument(name, vals["full_scale"], vals["pct_reading"], vals["pct_full_scale"], vals["floor"],
                                None if tau is None else float(tau), str(d.get("note", "")))
     return out

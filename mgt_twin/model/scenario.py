@@ -12,11 +12,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..errors import ConfigError
 from ..paths import share_dir
-from .config import EngineConfig, refuse_unknown
+from .config import EngineConfig, read_yaml, real, refuse_unknown
 from .layout import P, U, X
 from .plant import Plant, inputs
 
@@ -57,13 +56,16 @@ class Scenario:
 def _profile(src: str, key: str, value) -> np.ndarray:
     try:
         arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):      # OverflowError: an integer no float can hold
         raise ConfigError(src, f"profiles.{key}", "a list of [time_s, value] pairs") from None
     if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 1 or not np.all(np.isfinite(arr)):
         raise ConfigError(src, f"profiles.{key}", "a list of [time_s, value] pairs of finite numbers")
     if np.any(np.diff(arr[:, 0]) < 0):
         raise ConfigError(src, f"profiles.{key}", "non-decreasing times")
-    if key != "t_in_k" and key != "p_in_pa" and np.any(arr[:, 1] < 0):
+    if key in ("t_in_k", "p_in_pa"):
+        if np.any(arr[:, 1] <= 0):
+            raise ConfigError(src, f"profiles.{key}", "values > 0 (an absolute temperature or pressure)")
+    elif np.any(arr[:, 1] < 0):
         raise ConfigError(src, f"profiles.{key}", "values >= 0")
     return arr
 
@@ -78,10 +80,7 @@ def load_scenario(name_or_path: str) -> Scenario:
     if not path.is_file():
         raise ConfigError(path, "(file)", "an existing scenario YAML file")
     src = str(path)
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError:
-        raise ConfigError(src, "(file)", "valid YAML") from None
+    doc = read_yaml(path)
     if not isinstance(doc, dict):
         raise ConfigError(src, "(top level)", "a mapping")
     refuse_unknown(src, "", doc, TOP_KEYS)
@@ -89,8 +88,8 @@ def load_scenario(name_or_path: str) -> Scenario:
         if key not in doc:
             raise ConfigError(src, key, "a value here (missing)")
     dur = doc["duration_s"]
-    if isinstance(dur, bool) or not isinstance(dur, (int, float)) or not dur > 0:
-        raise ConfigError(src, "duration_s", "a number > 0", dur)
+    if real(dur) is None or not real(dur) > 0:
+        raise ConfigError(src, "duration_s", "a finite number > 0", dur)
     if doc["fuel_mode"] not in ("open_loop", "closed_loop"):
         raise ConfigError(src, "fuel_mode", "open_loop or closed_loop", doc["fuel_mode"])
     init = doc["initial"]
@@ -98,13 +97,13 @@ def load_scenario(name_or_path: str) -> Scenario:
         raise ConfigError(src, "initial.kind", "one of " + "|".join(INITIAL_KINDS))
     refuse_unknown(src, "initial.", init, INITIAL_KEYS[init["kind"]])
     sf = init.get("speed_frac")
-    if isinstance(sf, bool) or not isinstance(sf, (int, float)) or not 0.2 <= sf <= 1.1:
+    if real(sf) is None or not 0.2 <= real(sf) <= 1.1:
         raise ConfigError(src, "initial.speed_frac", "a number in [0.2, 1.1]", sf)
     if init["kind"] == "hot":
         for k in ("fuel_frac", "recuperator_wall_k"):
             v = init.get(k)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
-                raise ConfigError(src, f"initial.{k}", "a number > 0", v)
+            if real(v) is None or not real(v) > 0:
+                raise ConfigError(src, f"initial.{k}", "a finite number > 0", v)
     prof = doc["profiles"]
     if not isinstance(prof, dict):
         raise ConfigError(src, "profiles", "a mapping of profiles")
