@@ -63,6 +63,8 @@ setup(
         'rosbags',
         'mcap',
         'mcap-ros2-support',
+        'scikit-learn',     # the healthy baseline (studies/baseline.py)
+        'cantera',          # the independent truth engine's gas tables (mgt_truth, bench-diagnosis)
     ],
     zip_safe=True,
     maintainer='mgt_twin developers',

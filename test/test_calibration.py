@@ -8,6 +8,7 @@ instrument sets and on a run that excites nothing.
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -388,3 +389,22 @@ def test_confounded_parameters_are_fitted_under_the_prior_not_pinned(cfg, tmp_pa
     assert doc["calibrated_from"]["confounded"] == [c["name"] for c in res["confounded"]]
     note = doc["recuperator"]["dp_hot_a_pa_per_kg2_s2"]["note"]
     assert "confounded: fitted under its prior" in note, note
+
+
+def test_calibrate_writes_the_healthy_baseline_beside_the_config(fitted, cfg):
+    """The learned healthy baseline goes beside ``--out`` (ENGINE.baseline.json), the written
+    config names it in its ``healthy_baseline:`` section (so diagnose with that config judges
+    against it), and the report plots it per signal over the operating envelope."""
+    from mgt_twin.model.config import BASELINE_KEY
+    from mgt_twin.studies.baseline import HealthyBaseline
+    res, out, rep, _ = fitted
+    path = out.with_suffix(".baseline.json")
+    assert res["healthy_baseline"]["file"] == str(path) and path.is_file()
+    bl = HealthyBaseline.load(path)
+    assert len(bl.signals) >= 10 and bl.x.shape[0] == res["healthy_baseline"]["points"] > 10
+    assert res["healthy_baseline"]["held_out"] == []          # one run: nothing to hold out
+    found = load_config(out)
+    assert Path(found.extra[BASELINE_KEY]) == path.resolve()
+    assert cfg.extra.get(BASELINE_KEY) is None                  # the shipped config has none
+    assert (rep / "healthy_baseline.png").stat().st_size > 10_000
+    assert "## Healthy baseline" in (rep / "index.md").read_text()

@@ -88,7 +88,8 @@ def run(args) -> int:
         recs_fit, outputs = res.pop("_records"), res.pop("_outputs")
         baseline = None
         if baseline_out is not None:
-            from ..studies.baseline import held_out_scores, learn
+            from ..studies.baseline import learn
+            from ..validation.held_out import held_out_scores
             adv = prog.stage("healthy baseline")
             baseline = learn(recs_fit, outputs, fitted)
             res["healthy_baseline"] = {"file": str(baseline_out), "points": int(baseline.x.shape[0]),
@@ -118,7 +119,7 @@ def run(args) -> int:
                        for r, b, e, bb, aa in zip(recs, ev_b, ev_a, before, after)]
         if args.report:
             from ..validation.calibration_report import write_calibration_report
-            res["report"] = str(write_calibration_report(res, before, after, args.report))
+            res["report"] = str(write_calibration_report(res, before, after, args.report, baseline))
     for u in res["undetermined"]:
         print(f"calibrate: {u['name']} ({u['target']}) is not determined by these data and stays at its prior "
               f"{u['kept_at_prior']:g}: {u['reason']}", file=sys.stderr)

@@ -220,7 +220,85 @@ def score_case(case: dict, res: dict, j_noise: float) -> dict:
             "seconds": res["wall_time_s"]}
 
 
-def bench_diagnosis(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None = None, progress=None) -> dict:
+def _neutral(name: str, key: str) -> float:
+    cls = REGISTRY.get(name) or fault_class(name)
+    return float(cls.neutral.get(key, cls.defaults[key]))
+
+
+def score_truth(case: dict, res: dict, truth: list[tuple[str, str, float] | None]) -> dict:
+    """The scores of one case whose truth is given as twin effects: ``truth`` lists, per
+    hidden fault, (twin effect, its primary parameter, the strength in it).
+
+    ``top1_correct`` is the strict top-1 (the chosen set is the truth);
+    ``top1_group_correct`` counts the truth anywhere in the group the run cannot tell apart
+    -- the chosen set's kernel aliases (one hypothesis under two names) and, when the verdict
+    is ambiguous, its alternatives (``isolation_class``) -- and is reported beside it."""
+    names = {t[0] for t in truth if t is not None}
+    verdict = res["verdict"]
+    chosen = res["chosen"]
+    chosen_names = _names(chosen) if chosen else set()
+    groups = [chosen_names] + [_names(a) for a in res.get("aliases", [])] \
+        + [set(c) for c in res.get("isolation_class", [])]
+    found = bool(chosen) and verdict not in ("none",)
+    top1 = found and bool(names) and chosen_names == names
+    group = found and bool(names) and any(g == names for g in groups)
+    ranked = [_names(r) for r in res["ranking"]]
+    top3 = top1 or any(names <= r for r in ranked[:3])
+    mag = None
+    if top1 and len(truth) == 1 and truth[0] is not None:
+        name, key, value = truth[0]
+        term = next(t for t in chosen["terms"] if t["effect"] == name)
+        if key in term["parameters"]:
+            dev = value - _neutral(name, key)
+            mag = abs(term["parameters"][key] - value) / abs(dev) if dev else None
+    confident = verdict in ("explained", "instrument")
+    return {"case": case["case"], "kind": case["kind"], "scenario": case["scenario"],
+            "truth": [f"{t[0]}:{t[1]}={t[2]:.4g}" for t in truth if t is not None], "verdict": verdict,
+            "top1": " + ".join(sorted(chosen_names)) if chosen_names else None,
+            "top1_correct": bool(top1), "top1_group_correct": bool(group), "top1_class_correct": bool(group),
+            "isolation_class": [" + ".join(sorted(c)) for c in res.get("isolation_class", [])],
+            "aliases": [" + ".join(sorted(_names(a))) for a in res.get("aliases", [])],
+            "top3_correct": bool(top3), "wrong_confident": bool(confident and not group and case["kind"] != "none"),
+            "instrument_named": bool(found and chosen and all(t.get("kind") == "instrument" for t in chosen["terms"])),
+            "magnitude_error": None if mag is None else round(mag, 4),
+            "J_base": res["baseline"]["J"], "J_chosen": chosen["J"] if chosen else None,
+            "seconds": res["wall_time_s"]}
+
+
+def bench_diagnosis(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None = None, progress=None,
+                    truth: str = "independent") -> dict:
+    """The benchmark on ``truth`` ``independent`` (:mod:`mgt_twin.diagnosis.independent_truth`,
+    the default) or ``twin-variant`` (the twin's own equations with other numbers)."""
+    if truth == "independent":
+        return bench_independent(n_cases, seed, cfg, progress)
+    if truth != "twin-variant":
+        from ..errors import UserError
+        raise UserError("bench-diagnosis", "--truth", "independent or twin-variant", truth)
+    return bench_twin_variant(n_cases, seed, cfg, progress)
+
+
+def bench_independent(n_cases: int, seed: int, cfg: EngineConfig | None = None, progress=None) -> dict:
+    from . import independent_truth as it
+    cfg = cfg if cfg is not None else load_config()
+    truths = it._Truths(it.DURATION_S)
+    rows = []
+    for case in it.make_cases(n_cases, seed):
+        row, _ = it.run_case(case, truths, cfg)
+        row["strong"] = bool(row["signature_J"] > 2.0 * noise_floor(cfg))
+        rows.append(row)
+        if progress:
+            progress(row)
+    return {"cases": rows, "metrics": metrics(rows), "noise_floor_J": round(noise_floor(cfg), 4),
+            "truth_engine": {"kind": "independent", "package": "mgt_truth", "doc": "docs/truth_engine.md",
+                             "engines": list(it.ENGINES), "duration_s": it.DURATION_S,
+                             "healthy_history": [f"{s} at {a:g} degC" for s, a in it.TRAIN],
+                             "diagnosed": f"{it.TEST_SCHEDULE} at one of {list(it.TEST_AMBIENT_C)} degC",
+                             "reference": "none: the healthy baseline learned from the history",
+                             "twin_base": str(cfg.path)},
+            "seed": seed, "truth": "independent"}
+
+
+def bench_twin_variant(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None = None, progress=None) -> dict:
     from ..studies.calibration import calibrate
     from .trusted import diagnose_trusted
     cfg = cfg if cfg is not None else load_config()
@@ -255,7 +333,7 @@ def bench_diagnosis(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None =
                                               "calibrated twin's model error" if USE_BASELINE else None),
                              "calibration": f"mgt_twin.studies.calibration.calibrate, max_nfev {REF_MAX_NFEV}",
                              "twin_base": str(cfg.path)},
-            "seed": seed}
+            "seed": seed, "truth": "twin-variant"}
 
 
 def metrics(rows: list[dict]) -> dict:
@@ -280,6 +358,10 @@ def metrics(rows: list[dict]) -> dict:
         "false_alarm_rate": rate([r["verdict"] != "none" for r in none]),
         "top1_strong_single": rate([r["top1_correct"] for r in strong]),
         "top1_class_strong_single": rate([r.get("top1_class_correct", r["top1_correct"]) for r in strong]),
+        "top1_group_strong_single": rate([r.get("top1_group_correct", r.get("top1_class_correct", r["top1_correct"]))
+                                          for r in strong]),
+        "instrument_named_as_instrument": rate([r["instrument_named"] for r in rows
+                                                if r["kind"] == "instrument" and "instrument_named" in r]),
         "top1_single": rate([r["top1_correct"] for r in singles]),
         "top3_single": rate([r["top3_correct"] for r in singles]),
         "rest_not_wrong_confident": rate([not r["wrong_confident"] for r in rest]),

@@ -30,7 +30,8 @@ predictive standard deviation grows where the healthy runs never took the engine
 exactly what the diagnosis must know -- far from the healthy envelope the learned residual
 reverts to its mean and its uncertainty to the prior's, so the bands there widen instead of
 trusting an extrapolated polynomial (``outside the healthy envelope`` is reported where no healthy
-sample lies within one fitted length scale of the run's condition).  A few hundred points per
+sample lies near the run's condition: ``ENVELOPE_SCALE``; there the SD is at least the RMS of
+the healthy runs' residual, since the fitted length scales make the GP over-confident far away).  A few hundred points per
 signal keep the exact GP cheap (``MAX_POINTS``).
 
 **Use.** :meth:`HealthyBaseline.predict` gives, for any run, each signal's expected healthy
@@ -70,6 +71,12 @@ SKIP_START_S = 20.0     # s: the first seconds carry the initial-state estimate'
 MAX_POINTS = 400        # training points per signal (evenly thinned beyond): the exact GP stays < 1 s
 PREDICT_EVERY_S = 1.0   # s: predictions at this spacing, linear in between
 GP_MAXITER = 60         # L-BFGS-B iterations of the hyperparameter fit
+# what "near" means per feature (their units): a run closer than this to a healthy sample in
+# every feature together (normalised distance <= 1) is inside the healthy envelope
+ENVELOPE_SCALE = np.array([0.05, 0.10, 10.0, 0.5])
+# the least spread a feature is standardised by: a feature the healthy runs do not vary
+# (every run at one ambient) is not blown up into a spurious direction
+FEATURE_SCALE_FLOOR = 0.5 * ENVELOPE_SCALE
 
 
 def features(rec: BenchRecord, y: np.ndarray, cfg: EngineConfig) -> np.ndarray:
@@ -188,22 +195,13 @@ class HealthyBaseline:
     def _standardise(self, f: np.ndarray) -> np.ndarray:
         return (f - self.x_mean) / self.x_std
 
-    def envelope_scale(self) -> np.ndarray:
-        """Per feature, the length (standardised units) within which a training point counts
-        as near: the geometric mean of the fitted RBF length scales of the signals whose
-        learned residual varies (amplitude above its scatter), clipped to [0.25, 5]."""
-        ls = [np.exp(s.theta[1:-1]) for s in self.signals.values() if s.theta[0] > s.theta[-1]]
-        if not ls:
-            return np.ones(self.x.shape[1])
-        return np.clip(np.exp(np.mean(np.log(ls), axis=0)), 0.25, 5.0)
-
     def outside(self, xq: np.ndarray) -> np.ndarray:
-        """True where no training point lies within one envelope length (:meth:`envelope_scale`)
-        of the standardised condition ``xq``: beyond the healthy envelope."""
-        ell = self.envelope_scale()
+        """True where no healthy training point lies within ``ENVELOPE_SCALE`` (a normalised
+        distance of 1) of the standardised condition ``xq``: beyond the healthy envelope."""
+        scale = ENVELOPE_SCALE / self.x_std
         out = np.empty(len(xq), bool)
         for a in range(0, len(xq), 2048):
-            d2 = (((xq[a:a + 2048, None, :] - self.x[None, :, :]) / ell) ** 2).sum(axis=2)
+            d2 = (((xq[a:a + 2048, None, :] - self.x[None, :, :]) / scale) ** 2).sum(axis=2)
             out[a:a + 2048] = d2.min(axis=1) > 1.0
         return out
 
@@ -221,15 +219,19 @@ class HealthyBaseline:
         lag = SensorEmulator(cfg, noise=False)
         con = load_contract()
         i = np.arange(n)
+        far = self.outside(xq)
         signals = {}
         for name in self.signals:
             if name not in rec.signals:
                 continue
             mu, sd = self._model(name).predict(xq, return_std=True)
+            # beyond the envelope the GP's mean is an extrapolation its own SD under-states
+            # (length scales fitted on the healthy runs): there the SD is at least the model
+            # error's whole spread on the healthy runs, so noise alone is not a detection
+            sd = np.where(far, np.maximum(sd, self.signals[name].rms), sd)
             twin = lag.lag_batch(name, y[:, con.signals[name].column])
             band = _bands(rec, cfg, name, twin)
             signals[name] = {"offset": np.interp(i, idx, mu) * band, "sd": np.interp(i, idx, sd) * band}
-        far = self.outside(xq)
         return {"signals": signals, "outside": np.interp(i, idx, far.astype(float)) > 0.5}
 
     # --- storage ----------------------------------------------------------------------
@@ -308,7 +310,7 @@ def learn(records: list[BenchRecord], outputs: list[np.ndarray], cfg: EngineConf
     good = okf & np.all([used[n] for n in names], axis=0) if names else okf
     pts = _thin(np.flatnonzero(good), MAX_POINTS)
     x_mean = x[pts].mean(axis=0)
-    x_std = np.where(x[pts].std(axis=0) > 1e-12, x[pts].std(axis=0), 1.0)
+    x_std = np.maximum(x[pts].std(axis=0), FEATURE_SCALE_FLOOR)
     xs = (x[pts] - x_mean) / x_std
     signals = {}
     for n in names:
@@ -318,39 +320,3 @@ def learn(records: list[BenchRecord], outputs: list[np.ndarray], cfg: EngineConf
     for r in runs:
         r.pop("_keep")
     return HealthyBaseline(x_mean, x_std, xs, signals, runs)
-
-
-def held_out_scores(records: list[BenchRecord], outputs: list[np.ndarray], cfg: EngineConfig,
-                    full: HealthyBaseline) -> list[dict]:
-    """Leave one run out: for each run, the baseline learned from the others (the full fit's
-    hyperparameters) judges it -- per signal its mean error beyond the baseline against the
-    widened band, and the count within band.  How well the baseline carries to a run it
-    never saw; with a single run there is nothing to hold out (empty list)."""
-    from ..validation.scoring import score_signal
-    if len(records) < 2:
-        return []
-    con = load_contract()
-    lag = SensorEmulator(cfg, noise=False)
-    sigma = float(cfg["sensors.sigma_per_accuracy"])
-    out = []
-    for k, (rec, y) in enumerate(zip(records, outputs)):
-        others = [i for i in range(len(records)) if i != k]
-        part = learn([records[i] for i in others], [outputs[i] for i in others], cfg, hyper=full)
-        pred = part.predict(rec, y, cfg)
-        signals, within, scored = {}, 0, 0
-        for name, d in pred["signals"].items():
-            sig = con.signals[name]
-            twin = lag.lag_batch(name, y[:, sig.column]) + d["offset"]
-            meas = rec.signals[name]
-            ok = rec.mask[name] & np.isfinite(meas)
-            entry, _ = score_signal(sig, cfg, meas, twin, ok, rec.time, d["sd"] / sigma)
-            if entry["mean_rel_error_pct"] is None:
-                continue
-            scored += 1
-            within += bool(entry["within_uncertainty"])
-            signals[name] = {"mean_rel_error_pct": round(entry["mean_rel_error_pct"], 4),
-                             "uncertainty_pct": round(entry["uncertainty_pct"], 4),
-                             "within_uncertainty": bool(entry["within_uncertainty"])}
-        out.append({"bag": str(rec.source), "signals_within": within, "signals_scored": scored,
-                    "outside_envelope_fraction": round(float(pred["outside"].mean()), 4), "signals": signals})
-    return out

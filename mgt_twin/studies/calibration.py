@@ -185,6 +185,7 @@ class Run:
     ok: np.ndarray              # (n_signals, n)
     speed_span: float
     temp_span_k: float
+    weight: float = 1.0         # residual weight: every run counts alike, whatever its length (see calibrate)
 
 
 def prepare(rec: BenchRecord, cfg: EngineConfig) -> Run:
@@ -256,7 +257,7 @@ class Model:
             if run.lagged[i] and a < 1.0:
                 tw, _ = lfilter([a], [1.0, -(1.0 - a)], tw, zi=[(1.0 - a) * tw[0]])
             out[i] = np.where(run.ok[i], (tw - run.meas[i]) / run.band[i], 0.0)
-        return out.ravel()
+        return run.weight * out.ravel()
 
     def _initial(self, cfg_theta: EngineConfig, run: Run) -> tuple[Plant, dict]:
         from ..io.drive import initial_plant
@@ -492,6 +493,13 @@ def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progre
     params = parameters(cfg)
     recs = [b if isinstance(b, BenchRecord) else read_bag(b, cfg, allow_nan=True) for b in bags]
     runs = [prepare(r, cfg) for r in recs]
+    # each run weighs as much as the others, whatever its length: residuals of a run of n
+    # scored samples are scaled by sqrt(mean n / n), so a 900 s run does not drown a 90 s
+    # hot start that alone shows the thermal transient (the sum of squares per run is what
+    # an equally long run would give)
+    counts = np.array([max(int(r.ok.sum()), 1) for r in runs], float)
+    for r, n_k in zip(runs, counts):
+        r.weight = float(np.sqrt(counts.mean() / n_k))
     model = Model(cfg, params, runs)
     sigma = float(cfg["sensors.sigma_per_accuracy"])
     theta0 = np.array([p.prior for p in params])
