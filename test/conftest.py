@@ -111,6 +111,30 @@ def run_cli(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
 NO_SKIPS = os.environ.get("MGT_TWIN_NO_SKIPS", "") not in ("", "0")
 
 
+def assert_one_line(message, *words: str) -> str:
+    """``message`` (an exception, a pytest ``ExceptionInfo`` or text) is one non-empty line
+    that holds every one of ``words``: the form of every refusal of bad input (the file, the
+    field, what was expected).  Returns the line."""
+    if hasattr(message, "value") and isinstance(message.value, BaseException):
+        message = message.value
+    msg = str(message)
+    assert msg and "\n" not in msg and "\r" not in msg, f"not one line: {msg!r}"
+    assert "Traceback" not in msg, msg
+    for w in words:
+        assert w in msg, (w, msg)
+    return msg
+
+
+def assert_cli_refused(rc: int, err: str, out: str = "", *words: str) -> str:
+    """A command refused bad input: exit code 2, one ``error:`` line on stderr holding every
+    one of ``words``, no traceback anywhere.  Returns the line."""
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert rc == 2, (rc, err[-2000:])
+    assert "Traceback" not in err and "Traceback" not in out, err[-2000:]
+    assert len(lines) == 1 and lines[0].startswith("error:"), err[-2000:]
+    return assert_one_line(lines[0], *words)
+
+
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
     outcome = yield

@@ -205,3 +205,23 @@ def test_core_jit_rule_fails_on_a_violation(tmp_path):
     (tmp_path / "model").mkdir()
     (tmp_path / "model" / "x.py").write_text("from numba import njit\n\n@njit(cache=True)\ndef f(a):\n    return a\n")
     assert len(bare_njit_uses(tmp_path)) == 2
+
+
+def test_diagnosis_has_one_public_diagnose():
+    """One public way to diagnose: ``mgt_twin.diagnosis.diagnose``; no other module of the
+    package defines a function of a bag whose name starts with ``diagnose``, and the CLI, the
+    demo and the benchmarks call that one."""
+    import ast
+
+    import mgt_twin.diagnosis as d
+    from mgt_twin.diagnosis.pipeline import diagnose
+    assert "diagnose" in d.__all__ and d.diagnose is diagnose
+    pkg = PKG
+    defined = [f"{p.relative_to(pkg)}:{n.name}" for p in pkg.rglob("*.py")
+               for n in ast.parse(p.read_text()).body
+               if isinstance(n, ast.FunctionDef) and n.name.startswith("diagnose")
+               and not n.name.endswith("_seconds")]         # bench's diagnose_seconds times the one diagnose
+    assert defined == ["diagnosis/pipeline.py:diagnose"], defined
+    for user in ("cli/diagnose.py", "cli/demo.py", "diagnosis/benchmark.py", "diagnosis/independent_truth.py"):
+        text = (pkg / user).read_text()
+        assert "import diagnose\n" in text and "diagnose(" in text, user

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from conftest import ROOT
+from conftest import ROOT, assert_cli_refused
 from test_importcsv import MAP, write_csv
 
 from mgt_twin.cli.main import main
@@ -200,21 +200,17 @@ def _wrong_type(p: Path, base) -> Path:
 
 # ----------------------------------------------------------------------------- the check
 def _one_line_error(capsys, argv, words=(), outputs=()):
+    """``mgt-twin ARGV`` refuses with one line naming ``words`` and leaves none of ``outputs``."""
     try:
         rc = main([str(a) for a in argv])
     except SystemExit as exc:          # argparse refusals exit from the parser (same one line, code 2)
         rc = exc.code
     cap = capsys.readouterr()
-    lines = [ln for ln in cap.err.splitlines() if ln.strip()]
-    assert rc == 2, (rc, cap.err[-2000:])
-    assert len(lines) == 1 and lines[0].startswith("error:"), cap.err[-2000:]
-    assert "Traceback" not in cap.err and "Traceback" not in cap.out
-    for w in words:
-        assert w in lines[0], lines[0]
+    line = assert_cli_refused(rc, cap.err, cap.out, *words)
     for o in outputs:
         assert not Path(o).exists(), f"{o} left behind"
         assert not list(Path(o).parent.glob(f".{Path(o).name}.*")), f"temporary of {o} left behind"
-    return lines[0]
+    return line
 
 
 @pytest.mark.parametrize("case", list(BAGS))

@@ -15,7 +15,7 @@ import pytest
 import yaml
 from conftest import ROOT
 
-from mgt_twin.diagnosis.search import noise_floor, objective
+from mgt_twin.diagnosis.objective import noise_floor, objective
 from mgt_twin.io.bag import BenchRecord, read_bag, write_bag
 from mgt_twin.model.config import load_config
 from mgt_twin.model.contract import load_contract
@@ -339,12 +339,12 @@ def test_diagnose_on_the_calibrated_engine_finds_turbine_compressor_heat(fitted,
      "combustor_inefficiency,bearing_windage_loss,efficiency_scale,recuperator_fouling"),
 ])
 def test_diagnose_on_the_calibrated_engine_finds_other_library_effects(fitted, spec, key, true, candidates):
+    from mgt_twin.diagnosis import diagnose
     from mgt_twin.diagnosis.benchmark import record
-    from mgt_twin.diagnosis.trusted import diagnose_trusted
     from mgt_twin.effects import parse_effect
     cal = load_config(fitted[1])
     rec, _ = record(load_config(BENCH), "diag_hot_start", [parse_effect(spec)], seed=7)
-    res = diagnose_trusted(rec, cal, candidates.split(","), separate=False)
+    res = diagnose(rec, cal, candidates.split(","), separate=False)
     name = spec.split(":")[0]
     assert res["verdict"] == "explained", res["message"]
     assert res["chosen"]["effects"] == [name], res["chosen"]
@@ -353,8 +353,8 @@ def test_diagnose_on_the_calibrated_engine_finds_other_library_effects(fitted, s
 
 def test_diagnose_reports_nothing_missing_on_the_effect_free_held_out_run(fitted):
     """The held-out speed-step run of the bench engine hides no effect: verdict none."""
-    from mgt_twin.diagnosis.trusted import diagnose_trusted
-    res = diagnose_trusted(STEPS, load_config(fitted[1]), ["turbine_compressor_heat", "recuperator_fouling",
+    from mgt_twin.diagnosis import diagnose
+    res = diagnose(STEPS, load_config(fitted[1]), ["turbine_compressor_heat", "recuperator_fouling",
                                                            "combustor_inefficiency"], separate=False)
     assert res["verdict"] == "none", res["message"]
     assert res["chosen"] is None or not res["chosen"]["effects"], res["chosen"]

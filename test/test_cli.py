@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import ROOT, run_cli
+from conftest import ROOT, assert_one_line, run_cli
 
 PAPER = {"compressor": {"1": 0.36, "5": 1.92, "10": 4.15}, "turbine": {"1": 0.58, "5": 3.01, "10": 6.24}}
 
@@ -33,12 +33,10 @@ def _config_copy(tmp_path: Path) -> Path:
 
 
 def _assert_one_line_error(proc, *needles: str) -> None:
-    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
     err = proc.stderr.strip()
+    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
     assert "Traceback" not in err
-    assert len(err.splitlines()) == 1, err
-    for n in needles:
-        assert n in err, (n, err)
+    assert_one_line(err, *needles)
 
 
 def _edit(path: Path, section: str, key: str, value) -> None:

@@ -17,8 +17,9 @@ import numpy as np
 import pytest
 from conftest import ROOT, run_cli
 
-from mgt_twin.diagnosis import search
-from mgt_twin.diagnosis.search import Candidate, Evaluation, diagnose, fit, objective
+from mgt_twin.diagnosis import diagnose, search
+from mgt_twin.diagnosis.objective import Evaluation, noise_floor, objective
+from mgt_twin.diagnosis.search import Candidate, fit
 from mgt_twin.effects import REGISTRY, parse_effect
 
 
@@ -92,7 +93,7 @@ def _fake_eval(j: float, within: int = 0) -> Evaluation:
 def test_threshold_needs_a_relative_and_an_absolute_margin(j0, j1, explains, cfg):
     """25 % of the baseline AND more than the noise floor (0.40 for the shipped sensors)."""
     cand = Candidate(REGISTRY["turbine_compressor_heat"], "conductance_w_k", 0.0, 15.0, 0.0)
-    e = search._entry(cand, _fake_eval(j1), _fake_eval(j0), search.noise_floor(cfg))
+    e = search._entry(cand, _fake_eval(j1), _fake_eval(j0), noise_floor(cfg))
     assert e["explains"] is explains
 
 
@@ -111,7 +112,7 @@ def test_objective_is_mean_error_in_band_units():
 # minutes per run in this one-effect-at-a-time search; these tests fit three candidates, the
 # two others that warm the intake or lower its pressure, and every output-channel instrument
 # fault (no re-run).  Not here: intake_heat_soak, which at tau_s -> 0 *is*
-# turbine_compressor_heat (an ambiguity, which diagnose_trusted reports).  Each library
+# turbine_compressor_heat (an ambiguity, which diagnose reports).  Each library
 # effect is recovered on its own bag in test/test_effect_library.py.
 def _shipped_candidates() -> list[str]:
     from mgt_twin.effects import fault_names
@@ -123,7 +124,7 @@ def _shipped_candidates() -> list[str]:
 def heat(cfg):
     from mgt_twin.io.bag import read_bag
     rec = read_bag(ROOT / "bags" / "hot_start_heat", cfg)
-    return rec, diagnose(rec, cfg, _shipped_candidates())
+    return rec, diagnose(rec, cfg, _shipped_candidates(), single_round=True)
 
 
 def test_heat_bag_top_candidate_is_the_hidden_effect(heat):
@@ -204,13 +205,13 @@ def test_two_missing_effects_are_found_in_two_rounds(tmp_path, cfg):
     truth = parse_effects(["turbine_compressor_heat:conductance_w_k=2.0", "efficiency_scale:turbine=0.95"])
     bag = bench_record("hot_start", tmp_path / "two", truth, seed=11, cfg=cfg)
     names = ["turbine_compressor_heat", "efficiency_scale"]
-    r1 = diagnose(bag, cfg, names)
+    r1 = diagnose(bag, cfg, names, single_round=True)
     assert r1["verdict"] == "partial", r1["message"]
     top = r1["candidates"][0]
     assert (top["effect"], top["parameter"]) == ("turbine_compressor_heat", "conductance_w_k")
     assert abs(top["value"] - 2.0) <= 0.3 * 2.0
     assert f"--effect {top['spec']}" in r1["message"]
-    r2 = diagnose(bag, cfg, names, given=parse_effects([r1["suggestion"]]))
+    r2 = diagnose(bag, cfg, names, given=parse_effects([r1["suggestion"]]), single_round=True)
     assert r2["given_effects"] == [top["spec"]]
     assert {c["effect"] for c in r2["candidates"]} == {"efficiency_scale"}
     assert r2["baseline"]["J"] == pytest.approx(top["J"], abs=1e-3)      # the round-1 twin is the baseline

@@ -3,7 +3,7 @@ one 90 s bag in tmp_path, two or three candidates.
 
 The bag here is recorded by the shipped engine itself: these tests check what the command
 writes (the report, the config with the found effect, the separating scenario), not
-generalisation -- that is ``test_diagnosis_trusted.py`` (a different truth engine) and
+generalisation -- that is ``test_diagnosis_pipeline.py`` (a different truth engine) and
 ``mgt-twin bench-diagnosis`` (the bench engine, calibrated per case).
 """
 from __future__ import annotations
@@ -13,11 +13,10 @@ import json
 import pytest
 
 from mgt_twin.cli.main import main
-from mgt_twin.diagnosis import selection
+from mgt_twin.diagnosis import diagnose, selection
 from mgt_twin.diagnosis.benchmark import near_engine, record
-from mgt_twin.diagnosis.search import objective
+from mgt_twin.diagnosis.objective import objective
 from mgt_twin.diagnosis.separating import SCENARIOS, separating_test
-from mgt_twin.diagnosis.trusted import diagnose_trusted
 from mgt_twin.effects import parse_effect, parse_effects
 from mgt_twin.model.config import load_config
 from mgt_twin.validation.compare import compare
@@ -67,7 +66,7 @@ def test_ambiguous_verdict_names_the_separating_scenario(cfg, monkeypatch):
     rec, _ = record(near_engine(cfg), "diag_steady_hold", [parse_effect("turbine_compressor_heat:conductance_w_k=2")],
                     seed=4)
     monkeypatch.setattr(selection, "AMBIGUITY_BIC", 1e9)
-    res = diagnose_trusted(rec, cfg, ["turbine_compressor_heat", "intake_heat_soak"])
+    res = diagnose(rec, cfg, ["turbine_compressor_heat", "intake_heat_soak"])
     assert res["verdict"] == "ambiguous", res["message"]
     best = res["separating_test"]["best"]
     assert best["scenario"] in SCENARIOS

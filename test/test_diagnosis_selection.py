@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from mgt_twin.diagnosis.search import Evaluation
+from mgt_twin.diagnosis.objective import Evaluation
 from mgt_twin.diagnosis.selection import Fitter, Model, Term, bic, earns_place, forward_select, term_aliases
 from mgt_twin.effects import REGISTRY
 
@@ -151,7 +151,7 @@ def test_model_error_widens_what_a_run_cannot_tell_apart():
     answer naming one of them."""
     from types import SimpleNamespace
 
-    from mgt_twin.diagnosis.trusted import on_run_aliases
+    from mgt_twin.diagnosis.pipeline import on_run_aliases
     from mgt_twin.diagnosis.verdict import ALIAS_D2, model_error_variance, prediction_d2
     tch, ihs = REGISTRY["turbine_compressor_heat"], REGISTRY["intake_heat_soak"]
     chosen = Model([Term(tch, {"conductance_w_k": 5.0})], _zev(0.46, 0.0))

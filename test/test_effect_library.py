@@ -18,8 +18,7 @@ import numpy as np
 import pytest
 from conftest import ROOT, run_cli
 
-from mgt_twin.diagnosis.search import diagnose
-from mgt_twin.diagnosis.trusted import diagnose_trusted
+from mgt_twin.diagnosis import diagnose
 from mgt_twin.effects import BUILTIN, FORMS, REGISTRY, parse_effect, parse_effects
 from mgt_twin.effects.instrument import fault_class, fault_names
 from mgt_twin.io.synthetic_bench import bench_record
@@ -96,7 +95,7 @@ def test_recorded_effect_is_recovered_by_diagnose(name, cfg, tmp_path):
     cls = REGISTRY[name]
     shape = tuple(getattr(cls, "shape_params", ()))
     bag = bench_record(SOAK if shape else RAMP, tmp_path / "bag", [cls(**cls.moderate)], seed=SEED, cfg=cfg)
-    res = diagnose_trusted(bag, cfg, [name], separate=False)
+    res = diagnose(bag, cfg, [name], separate=False)
     base = res["baseline"]
     assert base["signals_within"] < base["signals_scored"], "the effect must show: a signal outside its band"
     top = res["chosen"]
@@ -144,7 +143,7 @@ def test_fuel_flowmeter_3_percent_low_is_the_scale_fault(cfg, tmp_path):
                        cfg=cfg)
     names = ["fuel_mass_flow.scale", "fuel_mass_flow.bias", "combustor_inefficiency", "recuperator_heat_loss",
              "turbine_outlet_temperature.bias", "electrical_power.scale"]
-    res = diagnose(bag, cfg, names)
+    res = diagnose(bag, cfg, names, single_round=True)
     top = res["candidates"][0]
     assert res["verdict"] == "instrument", res["message"]
     assert top["effect"] == "fuel_mass_flow.scale" and abs(top["value"] - 0.97) <= 0.005, top
@@ -155,7 +154,7 @@ def test_fuel_flowmeter_3_percent_low_is_the_scale_fault(cfg, tmp_path):
 def test_slow_compressor_outlet_thermocouple_is_the_lag_fault(cfg, tmp_path):
     name = "compressor_outlet_temperature"
     bag = bench_record(STEPS, tmp_path / "lag", parse_effects([f"{name}.lag:tau_s=5"]), seed=SEED, cfg=cfg)
-    res = diagnose(bag, cfg, [f"{name}.{f}" for f in FORMS] + ["thermal_inertia"])
+    res = diagnose(bag, cfg, [f"{name}.{f}" for f in FORMS] + ["thermal_inertia"], single_round=True)
     top = res["candidates"][0]
     assert res["verdict"] == "instrument", res["message"]
     assert top["effect"] == f"{name}.lag" and abs(top["value"] - 5.0) <= 0.5, top

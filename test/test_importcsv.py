@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 import yaml
-from conftest import ROOT
+from conftest import ROOT, assert_one_line
 
 from mgt_twin.errors import UserError
 from mgt_twin.io import csv_import as importcsv
@@ -128,13 +128,6 @@ def _map_with(tmp_path, fn):
     return p
 
 
-def _one_line(exc, *words):
-    msg = str(exc.value)
-    assert "\n" not in msg
-    for w in words:
-        assert w in msg, msg
-
-
 BAD_MAPS = [
     ("undeclared", lambda d: d["signals"]["compressor_outlet_pressure"].pop("unit"),
      ("signals.compressor_outlet_pressure.unit", "not declared", "bar")),
@@ -151,7 +144,7 @@ def test_bad_map(source, tmp_path, cfg, case, fn, words):
     log = write_csv(tmp_path / "log.csv", source)
     with pytest.raises(UserError) as ei:
         importcsv.import_csv(log, _map_with(tmp_path, fn), tmp_path / "bag", cfg)
-    _one_line(ei, "map.yaml", *words)
+    assert_one_line(ei, "map.yaml", *words)
     assert not (tmp_path / "bag").exists()
 
 
@@ -198,7 +191,7 @@ def test_bad_log(source, tmp_path, cfg, case, edit, fn, words):
     cmap = _map_with(tmp_path, fn) if fn else MAP
     with pytest.raises(UserError) as ei:
         importcsv.import_csv(log, cmap, tmp_path / "bag", cfg)
-    _one_line(ei, *words)
+    assert_one_line(ei, *words)
     assert not (tmp_path / "bag").exists()
 
 

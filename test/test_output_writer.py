@@ -31,7 +31,7 @@ import warnings
 from pathlib import Path
 
 import pytest
-from conftest import ROOT, run_cli
+from conftest import ROOT, assert_one_line, run_cli
 from test_bad_inputs import _one_line_error
 from test_cli import _assert_one_line_error
 
@@ -51,12 +51,8 @@ def _temporaries(*folders) -> list[str]:
 
 def _one_line(exc: OutputError, *words: str) -> str:
     """An OutputError is one line, exit code 2, naming what it should."""
-    msg = str(exc)
-    assert "\n" not in msg and msg, msg
     assert exc.exit_code == 2
-    for w in words:
-        assert w in msg, (w, msg)
-    return msg
+    return assert_one_line(exc, *words)
 
 
 def _refused(fn, *words: str) -> str:

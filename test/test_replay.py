@@ -47,7 +47,7 @@ def test_diagnostics_show_the_error_falling_with_the_found_effect(cfg, tmp_path)
     (here the effect ``bags/hot_start_heat`` hides), the residual monitor's summary on
     /diagnostics reports a J far below the baseline twin's, on the same span, and close to
     what compare scores; its recent-window J is what an operator watches fall."""
-    from mgt_twin.diagnosis.search import objective
+    from mgt_twin.diagnosis.objective import objective
     from mgt_twin.io.bag import read_bag
     from mgt_twin.model.config import load_config
     from mgt_twin.ros.replay import head, replay

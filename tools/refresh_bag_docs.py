@@ -87,7 +87,7 @@ def measure() -> dict:
 
 
 def _ev(res: dict) -> dict:
-    from mgt_twin.diagnosis.search import objective
+    from mgt_twin.diagnosis.objective import objective
     ev = objective(res)
     return {"J": round(ev.j, 4), "inside": ev.within, "scored": ev.scored}
 
@@ -97,8 +97,8 @@ def measure_studies() -> dict:
     conductance sweep, the settled heat-bag readings, closed loop, the replay span."""
     import numpy as np
 
-    from mgt_twin.diagnosis.search import noise_floor
-    from mgt_twin.diagnosis.trusted import diagnose_trusted
+    from mgt_twin.diagnosis import diagnose
+    from mgt_twin.diagnosis.objective import noise_floor
     from mgt_twin.effects import parse_effects
     from mgt_twin.io.bag import read_bag
     from mgt_twin.model.config import load_config
@@ -145,7 +145,7 @@ def measure_studies() -> dict:
     for key, bag in (("diagnose_heat", "hot_start_heat"), ("diagnose_clean", "hot_start_clean")):
         rec = heat if bag == "hot_start_heat" else read_bag(ROOT / "bags" / bag, cfg)
         rec.source = f"bags/{bag}"
-        d = diagnose_trusted(rec, cfg)
+        d = diagnose(rec, cfg)
         out[key] = {k: d[k] for k in ("verdict", "message", "baseline", "noise_floor_J", "noise_floor", "chosen",
                                       "twin_runs", "kernel_calls", "evaluations")}
         out[key]["chosen"] = ({k: d["chosen"][k] for k in ("terms", "J", "signals_within", "signals_scored")}

@@ -5,7 +5,7 @@
 
 Each case goes exactly as in :func:`mgt_twin.diagnosis.benchmark.bench_diagnosis` (the truth
 engine's reference run, the calibration, the case run and its healthy baseline run,
-:func:`~mgt_twin.diagnosis.trusted.diagnose_trusted`), with the selection captured: per case
+:func:`~mgt_twin.diagnosis.diagnose`), with the selection captured: per case
 it prints the J and BIC of the *true* effect set fitted nowhere (the truth's own values, on
 the calibrated twin), each selection round's best candidates, the accepted path and whether
 the next round's best model passed each part of ``earns_place``.  So a two-effect miss can be
@@ -31,8 +31,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     from mgt_twin.diagnosis import benchmark as bm
+    from mgt_twin.diagnosis import pipeline as tr
     from mgt_twin.diagnosis import selection as selm
-    from mgt_twin.diagnosis import trusted as tr
     from mgt_twin.model.config import load_config
     from mgt_twin.studies.calibration import calibrate
     cfg = load_config()
@@ -58,7 +58,7 @@ def main(argv=None) -> int:
             twin = calibrate([ref], cfg, max_nfev=bm.REF_MAX_NFEV)["_cfg"]
             rec, sig = bm.record(truth, case["scenario"], case["effects"], case["noise_seed"])
             base_ref = bm.record(truth, case["scenario"], [], case["noise_seed"] + 2)[0] if bm.USE_BASELINE else None
-            res = tr.diagnose_trusted(rec, twin, separate=False, reference=base_ref)
+            res = tr.diagnose(rec, twin, separate=False, reference=base_ref)
             row = bm.score_case(case, res, j_floor)
             sel, fitter, j_noise = captured["sel"], captured["fitter"], captured["j_noise"]
             # the truth as the twin sees it: the true effects at their true values

@@ -75,7 +75,7 @@ def run(args) -> int:
     baseline_out = _baseline_path(args, out)
     if args.report:
         check_writable(args.report, "--report", kind="dir")
-    from ..diagnosis.search import noise_floor, objective
+    from ..diagnosis.objective import noise_floor, objective
     from ..io.bag import read_bag
     from ..studies.calibration import MAX_NFEV, calibrate, write_config
     from ..validation.compare import compare

@@ -9,7 +9,7 @@ First the model: the steady point (Table 1), the sensitivity study and both scen
 2. on ``bags/hot_start_heat`` (a hot start recorded with heat flowing from the turbine into
    the compressor, see bags/README.md; the twin is not told): **compare** the twin with the
    bag -> report ``out_dir/report_hot_start_heat/``;
-3. **diagnose** (:func:`mgt_twin.diagnosis.trusted.diagnose_trusted`, the full library:
+3. **diagnose** (:func:`mgt_twin.diagnosis.diagnose`, the full library:
    joint fits, forward selection, verdict) -> ``out_dir/diagnosis_hot_start_heat.json``, and
    ``--write-config``: the engine config with the found effects ->
    ``out_dir/micro10_diagnosed.yaml``;
@@ -99,8 +99,9 @@ def demo_hook(cfg, out_dir, effects: list[str] | None = None, max_nfev: int | No
     """Calibrate, compare, diagnose (``--write-config``), compare with the written config.
     ``effects`` (default: the full library) and ``max_nfev`` (default: calibrate's) exist
     for the lean test of this flow."""
-    from ..diagnosis.search import objective
-    from ..diagnosis.trusted import diagnose_trusted, write_found_config
+    from ..diagnosis import diagnose
+    from ..diagnosis.objective import objective
+    from ..diagnosis.outputs import write_found_config
     from ..io.bag import read_bag
     from ..model.config import load_config
     from ..paths import share_dir
@@ -125,7 +126,7 @@ def demo_hook(cfg, out_dir, effects: list[str] | None = None, max_nfev: int | No
     results = {"calibration": {k: cal[k] for k in ("parameters", "undetermined", "at_bound")},
                "baseline": _compare(rec, cfg, [], "baseline", out / "report_hot_start_heat")}
     with Progress() as prog:
-        diag = diagnose_trusted(rec, cfg, effects, progress=prog)
+        diag = diagnose(rec, cfg, effects, progress=prog)
     found = None
     if diag["chosen"]:
         found = write_found_config(diag, cfg, out / "micro10_diagnosed.yaml")

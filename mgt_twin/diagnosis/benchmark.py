@@ -22,7 +22,7 @@ run before diagnosing later runs.  The calibration leaves model error (converged
 on the other schedules against a noise floor of 0.42, the turbine outlet pressure 1.6-2.4
 bands off: every healthy case would be a detection), so each case also records a healthy
 *baseline run* on its own schedule (noise seed + 2, ``USE_BASELINE``) whose residual is
-added to the twin (``diagnose_trusted(reference=...)``): the diagnosis explains the change
+added to the twin (``diagnose(reference=...)``): the diagnosis explains the change
 since that run, as ProDiMES's engine baseline model does.  Every bag is
 recorded with instrument noise (:class:`~mgt_twin.model.sensors.SensorEmulator`), in
 memory.  ``near_engine`` (the shipped config with ``TRUTH_CHANGES``) is a cheap stand-in
@@ -34,7 +34,7 @@ noise-only cases), top-1 / top-3 isolation accuracy on the single-effect cases (
 effect, or a kernel alias of it, first / among the first three of the ranking), the
 median fitted-magnitude error (|fitted - true| / |true - neutral| of the primary parameter,
 when top-1 is right), top-1 by isolation class (the truth within the top group of
-hypotheses the run cannot tell apart, ``diagnose_trusted``'s ``isolation_class``: a second
+hypotheses the run cannot tell apart, ``diagnose``'s ``isolation_class``: a second
 figure beside the strict top-1, never instead of it), the confusion matrix (truth -> top-1 / verdict) and seconds per case.
 The "signature" of a single-effect case is the mean |change| in bands, on the signal it moves
 most, of the noise-free truth with the effect against the noise-free truth without it; a case
@@ -56,7 +56,8 @@ from ..model.plant import Plant
 from ..model.scenario import build_inputs, initialise, load_scenario
 from ..model.sensors import SensorEmulator
 from ..studies.calibration import MAX_NFEV as CALIBRATE_MAX_NFEV
-from .search import candidate_effects, noise_floor
+from .objective import noise_floor
+from .search import candidate_effects
 from .separating import SCENARIOS
 
 P_NONE, P_TWO, P_INSTRUMENT = 0.2, 0.1, 0.1
@@ -189,7 +190,7 @@ def score_case(case: dict, res: dict, j_noise: float) -> dict:
         top1 = bool(res["chosen"]) and (chosen_names == truth or any(a == truth for a in aliases))
         top3 = top1 or (bool(res["chosen"]) and len(truth & chosen_names) >= 1)
     # top-1 by isolation class: the truth in the top group the run cannot tell apart (the
-    # chosen set and, when ambiguous, its alternatives; ``diagnose_trusted``'s
+    # chosen set and, when ambiguous, its alternatives; ``diagnose``'s
     # ``isolation_class``) -- reported beside the strict top-1, never instead of it
     top1_class = top1 or any(set(c) == truth for c in res.get("isolation_class", []))
     ambiguous_lists = verdict == "ambiguous" and any(truth <= _names(r) for r in [res["chosen"], *res["alternatives"]]
@@ -300,7 +301,7 @@ def bench_independent(n_cases: int, seed: int, cfg: EngineConfig | None = None, 
 
 def bench_twin_variant(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None = None, progress=None) -> dict:
     from ..studies.calibration import calibrate
-    from .trusted import diagnose_trusted
+    from .pipeline import diagnose
     cfg = cfg if cfg is not None else load_config()
     truth = truth_engine()
     j_noise = noise_floor(cfg)
@@ -315,7 +316,7 @@ def bench_twin_variant(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | Non
         base_ref = None
         if USE_BASELINE:
             base_ref, _ = record(truth, case["scenario"], [], case["noise_seed"] + 2)
-        res = diagnose_trusted(rec, twin, separate=False, reference=base_ref)
+        res = diagnose(rec, twin, separate=False, reference=base_ref)
         row = score_case(case, res, j_noise)
         row["signature_J"] = round(sig, 3)
         row["strong"] = bool(sig > 2.0 * j_noise)
@@ -392,10 +393,10 @@ def diagnose_seconds(bag: str | None = None, cfg: EngineConfig | None = None) ->
     Reported by ``mgt-twin bench --json`` (skip with ``--no-studies``)."""
     from ..model.scenario import build_inputs, load_scenario
     from ..paths import share_dir
-    from .trusted import diagnose_trusted
+    from .pipeline import diagnose
     cfg = cfg if cfg is not None else load_config()
     Plant(cfg, n=1).simulate(build_inputs(load_scenario("hot_start"), cfg)[:2])     # compile outside
     t = time.perf_counter()
-    res = diagnose_trusted(str(share_dir() / (bag or DIAGNOSE_BAG)), cfg, separate=True)
+    res = diagnose(str(share_dir() / (bag or DIAGNOSE_BAG)), cfg, separate=True)
     return {"diagnose_seconds": round(time.perf_counter() - t, 2), "diagnose_bag": bag or DIAGNOSE_BAG,
             "diagnose_verdict": res.get("verdict")}

@@ -24,7 +24,7 @@ table, which the kernel shares across an ensemble, so they are run one engine at
 with the corrected inputs and ``compare``'s initial-state estimate (same J as ``compare``
 to the last digit, without its chunked run and report bookkeeping).
 
-Each :class:`~mgt_twin.diagnosis.search.Evaluation` also carries ``z``: the residuals of
+Each :class:`~mgt_twin.diagnosis.objective.Evaluation` also carries ``z``: the residuals of
 every scored signal in units of one instrument sigma (``sensors.sigma_per_accuracy`` x the
 band), decimated to one sample per ``DECORR_S`` -- the input of the penalised criterion of
 :mod:`mgt_twin.diagnosis.selection`.
@@ -48,7 +48,7 @@ from ..model.sensors import SensorEmulator
 from ..model.steady import SteadyError, steady_state
 from ..validation.compare import compare, initial_plant, twin_inputs
 from ..validation.scoring import score_signal
-from .search import Evaluation, objective
+from .objective import Evaluation, objective
 
 WALL_ITERATIONS = 3   # secant steps of the per-row wall match (drive.initial_plant: 1 + 2)
 MAX_BATCH = 24        # engines per kernel call (24 x 4000 samples x NY doubles ~ 50 MB)
@@ -335,7 +335,7 @@ class EnsembleEvaluator:
         the config's instrument faults), then compared with the twin as ``compare`` does it
         (inputs read from the noisy record and smoothed, initial state estimated from it).
 
-        Why: ``search.noise_floor`` (sqrt(2/pi) x sigma per band, 0.40) counts only the
+        Why: ``objective.noise_floor`` (sqrt(2/pi) x sigma per band, 0.40) counts only the
         output noise.  The twin is driven by *measured* inputs: the noise on the fuel flow
         and inlet readings and the initial state estimated from noisy first samples move its
         TOT and P_el by more than their own noise (``bags/hot_start_clean``, the truth's own

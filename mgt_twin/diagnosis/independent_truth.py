@@ -160,14 +160,14 @@ def run_case(case: dict, truths: _Truths, cfg: EngineConfig, trained: dict | Non
     import mgt_truth
 
     from .benchmark import score_truth
-    from .trusted import diagnose_trusted
+    from .pipeline import diagnose
     t0 = time.perf_counter()
     trained = trained or train(truths, case["engine"], case["noise_seed"], cfg)
     faults = tuple(case["faults"])
     run = truths.run(case["scenario"], case["engine"], case["ambient_c"], faults)
     healthy = truths.run(case["scenario"], case["engine"], case["ambient_c"])
     rec = run.bench_record(case["noise_seed"])
-    res = diagnose_trusted(rec, trained["cfg"], separate=False, baseline=trained["baseline"])
+    res = diagnose(rec, trained["cfg"], separate=False, baseline=trained["baseline"])
     parsed = mgt_truth.parse_faults(list(faults))
     truth = [twin_equivalent(f, run, healthy) for f in parsed]
     row = score_truth(case, res, truth)

@@ -67,24 +67,13 @@ from ..model.config import EngineConfig, load_config
 from ..model.steady import SteadyError
 from ..validation.compare import compare
 from ..validation.progress import Progress
-from ..validation.scoring import band_ratio
+from .objective import Evaluation, noise_floor, objective
 
 GRID_POINTS = 5            # coarse grid over the search range (ends included)
 XTOL_FRAC = 0.005          # refinement tolerance and value grid: 0.5 % of the search range
 MAX_REFINE = 14            # bounded-Brent iterations after the grid
 MIN_REL_REDUCTION = 0.25   # an explanation lowers J by > 25 % of the baseline (and by > J_noise)
 TOP_SIGNALS = 3            # the signals whose error fell most, reported per candidate
-
-
-@dataclass
-class Evaluation:
-    """One twin run: J, the signals within band and the per-signal scores."""
-
-    value: float | None
-    j: float
-    within: int
-    scored: int
-    signals: dict
 
 
 @dataclass
@@ -136,22 +125,6 @@ class EffectCandidate:
         return getattr(self.cls, "kind", "plant") == "instrument" and not getattr(self.cls, "input", False)
 
 
-def objective(result: dict) -> Evaluation:
-    """J and the within-band count of one :func:`compare` result."""
-    sig = {k: v for k, v in result["signals"].items() if v["mean_rel_error_pct"] is not None}
-    if not sig:
-        raise UserError(result["overall"]["bag"], "signals", "at least one scored output signal")
-    ratios = [band_ratio(v) for v in sig.values()]
-    j = float(np.mean(ratios))
-    within = sum(bool(v["within_uncertainty"]) for v in sig.values())
-    return Evaluation(None, j if math.isfinite(j) else math.inf, within, len(sig), sig)
-
-
-def noise_floor(cfg: EngineConfig) -> float:
-    """Expected J of a perfect twin: mean |N(0, s)| / band with s = sigma_per_accuracy x band."""
-    return math.sqrt(2.0 / math.pi) * float(cfg["sensors.sigma_per_accuracy"])
-
-
 # default instrument-fault candidates: every form on the output channels (scored on the one
 # baseline run, no re-run), and the gain error of the input channels (each value a re-run;
 # the other input forms on request, e.g. --effects fuel_mass_flow.lag)
@@ -174,7 +147,8 @@ def default_names() -> list[str]:
                                                                         DEFAULT_INPUT_FAULT_FORMS)
 
 
-def _cls(name: str):
+def effect_class(name: str):
+    """The class of a candidate name: a registered plant effect or a ``CHANNEL.FORM`` instrument fault."""
     from ..effects.instrument import fault_class
     return REGISTRY.get(name) or fault_class(name)
 
@@ -188,7 +162,7 @@ def effect_candidates(names: list[str] | None = None, exclude=()) -> tuple[list[
     for name in chosen:
         if name in exclude:
             continue
-        cls = _cls(name)
+        cls = effect_class(name)
         params = []
         for key in cls.defaults:
             if key not in cls.search:
@@ -215,7 +189,7 @@ def parse_names(text: str | None) -> list[str] | None:
     if not names:
         raise UserError("--effects", "(value)", "NAME[,NAME] with names from " + ", ".join(sorted(REGISTRY)), text)
     for n in names:
-        if _cls(n) is None:
+        if effect_class(n) is None:
             raise UserError("--effects", "name", "one of " + ", ".join(sorted(REGISTRY))
                             + " or CHANNEL.FORM (an instrument fault)", n)
     return list(dict.fromkeys(names))
@@ -447,7 +421,7 @@ class _Rescorer:
         return objective({"signals": signals, "overall": {"bag": str(self.rec.source)}})
 
 
-def diagnose(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effects: list[str] | None = None,
+def search_single_round(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effects: list[str] | None = None,
              *, closed_loop: bool = False, progress: Progress | None = None, given=()) -> dict:
     """Fit every candidate effect to ``bag`` (all its parameters together) and rank them;
     JSON-ready dict.

@@ -58,7 +58,8 @@ from typing import Callable
 import numpy as np
 
 from ..effects.base import Effect
-from .search import MIN_REL_REDUCTION, Evaluation, _cls, default_names
+from .objective import Evaluation
+from .search import MIN_REL_REDUCTION, default_names, effect_class
 
 GRID_POINTS = 5
 ZOOM_ROUNDS = 4          # parabolic refinement rounds after the grid
@@ -581,7 +582,7 @@ def forward_select(fitter: Fitter, names: list[str] | None, j_noise: float, at_n
                    exclude=()) -> Selection:
     """Greedy forward selection of up to ``MAX_EFFECTS`` effects (see the module docstring)."""
     names = [n for n in (names or default_names()) if n not in exclude]
-    classes = [c for c in (_cls(n) for n in names) if c is not None and any(k in c.search for k in c.defaults)]
+    classes = [c for c in (effect_class(n) for n in names) if c is not None and any(k in c.search for k in c.defaults)]
     base = fitter.base
     round1 = fitter.fit_terms([], classes)
     round1.sort(key=lambda m: m.ev.j)

@@ -1,13 +1,14 @@
 """``diagnose``: joint fits, forward selection, honest verdicts.
 
-:func:`diagnose_trusted` reads the bag once, builds one
+:func:`diagnose` reads the bag once, builds one
 :class:`~mgt_twin.diagnosis.ensemble.EnsembleEvaluator` (the initial state estimated once
 and shared), fits every candidate through the ensemble kernel and selects up to three
 effects by the penalised criterion (:mod:`~mgt_twin.diagnosis.selection`), then decides the
 verdict (:mod:`~mgt_twin.diagnosis.verdict`): for ``ambiguous`` it adds the separating test
 (:mod:`~mgt_twin.diagnosis.separating`), for ``outside_library`` the residual's signature
 (:mod:`~mgt_twin.diagnosis.signature`).  The one-effect-at-a-time search
-(:func:`mgt_twin.diagnosis.search.diagnose`, ``--single-round``) serves the shipped-bag tests.
+(:func:`mgt_twin.diagnosis.search.search_single_round`, ``single_round=True``,
+``--single-round``) serves the shipped-bag tests.
 """
 from __future__ import annotations
 
@@ -24,7 +25,8 @@ from ..model.config import EngineConfig, load_config
 from ..validation.compare import compare
 from ..validation.progress import Progress
 from .ensemble import EnsembleEvaluator
-from .search import Evaluation, noise_floor
+from .objective import Evaluation, noise_floor
+from .search import search_single_round
 from .selection import Fitter, Model, Term, bic, forward_select, p_row
 from .verdict import ALIAS_D2, at_noise, decide, model_error_variance, prediction_d2
 
@@ -225,11 +227,18 @@ def _baseline(baseline, cfg: EngineConfig):
     return HealthyBaseline.load(path) if path else None
 
 
-def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None,
+def diagnose(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None,
                      effects: list[str] | None = None, *, closed_loop: bool = False,
                      progress: Progress | None = None, given=(), separate: bool = True,
-                     reference: str | Path | BenchRecord | None = None, baseline=None) -> dict:
-    """Diagnose ``bag``; JSON-ready dict (``verdict``, ``chosen``, ``ranking``, ...).
+                     reference: str | Path | BenchRecord | None = None, baseline=None,
+                     single_round: bool = False) -> dict:
+    """Diagnose ``bag``; JSON-ready dict (``verdict``, ``chosen``, ``ranking``, ...).  The one
+    public diagnosis (``mgt_twin.diagnosis.diagnose``): ``mgt-twin diagnose``, the demo and
+    ``bench-diagnosis`` all call it.
+
+    ``single_round``: the one-effect-at-a-time search of :func:`.search.search_single_round`
+    (``diagnose --single-round``: each candidate fitted alone on the plain twin, no healthy
+    baseline, reference or separating test) instead of the joint selection.
 
     ``baseline``: the healthy baseline the run is judged against
     (:class:`~mgt_twin.studies.baseline.HealthyBaseline`, or its file); ``None`` takes the
@@ -240,6 +249,11 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
     the healthy engine on the same schedule (same samples); its residual is added to the
     twin before scoring (:meth:`EnsembleEvaluator._reference_offset`), so the diagnosis
     explains what changed since that run (it replaces the baseline)."""
+    if single_round:
+        if reference is not None or baseline:
+            raise UserError("--single-round", "(option)", "no --reference or healthy baseline (the single-round "
+                            "search fits each candidate on the plain twin)", "both given")
+        return search_single_round(bag, cfg, effects, closed_loop=closed_loop, progress=progress, given=given)
     t0 = time.perf_counter()
     cfg = cfg if cfg is not None else load_config()
     prog = progress if progress is not None else Progress(enabled=False)
@@ -256,7 +270,7 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
     adv(1.0)
     # the noise floor: what a perfect twin scores on this bag (input noise and the initial
     # state estimate included, EnsembleEvaluator.measured_floor), never below the output-noise
-    # floor of search.noise_floor
+    # floor of objective.noise_floor
     j_theory = noise_floor(cfg)
     floor = ev.measured_floor()
     j_noise = max(j_theory, floor["J"]) if math.isfinite(floor["J"]) else j_theory
@@ -337,100 +351,3 @@ def diagnose_trusted(bag: str | Path | BenchRecord, cfg: EngineConfig | None = N
             res["message"] += ". " + res["signature"]["paragraph"]
     res["wall_time_s"] = round(time.perf_counter() - t0, 2)
     return res
-
-
-def render(res: dict) -> str:
-    """A few lines for people."""
-    b = res["baseline"]
-    lines = [f"baseline twin: J {b['J']:.3f}, {b['signals_within']} of {b['signals_scored']} signals within band; "
-             f"noise floor J {res['noise_floor_J']:.2f}",
-             f"{'candidate':60s} {'J':>7s} {'dJ %':>6s} {'BIC':>9s} within"]
-    for r in res["ranking"][:10]:
-        lines.append(f"{' + '.join(t['spec'] for t in r['terms'])[:60]:60s} {r['J'] or math.inf:7.3f} "
-                     f"{-(r['J_reduction_pct'] or 0):6.1f} {r['BIC'] or math.inf:9.1f} "
-                     f"{r['signals_within']}/{r['signals_scored']}")
-    lines.append(f"verdict: {res['verdict']} -- {res['message']}")
-    if len(res.get("isolation_class", [])) > 1:
-        d2 = [a.get("prediction_difference_D2") for a in res["alternatives"]]
-        lines.append("this run cannot tell apart (best first): " + " | ".join(" + ".join(c) for c in res["isolation_class"])
-                     + f" (predictions within D^2 {', '.join(str(d) for d in d2)} of the first, in units of the noise and "
-                     f"the twin's model error, x{res.get('model_error', {}).get('variance_factor', 1.0)} the noise variance)")
-    if res.get("next_command"):
-        lines.append("next: " + res["next_command"])
-    return "\n".join(lines)
-
-
-
-def run_cli(args, cfg: EngineConfig, names, given, out) -> int:
-    """The ``mgt-twin diagnose`` call site: JSON on stdout, the table on stderr, and the
-    optional ``--report DIR`` and ``--write-config OUT.yaml`` (not ``-``: stdout carries
-    the JSON)."""
-    import json
-    import sys
-
-    from ..atomic import check_writable, is_stdout, write_text
-    report = check_writable(args.report, "--report", kind="dir") if args.report else None
-    wcfg = check_writable(args.write_config, "--write-config", suffix=".yaml", stdout=False) \
-        if args.write_config else None
-    with Progress() as prog:
-        res = diagnose_trusted(args.bag, cfg, names, closed_loop=bool(args.closed_loop), progress=prog, given=given,
-                               reference=getattr(args, "reference", None))
-    specs = [*res["given_effects"], *((t["spec"] for t in res["chosen"]["terms"]) if res["chosen"] else ())]
-    if wcfg is not None:
-        res["written_config"] = str(write_found_config(res, cfg, wcfg))
-    if report is not None:
-        res["report"] = str(write_diagnosis_report(res, args.bag, cfg, specs, report, bool(args.closed_loop)))
-    text = json.dumps(res, indent=2)
-    if out is not None:
-        write_text(out, text, option="--out")
-    if out is not None and not is_stdout(out):
-        keys = ("bag", "baseline", "verdict", "suggestion", "next_command", "message")
-        print(json.dumps({k: res.get(k) for k in keys} | {"out": str(out)}, indent=2))
-    elif out is None:
-        print(text)
-    print(render(res), file=sys.stderr)
-    return 0
-
-
-def write_found_config(res: dict, cfg: EngineConfig, out) -> Path:
-    """``--write-config``: ``cfg`` with the given and the found effects in its ``effects:``
-    section (map paths absolute), written atomically; compare, replay and the nodes then
-    run with them."""
-    import tempfile
-
-    from ..atomic import write_text
-    specs = [*res["given_effects"], *((t["spec"] for t in res["chosen"]["terms"]) if res["chosen"] else ())]
-    with tempfile.TemporaryDirectory(prefix="mgt_twin_cfg_") as d:
-        path = cfg.with_effects(specs).write_with_effects(d)
-        write_text(out, path.read_text(), option="--write-config")
-    return Path(out)
-
-
-def write_diagnosis_report(res: dict, bag, cfg: EngineConfig, specs: list[str], out_dir, closed_loop: bool) -> Path:
-    """``DIR/verdict.md`` (the paragraph and the ranking), ``DIR/before`` and ``DIR/after``
-    (the compare reports of the baseline twin and of the twin with the chosen effects)."""
-    from ..atomic import make_dirs, write_text
-    from ..effects import parse_effects
-    from ..validation.report import write_report
-    out = make_dirs(out_dir, "--report")
-    rec = read_bag(bag, cfg)
-    given = parse_effects(res["given_effects"])
-    write_report(compare(rec, cfg, given, closed_loop=closed_loop, return_series=True), out / "before",
-                 title="baseline twin")
-    if res["chosen"]:
-        write_report(compare(rec, cfg, parse_effects(specs), closed_loop=closed_loop, return_series=True),
-                     out / "after", title="twin with " + ", ".join(specs))
-    lines = [f"# Diagnosis of {res['bag']}", "", f"**Verdict: {res['verdict']}.** {res['message']}", "",
-             "| candidate | J | J reduction % | BIC | signals within |", "|---|---|---|---|---|"]
-    for r in res["ranking"]:
-        lines.append(f"| {' + '.join(t['spec'] for t in r['terms'])} | {r['J']} | {r['J_reduction_pct']} | "
-                     f"{r['BIC']} | {r['signals_within']}/{r['signals_scored']} |")
-    if len(res.get("isolation_class", [])) > 1:
-        lines += ["", "This run cannot tell apart (best first): "
-                  + "; ".join(" + ".join(c) for c in res["isolation_class"]) + "."]
-    if res.get("separating_test", {}).get("best"):
-        b = res["separating_test"]["best"]
-        lines += ["", f"Separating test: run `{b['scenario']}`: {b['signals_over_one_band']} signals differ by more "
-                  f"than one band; {b['signal']} by {b['difference_bands']} bands."]
-    write_text(out / "verdict.md", "\n".join(lines) + "\n", option="--report")
-    return out

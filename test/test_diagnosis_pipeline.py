@@ -13,10 +13,9 @@ import json
 import numpy as np
 import pytest
 
-from mgt_twin.diagnosis import benchmark
+from mgt_twin.diagnosis import benchmark, diagnose
 from mgt_twin.diagnosis.benchmark import metrics, near_engine, record
-from mgt_twin.diagnosis.search import Evaluation
-from mgt_twin.diagnosis.trusted import diagnose_trusted
+from mgt_twin.diagnosis.objective import Evaluation
 from mgt_twin.diagnosis.verdict import at_noise, decide
 from mgt_twin.effects import parse_effect
 from mgt_twin.effects.base import Effect
@@ -51,7 +50,7 @@ def test_explained_needs_every_signal_within_band():
 
 def test_fuel_flowmeter_three_percent_low_is_an_instrument_fault(cfg, truth):
     rec, _ = record(truth, "diag_speed_step", [parse_effect("fuel_mass_flow.scale:factor=0.97")], seed=3)
-    res = diagnose_trusted(rec, cfg, ["fuel_mass_flow.scale", "recuperator_fouling", "combustor_inefficiency",
+    res = diagnose(rec, cfg, ["fuel_mass_flow.scale", "recuperator_fouling", "combustor_inefficiency",
                                       "turbine_outlet_temperature.bias", "bearing_windage_loss"], separate=False)
     assert res["verdict"] == "instrument", res["message"]
     term = res["chosen"]["terms"][0]
@@ -74,7 +73,7 @@ class _CombustorPressureLoss(Effect):
 
 def test_unregistered_effect_is_never_explained(cfg, truth):
     rec, _ = record(truth, "diag_speed_step", [_CombustorPressureLoss(scale=4.0)], seed=5)
-    res = diagnose_trusted(rec, cfg, ["recuperator_fouling", "recuperator_heat_loss", "bearing_windage_loss",
+    res = diagnose(rec, cfg, ["recuperator_fouling", "recuperator_heat_loss", "bearing_windage_loss",
                                       "turbine_compressor_heat", "combustor_inefficiency"], separate=False)
     assert res["baseline"]["signals_within"] < res["baseline"]["signals_scored"]     # it is visible
     assert res["verdict"] in ("outside_library", "ambiguous"), res["message"]
@@ -86,7 +85,7 @@ def test_unregistered_effect_is_never_explained(cfg, truth):
 def test_two_effects_are_recovered_in_one_call(cfg, truth):
     fx = [parse_effect("recuperator_fouling:ua_scale=0.8"), parse_effect("bearing_windage_loss:scale=2.2")]
     rec, _ = record(truth, "diag_speed_step", fx, seed=7)
-    res = diagnose_trusted(rec, cfg, ["recuperator_fouling", "bearing_windage_loss", "recuperator_heat_loss",
+    res = diagnose(rec, cfg, ["recuperator_fouling", "bearing_windage_loss", "recuperator_heat_loss",
                                       "combustor_inefficiency", "turbine_compressor_heat"], separate=False)
     assert res["chosen"] is not None
     assert set(res["chosen"]["effects"]) == {"recuperator_fouling", "bearing_windage_loss"}, res["message"]
@@ -120,7 +119,7 @@ def test_an_alias_on_its_own_run_is_ambiguous_and_a_speed_step_isolates_it(cfg, 
     fx = [parse_effect("bearing_windage_loss:scale=2.2")]
     names = ["bearing_windage_loss", "electrical_power.bias", "recuperator_fouling"]
     rec, _ = record(truth, "diag_steady_hold", fx, seed=11)
-    res = diagnose_trusted(rec, cfg, names, separate=False)
+    res = diagnose(rec, cfg, names, separate=False)
     assert res["verdict"] == "ambiguous", res["message"]
     group = [set(c) for c in res["isolation_class"]]
     assert {"bearing_windage_loss"} in group and {"electrical_power.bias"} in group, res["isolation_class"]
@@ -128,7 +127,7 @@ def test_an_alias_on_its_own_run_is_ambiguous_and_a_speed_step_isolates_it(cfg, 
     d2 = {tuple(a["effects"]): a["prediction_difference_D2"] for a in res["alternatives"]}
     assert all(v is not None and v < 2.0 for v in d2.values()), d2
     rec, _ = record(truth, "diag_speed_step", fx, seed=11)
-    res = diagnose_trusted(rec, cfg, names, separate=False)
+    res = diagnose(rec, cfg, names, separate=False)
     assert res["verdict"] == "explained", res["message"]
     assert res["chosen"]["effects"] == ["bearing_windage_loss"] and res["alternatives"] == []
     assert res["chosen"]["terms"][0]["parameters"]["scale"] == pytest.approx(2.2 * 1.03, rel=0.1)
@@ -142,7 +141,7 @@ def test_a_lag_nobody_can_see_is_an_alias_on_a_steady_hold(cfg, truth):
     BIC, so only the prediction distance of the run (D^2 < 2) names it: without that test this
     bag was ``explained`` by the one-parameter heat path."""
     rec, _ = record(truth, "diag_steady_hold", [parse_effect("turbine_compressor_heat:conductance_w_k=6")], seed=11)
-    res = diagnose_trusted(rec, cfg, ["turbine_compressor_heat", "intake_heat_soak", "recuperator_fouling"],
+    res = diagnose(rec, cfg, ["turbine_compressor_heat", "intake_heat_soak", "recuperator_fouling"],
                            separate=False)
     assert res["verdict"] == "ambiguous", res["message"]
     assert res["isolation_class"] == [["turbine_compressor_heat"], ["intake_heat_soak"]]    # best first
