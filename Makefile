@@ -17,7 +17,7 @@ TESTS ?= test
 # ROS_DOMAIN_ID).
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: venv install lint test demo bench docs-figures docs-bench clean distclean
+.PHONY: venv install lint test test-long demo bench docs-figures docs-bench clean distclean
 
 venv: $(VENV)/.stamp
 
@@ -58,7 +58,12 @@ lint: install
 	$(VENV)/bin/ruff check .
 
 test: install
-	$(VPY) -m pytest $(PYTEST_ARGS) $(TESTS)
+	$(VPY) -m pytest $(PYTEST_ARGS) -m "not long" $(TESTS)
+
+# The long suites (marker `long`): the Hypothesis fuzz suites at >= 1,000 examples per property
+# and the byte-flipped bags; beyond make test's 20-minute budget.
+test-long: install
+	$(VPY) -m pytest $(PYTEST_ARGS) -m long $(TESTS)
 
 demo: install
 	$(VENV)/bin/mgt-twin demo --out out/demo

@@ -1,6 +1,6 @@
 """Byte flips in a shipped bag: refused with one clear line, or read exactly as unflipped.
 
-100 copies of ``bags/hot_start_clean``, each with one bit of its MCAP file flipped at a
+100 copies of ``bags/hot_start_clean`` (200 others in ``make test-long``), each with one bit of its MCAP file flipped at a
 position drawn with a fixed seed.  Each copy must either be refused with a one-line
 :class:`~mgt_twin.errors.BagError` (CRC mismatch, a damaged record) -- no other exception,
 no hang -- or give a :class:`BenchRecord` identical to the original's, so every score
@@ -51,11 +51,13 @@ def test_shipped_bag_has_crcs(cfg):
         "bags/hot_start_clean has no CRCs: rewrite the shipped bags (tools/add_bag_crcs.py, bags/README.md)")
 
 
-def test_byte_flips(cfg, tmp_path):
+@pytest.mark.parametrize("copies, seed", [pytest.param(COPIES, SEED, id=str(COPIES)),
+                                           pytest.param(2 * COPIES, SEED + 1, id=str(2 * COPIES), marks=pytest.mark.long)])
+def test_byte_flips(cfg, tmp_path, copies, seed):
     ref = read_bag(BAG, cfg)
     mcap = next(BAG.glob("*.mcap"))
     data = mcap.read_bytes()
-    rng = np.random.default_rng(SEED)
+    rng = np.random.default_rng(seed)
     work = tmp_path / "bag"
     shutil.copytree(BAG, work)
     target = work / mcap.name
@@ -64,7 +66,7 @@ def test_byte_flips(cfg, tmp_path):
     old = signal.signal(signal.SIGALRM, _alarm)
     t0 = time.monotonic()
     try:
-        for i in range(COPIES):
+        for i in range(copies):
             pos = int(rng.integers(len(data)))
             bit = int(rng.integers(8))
             flipped = bytearray(data)
@@ -95,8 +97,8 @@ def test_byte_flips(cfg, tmp_path):
         signal.signal(signal.SIGALRM, old)
     elapsed = time.monotonic() - t0
     assert not bad, bad[:10]
-    assert outcome["refused"] + outcome["accepted_same"] == COPIES
-    print(f"{COPIES} flips: {outcome} in {elapsed:.1f} s")
+    assert outcome["refused"] + outcome["accepted_same"] == copies
+    print(f"{copies} flips: {outcome} in {elapsed:.1f} s")
 
 
 @pytest.mark.parametrize("where", ["first chunk", "summary", "footer"])

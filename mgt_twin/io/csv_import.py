@@ -40,13 +40,12 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..errors import UserError
-from ..model.config import EngineConfig, load_config, refuse_unknown
+from ..model.config import EngineConfig, load_config, read_yaml, refuse_unknown
 from ..model.contract import load_contract
 from ..units import RPM_TO_RAD_S, ZERO_CELSIUS_K, c_to_k
-from .bag import GAP_S, MAX_DURATION_S, REQUIRED_SIGNALS, START_NS, write_bag
+from .bag import GAP_S, MAX_DURATION_S, MIN_SAMPLES, REQUIRED_SIGNALS, START_NS, write_bag
 
 SCHEMA = "mgt_twin/csv-columns/1"
 
@@ -111,11 +110,7 @@ class ColumnMap:
         self.path = Path(path)
         if not self.path.is_file():
             raise UserError(self.path, "(file)", "an existing column map YAML (see config/csv_columns_example.yaml)")
-        try:
-            doc = yaml.safe_load(self.path.read_text()) or {}
-        except yaml.YAMLError as exc:
-            line = getattr(getattr(exc, "problem_mark", None), "line", None)
-            raise UserError(self.path, "(yaml)", "valid YAML" + (f" (line {line + 1})" if line is not None else "")) from None
+        doc = read_yaml(self.path, UserError) or {}
         if not isinstance(doc, dict):
             raise UserError(self.path, "(top level)", "a mapping with time, signals and commands")
         refuse_unknown(self.path, "", doc, TOP_KEYS)
@@ -220,6 +215,12 @@ def _read_csv(path: Path, cmap: ColumnMap) -> tuple[list[str], list[list[str]]]:
             delim = ","
     rows = list(csv.reader(lines, delimiter=delim))
     header = [h.strip() for h in rows[0]]
+    mapped = [e["column"] for e in (*cmap.signals.values(), *cmap.commands.values()) if "column" in e]
+    mapped += [e["gauge"]["column"] for e in cmap.signals.values() if "column" in (e.get("gauge") or {})]
+    twice = sorted({c for c in mapped if header.count(c) > 1})
+    if twice:          # which of the two would be the reading? refused, not guessed
+        raise UserError(path, f"column {twice[0]!r}", "each mapped column named once in the header",
+                        f"{header.count(twice[0])} columns of that name")
     return header, rows[1:]
 
 
@@ -343,6 +344,9 @@ def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
                         f"in {cmap.path.name} (time.unit: {cmap.time['unit']})", f"{t[-1]:.4g} s")
     on_grid = abs(med - dt) < 0.01 * dt and np.all(np.abs(t / dt - np.rint(t / dt)) < 0.25)
     n = int(round(t[-1] / dt)) + 1
+    if n < MIN_SAMPLES:      # the bag would be refused by every command that reads it
+        raise UserError(csv_path, f"column {cmap.time['column']!r}", f"a run of at least {MIN_SAMPLES} samples "
+                        f"({MIN_SAMPLES * dt:g} s at {1.0 / dt:g} Hz) to set the twin's initial state", f"{n} sample(s)")
     grid = np.arange(n) * dt
     idx = np.rint(t / dt).astype(np.int64)
     if on_grid and len(np.unique(idx)) != len(idx):
