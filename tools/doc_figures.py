@@ -440,7 +440,7 @@ BENCH_HOWTO = ("Make it with `make docs-bench` (runs `mgt-twin bench --json` thr
                "`tools/doc_figures.py measure out/bench.json`, then writes this table), or from a result file "
                "made that way: `make docs-figures BENCH=out/bench.json`.")
 DIAG_HOWTO = ("Make it with `tools/doc_figures.py measure out/bd0.json -- bench-diagnosis --cases 40 --seed 0 --json` "
-              "(about 20 minutes per seed on 2 cores; seeds 1 and 2 likewise), then "
+              "(the independent truth by default: about 16 s per case on 2 cores; seeds 1 and 2 likewise), then "
               "`make docs-figures DIAGNOSIS=\"out/bd0.json out/bd1.json out/bd2.json\"`.")
 
 
@@ -490,12 +490,13 @@ DIAG_ROWS = (  # metric key, label, goal
     ("cases", "cases", ""),
     ("false_alarm_rate", "false-alarm rate", "≤ 0.05"),
     ("detection_rate", "detection rate", ""),
-    ("top1_strong_single", "top-1, strong single effects (strict)", "≥ 0.85"),
-    ("top1_class_strong_single", "top-1 by isolation class, strong singles", ""),
+    ("top1_strong_single", "top-1, strong single effects (strict)", "≥ 0.90"),
+    ("top1_group_strong_single", "top-1 by alias group / isolation class, strong singles", "≥ 0.90"),
     ("top3_single", "top-3, all single effects", ""),
     ("rest_not_wrong_confident", "the rest: not a wrong confident answer", "≥ 0.80"),
     ("instrument_top1", "instrument faults: top-1", ""),
-    ("two_effects_both_found", "two effects: both found", ""),
+    ("instrument_named_as_instrument", "instrument faults named as instrument faults", "≥ 0.90"),
+    ("two_effects_both_found", "two effects: both found", "≥ 0.60"),
     ("median_magnitude_error", "median fitted-magnitude error", "≤ 0.15"),
     ("seconds_per_case", "seconds per case", ""),
 )
@@ -509,7 +510,8 @@ def render_bench_diagnosis(envs: list[dict] | None) -> str:
     machines = [_machine(e) for e in envs]
     where = (machines[0].replace("result file", "result files") if len(set(machines)) == 1
              else "; ".join(f"seed {s}: {m}" for s, m in zip(seeds, machines)))
-    rows = [f"`mgt-twin bench-diagnosis --cases {res[0]['metrics']['cases']}`, seeds "
+    truth = res[0].get("truth", "twin-variant")          # results before --truth existed: the twin variant
+    rows = [f"`mgt-twin bench-diagnosis --truth {truth} --cases {res[0]['metrics']['cases']}`, seeds "
             f"{', '.join(str(s) for s in seeds)}: {where}.", "",
             "| metric | " + " | ".join(f"seed {s}" for s in seeds) + " | goal |",
             "| --- |" + " ---: |" * len(seeds) + " --- |"]
