@@ -511,7 +511,8 @@ def render_bench_diagnosis(envs: list[dict] | None) -> str:
     where = (machines[0].replace("result file", "result files") if len(set(machines)) == 1
              else "; ".join(f"seed {s}: {m}" for s, m in zip(seeds, machines)))
     truth = res[0].get("truth", "twin-variant")          # results before --truth existed: the twin variant
-    rows = [f"`mgt-twin bench-diagnosis --truth {truth} --cases {res[0]['metrics']['cases']}`, seed{'s' if len(seeds) > 1 else ''} "
+    plural = "s" if len(seeds) > 1 else ""
+    rows = [f"`mgt-twin bench-diagnosis --truth {truth} --cases {res[0]['metrics']['cases']}`, seed{plural} "
             f"{', '.join(str(s) for s in seeds)}: {where}.", "",
             "| metric | " + " | ".join(f"seed {s}" for s in seeds) + " | goal |",
             "| --- |" + " ---: |" * len(seeds) + " --- |"]
