@@ -230,12 +230,20 @@ def render(base: dict, muts: list) -> bytes:
     return data
 
 
+def _decode(data: bytes) -> str:
+    """The text of a YAML file by YAML's own encoding rules (YAML 1.1, 5.2): UTF-16 when the file
+    starts with its byte-order mark, else UTF-8."""
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        return data.decode("utf-16")
+    return data.decode("utf-8")
+
+
 def parse_expected(data: bytes):
     """What the file says, read by the test: (True, tree) or (False, why) for a file that is not YAML."""
     try:
-        text = data.decode("utf-8")
+        text = _decode(data)
     except UnicodeDecodeError:
-        return False, "not UTF-8"
+        return False, "not UTF-8 (or UTF-16 with a byte-order mark)"
     try:
         return True, yaml.load(text, Loader=YAML_LOADER)
     except Exception as exc:            # noqa: BLE001 - any failure of the YAML reader
@@ -244,7 +252,7 @@ def parse_expected(data: bytes):
 
 def parse_pure(data: bytes):
     try:
-        return True, yaml.safe_load(data.decode("utf-8"))
+        return True, yaml.safe_load(_decode(data))
     except Exception as exc:            # noqa: BLE001
         return False, type(exc).__name__
 
@@ -346,6 +354,8 @@ def config_problems(doc, folder: Path) -> tuple[list[str], list[str]]:
                 bad.append(where)
                 continue
             bad += [f"{where}.{k}" for k in d if k not in INSTRUMENT_FIELDS]
+            if "unit" in d and d["unit"] != signals[name].unit:       # full scale and floor are in the wire unit
+                bad.append(f"{where}.unit")
             if not isinstance(d.get("source"), str) or d.get("source") not in C.SOURCES:
                 bad.append(f"{where}.source")
             for k, form in C.INSTRUMENT_KEYS.items():
