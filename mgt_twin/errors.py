@@ -17,6 +17,8 @@ Classes, by layer:
 """
 from __future__ import annotations
 
+import unicodedata
+
 
 class MgtTwinError(Exception):
     """Base of every error the package reports to a user (one line, ``exit_code``)."""
@@ -24,11 +26,21 @@ class MgtTwinError(Exception):
     exit_code = 2
 
 
+def _one_line(text: object) -> str:
+    """``text`` with its control characters written as escapes (a key or a file name that holds
+    a newline would otherwise break the one-line message in two)."""
+    s = str(text)
+    if s.isprintable():
+        return s
+    return "".join(repr(c)[1:-1] if unicodedata.category(c) in ("Cc", "Zl", "Zp") else c for c in s)
+
+
 class UserError(MgtTwinError):
     """A mistake in something the user gave (file, option, data) -- exit code 2."""
 
     def __init__(self, source: str, field: str = "", expected: str = "", got: object = None) -> None:
-        self.source, self.field, self.expected, self.got = str(source), field, expected, got
+        field, expected = _one_line(field), _one_line(expected)
+        self.source, self.field, self.expected, self.got = _one_line(source), field, expected, got
         if not field and not expected:          # a complete sentence given as the only argument
             msg = str(source)
         else:

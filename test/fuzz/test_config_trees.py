@@ -25,6 +25,7 @@ from __future__ import annotations
 import copy
 import math
 import re
+import unicodedata
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -276,7 +277,9 @@ def _yaml_level(field: str) -> bool:
 def _blames(field: str, paths) -> bool:
     """``field`` (an error's) is one of ``paths`` or lies on the way to / below one of them."""
     def norm(s):
-        return re.sub(r"\[(\d+)\]", r".\1", str(s))
+        # a key's control characters are named as escapes in the one-line message
+        s = "".join(repr(c)[1:-1] if unicodedata.category(c) in ("Cc", "Zl", "Zp") else c for c in str(s))
+        return re.sub(r"\[(\d+)\]", r".\1", s)
     f = norm(field)
     for p in map(norm, paths):
         if f == p or f.startswith(p + ".") or p.startswith(f + "."):
