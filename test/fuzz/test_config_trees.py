@@ -231,29 +231,19 @@ def render(base: dict, muts: list) -> bytes:
     return data
 
 
-def _decode(data: bytes) -> str:
-    """The text of a YAML file by YAML's own encoding rules (YAML 1.1, 5.2): UTF-16 when the file
-    starts with its byte-order mark, else UTF-8."""
-    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
-        return data.decode("utf-16")
-    return data.decode("utf-8")
-
-
 def parse_expected(data: bytes):
-    """What the file says, read by the test: (True, tree) or (False, why) for a file that is not YAML."""
+    """What the file says, read by the test: (True, tree) or (False, why) for a file that is not
+    YAML.  PyYAML reads the bytes, so YAML's own encoding rules apply (UTF-8, or UTF-16 with its
+    byte-order mark; one leading byte-order mark dropped, any other one is content)."""
     try:
-        text = _decode(data)
-    except UnicodeDecodeError:
-        return False, "not UTF-8 (or UTF-16 with a byte-order mark)"
-    try:
-        return True, yaml.load(text, Loader=YAML_LOADER)
+        return True, yaml.load(data, Loader=YAML_LOADER)
     except Exception as exc:            # noqa: BLE001 - any failure of the YAML reader
         return False, type(exc).__name__
 
 
 def parse_pure(data: bytes):
     try:
-        return True, yaml.safe_load(_decode(data))
+        return True, yaml.safe_load(data)
     except Exception as exc:            # noqa: BLE001
         return False, type(exc).__name__
 
