@@ -73,8 +73,9 @@ def run(args) -> int:
     return 0
 
 
-def render(res: dict) -> str:
-    """A few lines for people."""
+def _joint_table(res: dict) -> str:
+    """The joint diagnosis for people, on stderr: the baseline, the ten best candidate sets,
+    the verdict and what the run cannot tell apart."""
     b = res["baseline"]
     lines = [f"baseline twin: J {b['J']:.3f}, {b['signals_within']} of {b['signals_scored']} signals within band; "
              f"noise floor J {res['noise_floor_J']:.2f}",
@@ -94,7 +95,6 @@ def render(res: dict) -> str:
     return "\n".join(lines)
 
 
-
 def _run_joint(args, cfg, names, given, out) -> int:
     """The ``mgt-twin diagnose`` call site: JSON on stdout, the table on stderr, and the
     optional ``--report DIR`` and ``--write-config OUT.yaml`` (not ``-``: stdout carries
@@ -108,7 +108,7 @@ def _run_joint(args, cfg, names, given, out) -> int:
         if args.write_config else None
     with Progress() as prog:
         res = diagnose(args.bag, cfg, names, closed_loop=bool(args.closed_loop), progress=prog, given=given,
-                               reference=getattr(args, "reference", None))
+                       reference=getattr(args, "reference", None))
     specs = [*res["given_effects"], *((t["spec"] for t in res["chosen"]["terms"]) if res["chosen"] else ())]
     if wcfg is not None:
         res["written_config"] = str(write_found_config(res, cfg, wcfg))
@@ -122,5 +122,5 @@ def _run_joint(args, cfg, names, given, out) -> int:
         print(json.dumps({k: res.get(k) for k in keys} | {"out": str(out)}, indent=2))
     elif out is None:
         print(text)
-    print(render(res), file=sys.stderr)
+    print(_joint_table(res), file=sys.stderr)
     return 0
