@@ -24,7 +24,8 @@ def _run(tmp_path: Path, flag: bool) -> subprocess.CompletedProcess:
     # the skip under test: a synthetic module in tmp_path (never collected by this suite),
     # which the guard in conftest.py must turn into a failure under MGT_TWIN_NO_SKIPS=1
     (tmp_path / "test_fn_skip.py").write_text(
-        "import pytest\ndef test_b():\n    pytest.skip('synthetic skip for the no-skips guard')\n"
+        "import pytest\ndef test_b():\n"
+        "    pytest.skip('written into tmp_path by the guard test: MGT_TWIN_NO_SKIPS=1 must fail it')\n"
         "def test_c():\n    pass\n")
     env = dict(os.environ)
     env.pop("MGT_TWIN_NO_SKIPS", None)
@@ -43,4 +44,4 @@ def test_skips_fail_the_run_in_ci(tmp_path):
 def test_skips_are_listed_without_the_flag(tmp_path):
     r = _run(tmp_path, flag=False)
     assert r.returncode == 0, r.stdout
-    assert "SKIPPED" in r.stdout and "synthetic skip for the no-skips guard" in r.stdout
+    assert "SKIPPED" in r.stdout and "MGT_TWIN_NO_SKIPS=1 must fail it" in r.stdout

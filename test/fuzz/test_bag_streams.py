@@ -38,7 +38,7 @@ from unittest import mock
 
 import numpy as np
 import test_bad_inputs as tbi
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 from test_bad_inputs import base  # noqa: F401 - the fixture: the first 100 samples of a shipped bag
 
@@ -362,6 +362,8 @@ def test_bag_streams(profile, base, cfg):  # noqa: F811 - base: the imported fix
     seen = OUTCOMES.setdefault(profile, {})
 
     @given(case=streams())
+    # found: an MCAP log time of 2**63 ns (uint64) overflowed the clock-skew check
+    @example(case=Stream(n=16, ops=(("log", "/mgt/measured/compressor_inlet_pressure", 0, 2 ** 63),)))
     def prop(case):
         out = check_stream(case, base, cfg)
         seen[out] = seen.get(out, 0) + 1

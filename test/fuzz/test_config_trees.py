@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 from conftest import ROOT
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 import mgt_twin.effects  # noqa: F401 - registers the effect parser the config's effects: section needs
@@ -278,6 +278,20 @@ def _blames(field: str, paths) -> bool:
 
 
 # ----------------------------------------------------------------------------- the config's rules
+def judge_refusal(exc: BaseException, path: Path, data: bytes, ok: bool, problems) -> str:
+    """A refusal is one line naming the file; of a file that is not YAML at the file or line
+    level; else naming one of the keys ``problems()`` (the test's own rules) finds wrong."""
+    msg = check_one_line(exc, path, kind=ConfigError)
+    if not ok:
+        return "refused (not YAML)"
+    if _yaml_level(exc.field):
+        assert not parse_pure(data)[0], f"a YAML file refused as not YAML: {msg}"
+        return "refused (not YAML)"
+    bad, maybe = problems()
+    assert _blames(exc.field, bad + maybe), f"names {exc.field!r}; the wrong keys are {bad + maybe}: {msg}"
+    return "refused"
+
+
 def value_ok(form: str, v, folder: Path) -> bool:
     if form.startswith("choice:"):
         return isinstance(v, str) and v in form.split(":", 1)[1].split("|")
@@ -399,15 +413,7 @@ def check_config(muts, tmp: Path) -> str:
         with time_limit(what="load_config"):
             cfg = C.load_config(path)
     except Exception as exc:            # noqa: BLE001 - the property: one line, the right key
-        msg = check_one_line(exc, path, kind=ConfigError)
-        if not ok:
-            return "refused (not YAML)"
-        if _yaml_level(exc.field):
-            assert not parse_pure(data)[0], f"a YAML file refused as not YAML: {msg}"
-            return "refused (not YAML)"
-        bad, maybe = config_problems(doc, path.parent)
-        assert _blames(exc.field, bad + maybe), f"names {exc.field!r}; the wrong keys are {bad + maybe}: {msg}"
-        return "refused"
+        return judge_refusal(exc, path, data, ok, lambda: config_problems(doc, path.parent))
     assert ok, f"loaded a file that is not YAML ({doc})"
     bad, maybe = config_problems(doc, path.parent)
     assert not bad, f"loaded a file with wrong keys {bad}"
@@ -498,15 +504,7 @@ def check_scenario(name: str, muts, tmp: Path) -> str:
         with time_limit(what="load_scenario"):
             sc = S.load_scenario(str(path))
     except Exception as exc:            # noqa: BLE001 - the property: one line, the right key
-        msg = check_one_line(exc, path, kind=ConfigError)
-        if not ok:
-            return "refused (not YAML)"
-        if _yaml_level(exc.field):
-            assert not parse_pure(data)[0], f"a YAML file refused as not YAML: {msg}"
-            return "refused (not YAML)"
-        bad, maybe = scenario_problems(doc)
-        assert _blames(exc.field, bad + maybe), f"names {exc.field!r}; the wrong keys are {bad + maybe}: {msg}"
-        return "refused"
+        return judge_refusal(exc, path, data, ok, lambda: scenario_problems(doc))
     assert ok, f"loaded a scenario that is not YAML ({doc})"
     bad, maybe = scenario_problems(doc)
     assert not bad, f"loaded a scenario with wrong keys {bad}"
@@ -540,6 +538,11 @@ def test_engine_config_trees(profile, tmp_path):
     seen = OUTCOMES.setdefault(f"config-{profile}", {})
 
     @given(muts=st.one_of(mutations(CONFIG_PATHS), WITH_EFFECTS))
+    # found: a line break as a key broke the message in two; and the test's own rules on a
+    # UTF-16 file (YAML) and on an instrument unit (must be the channel's wire unit)
+    @example(muts=[("add", (), "\n", 0)])
+    @example(muts=[("file", "utf-16")])
+    @example(muts=[("set", ("instruments", "turbine_outlet_temperature", "unit"), 0)])
     def prop(muts):
         out = check_config(muts, tmp_path)
         seen[out] = seen.get(out, 0) + 1
@@ -554,6 +557,9 @@ def test_scenario_trees(profile, tmp_path):
     seen = OUTCOMES.setdefault(f"scenario-{profile}", {})
 
     @given(name=st.sampled_from(sorted(BASE_SCENARIOS)), muts=mutations(SCENARIO_PATHS))
+    # found: a carriage return as a key; a doubled byte-order mark in a UTF-16 file
+    @example(name="diag_fuel_step", muts=[("file", "root", {"\r": None})])
+    @example(name="diag_fuel_step", muts=[("file", "bom"), ("drop", ("description",)), ("file", "utf-16")])
     def prop(name, muts):
         out = check_scenario(name, muts, tmp_path)
         seen[out] = seen.get(out, 0) + 1

@@ -38,7 +38,7 @@ from typing import NamedTuple
 
 import numpy as np
 import yaml
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 from test_importcsv import MAP, source, write_csv  # noqa: F401 - source: the fixture (60 s of a shipped bag)
 
@@ -445,6 +445,13 @@ def test_csv_logs(profile, source, cfg):  # noqa: F811 - source: the imported fi
     seen = OUTCOMES.setdefault(profile, {})
 
     @given(log=logs())
+    # found: a one-row log became a bag no command could read; a map with a bad tag, nested 3,000
+    # deep or in Latin-1 gave a traceback; a mapped column named twice was imported from one of them
+    @example(log=Log(rows=1))
+    @example(log=Log(map_fault="map with a bad tag"))
+    @example(log=Log(map_fault="map nested 3000 deep"))
+    @example(log=Log(map_fault="map in latin-1"))
+    @example(log=Log(dup_header="compressor_inlet_temperature"))
     def prop(log):
         out = check_log(log, source, cfg)
         seen[out] = seen.get(out, 0) + 1
