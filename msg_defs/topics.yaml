@@ -44,8 +44,8 @@ commands:
 
 # Internal loop signals between the nodes.
 internal:
-  generator_power: {topic: control/generator_power, type: std_msgs/msg/Float64, field: data, unit: W, rate_hz: 100, note: "IRB -> plant, P_el > 0 generating"}
+  generator_power: {topic: control/generator_power, type: sensor_msgs/msg/JointState, field: effort, unit: W, rate_hz: 100, note: "IRB -> plant, P_el > 0 generating (joint generator; effort holds the power in W, not a torque); stamped with the control/shaft_speed sample it answers, so the plant pairs answers with steps by stamp and drops a stale one"}
   fuel_command:    {topic: control/fuel_flow, type: std_msgs/msg/Float64, field: data, unit: kg/s, rate_hz: 10, note: "fuel controller -> plant"}
-  shaft_speed_irb: {topic: control/shaft_speed, type: sensor_msgs/msg/JointState, field: velocity, unit: rad/s, rate_hz: 100, note: "plant -> IRB at every step (the IRB reads speed directly, like the real one); truth/shaft_speed is the 10 Hz truth sample like every signal's"}
+  shaft_speed_irb: {topic: control/shaft_speed, type: sensor_msgs/msg/JointState, field: velocity, unit: rad/s, rate_hz: 100, note: "plant -> IRB at every step (the IRB reads speed directly, like the real one); effort = the generator power (W) the plant applied over the step that ended at this sample, so a lockstep IRB can tell whether its own answer was the one applied; truth/shaft_speed is the 10 Hz truth sample like every signal's"}
   truth_prefix:    {topic: truth, note: "plant publishes each measured signal's true value under truth/<name> at 10 Hz"}
   diagnostics:     {topic: /diagnostics, type: diagnostic_msgs/msg/DiagnosticArray, unit: "-", rate_hz: 2, note: "plant: on every change of level or fault state, and every diagnostics_period_s (0.5 s wall)"}

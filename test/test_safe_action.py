@@ -112,6 +112,25 @@ def test_channel_lost_then_latest_then_lost_again():
     assert ch.mode == PAIRED and not ch.ready(0)
 
 
+def test_stamped_channel_back_after_a_loss_waits_for_the_current_step():
+    """A stamped sender back after a loss (an IRB working off its backlog): the first
+    answer of any step ends the stepping on; answers to old steps never act and are
+    counted; the answer to the step the plant is at is taken."""
+    ch = CommandChannel(every=1)
+    ch.put(1.0, step=0)
+    assert ch.take(0) == 1.0
+    assert ch.lose() and ch.ready(500)                      # lost: the plant steps on
+    assert ch.put(7.0, step=120) is False                   # an answer to an old sample
+    assert ch.mode == PAIRED and not ch.ready(500)          # ... stops the stepping on
+    ch.put(8.0, step=121)
+    assert not ch.ready(500) and ch.take(500) is None and ch.dropped == 2
+    ch.put(9.0, step=500)
+    assert ch.ready(500) and ch.take(500) == 9.0 and ch.dropped == 2
+    ch.put(9.5, step=499)                                    # late, older than the step taken
+    ch.put(10.0, step=501)
+    assert ch.take(501) == 10.0 and ch.dropped == 3
+
+
 
 def test_overspeed_trip_shuts_the_fuel_off_runs_the_rotor_down_and_latches(cfg, dt):
     """The batch plant run away (twice the fuel against a fixed 8 kW load) with the trip

@@ -1,10 +1,11 @@
 """Lockstep pairing of the plant's command inputs with its steps (plain Python, no rclpy).
 
 In lockstep the plant steps only when it has the answers to the step's head: the IRB's
-generator power for every step, the fuel controller's command at every sample.  The
-command topics are std_msgs/Float64 in the contract (no stamp), so an answer is paired
-with its step by order (reliable QoS with a deep queue, and every controller answers each
-input exactly once); a stamped type is paired by stamp instead (stale ones dropped).
+generator power for every step, the fuel controller's command at every sample.  A
+command of a stamped type (the IRB's JointState in the contract) carries the stamp of
+the step it answers and is paired by stamp; an unstamped one (the fuel controller's
+std_msgs/Float64) is paired by order (reliable QoS with a deep queue, and every
+controller answers each input exactly once).
 
 One :class:`CommandChannel` per input holds that pairing and what happens when the
 sender is lost (its node died, or it has nothing to answer):
@@ -12,11 +13,22 @@ sender is lost (its node died, or it has nothing to answer):
 ``paired``  normal: the next queued (or the stamped) command answers step k;
 ``lost``    nothing is awaited; the plant steps on with its safe action
             (:mod:`mgt_twin.ros.safe_action`);
-``latest``  the sender is back after a loss.  Pairing by order is gone (the plant
-            stepped on without it, a restarted controller answers the newest input
-            only), so each command is applied as it arrives and the plant waits at a due
-            step for one that arrived since the previous due step (``fresh``) -- up to
-            the node's timeout, after which the channel is lost again.
+``latest``  an unstamped sender is back after a loss.  Pairing by order is gone (the
+            plant stepped on without it, a restarted controller answers the newest
+            input only), so each command is applied as it arrives and the plant waits
+            at a due step for one that arrived since the previous due step (``fresh``)
+            -- up to the node's timeout, after which the channel is lost again.
+
+A stamped sender that is back goes straight to ``paired``: the plant waits for the
+answer to the step it is at and drops answers to older steps (``dropped`` counts them).
+That is what makes the hand-back after a stall safe.  A controller whose link stalled
+meets a backlog of the samples the plant published meanwhile, and DDS delivers it in
+pieces (what the reader's socket held, then the writer's resends), so even a reader that
+takes only the newest queued sample answers old ones for a while.  Applied as they
+arrive, those answers close the loop on a speed seconds old: seen driving the shaft from
+80 to 108-116 krpm after a speed step (``test_launch_faults.py::test_irb_stall...``).
+Paired by stamp, an answer to an old step cannot act, and the plant does not step until
+the controller has caught up with it.
 """
 from __future__ import annotations
 
@@ -38,21 +50,24 @@ class CommandChannel:
         self.queue: collections.deque = collections.deque()
         self.stamped: dict[int, float] = {}
         self.arrivals = self.seen = 0
+        self.dropped = 0             # stamped answers to steps already taken, dropped
 
     def due(self, k: int) -> bool:
         return k % self.every == 0
 
     def put(self, value: float, step: int | None = None) -> bool:
-        """One command received; True if it is to be applied now (not paired: ``lost`` /
-        ``latest``), False if queued for its step."""
+        """One command received; True if it is to be applied now (unstamped and not
+        paired: ``lost`` / ``latest``), False if held for its step.  A stamped command
+        always waits for its step (and ends a loss: see the module docstring)."""
+        if step is not None:
+            self.mode = PAIRED
+            self.stamped[step] = float(value)
+            return False
         if self.mode != PAIRED:
             self.arrivals += 1
             self.mode = LATEST
             return True
-        if step is None:
-            self.queue.append(float(value))
-        else:
-            self.stamped[step] = float(value)
+        self.queue.append(float(value))
         return False
 
     def have(self, k: int) -> bool:
@@ -80,8 +95,10 @@ class CommandChannel:
             return None
         st = self.stamped
         if st:
-            for old in [i for i in st if i < k]:
-                del st[old]
+            old = [i for i in st if i < k]
+            self.dropped += len(old)
+            for i in old:
+                del st[i]
             if k in st:
                 return st.pop(k)
         return self.queue.popleft() if self.queue else None

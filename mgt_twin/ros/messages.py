@@ -39,13 +39,18 @@ class Encoder:
             self.msg.variance = float(variance)
         self.has_variance = hasattr(self.msg, "variance")
 
-    def fill(self, value, stamp_ns: int | None = None, variance: float | None = None):
+    def fill(self, value, stamp_ns: int | None = None, variance: float | None = None,
+             effort: float | None = None):
+        """``effort``: a JointState's second quantity beside the contract field (the plant's
+        speed sample carries the generator power it applied, see :func:`joint_effort`)."""
         m = self.msg
         if self.stamp is not None and stamp_ns is not None:
             self.stamp.sec = stamp_ns // 1_000_000_000
             self.stamp.nanosec = stamp_ns % 1_000_000_000
         if self.kind == "joint":
             setattr(m, self.field, [float(value)])
+            if effort is not None:
+                m.effort = [float(effort)]
         elif self.kind == "bool":
             m.data = bool(value)
         else:
@@ -65,6 +70,12 @@ def decode(msg, field: str):
         st = msg.header.stamp
         stamp = int(st.sec) * 1_000_000_000 + int(st.nanosec)
     return v, stamp
+
+
+def joint_effort(msg) -> float | None:
+    """The ``effort`` of a one-joint JointState, or None (another type, or none sent)."""
+    e = getattr(msg, "effort", None)
+    return float(e[0]) if e is not None and len(e) else None
 
 
 def loop_qos(depth: int = 1000, latched: bool = False):

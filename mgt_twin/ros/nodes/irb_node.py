@@ -2,10 +2,10 @@
 
 Subscribes  control/shaft_speed (JointState, rad/s, every plant step; the IRB reads speed directly),
             cmd/n_ref (Float64, rpm), measured/electrical_power (W; for a bumpless restart).
-Publishes   control/generator_power (contract type; W, > 0 generating): exactly one
-            command per speed sample received (100 Hz, driven by the plant's steps), so the
-            plant's lockstep can match commands to steps by order.  If the contract type has
-            a header, the command carries the stamp of the speed sample it answers.
+Publishes   control/generator_power (contract type, a JointState; W, > 0 generating):
+            exactly one command per speed sample answered (100 Hz, driven by the plant's
+            steps), carrying the stamp of that sample, so the plant's lockstep pairs
+            commands with steps by stamp.
 
 A speed sample with the stamp of the step just answered (the plant's start handshake
 re-sends step 0 until the loop answers) gets the same answer again, without stepping the
@@ -40,8 +40,22 @@ more than one is ever queued), and it reads the newest power reading in every mo
 queues stay deep: with a depth-1 reader of the transient-local speed topic a respawned IRB
 has been seen never to answer (cause not traced).  A speed sample more than ``resume_gap_s`` after the last
 one answered means the plant's stand-in governor held the shaft meanwhile: the IRB
-re-engages bumpless from the measured power and speed (as after a restart) instead of
-going on from its pre-stall state.
+re-engages bumpless from the power the plant applied and the speed (as after a restart)
+instead of going on from its pre-stall state.
+
+Newest-only is not enough on its own: DDS delivers a stalled reader's backlog in pieces
+(what its socket held, then the writer's resends), so for a while the newest sample
+queued is still an old one, and a run of old samples can even come in order.  Two checks
+make the hand-back safe by construction.  The plant pairs the IRB's answers with its
+steps by stamp and drops answers to old steps (:mod:`mgt_twin.ros.lockstep`), so an
+answer to an old sample cannot act and the plant waits until the IRB has caught up.  And
+every speed sample carries, in ``effort``, the generator power the plant applied over the
+step that ended there: in lockstep that is exactly the IRB's own last answer unless the
+plant applied something else (its stand-in governor, a trip, a dropped answer), and then
+the IRB's state is not the loop's -- it re-engages bumpless from the applied power and
+the sample's speed.  So an IRB working off a backlog tracks the governor's trajectory,
+and its answer to the plant's current step is bumpless from the power the plant last
+applied (without these checks: 108-116 krpm after a speed step to 88 krpm).
 
 Set point N_ref: the last cmd/n_ref received; before any, the scenario's profile at the
 step's sample instant (``scenario`` parameter, as the batch input table), else ``n_ref_rpm``
@@ -56,7 +70,7 @@ from ...control.irb import RPM_TO_RAD_S, IRBSpeedController
 from ...model.contract import load_contract
 from ...model.layout import U, X, Y
 from ...model.start import initial_state
-from ..messages import Encoder, decode, loop_qos, msg_class, step_of, subscribe_newest
+from ..messages import Encoder, decode, joint_effort, loop_qos, msg_class, step_of, subscribe_newest
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
 from ..settle import SettleWait, run_start_pending
@@ -69,7 +83,7 @@ PARAMS = SHARED + (
     Param("restart_settle_s", 0.3, "lockstep, started into a running graph: let the replayed history of the "
                                    "speed topic arrive this long (wall s), then answer the newest sample", 0.0, 10.0),
     Param("resume_gap_s", 0.25, "a speed sample this long (simulated s) after the last one answered: re-engage "
-                                "bumpless from the measured power (the plant's stand-in governor held the speed "
+                                "bumpless from the applied power (the plant's stand-in governor held the speed "
                                 "meanwhile; the plant's stale_timeout_s). 0: never", 0.0, 3600.0),
 )
 
@@ -90,6 +104,8 @@ class IRBNode(Node):
         gap = self.prm["resume_gap_s"]
         self.gap_steps = max(1, int(round(gap / self.start.dt))) if gap else 0
         self.p_meas = None             # latest measured electrical power, W (restart, resume)
+        self.last_answer = None        # P_el of the last answer, W (lockstep: the applied-power check)
+        self.overridden = 0            # re-engagements since the last answer the plant applied (logged once)
         self.restarting = False        # started into a running graph, not answered yet
         self.burst = None              # lockstep restart: newest speed sample of the history burst
         self.settle = SettleWait(self, self.prm["restart_settle_s"], self._settled) if self.prm["lockstep"] else None
@@ -128,6 +144,7 @@ class IRBNode(Node):
 
     def _on_speed(self, msg):
         omega, stamp = decode(msg, self.speed_field)
+        applied = joint_effort(msg)                # power the plant applied over the last step, W
         k = step_of(stamp, self.start.dt)
         if k is not None and k == self.k:          # a repeated step (the plant's start handshake)
             self.pub.publish(self.enc.msg)         # same answer again, the controller does not step
@@ -141,48 +158,78 @@ class IRBNode(Node):
             # started into a running graph; in lockstep a fresh node always lets a possible
             # history burst settle first (one from a young run starts at step 0)
             self.restarting = True
+        p_back = applied if applied is not None else self.p_meas
         if (self.gap_steps and self.k >= 0 and k is not None and k > self.k + self.gap_steps
-                and self.prm["restart_bumpless"] and self.p_meas is not None and not self.restarting):
+                and self.prm["restart_bumpless"] and p_back is not None and not self.restarting):
             self._resume(float(omega), k, stamp, f"speed samples {self.k + 1}..{k - 1} not answered (the plant's "
-                                                 f"stand-in governor held the speed): re-engaging at step {k}")
+                                                 f"stand-in governor held the speed): re-engaging at step {k}",
+                         p=p_back, quiet=self._episode())
             return
         if self.restarting:
             if self.prm["lockstep"]:
                 if self.burst is None or k >= self.burst[1]:
-                    self.burst = (float(omega), k, stamp)
+                    self.burst = (float(omega), k, stamp, applied)
                 self.settle.start()
                 return
-            if self.p_meas is None:                # no power reading yet: the plant's governor holds
+            if p_back is None:                     # no power reading yet: the plant's governor holds
                 return
-            self._resume(float(omega), k, stamp)
+            self._resume(float(omega), k, stamp, p=p_back)
             return
+        if self._overridden(applied, k):
+            self._resume(float(omega), k, stamp, f"the plant applied {applied:.0f} W over step {k - 1}, not this "
+                                                 f"IRB's answer ({self.last_answer:.0f} W at step {self.k}; a "
+                                                 f"stand-in governor, a trip or an answer to an old sample): "
+                                                 f"re-engaging at step {k}", p=applied, quiet=self._episode())
+            return
+        if self.overridden:
+            self.get_logger().info(f"in step with the plant again at step {k} (re-engaged bumpless "
+                                   f"{self.overridden} times while the plant applied another power)")
+            self.overridden = 0
         self._answer(float(omega), self.k + 1 if k is None else k, stamp)
+
+    def _overridden(self, applied, k) -> bool:
+        """Lockstep: did the plant step without this IRB's answers -- a sample skipped, or
+        another power than the last answer applied over the step?  (*Stalls*.  Paired by
+        stamp, the plant cannot take a step without the answer to it, and a float sent on
+        DDS arrives to the last bit, so in normal operation neither happens.)"""
+        return (self.prm["lockstep"] and applied is not None and self.last_answer is not None
+                and k is not None and self.k >= 0 and k > self.k
+                and (k != self.k + 1 or applied != self.last_answer))
+
+    def _episode(self) -> bool:
+        """Count a re-engagement; True if one of the same episode was logged already (the
+        plant applied its own power since: a backlog worked off re-engages at most samples)."""
+        logged = bool(self.overridden)
+        self.overridden += 1
+        return logged
 
     def _settled(self):
         """Lockstep (re)start: the history burst is in; answer its newest sample (step 0:
         the start of the run, from the initial state, as :func:`mgt_twin.ros.settle.run_start_pending`
-        decides; later: bumpless, once a live power reading is in -- called again each
-        settle time until then)."""
+        decides; later: bumpless from the power the plant applied, or once a live power
+        reading is in -- called again each settle time until then)."""
         if run_start_pending(self.burst, self.settle.polls, self.p_meas is not None):
             return
-        if self.burst is not None and self.burst[1] > 0 and self.p_meas is None:
+        if self.burst is not None and self.burst[1] > 0 and self.burst[3] is None and self.p_meas is None:
             return
         self.settle.stop()
         if self.burst is not None:
-            (omega, k, stamp), self.burst = self.burst, None
+            (omega, k, stamp, applied), self.burst = self.burst, None
             if k == 0:
                 self.restarting = False
                 self._answer(omega, k, stamp)
             else:
-                self._resume(omega, k, stamp)
+                self._resume(omega, k, stamp, p=applied if applied is not None else self.p_meas)
 
-    def _resume(self, omega, k, stamp, why: str | None = None):
-        """First answer of a restarted IRB, or after a gap (``why``): bumpless from the
-        measured speed and power."""
+    def _resume(self, omega, k, stamp, why: str | None = None, p: float | None = None, quiet: bool = False):
+        """First answer of a restarted IRB, or after a gap or an override (``why``):
+        bumpless from the speed and the power ``p`` (W) the plant applied or the meter read."""
         self.restarting = False
-        p = self.p_meas if self.p_meas is not None else 0.0
+        p = 0.0 if p is None else float(p)
         self.ctl.reset(omega, p)
         self._answer(omega, k, stamp)
+        if quiet:
+            return
         # after the answer: a log line is slow.  One call site per severity: rclpy refuses a
         # call site that changes its severity (a ValueError that once killed this node)
         how = f"bumpless from {p:.0f} W at {omega / RPM_TO_RAD_S:.0f} rpm"
@@ -194,6 +241,7 @@ class IRBNode(Node):
     def _answer(self, omega, k, stamp):
         self.k = k
         p_el = self.ctl.step(omega, self.n_ref(k))
+        self.last_answer = p_el
         self.pub.publish(self.enc.fill(p_el, stamp))
 
 

@@ -31,12 +31,12 @@ for step k the plant publishes control/shaft_speed(t_k) and, at a sample instant
 TOT (the state x[T_T_OUT], which *is* the output y[T5] of that step) first; then waits for
 the IRB command of step k and, at a sample instant, the fuel command of that sample
 (IRB <- speed; sensor -> measured TOT -> fuel controller); then steps and publishes the
-other truth signals of t_k.  No timer: the graph runs as fast as it answers.  The
-command topics are std_msgs/Float64 (no stamp) in the contract, so commands are matched
-to steps by order: reliable QoS with a deep queue, the controllers answer each input
-exactly once, and the plant only starts once every loop endpoint is matched.  If the
-contract's command type has a header (e.g. JointState), commands are matched by stamp
-instead (stale or duplicate ones dropped) -- no node code change needed.  When
+other truth signals of t_k.  No timer: the graph runs as fast as it answers.  The IRB's
+command (a JointState in the contract) carries the stamp of the speed sample it answers
+and is matched to its step by stamp (stale or duplicate ones dropped); the fuel command
+is std_msgs/Float64 (no stamp), matched by order: reliable QoS with a deep queue, the
+controllers answer each input exactly once, and the plant only starts once every loop
+endpoint is matched (:mod:`mgt_twin.ros.lockstep`).  When
 ``duration_s`` is reached the plant reports ``lockstep_wall_s`` and ``lockstep_speedup``
 (simulated / wall seconds from the first step, start-up excluded) on /diagnostics.
 
@@ -57,7 +57,8 @@ the lockstep pairing :mod:`mgt_twin.ros.lockstep`); all their times are simulate
     engine config, bumpless from the last applied power) holds the shaft at the speed it
     had -- the generator is the rotor's only brake, so neither a fixed power nor no load
     is safe (see :mod:`mgt_twin.ros.safe_action`).  ``irb`` = ``ok`` / ``hold``.  The
-    first IRB command ends it (a restarted IRB starts bumpless from the measured power).
+    first IRB command ends it (in lockstep: its answer to the plant's current step; a
+    restarted IRB starts bumpless from the power the plant applied).
   * A node lost, as reported by ``mgt-twin launch`` (status ``mgt_twin/launcher`` on
     /diagnostics, the moment the process exits, and through the notice pipe the launcher
     hands the plant, polled every ``NOTICE_POLL_S`` wall s, because DDS delivery can stall
@@ -72,11 +73,15 @@ the lockstep pairing :mod:`mgt_twin.ros.lockstep`); all their times are simulate
     with the simulated time standing still; after ``lockstep_irb_timeout_s`` /
     ``lockstep_fuel_timeout_s`` (wall) without that answer (or at once on the launcher's
     report) the input is lost: the plant steps on with the safe action, timed in
-    simulated steps from there.  Float64 commands can no longer be paired with steps by
-    order after a loss, so from then on (``irb_pairing`` / ``fuel_pairing`` = latest)
-    each command is applied as it arrives, and once one is back the plant waits at each
-    due step, up to the same timeout, for one that arrived since the previous one (a
-    restarted controller answers the newest input bumpless, see the IRB and fuel nodes).
+    simulated steps from there.  Float64 (fuel) commands can no longer be paired with
+    steps by order after a loss, so from then on (``fuel_pairing`` = latest) each is
+    applied as it arrives, and once one is back the plant waits at each due step, up to
+    the same timeout, for one that arrived since the previous one (a restarted
+    controller answers the newest input bumpless, see the IRB and fuel nodes).  The
+    IRB's stamped commands stay paired by stamp: the first one after a loss, of any
+    step, stops the stepping on, the plant waits for the answer to the step it is at
+    (answers to older steps, the IRB working off its backlog, are dropped and counted
+    in ``irb_stale_dropped``) and that answer ends the speed hold.
   * Overspeed: shaft speed above ``shaft.overspeed_trip_rpm`` (engine config) -> the
     trip (:class:`mgt_twin.ros.safe_action.OverspeedTrip`): fuel shut off, the stand-in
     governor takes the rotor from the IRB down to ``shaft.trip_cooldown_rpm``, ERROR
@@ -348,11 +353,12 @@ class PlantNode(Node):
             if not self.chan[key].lose():
                 return
         if key == "generator_power":
-            if self.speed_hold.active:
-                return
-            self.speed_hold.last_step = min(self.speed_hold.last_step, k - int(self.prm["stale_timeout_s"] / self.dt)
-                                            - 1)
-            self._engage_hold(why)
+            if not self.speed_hold.active:
+                self.speed_hold.last_step = min(self.speed_hold.last_step,
+                                                k - int(self.prm["stale_timeout_s"] / self.dt) - 1)
+                self._engage_hold(why)
+            # lost again before the IRB's answer to the step ended the hold: the drive
+            # timer steps on as on the first loss
             if self.lockstep and self._drive_timer is None:
                 self._drive_timer = self.create_timer(DRIVE_PERIOD_S, self._drive,
                                                       clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -376,7 +382,8 @@ class PlantNode(Node):
         ``count``: the controllers owe an answer to it (free-running bookkeeping)."""
         ns = k * self.dt_ns
         x = self.plant.x[0]
-        self.speed_pub.publish(self.speed_enc.fill(x[X.OMEGA], ns))
+        # effort: the power applied over the step that ended here (the IRB's check, see irb_node)
+        self.speed_pub.publish(self.speed_enc.fill(x[X.OMEGA], ns, effort=self.p_el))
         sample = k % self.sps == 0
         if sample:
             sig, pub, enc = self.truth[self.tot_name]
@@ -592,7 +599,7 @@ class PlantNode(Node):
                 return
             v = g.take(k)
             if v is not None:
-                self.p_el = v
+                self._apply("generator_power", v)      # ends a speed hold (the IRB is back)
             if f.due(k):
                 v = f.take(k)
                 if v is not None:
@@ -627,7 +634,8 @@ class PlantNode(Node):
         if not g.ready(k):
             if waited >= self.prm["lockstep_irb_timeout_s"]:
                 self._lose("generator_power", f"lockstep: no IRB command for step {k} for {waited:.1f} s (wall); "
-                                              "stepping on without it, IRB commands applied as they arrive")
+                                              "stepping on without it until the IRB answers the step the plant "
+                                              "is at")
             return
         if f.ready(k) or waited < self.prm["lockstep_fuel_timeout_s"]:
             return
@@ -702,6 +710,7 @@ class PlantNode(Node):
         if self.lockstep:
             vals["fuel_pairing"] = self.chan["fuel_command"].mode
             vals["irb_pairing"] = self.chan["generator_power"].mode
+            vals["irb_stale_dropped"] = str(self.chan["generator_power"].dropped)
         else:
             vals["late_commands"] = str(self.late_commands)
             vals["late_generator_commands"], vals["late_fuel_commands"] = map(str, self.late_split)
