@@ -72,11 +72,11 @@ bench: install
 	$(VENV)/bin/mgt-twin bench --json
 
 # Every generated figure of README.md, bags/README.md and docs/ (tools/doc_figures.py): the
-# bag figures from bags/figures.json, the config figures solved from config/.  BENCH=FILE and
-# DIAGNOSIS="FILE ..." also write the machine tables from results recorded by `docs-bench` or
-# `tools/doc_figures.py measure`.
+# bag figures from bags/figures.json, the config figures solved from config/.  BENCH=FILE,
+# DIAGNOSIS="FILE ..." and SOAK=FILE also write the machine tables from results recorded by
+# `docs-bench` or `tools/doc_figures.py measure`.
 docs-figures: install
-	$(VPY) tools/doc_figures.py $(if $(BENCH),--bench $(BENCH)) $(if $(DIAGNOSIS),--diagnosis $(DIAGNOSIS))
+	$(VPY) tools/doc_figures.py $(if $(BENCH),--bench $(BENCH)) $(if $(DIAGNOSIS),--diagnosis $(DIAGNOSIS)) $(if $(SOAK),--soak $(SOAK))
 
 # mgt-twin bench --json recorded with the commit, the CPU, the cores and the load
 # (out/bench.json), then the benchmark table of README.md and docs/benchmarks.md.

@@ -65,6 +65,7 @@ setup(
         'mcap-ros2-support',
         'scikit-learn',     # the healthy baseline (studies/baseline.py)
         'cantera',          # the independent truth engine's gas tables (mgt_truth, bench-diagnosis)
+        'psutil',           # node memory in the soak of the live graph (bench --soak)
     ],
     zip_safe=True,
     maintainer='mgt_twin developers',

@@ -39,7 +39,9 @@ def test_settle_wait_calls_after_the_settle_time_until_stopped(node):
     keep = {"periods": 3}
 
     def on_due():
-        calls.append(time.monotonic())
+        # the poll's own clock reading: one read later in the callback can come before the
+        # deadline the poll set by as much as the callback took to get there
+        calls.append(w.called_at)
         if w.polls >= keep["periods"]:
             w.stop()
 

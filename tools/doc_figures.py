@@ -45,7 +45,7 @@ BEGIN = "<!-- figures:{} begin -->"
 END = "<!-- figures:{} end -->"
 _BLOCK = re.compile(r"<!-- figures:([a-z0-9-]+) begin -->\n(.*?)<!-- figures:\1 end -->", re.S)
 PAGES = ("README.md", "bags/README.md", "docs/*.md")
-RESULT_BLOCKS = ("bench", "bench-diagnosis")     # machine figures: only from a result file
+RESULT_BLOCKS = ("bench", "bench-diagnosis", "soak")     # machine figures: only from a result file
 MODEL_PATHS = ("mgt_twin", "config", "msg_defs")  # uncommitted changes here mark a result "+dirty"
 
 HEAT = "`hot_start_heat`"
@@ -486,6 +486,44 @@ def render_bench(env: dict | None) -> str:
     return "\n".join(rows)
 
 
+SOAK_HOWTO = ("Make it with `tools/doc_figures.py measure out/soak.json -- bench --soak 1000000 --json` "
+              "(about half an hour on 2 cores), then `make docs-figures SOAK=out/soak.json`.")
+
+
+def render_soak(env: dict | None) -> str:
+    """The soak of the live graph (``bench --soak``): loss, memory growth, step latency."""
+    if env is None:
+        return "No result recorded. " + SOAK_HOWTO
+    r = _result(env)
+    lat = r["soak_step_latency"]
+    first, last = lat["first_tenth"], lat["last_tenth"]
+    rss0, rss1 = r["soak_rss_mb"]["at_10pct"], r["soak_rss_mb"]["at_100pct"]
+    lost = r["soak_samples_lost"]
+    ratio = lat["p99_ratio"]
+    gmax = r["soak_rss_growth_max"]
+    rows = [f"`mgt-twin {' '.join(env.get('command', ['bench', '--soak']))}`: {_machine(env)}.", "",
+            f"{r['soak_steps_run']:,} lockstep steps ({r['soak_sim_seconds'] / 3600:.2f} h simulated) in "
+            f"{r['soak_wall_seconds'] / 60:.1f} min of wall time ({r['soak_speedup']:.2f} x real time); "
+            f"ERRORs on /diagnostics: {len(r['soak_errors'])}.", "",
+            "| figure | value | goal |", "| --- | ---: | --- |",
+            f"| measured samples lost (all {len(r['soak_samples'])} topics) | {lost} | 0{' ✓' if lost == 0 else ' ✗'} |",
+            f"| stale IRB answers dropped / pairings at the end | {r['soak_loop']['irb_stale_dropped']} / "
+            f"{r['soak_loop']['irb_pairing']}, {r['soak_loop']['fuel_pairing']} | 0 / sample, sample |",
+            f"| node memory growth, 10 % to 100 % of the run (largest) | "
+            f"{'n/a' if gmax is None else f'{100 * gmax:+.2f} %'} | ≤ 5 %"
+            f"{'' if gmax is None else (' ✓' if gmax <= 0.05 else ' ✗')} |",
+            f"| step latency p50, first / last tenth | {first['p50_ms']:.3f} / {last['p50_ms']:.3f} ms | |",
+            f"| step latency p99, first / last tenth | {first['p99_ms']:.3f} / {last['p99_ms']:.3f} ms "
+            f"(× {ratio:.2f}) | ≤ 1.2 ×{' ✓' if ratio is not None and ratio <= 1.2 else ' ✗'} |",
+            f"| step latency max, first / last tenth | {first['max_ms']:.1f} / {last['max_ms']:.1f} ms | |",
+            f"| steps slower than real time, first / last tenth | {first['slower_than_real_time']} / "
+            f"{last['slower_than_real_time']} | |", "",
+            "Resident memory per node (MB, 10 % → 100 %): "
+            + ", ".join(f"{n} {rss0[n]:.1f} → {rss1[n]:.1f}" for n in sorted(rss0)) + ".",
+            "", SOAK_HOWTO.replace("Make it with", "Measure it again with", 1)]
+    return "\n".join(rows)
+
+
 DIAG_ROWS = (  # metric key, label, goal
     ("cases", "cases", ""),
     ("false_alarm_rate", "false-alarm rate", "≤ 0.05"),
@@ -622,6 +660,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--bench", metavar="FILE", help="a result of `measure ... -- bench --json` (or a raw bench JSON)")
     ap.add_argument("--diagnosis", metavar="FILE", nargs="+", help="results of bench-diagnosis --json, one per seed")
+    ap.add_argument("--soak", metavar="FILE", help="a result of `measure ... -- bench --soak 1000000 --json`")
     ap.add_argument("--check", action="store_true", help="write nothing; exit 1 naming the blocks that differ")
     a = ap.parse_args(argv)
     rendered = render_all()
@@ -629,10 +668,12 @@ def main(argv: list[str] | None = None) -> int:
         rendered["bench"] = render_bench(_read_result(a.bench))
     if a.diagnosis:
         rendered["bench-diagnosis"] = render_bench_diagnosis([_read_result(f) for f in a.diagnosis])
+    if a.soak:
+        rendered["soak"] = render_soak(_read_result(a.soak))
     for page in pages():                      # an empty result block says how to fill it
         for name, body in blocks(page.read_text()).items():
             if name in RESULT_BLOCKS and name not in rendered and not body.strip():
-                rendered[name] = render_bench(None) if name == "bench" else render_bench_diagnosis(None)
+                rendered[name] = {"bench": render_bench, "soak": render_soak}.get(name, render_bench_diagnosis)(None)
     unknown = sorted({n for p in pages() for n in blocks(p.read_text())} - set(rendered) - set(RESULT_BLOCKS))
     if unknown:
         raise SystemExit(f"blocks without a renderer: {', '.join(unknown)}")

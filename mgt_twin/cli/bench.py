@@ -31,10 +31,16 @@ def add_arguments(p) -> None:
                         "(ensemble_sim_seconds_per_second_rounds, ..._against_rounds, ensemble_ratio)")
     p.add_argument("--diagnosis-cases", type=a.non_negative_int, default=0, metavar="N",
                    help="also run bench-diagnosis with N cases and report its metrics (40 cases: ~20 min here)")
+    p.add_argument("--soak", type=a.positive_int, default=None, metavar="STEPS", nargs="?", const=1_000_000,
+                   help="instead of the speed figures: the soak of the live graph, the four nodes in lockstep for "
+                        "STEPS plant steps (default 1,000,000: 2.8 h simulated, about half an hour here); samples "
+                        "lost, node memory growth, step latency of the first and last tenth")
 
 
 def run(args) -> int:
     from ..errors import UserError
+    if args.soak is not None:
+        return _soak(args)
     from ..studies.benchmark import bench
     if args.base and not args.against:
         raise UserError("--base", "REV0", "--against REV as well (--base names the tree compared with REV)", args.base)
@@ -77,3 +83,12 @@ def _study(module: str, func: str, config: str | None, **kw) -> dict:
     if proc.returncode != 0:
         return {f"{func}_error": (proc.stderr.strip().splitlines() or ["failed"])[-1]}
     return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def _soak(args) -> int:
+    """``bench --soak STEPS``: :func:`mgt_twin.ros.soak.soak` and the machine's load."""
+    from ..ros.soak import soak
+    res = soak(args.soak, progress=lambda line: print(line, file=sys.stderr, flush=True))
+    res["load_average_1min"] = round(os.getloadavg()[0], 2)
+    print(json.dumps(res, indent=2) if args.json else res)
+    return 0

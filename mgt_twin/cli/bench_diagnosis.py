@@ -1,4 +1,11 @@
-"""``mgt-twin bench-diagnosis [--cases N] [--seed S] [--json]``: the hidden-effect benchmark."""
+"""``mgt-twin bench-diagnosis [--cases N] [--seed S] [--json] [--resume]``: the hidden-effect benchmark.
+
+Every finished case is stored in a checkpoint as it finishes (:mod:`mgt_twin.checkpoint`;
+``--checkpoint PATH``, default a file per run in the user's cache folder, named on stderr
+at the start); a run killed part-way continues with the same command and ``--resume``,
+and prints the JSON an uninterrupted run prints (timings aside).  The checkpoint goes when
+the run completes.
+"""
 from __future__ import annotations
 
 import json
@@ -18,22 +25,36 @@ def add_arguments(p) -> None:
                         "default) or twin-variant (the twin's equations with other numbers)")
     p.add_argument("--json", action="store_true", help="print the full JSON (cases and metrics)")
     p.add_argument("--out", default=None, help="also write the JSON to this file ('-': the full JSON on stdout)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted run of the same options from its checkpoint")
+    p.add_argument("--checkpoint", default=None, metavar="PATH",
+                   help="the checkpoint file (default: one per run in the user's cache folder)")
 
 
 def run(args) -> int:
     from ..atomic import check_writable, is_stdout, write_text
     out = check_writable(args.out, "--out") if args.out else None
-    from ..diagnosis.benchmark import bench_diagnosis
+    from ..checkpoint import Checkpoint, default_path
+    from ..diagnosis.benchmark import bench_diagnosis, checkpoint_key
+    cfg = a.load(args)
+    key = checkpoint_key(args.seed, args.truth, cfg)
+    where = (check_writable(args.checkpoint, "--checkpoint", stdout=False) if args.checkpoint
+             else default_path("bench-diagnosis", key))
+    ck = Checkpoint(where, key, resume=args.resume)
+    print(f"bench-diagnosis: checkpoint {where}"
+          + (f" ({ck.resumed} finished cases resumed)" if ck.resumed else " (resume a cut run with --resume)"),
+          file=sys.stderr, flush=True)
 
-    def show(row: dict) -> None:
+    def show(row: dict, resumed: bool = False) -> None:
+        took = "checkpoint" if resumed else f"{row['seconds']:6.1f} s"
         print(f"case {row['case']:3d} {row['kind']:10s} {row['scenario']:17s} {row['verdict']:15s} "
-              f"top1 {'ok ' if row['top1_correct'] else '-- '} {row['seconds']:6.1f} s  {', '.join(row['truth'])}",
+              f"top1 {'ok ' if row['top1_correct'] else '-- '} {took}  {', '.join(row['truth'])}",
               file=sys.stderr, flush=True)
-        print("row " + json.dumps(row), file=sys.stderr, flush=True)     # the cases so far, if the run is cut
-    res = bench_diagnosis(args.cases, args.seed, a.load(args), progress=show, truth=args.truth)
+    res = bench_diagnosis(args.cases, args.seed, cfg, progress=show, truth=args.truth, checkpoint=ck)
     text = json.dumps(res, indent=2)
     if out is not None:
         write_text(out, text, option="--out")
     if not is_stdout(out):
         print(text if args.json else json.dumps(res["metrics"], indent=2))
+    ck.finish()
     return 0

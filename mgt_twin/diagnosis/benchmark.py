@@ -267,28 +267,63 @@ def score_truth(case: dict, res: dict, truth: list[tuple[str, str, float] | None
 
 
 def bench_diagnosis(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None = None, progress=None,
-                    truth: str = "independent") -> dict:
+                    truth: str = "independent", checkpoint=None) -> dict:
     """The benchmark on ``truth`` ``independent`` (:mod:`mgt_twin.diagnosis.independent_truth`,
-    the default) or ``twin-variant`` (the twin's own equations with other numbers)."""
+    the default) or ``twin-variant`` (the twin's own equations with other numbers).
+
+    ``progress(row, resumed)`` is called after every case; ``checkpoint`` (a
+    :class:`mgt_twin.checkpoint.Checkpoint` keyed by :func:`checkpoint_key`) stores each
+    finished case and supplies those of an earlier, interrupted run."""
     if truth == "independent":
-        return bench_independent(n_cases, seed, cfg, progress)
+        return bench_independent(n_cases, seed, cfg, progress, checkpoint)
     if truth != "twin-variant":
         from ..errors import UserError
         raise UserError("bench-diagnosis", "--truth", "independent or twin-variant", truth)
-    return bench_twin_variant(n_cases, seed, cfg, progress)
+    return bench_twin_variant(n_cases, seed, cfg, progress, checkpoint)
 
 
-def bench_independent(n_cases: int, seed: int, cfg: EngineConfig | None = None, progress=None) -> dict:
+def checkpoint_key(seed: int, truth: str, cfg: EngineConfig) -> dict:
+    """What a case's result depends on besides its own draw: a checkpoint of another key is
+    not this run's.  The number of cases is not in it (case i's draw does not depend on it)."""
+    from .. import __version__
+    from ..checkpoint import config_hash
+    return {"command": "bench-diagnosis", "truth": truth, "seed": int(seed), "config": config_hash(cfg),
+            "mgt_twin": __version__}
+
+
+def _case_spec(case: dict) -> dict:
+    """A case as drawn, in JSON terms (effects by their spec): what the checkpoint compares."""
+    return {k: ([e.spec() for e in v] if k == "effects" else v) for k, v in case.items()}
+
+
+def _run_cases(cases, compute, progress, checkpoint) -> list[dict]:
+    """``compute(case)`` for every case not in the checkpoint, stored there as it finishes."""
+    rows = []
+    for case in cases:
+        spec = _case_spec(case)
+        row = checkpoint.get(case["case"], spec) if checkpoint is not None else None
+        resumed = row is not None
+        if row is None:
+            row = compute(case)
+            if checkpoint is not None:
+                checkpoint.put(case["case"], spec, row)
+        rows.append(row)
+        if progress:
+            progress(row, resumed)
+    return rows
+
+
+def bench_independent(n_cases: int, seed: int, cfg: EngineConfig | None = None, progress=None,
+                      checkpoint=None) -> dict:
     from . import independent_truth as it
     cfg = cfg if cfg is not None else load_config()
     truths = it._Truths(it.DURATION_S)
-    rows = []
-    for case in it.make_cases(n_cases, seed):
+
+    def compute(case):
         row, _ = it.run_case(case, truths, cfg)
         row["strong"] = bool(row["signature_J"] > 2.0 * noise_floor(cfg))
-        rows.append(row)
-        if progress:
-            progress(row)
+        return row
+    rows = _run_cases(it.make_cases(n_cases, seed), compute, progress, checkpoint)
     return {"cases": rows, "metrics": metrics(rows), "noise_floor_J": round(noise_floor(cfg), 4),
             "truth_engine": {"kind": "independent", "package": "mgt_truth", "doc": "docs/truth_engine.md",
                              "engines": list(it.ENGINES), "duration_s": it.DURATION_S,
@@ -299,14 +334,15 @@ def bench_independent(n_cases: int, seed: int, cfg: EngineConfig | None = None, 
             "seed": seed, "truth": "independent"}
 
 
-def bench_twin_variant(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None = None, progress=None) -> dict:
+def bench_twin_variant(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None = None, progress=None,
+                       checkpoint=None) -> dict:
     from ..studies.calibration import calibrate
     from .pipeline import diagnose
     cfg = cfg if cfg is not None else load_config()
     truth = truth_engine()
     j_noise = noise_floor(cfg)
-    rows = []
-    for case in make_cases(n_cases, seed):
+
+    def compute(case):
         t0 = time.perf_counter()
         ref, _ = record(truth, REF_SCENARIO, [], case["noise_seed"] + 1)
         cal = calibrate([ref], cfg, max_nfev=REF_MAX_NFEV)
@@ -324,9 +360,8 @@ def bench_twin_variant(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | Non
         row["calibrate_seconds"] = round(t_cal, 2)
         row["calibrated"] = {p["name"]: round(p["value"], 4) for p in cal["parameters"] if p["determined"] or p.get("confounded")}
         row["seconds"] = round(time.perf_counter() - t0, 2)
-        rows.append(row)
-        if progress:
-            progress(row)
+        return row
+    rows = _run_cases(make_cases(n_cases, seed), compute, progress, checkpoint)
     return {"cases": rows, "metrics": metrics(rows), "noise_floor_J": round(j_noise, 4),
             "truth_engine": {"config": f"config/{TRUTH_CONFIG}", "reference_run": REF_SCENARIO,
                              "reference_seed": "case noise seed + 1 (one reference run per case)",

@@ -40,6 +40,7 @@ class SettleWait:
         self._on_due = on_due
         self._due: float | None = None
         self.polls = 0                  # periods elapsed since start (the callers' retry count)
+        self.called_at: float | None = None     # monotonic time of the poll that called on_due last
         poll = min(max(self.settle_s * POLL_FRACTION, POLL_MIN_S), POLL_MAX_S)
         node.create_timer(poll, self._poll, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -57,9 +58,11 @@ class SettleWait:
         self._due = None
 
     def _poll(self) -> None:
-        if self._due is None or time.monotonic() < self._due:
+        now = time.monotonic()
+        if self._due is None or now < self._due:
             return
-        self._due = time.monotonic() + self.settle_s      # the next period, unless on_due stops it
+        self._due = now + self.settle_s      # the next period, unless on_due stops it
+        self.called_at = now                 # one clock reading: calls are >= settle_s apart by it
         self.polls += 1
         self._on_due()
 

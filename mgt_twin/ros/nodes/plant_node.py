@@ -38,7 +38,9 @@ is std_msgs/Float64 (no stamp), matched by order: reliable QoS with a deep queue
 controllers answer each input exactly once, and the plant only starts once every loop
 endpoint is matched (:mod:`mgt_twin.ros.lockstep`).  When
 ``duration_s`` is reached the plant reports ``lockstep_wall_s`` and ``lockstep_speedup``
-(simulated / wall seconds from the first step, start-up excluded) on /diagnostics.
+(simulated / wall seconds from the first step, start-up excluded) on /diagnostics; all
+along it reports the wall time between steps as a cumulative histogram
+(``step_latency_hist``, :mod:`mgt_twin.ros.step_latency`: what the soak reads).
 
 Faults.  The safe actions are plain-Python state machines (:mod:`mgt_twin.ros.safe_action`,
 the lockstep pairing :mod:`mgt_twin.ros.lockstep`); all their times are simulated seconds
@@ -114,6 +116,7 @@ from ..messages import Encoder, decode, loop_qos, msg_class, step_of
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
 from ..safe_action import FuelLoss, OverspeedTrip, SpeedHold
+from ..step_latency import StepLatency
 
 NODE_NAME = "plant"
 PARAMS = SHARED + (
@@ -229,6 +232,7 @@ class PlantNode(Node):
         self.deferred_since = None
         self.probe_t = None
         self.lock_t0 = self.lock_t1 = None
+        self.step_latency = StepLatency()         # lockstep: wall time between steps (the soak's figure)
         qos = loop_qos(prm["truth_history_depth"], latched=True)
         sub_qos = loop_qos(latched=self.lockstep)
         # publishers: the 100 Hz speed for the IRB; every truth topic at the sample instants
@@ -583,7 +587,8 @@ class PlantNode(Node):
     def _begin(self):
         if self.finished:
             return
-        self.waiting_since = time.monotonic()
+        self.waiting_since = now = time.monotonic()
+        self.step_latency.mark(now)
         self._publish_head(self.k)
 
     def _try_step(self):
@@ -711,6 +716,8 @@ class PlantNode(Node):
             vals["fuel_pairing"] = self.chan["fuel_command"].mode
             vals["irb_pairing"] = self.chan["generator_power"].mode
             vals["irb_stale_dropped"] = str(self.chan["generator_power"].dropped)
+            vals["step_latency_hist"] = self.step_latency.encode()
+            vals["step_latency_max_ms"] = f"{self.step_latency.max_s * 1e3:.3f}"
         else:
             vals["late_commands"] = str(self.late_commands)
             vals["late_generator_commands"], vals["late_fuel_commands"] = map(str, self.late_split)
