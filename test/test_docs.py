@@ -101,7 +101,8 @@ def test_machine_blocks_name_where_they_were_measured(tool):
     readme = tool.blocks((ROOT / "README.md").read_text())
     bench = tool.blocks((ROOT / "docs" / "benchmarks.md").read_text())
     assert readme["bench"] == bench["bench"], "README.md and docs/benchmarks.md show different benchmark tables"
-    for name, body in (("bench", bench["bench"]), ("bench-diagnosis", bench["bench-diagnosis"])):
+    for name, body in (("bench", bench["bench"]), ("bench-diagnosis", bench["bench-diagnosis"]),
+                       ("soak", bench["soak"])):
         if "No result recorded" in body:
             assert "tools/doc_figures.py measure" in body or "make docs-bench" in body, (name, body)
             continue

@@ -487,7 +487,7 @@ def render_bench(env: dict | None) -> str:
 
 
 SOAK_HOWTO = ("Make it with `tools/doc_figures.py measure out/soak.json -- bench --soak 1000000 --json` "
-              "(about half an hour on 2 cores), then `make docs-figures SOAK=out/soak.json`.")
+              "(about 6 minutes on 2 cores: the graph runs ~30 x real time), then `make docs-figures SOAK=out/soak.json`.")
 
 
 def render_soak(env: dict | None) -> str:

@@ -33,7 +33,7 @@ def add_arguments(p) -> None:
                    help="also run bench-diagnosis with N cases and report its metrics (40 cases: ~20 min here)")
     p.add_argument("--soak", type=a.positive_int, default=None, metavar="STEPS", nargs="?", const=1_000_000,
                    help="instead of the speed figures: the soak of the live graph, the four nodes in lockstep for "
-                        "STEPS plant steps (default 1,000,000: 2.8 h simulated, about half an hour here); samples "
+                        "STEPS plant steps (default 1,000,000: 2.8 h simulated, about 6 min here); samples "
                         "lost, node memory growth, step latency of the first and last tenth")
 
 

@@ -4,7 +4,8 @@ Every finished case is stored in a checkpoint as it finishes (:mod:`mgt_twin.che
 ``--checkpoint PATH``, default a file per run in the user's cache folder, named on stderr
 at the start); a run killed part-way continues with the same command and ``--resume``,
 and prints the JSON an uninterrupted run prints (timings aside).  The checkpoint goes when
-the run completes.
+the run completes.  ``--workers N`` / ``--scheduler ADDRESS`` run the cases on a Dask
+cluster (:mod:`mgt_twin.scaleout`): the same JSON, order included.
 """
 from __future__ import annotations
 
@@ -29,6 +30,11 @@ def add_arguments(p) -> None:
                    help="continue an interrupted run of the same options from its checkpoint")
     p.add_argument("--checkpoint", default=None, metavar="PATH",
                    help="the checkpoint file (default: one per run in the user's cache folder)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=a.positive_int, default=1, metavar="N",
+                   help="run the cases on a local Dask cluster of N worker processes (default 1: in this process)")
+    g.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the cases on an existing Dask cluster (e.g. tcp://host:8786)")
 
 
 def run(args) -> int:
@@ -50,7 +56,8 @@ def run(args) -> int:
         print(f"case {row['case']:3d} {row['kind']:10s} {row['scenario']:17s} {row['verdict']:15s} "
               f"top1 {'ok ' if row['top1_correct'] else '-- '} {took}  {', '.join(row['truth'])}",
               file=sys.stderr, flush=True)
-    res = bench_diagnosis(args.cases, args.seed, cfg, progress=show, truth=args.truth, checkpoint=ck)
+    res = bench_diagnosis(args.cases, args.seed, cfg, progress=show, truth=args.truth, checkpoint=ck,
+                          workers=args.workers, scheduler=args.scheduler)
     text = json.dumps(res, indent=2)
     if out is not None:
         write_text(out, text, option="--out")

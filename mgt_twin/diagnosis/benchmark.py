@@ -267,19 +267,22 @@ def score_truth(case: dict, res: dict, truth: list[tuple[str, str, float] | None
 
 
 def bench_diagnosis(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None = None, progress=None,
-                    truth: str = "independent", checkpoint=None) -> dict:
+                    truth: str = "independent", checkpoint=None, workers: int | None = None,
+                    scheduler: str | None = None) -> dict:
     """The benchmark on ``truth`` ``independent`` (:mod:`mgt_twin.diagnosis.independent_truth`,
     the default) or ``twin-variant`` (the twin's own equations with other numbers).
 
     ``progress(row, resumed)`` is called after every case; ``checkpoint`` (a
     :class:`mgt_twin.checkpoint.Checkpoint` keyed by :func:`checkpoint_key`) stores each
-    finished case and supplies those of an earlier, interrupted run."""
+    finished case and supplies those of an earlier, interrupted run.  ``workers`` > 1 runs
+    the cases on a local Dask cluster of that many processes, ``scheduler`` on an existing
+    one (:mod:`mgt_twin.scaleout`): the same result, order included."""
     if truth == "independent":
-        return bench_independent(n_cases, seed, cfg, progress, checkpoint)
+        return bench_independent(n_cases, seed, cfg, progress, checkpoint, workers, scheduler)
     if truth != "twin-variant":
         from ..errors import UserError
         raise UserError("bench-diagnosis", "--truth", "independent or twin-variant", truth)
-    return bench_twin_variant(n_cases, seed, cfg, progress, checkpoint)
+    return bench_twin_variant(n_cases, seed, cfg, progress, checkpoint, workers, scheduler)
 
 
 def checkpoint_key(seed: int, truth: str, cfg: EngineConfig) -> dict:
@@ -296,34 +299,52 @@ def _case_spec(case: dict) -> dict:
     return {k: ([e.spec() for e in v] if k == "effects" else v) for k, v in case.items()}
 
 
-def _run_cases(cases, compute, progress, checkpoint) -> list[dict]:
-    """``compute(case)`` for every case not in the checkpoint, stored there as it finishes."""
-    rows = []
+def _run_cases(cases, compute, cfg, progress, checkpoint, workers=None, scheduler=None) -> list[dict]:
+    """``compute(case, cfg)`` for every case not in the checkpoint -- in this process, or
+    on a Dask cluster (:mod:`mgt_twin.scaleout`) -- each stored there as it finishes; the
+    rows in case order."""
+    from ..scaleout import run
+    rows: dict[int, dict] = {}
+    todo = []
     for case in cases:
-        spec = _case_spec(case)
-        row = checkpoint.get(case["case"], spec) if checkpoint is not None else None
-        resumed = row is not None
+        row = checkpoint.get(case["case"], _case_spec(case)) if checkpoint is not None else None
         if row is None:
-            row = compute(case)
-            if checkpoint is not None:
-                checkpoint.put(case["case"], spec, row)
-        rows.append(row)
+            todo.append(case)
+            continue
+        rows[case["case"]] = row
         if progress:
-            progress(row, resumed)
-    return rows
+            progress(row, True)
+
+    def done(i, row):
+        case = todo[i]
+        if checkpoint is not None:
+            checkpoint.put(case["case"], _case_spec(case), row)
+        rows[case["case"]] = row
+        if progress:
+            progress(row, False)
+    run(compute, todo, args=(cfg,), workers=workers, scheduler=scheduler, on_result=done)
+    return [rows[c["case"]] for c in cases]
+
+
+_TRUTHS: dict = {}          # per process: the healthy truth runs every case of a worker shares
+
+
+def independent_case(case: dict, cfg: EngineConfig) -> dict:
+    """One case of ``--truth independent``: recorded, trained, diagnosed and scored."""
+    from . import independent_truth as it
+    if it.DURATION_S not in _TRUTHS:
+        _TRUTHS[it.DURATION_S] = it._Truths(it.DURATION_S)
+    truths = _TRUTHS[it.DURATION_S]
+    row, _ = it.run_case(case, truths, cfg)
+    row["strong"] = bool(row["signature_J"] > 2.0 * noise_floor(cfg))
+    return row
 
 
 def bench_independent(n_cases: int, seed: int, cfg: EngineConfig | None = None, progress=None,
-                      checkpoint=None) -> dict:
+                      checkpoint=None, workers=None, scheduler=None) -> dict:
     from . import independent_truth as it
     cfg = cfg if cfg is not None else load_config()
-    truths = it._Truths(it.DURATION_S)
-
-    def compute(case):
-        row, _ = it.run_case(case, truths, cfg)
-        row["strong"] = bool(row["signature_J"] > 2.0 * noise_floor(cfg))
-        return row
-    rows = _run_cases(it.make_cases(n_cases, seed), compute, progress, checkpoint)
+    rows = _run_cases(it.make_cases(n_cases, seed), independent_case, cfg, progress, checkpoint, workers, scheduler)
     return {"cases": rows, "metrics": metrics(rows), "noise_floor_J": round(noise_floor(cfg), 4),
             "truth_engine": {"kind": "independent", "package": "mgt_truth", "doc": "docs/truth_engine.md",
                              "engines": list(it.ENGINES), "duration_s": it.DURATION_S,
@@ -334,34 +355,40 @@ def bench_independent(n_cases: int, seed: int, cfg: EngineConfig | None = None, 
             "seed": seed, "truth": "independent"}
 
 
-def bench_twin_variant(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None = None, progress=None,
-                       checkpoint=None) -> dict:
+def twin_variant_case(case: dict, cfg: EngineConfig) -> dict:
+    """One case of ``--truth twin-variant``: reference run, calibration, case run, baseline
+    run, diagnosis and score."""
     from ..studies.calibration import calibrate
     from .pipeline import diagnose
-    cfg = cfg if cfg is not None else load_config()
-    truth = truth_engine()
+    if "twin-variant" not in _TRUTHS:
+        _TRUTHS["twin-variant"] = truth_engine()
+    truth = _TRUTHS["twin-variant"]
     j_noise = noise_floor(cfg)
+    t0 = time.perf_counter()
+    ref, _ = record(truth, REF_SCENARIO, [], case["noise_seed"] + 1)
+    cal = calibrate([ref], cfg, max_nfev=REF_MAX_NFEV)
+    twin = cal["_cfg"]
+    t_cal = time.perf_counter() - t0
+    rec, sig = record(truth, case["scenario"], case["effects"], case["noise_seed"])
+    base_ref = None
+    if USE_BASELINE:
+        base_ref, _ = record(truth, case["scenario"], [], case["noise_seed"] + 2)
+    res = diagnose(rec, twin, separate=False, reference=base_ref)
+    row = score_case(case, res, j_noise)
+    row["signature_J"] = round(sig, 3)
+    row["strong"] = bool(sig > 2.0 * j_noise)
+    row["noise_floor_J"] = res["noise_floor_J"]
+    row["calibrate_seconds"] = round(t_cal, 2)
+    row["calibrated"] = {p["name"]: round(p["value"], 4) for p in cal["parameters"] if p["determined"] or p.get("confounded")}
+    row["seconds"] = round(time.perf_counter() - t0, 2)
+    return row
 
-    def compute(case):
-        t0 = time.perf_counter()
-        ref, _ = record(truth, REF_SCENARIO, [], case["noise_seed"] + 1)
-        cal = calibrate([ref], cfg, max_nfev=REF_MAX_NFEV)
-        twin = cal["_cfg"]
-        t_cal = time.perf_counter() - t0
-        rec, sig = record(truth, case["scenario"], case["effects"], case["noise_seed"])
-        base_ref = None
-        if USE_BASELINE:
-            base_ref, _ = record(truth, case["scenario"], [], case["noise_seed"] + 2)
-        res = diagnose(rec, twin, separate=False, reference=base_ref)
-        row = score_case(case, res, j_noise)
-        row["signature_J"] = round(sig, 3)
-        row["strong"] = bool(sig > 2.0 * j_noise)
-        row["noise_floor_J"] = res["noise_floor_J"]
-        row["calibrate_seconds"] = round(t_cal, 2)
-        row["calibrated"] = {p["name"]: round(p["value"], 4) for p in cal["parameters"] if p["determined"] or p.get("confounded")}
-        row["seconds"] = round(time.perf_counter() - t0, 2)
-        return row
-    rows = _run_cases(make_cases(n_cases, seed), compute, progress, checkpoint)
+
+def bench_twin_variant(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None = None, progress=None,
+                       checkpoint=None, workers=None, scheduler=None) -> dict:
+    cfg = cfg if cfg is not None else load_config()
+    j_noise = noise_floor(cfg)
+    rows = _run_cases(make_cases(n_cases, seed), twin_variant_case, cfg, progress, checkpoint, workers, scheduler)
     return {"cases": rows, "metrics": metrics(rows), "noise_floor_J": round(j_noise, 4),
             "truth_engine": {"config": f"config/{TRUTH_CONFIG}", "reference_run": REF_SCENARIO,
                              "reference_seed": "case noise seed + 1 (one reference run per case)",

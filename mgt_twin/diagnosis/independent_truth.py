@@ -124,7 +124,8 @@ def twin_equivalent(fault, run, healthy) -> tuple[str, str, float] | None:
 
 
 class _Truths:
-    """Truth runs, each simulated once (healthy ones are shared by every case)."""
+    """Truth runs; the healthy ones are simulated once and shared by every case (a faulty
+    run belongs to one case and is not kept)."""
 
     def __init__(self, duration_s: float) -> None:
         self.duration_s = duration_s
@@ -133,10 +134,13 @@ class _Truths:
     def run(self, schedule: str, engine: int, ambient_c: float, faults: tuple = ()):
         import mgt_truth
         key = (schedule, engine, ambient_c, tuple(faults))
-        if key not in self._runs:
-            self._runs[key] = mgt_truth.simulate(schedule, engine=engine, faults=list(faults),
-                                                 duration_s=self.duration_s, ambient_c=ambient_c)
-        return self._runs[key]
+        if key in self._runs:
+            return self._runs[key]
+        run = mgt_truth.simulate(schedule, engine=engine, faults=list(faults), duration_s=self.duration_s,
+                                 ambient_c=ambient_c)
+        if not faults:
+            self._runs[key] = run
+        return run
 
 
 def train(truths: _Truths, engine: int, noise_seed: int, cfg: EngineConfig) -> dict:

@@ -1,0 +1,75 @@
+"""Independent cases on a Dask cluster: ``--workers N`` (a local one) or ``--scheduler ADDRESS``.
+
+A benchmark of hundreds of cases, a nightly diagnosis of a fleet's bags or a Monte-Carlo
+band outgrows one process; each of its cases is independent (a pure function of its spec:
+its own seeds, a config), so they scale out as they are.  ``dask.distributed`` runs them:
+pure Python, numpy-native, and a local cluster (worker processes on this machine) is the
+same API as a remote one.
+
+What the callers rely on:
+
+* **Same result as in one process**, order included.  Each case is computed by the same
+  function from the same spec, whatever the worker; the results are put back in case
+  order (:func:`run`), and a case's numbers do not depend on which process computes it
+  (numba's kernel is deterministic, and per-process caches only hold deterministic runs).
+* **A lost worker loses nothing.**  When a worker process dies (killed, out of memory),
+  the scheduler gives its cases to another worker -- the local cluster's nanny starts a
+  new process -- up to ``ALLOWED_FAILURES`` deaths per case (dask's
+  ``distributed.scheduler.allowed-failures``); only a case that kills every worker that
+  takes it fails the run.  With a checkpoint (:mod:`mgt_twin.checkpoint`) the finished
+  cases are stored as they arrive, so even a lost client loses none.
+* Workers are processes with one thread each: the kernel and the optimisers are
+  single-threaded Python and numba, so threads would share one interpreter lock.  Each
+  worker compiles nothing when the kernel cache is warm (``make install``); it loads it.
+
+:func:`run` with ``workers`` of 1 (or None) and no ``scheduler`` computes in this process,
+without importing Dask at all.
+"""
+from __future__ import annotations
+
+ALLOWED_FAILURES = 5             # worker deaths a case may see before the run gives it up
+
+
+def run(fn, items: list, *, args: tuple = (), workers: int | None = None, scheduler: str | None = None,
+        on_result=None) -> list:
+    """``[fn(item, *args) for item in items]``, in the order of ``items``.
+
+    ``on_result(i, result)`` is called as each finishes (in finishing order on a cluster).
+    ``fn`` must be importable by the workers (a module-level function of this package).
+    """
+    if scheduler is None and (workers is None or workers <= 1):
+        out = []
+        for i, item in enumerate(items):
+            r = fn(item, *args)
+            if on_result:
+                on_result(i, r)
+            out.append(r)
+        return out
+    if not items:
+        return []
+    import uuid
+
+    import dask
+    from distributed import Client, LocalCluster, as_completed
+    run_id = uuid.uuid4().hex[:12]             # keys unique on a scheduler shared with other runs
+    with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
+        cluster = None
+        if scheduler is None:
+            cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=40)
+        try:
+            with Client(cluster if cluster is not None else scheduler) as client:
+                futures = [client.submit(fn, item, *args, pure=False, key=f"mgt_twin-{run_id}-{i}")
+                           for i, item in enumerate(items)]
+                index = {f.key: i for i, f in enumerate(futures)}
+                out: list = [None] * len(items)
+                for fut in as_completed(futures):
+                    i = index[fut.key]
+                    out[i] = fut.result()
+                    fut.release()
+                    if on_result:
+                        on_result(i, out[i])
+                return out
+        finally:
+            if cluster is not None:
+                cluster.close()
