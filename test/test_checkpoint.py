@@ -1,4 +1,4 @@
-"""Checkpoints of long runs (:mod:`mgt_twin.checkpoint`) and ``bench-diagnosis --resume``.
+"""Checkpoints of long runs (:mod:`mgt_twin.jobs.checkpoint`) and ``bench-diagnosis --resume``.
 
 The store: units stored and read back, refusals (an existing checkpoint without
 ``--resume``, another run's key, another draw's spec, a torn or foreign file) each one
@@ -18,8 +18,8 @@ from pathlib import Path
 import pytest
 from conftest import ROOT, assert_cli_refused, assert_one_line, run_cli
 
-from mgt_twin.checkpoint import SCHEMA, Checkpoint, config_hash, default_path
 from mgt_twin.errors import UserError
+from mgt_twin.jobs.checkpoint import SCHEMA, Checkpoint, config_hash, default_path
 
 KEY = {"command": "bench-diagnosis", "truth": "twin-variant", "seed": 3, "config": "abc", "mgt_twin": "0.1.0"}
 

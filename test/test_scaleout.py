@@ -1,4 +1,4 @@
-"""Cases on a Dask cluster (:mod:`mgt_twin.scaleout`, ``bench-diagnosis --workers N``).
+"""Cases on a Dask cluster (:mod:`mgt_twin.jobs.scaleout`, ``bench-diagnosis --workers N``).
 
 In one process :func:`run` is a plain loop; on a local cluster of two worker processes the
 benchmark's JSON is the single-process JSON, order included (timings aside); and a worker
@@ -17,7 +17,7 @@ import psutil
 import pytest
 from conftest import ROOT
 
-from mgt_twin.scaleout import run
+from mgt_twin.jobs.scaleout import run
 
 ARGS = ("bench-diagnosis", "--truth", "twin-variant", "--cases", "4", "--seed", "7", "--json")
 

@@ -1,11 +1,11 @@
 """``mgt-twin bench-diagnosis [--cases N] [--seed S] [--json] [--resume]``: the hidden-effect benchmark.
 
-Every finished case is stored in a checkpoint as it finishes (:mod:`mgt_twin.checkpoint`;
+Every finished case is stored in a checkpoint as it finishes (:mod:`mgt_twin.jobs.checkpoint`;
 ``--checkpoint PATH``, default a file per run in the user's cache folder, named on stderr
 at the start); a run killed part-way continues with the same command and ``--resume``,
 and prints the JSON an uninterrupted run prints (timings aside).  The checkpoint goes when
 the run completes.  ``--workers N`` / ``--scheduler ADDRESS`` run the cases on a Dask
-cluster (:mod:`mgt_twin.scaleout`): the same JSON, order included.
+cluster (:mod:`mgt_twin.jobs.scaleout`): the same JSON, order included.
 """
 from __future__ import annotations
 
@@ -40,8 +40,8 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from ..atomic import check_writable, is_stdout, write_text
     out = check_writable(args.out, "--out") if args.out else None
-    from ..checkpoint import Checkpoint, default_path
     from ..diagnosis.benchmark import bench_diagnosis, checkpoint_key
+    from ..jobs.checkpoint import Checkpoint, default_path
     cfg = a.load(args)
     key = checkpoint_key(args.seed, args.truth, cfg)
     where = (check_writable(args.checkpoint, "--checkpoint", stdout=False) if args.checkpoint

@@ -273,10 +273,10 @@ def bench_diagnosis(n_cases: int = 40, seed: int = 0, cfg: EngineConfig | None =
     the default) or ``twin-variant`` (the twin's own equations with other numbers).
 
     ``progress(row, resumed)`` is called after every case; ``checkpoint`` (a
-    :class:`mgt_twin.checkpoint.Checkpoint` keyed by :func:`checkpoint_key`) stores each
+    :class:`mgt_twin.jobs.checkpoint.Checkpoint` keyed by :func:`checkpoint_key`) stores each
     finished case and supplies those of an earlier, interrupted run.  ``workers`` > 1 runs
     the cases on a local Dask cluster of that many processes, ``scheduler`` on an existing
-    one (:mod:`mgt_twin.scaleout`): the same result, order included."""
+    one (:mod:`mgt_twin.jobs.scaleout`): the same result, order included."""
     if truth == "independent":
         return bench_independent(n_cases, seed, cfg, progress, checkpoint, workers, scheduler)
     if truth != "twin-variant":
@@ -289,7 +289,7 @@ def checkpoint_key(seed: int, truth: str, cfg: EngineConfig) -> dict:
     """What a case's result depends on besides its own draw: a checkpoint of another key is
     not this run's.  The number of cases is not in it (case i's draw does not depend on it)."""
     from .. import __version__
-    from ..checkpoint import config_hash
+    from ..jobs.checkpoint import config_hash
     return {"command": "bench-diagnosis", "truth": truth, "seed": int(seed), "config": config_hash(cfg),
             "mgt_twin": __version__}
 
@@ -301,9 +301,9 @@ def _case_spec(case: dict) -> dict:
 
 def _run_cases(cases, compute, cfg, progress, checkpoint, workers=None, scheduler=None) -> list[dict]:
     """``compute(case, cfg)`` for every case not in the checkpoint -- in this process, or
-    on a Dask cluster (:mod:`mgt_twin.scaleout`) -- each stored there as it finishes; the
+    on a Dask cluster (:mod:`mgt_twin.jobs.scaleout`) -- each stored there as it finishes; the
     rows in case order."""
-    from ..scaleout import run
+    from ..jobs.scaleout import run
     rows: dict[int, dict] = {}
     todo = []
     for case in cases:

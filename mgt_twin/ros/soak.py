@@ -184,7 +184,9 @@ def _watch(probe, la, steps, dt, sps, design_rpm, sl, progress) -> dict:
     snaps = {"start": (step(), sl.decode(probe.diag.get("step_latency_hist", "")))}
     rss = {}
     for frac in SNAPSHOTS:
-        target = int(frac * steps)
+        # at the fraction, and past the last snapshot: the plant reports at 2 Hz (wall), so
+        # on a short soak one report can be past two fractions; a window is never empty
+        target = max(int(frac * steps), max(s[0] for s in snaps.values()) + 1)
         wait(lambda target=target: step() >= target, 60.0 + 20.0 * steps * dt, f"step {target}")
         snaps[frac] = (step(), sl.decode(probe.diag.get("step_latency_hist", "")))
         if frac == SNAPSHOTS[0]:
@@ -196,7 +198,8 @@ def _watch(probe, la, steps, dt, sps, design_rpm, sl, progress) -> dict:
     wall = time.monotonic() - t_start
     final = dict(probe.diag)
     probe.spin(TAIL_WAIT_S)
-    end = (step(), sl.decode(final.get("step_latency_hist", "")))
+    # the histogram counts head-to-head intervals: the last step publishes no head
+    end = (int(final["step"]) - 1, sl.decode(final.get("step_latency_hist", "")))
     first = sl.summary(sl.window(snaps["start"][1], snaps[SNAPSHOTS[0]][1]), dt)
     last = sl.summary(sl.window(snaps[SNAPSHOTS[1]][1], end[1]), dt)
     first["from_step"], first["to_step"] = snaps["start"][0], snaps[SNAPSHOTS[0]][0]

@@ -28,8 +28,8 @@ import json
 import os
 from pathlib import Path
 
-from .atomic import write_text
-from .errors import UserError
+from ..atomic import write_text
+from ..errors import UserError
 
 SCHEMA = "mgt_twin/checkpoint/1"
 

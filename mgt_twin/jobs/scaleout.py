@@ -16,7 +16,7 @@ What the callers rely on:
   the scheduler gives its cases to another worker -- the local cluster's nanny starts a
   new process -- up to ``ALLOWED_FAILURES`` deaths per case (dask's
   ``distributed.scheduler.allowed-failures``); only a case that kills every worker that
-  takes it fails the run.  With a checkpoint (:mod:`mgt_twin.checkpoint`) the finished
+  takes it fails the run.  With a checkpoint (:mod:`mgt_twin.jobs.checkpoint`) the finished
   cases are stored as they arrive, so even a lost client loses none.
 * Workers are processes with one thread each: the kernel and the optimisers are
   single-threaded Python and numba, so threads would share one interpreter lock.  Each
