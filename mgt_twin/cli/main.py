@@ -27,6 +27,7 @@ COMMANDS = {
     "bench-record": "bench_record",
     "compare": "compare",
     "diagnose": "diagnose",
+    "diagnose-many": "diagnose_many",
     "bench-diagnosis": "bench_diagnosis",
     "import-csv": "import_csv",
     "replay": "replay",
