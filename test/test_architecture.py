@@ -3,7 +3,8 @@
 * The physics core (``thermo``, ``components``, ``control``, ``effects``, ``model``,
   ``studies``) never imports ``mgt_twin.ros``, ``mgt_twin.cli`` or rclpy (nor any ROS
   message package), not even lazily inside a function.
-* There is no import cycle between the package's subpackages.
+* There is no import cycle between the package's subpackages, nor between any two of its
+  modules (an import under ``if TYPE_CHECKING:`` is for annotations and never runs).
 * The package root holds at most five modules; everything else sits in a layer folder.
 
 The imports are read with :mod:`ast` (static: a lazy import inside a function counts),
@@ -32,12 +33,27 @@ def module_name(path: Path, root: Path = PKG) -> str:
     return ".".join(parts)
 
 
+def _typing_only(tree: ast.AST) -> set[int]:
+    """ids of the nodes under ``if TYPE_CHECKING:`` (imports for annotations: never run)."""
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and (getattr(node.test, "id", None) == "TYPE_CHECKING"
+                                         or getattr(node.test, "attr", None) == "TYPE_CHECKING"):
+            out.update(id(n) for stmt in node.body for n in ast.walk(stmt))
+    return out
+
+
 def imports_of(source: str, module: str, is_package: bool) -> set[str]:
-    """Absolute names of every module ``source`` imports (relative imports resolved)."""
+    """Absolute names of every module ``source`` imports (relative imports resolved; an
+    import under ``if TYPE_CHECKING:`` is for annotations only and never runs, so it is
+    not one)."""
     tree = ast.parse(source)
     pkg = module if is_package else module.rpartition(".")[0]
     out = set()
+    skip = _typing_only(tree)
     for node in ast.walk(tree):
+        if id(node) in skip:
+            continue
         if isinstance(node, ast.Import):
             out.update(a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom):
@@ -157,6 +173,36 @@ def test_cycle_check_fails_on_a_cycle(tmp_path):
     (pkg / "diagnosis" / "b.py").write_text("from ..validation import a\n")
     assert find_cycle(layer_graph(package_imports(pkg))) in (["diagnosis", "validation", "diagnosis"],
                                                                ["validation", "diagnosis", "validation"])
+
+
+def module_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
+    """Module -> the package's modules it imports (a package counts as its ``__init__``)."""
+    mods = set(graph)
+    return {m: {d for d in deps if d in mods and d != m} for m, deps in graph.items()}
+
+
+def test_no_import_cycle_between_modules():
+    """Not even two modules of one subpackage import each other, lazily or not: a cycle
+    is an order dependence at import time and two ideas that belong in one place (or a
+    third module both can import)."""
+    cycle = find_cycle(module_graph(package_imports()))
+    assert cycle is None, f"import cycle between modules: {' -> '.join(cycle)}"
+
+
+def test_module_cycle_check_fails_on_a_lazy_cycle_and_passes_typing_only_imports(tmp_path):
+    pkg = tmp_path / "mgt_twin"
+    (pkg / "diagnosis").mkdir(parents=True)
+    for f in ("__init__.py", "diagnosis/__init__.py"):
+        (pkg / f).write_text("")
+    (pkg / "diagnosis" / "a.py").write_text("def f():\n    from .b import g\n")
+    (pkg / "diagnosis" / "b.py").write_text("from .a import f\n")
+    (pkg / "diagnosis" / "c.py").write_text("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
+                                            "    from .d import D\n")
+    (pkg / "diagnosis" / "d.py").write_text("from .c import x\n")
+    cycle = find_cycle(module_graph(package_imports(pkg)))
+    assert cycle is not None and set(cycle) == {"mgt_twin.diagnosis.a", "mgt_twin.diagnosis.b"}, cycle
+    (pkg / "diagnosis" / "a.py").write_text("def f():\n    pass\n")
+    assert find_cycle(module_graph(package_imports(pkg))) is None
 
 
 def test_package_root_holds_few_modules():

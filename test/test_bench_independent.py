@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mgt_twin.diagnosis import benchmark as bm
 from mgt_twin.diagnosis import independent_truth as it
+from mgt_twin.diagnosis import scoring as bm
 from mgt_twin.effects import REGISTRY, fault_class
 
 

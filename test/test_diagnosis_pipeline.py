@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 
 from mgt_twin.diagnosis import benchmark, diagnose
-from mgt_twin.diagnosis.benchmark import metrics, near_engine, record
+from mgt_twin.diagnosis.benchmark import near_engine, record
 from mgt_twin.diagnosis.objective import Evaluation
+from mgt_twin.diagnosis.scoring import metrics
 from mgt_twin.diagnosis.verdict import at_noise, decide
 from mgt_twin.effects import parse_effect
 from mgt_twin.effects.base import Effect

@@ -32,6 +32,7 @@ def main(argv=None) -> int:
 
     from mgt_twin.diagnosis import benchmark as bm
     from mgt_twin.diagnosis import pipeline as tr
+    from mgt_twin.diagnosis import scoring
     from mgt_twin.diagnosis import selection as selm
     from mgt_twin.model.config import load_config
     from mgt_twin.studies.calibration import calibrate
@@ -59,7 +60,7 @@ def main(argv=None) -> int:
             rec, sig = bm.record(truth, case["scenario"], case["effects"], case["noise_seed"])
             base_ref = bm.record(truth, case["scenario"], [], case["noise_seed"] + 2)[0] if bm.USE_BASELINE else None
             res = tr.diagnose(rec, twin, separate=False, reference=base_ref)
-            row = bm.score_case(case, res, j_floor)
+            row = scoring.score_case(case, res, j_floor)
             sel, fitter, j_noise = captured["sel"], captured["fitter"], captured["j_noise"]
             # the truth as the twin sees it: the true effects at their true values
             tev = fitter.evaluate([list(case["effects"])])[0] if case["effects"] else sel.base

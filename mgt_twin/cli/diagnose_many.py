@@ -36,7 +36,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from ..atomic import check_writable, is_stdout, write_text
-    from ..diagnosis.fleet import diagnose_one
+    from ..diagnosis.fleet import bag_line
     from ..diagnosis.search import parse_names
     from ..effects import parse_effects
     from ..jobs.scaleout import run as run_cases
@@ -57,7 +57,7 @@ def run(args) -> int:
         while shown["next"] < len(lines) and lines[shown["next"]] is not None:     # stdout in the order given
             print(lines[shown["next"]], flush=True)
             shown["next"] += 1
-    rows = run_cases(diagnose_one, list(args.bags), args=(cfg, names, tuple(args.effect), bool(args.closed_loop),
+    rows = run_cases(bag_line, list(args.bags), args=(cfg, names, tuple(args.effect), bool(args.closed_loop),
                                                           bool(args.full)),
                      workers=args.workers, scheduler=args.scheduler, on_result=done)
     if out is not None and not is_stdout(out):

@@ -35,8 +35,9 @@ import math
 
 import numpy as np
 
-from ..effects.base import Effect, config_effects
+from ..effects.base import Effect
 from ..effects.instrument import corrected_inputs, split_faults
+from ..effects.parse import config_effects
 from ..io.bag import BenchRecord
 from ..io.drive import WALL_TOL_K, outlet_mean, wall_thermocouples
 from ..model.config import EngineConfig

@@ -29,7 +29,7 @@ def summary(res: dict) -> dict:
     return out
 
 
-def diagnose_one(bag: str, cfg: EngineConfig, effects: list[str] | None = None, given_specs: tuple = (),
+def bag_line(bag: str, cfg: EngineConfig, effects: list[str] | None = None, given_specs: tuple = (),
                  closed_loop: bool = False, full: bool = False) -> dict:
     """One bag: its summary (or the full result with ``full``), or ``{"bag", "error"}``."""
     from ..effects import parse_effects

@@ -163,8 +163,8 @@ def run_case(case: dict, truths: _Truths, cfg: EngineConfig, trained: dict | Non
     """Record, diagnose and score one case; returns (row, the training it used)."""
     import mgt_truth
 
-    from .benchmark import score_truth
     from .pipeline import diagnose
+    from .scoring import score_truth
     t0 = time.perf_counter()
     trained = trained or train(truths, case["engine"], case["noise_seed"], cfg)
     faults = tuple(case["faults"])

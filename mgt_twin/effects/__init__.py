@@ -19,8 +19,6 @@ from .base import (
                    Effect,
                    available,
                    load_plugins,
-                   parse_effect,
-                   parse_effects,
                    register,
 )
 from .bearing_windage_loss import BearingWindageLoss
@@ -33,6 +31,7 @@ from .generator_heat_to_intake import GeneratorHeatToIntake
 from .instrument import FORMS, InstrumentFault, fault_class, fault_names, split_faults
 from .intake_heat_soak import IntakeHeatSoak
 from .intake_pressure_loss import IntakePressureLoss
+from .parse import config_effects, parse_effect, parse_effects
 from .recuperator_fouling import RecuperatorFouling
 from .recuperator_heat_loss import RecuperatorHeatLoss
 from .recuperator_leak import RecuperatorLeak
@@ -44,7 +43,7 @@ from .turbine_deterioration import TurbineDeterioration
 BUILTIN = tuple(sorted(REGISTRY))
 load_plugins()
 
-__all__ = ["Effect", "REGISTRY", "BUILTIN", "register", "available", "parse_effect", "parse_effects",
+__all__ = ["Effect", "REGISTRY", "BUILTIN", "register", "available", "parse_effect", "parse_effects", "config_effects",
            "load_plugins", "ENTRY_POINT_GROUP", "PLUGIN_ERRORS", "InstrumentFault", "FORMS", "fault_class",
            "fault_names", "split_faults",
            "TurbineToCompressorHeat", "EfficiencyScale", "RecuperatorHeatLoss", "IntakeHeatSoak",

@@ -1,4 +1,4 @@
-"""Base class, registry and command-line parser of the plant effects.
+"""Base class and registry of the plant effects (their command-line parser: :mod:`.parse`).
 
 Adding an effect is one new file: a subclass of :class:`Effect` decorated with
 :func:`register` in ``mgt_twin/effects/`` (imported by the package ``__init__``), or in a
@@ -20,7 +20,7 @@ REGISTRY: dict[str, type["Effect"]] = {}
 
 
 def register(cls: type["Effect"]) -> type["Effect"]:
-    """Class decorator: make an effect available to :func:`parse_effect` under ``cls.name``."""
+    """Class decorator: make an effect available to :func:`.parse.parse_effect` under ``cls.name``."""
     REGISTRY[cls.name] = cls
     return cls
 
@@ -131,33 +131,6 @@ class Effect:
         return type(self) is type(other) and self.params == other.params  # type: ignore[attr-defined]
 
 
-def parse_effect(text: str) -> Effect:
-    """``"name"`` or ``"name:key=value,key=value"`` -> an :class:`Effect` instance."""
-    if not isinstance(text, str) or not text.strip():
-        raise UserError("--effect", "(value)", "name[:key=value,...] with name one of " + ", ".join(available()),
-                        text)
-    name, _, rest = text.strip().partition(":")
-    name = name.strip()
-    from .instrument import fault_class
-    cls = REGISTRY.get(name) or fault_class(name)
-    if cls is None:
-        raise UserError("--effect", "name", "one of " + ", ".join(available())
-                        + " or CHANNEL.FORM (an instrument fault, FORM bias|scale|lag|shift|drift)", name)
-    params: dict[str, str] = {}
-    if rest.strip():
-        for item in rest.split(","):
-            key, eq, val = item.partition("=")
-            if not eq or not key.strip() or not val.strip():
-                raise UserError(f"--effect {name}", "parameters", "key=value pairs separated by commas", item)
-            params[key.strip()] = val.strip()
-    return cls(**params)
-
-
-def parse_effects(texts) -> list[Effect]:
-    """Several ``--effect`` values (None or empty -> no effect)."""
-    return [parse_effect(t) for t in (texts or [])]
-
-
 def use_heat_site(p: np.ndarray, site: int, *, g: float = 0.0, a: int = 0, b: int = 0, q0: float = 0.0,
                   tau: float = 0.0, src: int = 0, by: str = "") -> None:
     """Write one heat site of ``mgt_twin.model.channels`` (Q = q0 + g (T_a - T_b), lag tau,
@@ -171,8 +144,3 @@ def use_heat_site(p: np.ndarray, site: int, *, g: float = 0.0, a: int = 0, b: in
                         "another effect)", HEAT_SITE_NAMES[site])
     for field_, v in (("Q0", q0), ("G", g), ("A", a), ("B", b), ("TAU", tau), ("SRC", src)):
         p[:, heat_col(site, field_)] = v
-
-
-def config_effects(cfg) -> list[Effect]:
-    """The effects of a config's ``effects:`` section (``EngineConfig.effects``), parsed."""
-    return [parse_effect(s) for s in getattr(cfg, "effects", ()) or ()]

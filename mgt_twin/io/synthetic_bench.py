@@ -66,8 +66,8 @@ def simulate_bench(sc: Scenario | str, cfg: EngineConfig, effects=(), seed: int 
     sens = SensorEmulator(cfg, seed=seed, noise=noise)
     eps_tot = sens.standard_normals(TOT_SIGNAL, len(u))
     u[:, U.TOT_NOISE] = eps_tot * sens.sigma(TOT_SIGNAL, u[:, U.TOT_REF])
-    from ..effects.base import config_effects
     from ..effects.instrument import faulted_outputs, split_faults
+    from ..effects.parse import config_effects
     effects, faults = split_faults(effects)          # instrument faults: on the readings only
     faults = split_faults(config_effects(cfg))[1] + faults
     plant = Plant(cfg, n=1, effects=effects)

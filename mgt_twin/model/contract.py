@@ -8,14 +8,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import yaml
 
 from ..errors import ConfigError
 from ..paths import share_dir
 from ..units import c_to_k, k_to_c
-from .config import EngineConfig
 from .layout import Y
+
+if TYPE_CHECKING:       # annotations only: the config loader reads the contract (no cycle at run time)
+    from .config import EngineConfig
 
 CONTRACT_FILE = "msg_defs/topics.yaml"
 ROLES = ("boundary", "input", "output")

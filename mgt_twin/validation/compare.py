@@ -107,7 +107,7 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
     # drive the twin, output faults applied to the twin's output as the instrument sees it
     from ..effects.instrument import corrected_inputs, split_faults
     listed = list(effects)
-    from ..effects.base import config_effects
+    from ..effects.parse import config_effects
     effects, faults = split_faults(effects)
     faults = split_faults(config_effects(cfg))[1] + faults       # the config's faults too (Plant applies its plant effects)
     rec = corrected_inputs(faults, rec)

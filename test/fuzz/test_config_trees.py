@@ -37,8 +37,9 @@ from hypothesis import strategies as st
 
 import mgt_twin.effects  # noqa: F401 - registers the effect parser the config's effects: section needs
 from fuzz.support import PROFILES, check_one_line, run, time_limit
-from mgt_twin.effects.base import available, parse_effect
+from mgt_twin.effects.base import available
 from mgt_twin.effects.instrument import fault_names
+from mgt_twin.effects.parse import parse_effect
 from mgt_twin.errors import ConfigError, UserError
 from mgt_twin.model import config as C
 from mgt_twin.model import scenario as S
