@@ -75,10 +75,8 @@ def run(args) -> int:
     baseline_out = _baseline_path(args, out)
     if args.report:
         check_writable(args.report, "--report", kind="dir")
-    from ..diagnosis.objective import noise_floor, objective
     from ..io.bag import read_bag
-    from ..studies.calibration import MAX_NFEV, calibrate, write_config
-    from ..validation.compare import compare
+    from ..studies.calibration import MAX_NFEV, calibrate
     from ..validation.progress import Progress
     cfg = a.load(args)
     with Progress() as prog:
@@ -88,38 +86,67 @@ def run(args) -> int:
         recs_fit, outputs = res.pop("_records"), res.pop("_outputs")
         baseline = None
         if baseline_out is not None:
-            from ..studies.baseline import learn
-            from ..validation.held_out import held_out_scores
             adv = prog.stage("healthy baseline")
-            baseline = learn(recs_fit, outputs, fitted)
-            res["healthy_baseline"] = {"file": str(baseline_out), "points": int(baseline.x.shape[0]),
-                                       "signals": sorted(baseline.signals),
-                                       "held_out": held_out_scores(recs_fit, outputs, fitted, baseline)}
+            baseline = _learn_baseline(res, recs_fit, outputs, fitted, baseline_out)
             adv(1.0)
         adv = prog.stage("scoring")
-        before = [compare(r, cfg, return_series=bool(args.report)) for r in recs]
-        after = [compare(r, fitted, return_series=bool(args.report)) for r in recs]
+        before = [_compare_run(r, cfg, bool(args.report)) for r in recs]
+        after = [_compare_run(r, fitted, bool(args.report)) for r in recs]
         adv(1.0)
-        ev_b = [objective(r) for r in before]
-        ev_a = [objective(r) for r in after]
-        j_b = sum(e.j for e in ev_b) / len(ev_b)
-        j_a = sum(e.j for e in ev_a) / len(ev_a)
-        if baseline is not None:
-            baseline.write(baseline_out, option="--baseline")
-        path = write_config(res, cfg, out, j_b, j_a, baseline_out)
-        res["config"] = str(path)
-        res["noise_floor_J"] = round(noise_floor(cfg), 4)
-        res["runs"] = [{"bag": r.source, "J_before": round(b.j, 4), "J_after": round(e.j, 4),
-                        "within_before": b.within, "within_after": e.within, "signals_scored": e.scored,
-                        "signals": {n: {"before_pct": bb["signals"][n]["mean_rel_error_pct"],
-                                        "after_pct": aa["signals"][n]["mean_rel_error_pct"],
-                                        "band_pct": aa["signals"][n]["uncertainty_pct"],
-                                        "within_after": aa["signals"][n]["within_uncertainty"]}
-                                    for n in aa["signals"] if aa["signals"][n]["mean_rel_error_pct"] is not None}}
-                       for r, b, e, bb, aa in zip(recs, ev_b, ev_a, before, after)]
-        if args.report:
-            from ..validation.calibration_report import write_calibration_report
-            res["report"] = str(write_calibration_report(res, before, after, args.report, baseline))
+        _write_outputs(res, args, cfg, out, recs, before, after, baseline, baseline_out)
+    _warn(res)
+    _print_result(res, args, shown)
+    return 0
+
+
+def _compare_run(rec, cfg, series: bool) -> dict:
+    from ..validation.compare import compare
+    return compare(rec, cfg, return_series=series)
+
+
+def _learn_baseline(res: dict, recs_fit, outputs, fitted, baseline_out):
+    """The healthy baseline of the calibrated twin, its held-out scores in ``res``."""
+    from ..studies.baseline import learn
+    from ..validation.held_out import held_out_scores
+    baseline = learn(recs_fit, outputs, fitted)
+    res["healthy_baseline"] = {"file": str(baseline_out), "points": int(baseline.x.shape[0]),
+                               "signals": sorted(baseline.signals),
+                               "held_out": held_out_scores(recs_fit, outputs, fitted, baseline)}
+    return baseline
+
+
+def _run_scores(rec, b, e, bb, aa) -> dict:
+    """One run's figures before and after the fit, per signal."""
+    return {"bag": rec.source, "J_before": round(b.j, 4), "J_after": round(e.j, 4),
+            "within_before": b.within, "within_after": e.within, "signals_scored": e.scored,
+            "signals": {n: {"before_pct": bb["signals"][n]["mean_rel_error_pct"],
+                            "after_pct": aa["signals"][n]["mean_rel_error_pct"],
+                            "band_pct": aa["signals"][n]["uncertainty_pct"],
+                            "within_after": aa["signals"][n]["within_uncertainty"]}
+                        for n in aa["signals"] if aa["signals"][n]["mean_rel_error_pct"] is not None}}
+
+
+def _write_outputs(res, args, cfg, out, recs, before, after, baseline, baseline_out) -> None:
+    """The baseline file, the config (with J before and after) and the report; their paths
+    and each run's scores into ``res``."""
+    from ..diagnosis.objective import noise_floor, objective
+    from ..studies.calibration import write_config
+    ev_b = [objective(r) for r in before]
+    ev_a = [objective(r) for r in after]
+    j_b = sum(e.j for e in ev_b) / len(ev_b)
+    j_a = sum(e.j for e in ev_a) / len(ev_a)
+    if baseline is not None:
+        baseline.write(baseline_out, option="--baseline")
+    res["config"] = str(write_config(res, cfg, out, j_b, j_a, baseline_out))
+    res["noise_floor_J"] = round(noise_floor(cfg), 4)
+    res["runs"] = [_run_scores(*z) for z in zip(recs, ev_b, ev_a, before, after)]
+    if args.report:
+        from ..validation.calibration_report import write_calibration_report
+        res["report"] = str(write_calibration_report(res, before, after, args.report, baseline))
+
+
+def _warn(res: dict) -> None:
+    """What the data could not determine, separate or reach, one line each on stderr."""
     for u in res["undetermined"]:
         print(f"calibrate: {u['name']} ({u['target']}) is not determined by these data and stays at its prior "
               f"{u['kept_at_prior']:g}: {u['reason']}", file=sys.stderr)
@@ -129,17 +156,20 @@ def run(args) -> int:
     for name in res["at_bound"]:
         print(f"calibrate: {name} ended on a bound of its range (see calibration: in the config); "
               "the engine may lie outside what the calibration set can express", file=sys.stderr)
+
+
+def _print_result(res: dict, args, shown) -> None:
+    """The full JSON with ``--json``, else its summary."""
     if args.json:
         print(json.dumps(res, indent=2, default=float), file=shown)
-    else:
-        summary = {k: res[k] for k in ("config", "calibrate_seconds", "noise_floor_J", "runs", "at_bound",
-                                       "signals_missing")}
-        if "healthy_baseline" in res:
-            hb = res["healthy_baseline"]
-            summary["healthy_baseline"] = {"file": hb["file"], "held_out": [
-                {k: h[k] for k in ("bag", "signals_within", "signals_scored")} for h in hb["held_out"]]}
-        summary["undetermined"] = [u["name"] for u in res["undetermined"]]
-        for run_ in summary["runs"]:
-            run_.pop("signals")
-        print(json.dumps(summary, indent=2), file=shown)
-    return 0
+        return
+    summary = {k: res[k] for k in ("config", "calibrate_seconds", "noise_floor_J", "runs", "at_bound",
+                                   "signals_missing")}
+    if "healthy_baseline" in res:
+        hb = res["healthy_baseline"]
+        summary["healthy_baseline"] = {"file": hb["file"], "held_out": [
+            {k: h[k] for k in ("bag", "signals_within", "signals_scored")} for h in hb["held_out"]]}
+    summary["undetermined"] = [u["name"] for u in res["undetermined"]]
+    for run_ in summary["runs"]:
+        run_.pop("signals")
+    print(json.dumps(summary, indent=2), file=shown)
