@@ -139,6 +139,46 @@ def _near_zero_windows(series: dict | None, name: str, wins: list, t: np.ndarray
     return True
 
 
+def _diabatic_compression(sig: dict) -> dict:
+    """Rule 1 of :func:`hints`: compressor outlet pressure low and temperature high at the
+    right speed -- heat entering the compressor; with what the air flow and the pressures
+    downstream add to the picture."""
+    p2, t2 = "compressor_outlet_pressure", "compressor_outlet_temperature"
+    spd, air = "shaft_speed", "air_mass_flow"
+    s_p, s_t, s_n = sig[p2], sig[t2], sig[spd]
+    air_txt = ""
+    if air in sig and sig[air].get("mean_rel_error_pct") is not None:
+        if _meas_low(sig, air):
+            air_txt = (f" The measured air mass flow is lower too ({-sig[air]['bias_pct']:+.1f} % on average, "
+                       f"band {sig[air]['uncertainty_pct']:.1f} %): warmer air at the impeller has a lower "
+                       "corrected speed N/sqrt(T), hence lower corrected flow and pressure ratio on the same map.")
+        elif not _failing(sig, air):
+            air_txt = " The air mass flow is inside its band: the operating point moved at unchanged air flow."
+    chain = [n for n in PRESSURE_CHAIN if _meas_low(sig, n)
+             and abs(sig[n]["bias_pct"] - s_p["bias_pct"]) < 0.3 * abs(s_p["bias_pct"])]
+    chain_txt = ""
+    if chain:
+        fracs = ", ".join("%+.2f %%" % -sig[n]["bias_pct"] for n in chain)
+        chain_txt = (" The " + " and ".join(_label(n) for n in chain) + " are low by about the same fraction "
+                     f"({fracs}): the cycle pressure level downstream is set by the compressor, they follow it.")
+    return {
+        "title": "Heat entering the compressor (diabatic compression)",
+        "effect": "turbine_compressor_heat",
+        "signals": [p2, t2, *chain],
+        "text": (f"The compressor outlet pressure is low ({-s_p['bias_pct']:+.2f} %, band "
+                 f"{s_p['uncertainty_pct']:.2f} %) AND the compressor outlet temperature is high "
+                 f"({_fmt_abs(-s_t['bias'], 'degC')}, {-s_t['bias_pct']:+.1f} % in degC) together, while the "
+                 f"shaft speed is where the twin has it (mean error {s_n['mean_rel_error_pct']:.2f} %, band "
+                 f"{s_n['uncertainty_pct']:.2f} %). An adiabatic compressor at the same speed cannot do this: "
+                 "lower pressure ratio and hotter outlet at once means the air took up heat before or during "
+                 "compression -- heat conducted from the turbine through the common housing and shaft into "
+                 "the intake and impeller (the paper's explanation of its > 2 % steady compressor outlet "
+                 "pressure error, Sec. 4 / Fig. 7)." + air_txt + chain_txt +
+                 " Try the twin with this physics: `mgt-twin compare BAG --effect turbine_compressor_heat` "
+                 "(parameter conductance_w_k, default 2.5 W/K)."),
+    }
+
+
 def hints(result: dict) -> list[dict]:
     """Likely missing physics from the pattern of biases: [{"title", "text", "effect", "signals"}].
 
@@ -163,40 +203,9 @@ def hints(result: dict) -> list[dict]:
     sig = result["signals"]
     out: list[dict] = []
     p2, t2 = "compressor_outlet_pressure", "compressor_outlet_temperature"
-    spd, air = "shaft_speed", "air_mass_flow"
+    spd = "shaft_speed"
     if _meas_low(sig, p2) and _meas_high(sig, t2) and not _failing(sig, spd):
-        s_p, s_t, s_n = sig[p2], sig[t2], sig[spd]
-        air_txt = ""
-        if air in sig and sig[air].get("mean_rel_error_pct") is not None:
-            if _meas_low(sig, air):
-                air_txt = (f" The measured air mass flow is lower too ({-sig[air]['bias_pct']:+.1f} % on average, "
-                           f"band {sig[air]['uncertainty_pct']:.1f} %): warmer air at the impeller has a lower "
-                           "corrected speed N/sqrt(T), hence lower corrected flow and pressure ratio on the same map.")
-            elif not _failing(sig, air):
-                air_txt = " The air mass flow is inside its band: the operating point moved at unchanged air flow."
-        chain = [n for n in PRESSURE_CHAIN if _meas_low(sig, n)
-                 and abs(sig[n]["bias_pct"] - s_p["bias_pct"]) < 0.3 * abs(s_p["bias_pct"])]
-        chain_txt = ""
-        if chain:
-            fracs = ", ".join("%+.2f %%" % -sig[n]["bias_pct"] for n in chain)
-            chain_txt = (" The " + " and ".join(_label(n) for n in chain) + " are low by about the same fraction "
-                         f"({fracs}): the cycle pressure level downstream is set by the compressor, they follow it.")
-        out.append({
-            "title": "Heat entering the compressor (diabatic compression)",
-            "effect": "turbine_compressor_heat",
-            "signals": [p2, t2, *chain],
-            "text": (f"The compressor outlet pressure is low ({-s_p['bias_pct']:+.2f} %, band "
-                     f"{s_p['uncertainty_pct']:.2f} %) AND the compressor outlet temperature is high "
-                     f"({_fmt_abs(-s_t['bias'], 'degC')}, {-s_t['bias_pct']:+.1f} % in degC) together, while the "
-                     f"shaft speed is where the twin has it (mean error {s_n['mean_rel_error_pct']:.2f} %, band "
-                     f"{s_n['uncertainty_pct']:.2f} %). An adiabatic compressor at the same speed cannot do this: "
-                     "lower pressure ratio and hotter outlet at once means the air took up heat before or during "
-                     "compression -- heat conducted from the turbine through the common housing and shaft into "
-                     "the intake and impeller (the paper's explanation of its > 2 % steady compressor outlet "
-                     "pressure error, Sec. 4 / Fig. 7)." + air_txt + chain_txt +
-                     " Try the twin with this physics: `mgt-twin compare BAG --effect turbine_compressor_heat` "
-                     "(parameter conductance_w_k, default 2.5 W/K)."),
-        })
+        out.append(_diabatic_compression(sig))
     elif _meas_high(sig, t2) and not _failing(sig, p2):
         out.append({"title": "Compressor efficiency below the map", "effect": "efficiency_scale:compressor=0.97",
                     "signals": [t2],
