@@ -80,6 +80,45 @@ from .scoring import json_safe, score_signal, summarise
 SIM_CHUNK_S = 20.0        # the twin is simulated in chunks of 20 s (progress; same result as one call)
 
 
+def _simulate(plant, u: np.ndarray, n: int, fs: float, adv) -> tuple[np.ndarray, int]:
+    """The twin over the whole record, ``SIM_CHUNK_S`` at a time (the progress bar moves):
+    its outputs (n x Y) and the OR of its status bits."""
+    chunk = max(1, int(round(SIM_CHUNK_S * fs)))
+    y = np.empty((n, plant.simulate(u[:0]).y.shape[2]))
+    status = 0
+    for a in range(0, n, chunk):
+        r = plant.simulate(u[a:a + chunk], t0=a / fs)
+        y[a:a + chunk] = r.y[0]
+        status |= int(r.status[0])
+        adv(min(a + chunk, n) / n)
+    return y, status
+
+
+def _score_outputs(outputs, rec: BenchRecord, cfg: EngineConfig, y: np.ndarray, in_ok: np.ndarray, out_faults: dict,
+                   return_series: bool, adv) -> tuple[dict, dict]:
+    """Each output signal scored (:func:`score_signal`): the twin's output as its instrument
+    reads it (lag, an output fault) against the measurement; (entries, series)."""
+    lag = SensorEmulator(cfg, noise=False)
+    t = rec.time
+    signals: dict[str, dict] = {}
+    series: dict[str, dict] = {}
+    for i, (name, sig) in enumerate(outputs):
+        meas_si = rec.signals[name]
+        twin_si = lag.lag_batch(name, y[:, sig.column])
+        if name in out_faults:
+            twin_si = out_faults[name].reading(twin_si, t)
+        ok = rec.mask[name] & in_ok & np.isfinite(meas_si)
+        entry, ser = score_signal(sig, cfg, meas_si, twin_si, ok, t)
+        rs = rec.resampling.get("topics", {}).get(sig.topic, {})
+        entry["samples_merged"] = int(rs.get("samples_merged", 0))          # messages averaged into a period
+        entry["duplicates_dropped"] = int(rs.get("duplicates_dropped", 0))  # identical copies left out
+        signals[name] = entry
+        if return_series and ser is not None:
+            series[name] = ser
+        adv((i + 1) / len(outputs))
+    return signals, series
+
+
 def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effects=(), *,
             allow_nan: bool = False, smooth_s: dict | None = None, return_series: bool = False,
             progress=None, closed_loop: bool = False) -> dict:
@@ -116,37 +155,11 @@ def compare(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None, effe
     u, in_ok = twin_inputs(rec, cfg, smooth_s, closed_loop)
     plant, info = initial_plant(rec, cfg, u, effects)
     adv(1.0)
-    adv = prog.stage("simulating")
-    fs = cfg["sensors.sample_rate_hz"]
-    chunk = max(1, int(round(SIM_CHUNK_S * fs)))
-    y = np.empty((rec.n, plant.simulate(u[:0]).y.shape[2]))
-    status = 0
-    for a in range(0, rec.n, chunk):
-        r = plant.simulate(u[a:a + chunk], t0=a / fs)
-        y[a:a + chunk] = r.y[0]
-        status |= int(r.status[0])
-        adv(min(a + chunk, rec.n) / rec.n)
-    adv = prog.stage("scoring")
-    lag = SensorEmulator(cfg, noise=False)
-    t = rec.time
-    signals: dict[str, dict] = {}
-    series: dict[str, dict] = {}
+    y, status = _simulate(plant, u, rec.n, cfg["sensors.sample_rate_hz"], prog.stage("simulating"))
     outputs = [(n, s) for n, s in con.signals.items()
                if s.role == "output" or (closed_loop and n == "fuel_mass_flow" and u[:, U.FUEL_MODE].any())]
-    for i, (name, sig) in enumerate(outputs):
-        meas_si = rec.signals[name]
-        twin_si = lag.lag_batch(name, y[:, sig.column])
-        if name in out_faults:
-            twin_si = out_faults[name].reading(twin_si, t)
-        ok = rec.mask[name] & in_ok & np.isfinite(meas_si)
-        entry, ser = score_signal(sig, cfg, meas_si, twin_si, ok, t)
-        rs = rec.resampling.get("topics", {}).get(sig.topic, {})
-        entry["samples_merged"] = int(rs.get("samples_merged", 0))          # messages averaged into a period
-        entry["duplicates_dropped"] = int(rs.get("duplicates_dropped", 0))  # identical copies left out
-        signals[name] = entry
-        if return_series and ser is not None:
-            series[name] = ser
-        adv((i + 1) / len(outputs))
+    signals, series = _score_outputs(outputs, rec, cfg, y, in_ok, out_faults, return_series, prog.stage("scoring"))
+    t = rec.time
     overall = {
         "bag": str(bag_path),
         **summarise(signals, rec, in_ok),
