@@ -201,6 +201,13 @@ class PlantNode(Node):
         self.speed_hold = SpeedHold.from_config(self.cfg, self.dt, prm["stale_timeout_s"])
         self.speed_hold.power(float(self.start.x[X.OMEGA]))     # compile the law now
         self.trip = OverspeedTrip.from_config(self.cfg)
+        self._init_state(prm)
+        self._init_topics(prm, c)
+        self._init_timers(prm)
+        self._publish_diag()
+
+    def _init_state(self, prm) -> None:
+        """Pairing, fault and timing bookkeeping (see *Faults* and the diagnostics values)."""
         self.chan = {"generator_power": CommandChannel(1), "fuel_command": CommandChannel(self.sps)}
         self.lost_nodes: tuple = ()                # as last reported by the launcher
         self.notice_seq = -1                       # sequence number of the newest launcher notice applied
@@ -233,6 +240,10 @@ class PlantNode(Node):
         self.probe_t = None
         self.lock_t0 = self.lock_t1 = None
         self.step_latency = StepLatency()         # lockstep: wall time between steps (the soak's figure)
+
+    def _init_topics(self, prm, c) -> None:
+        """Publishers (the 100 Hz speed for the IRB, every truth topic, /diagnostics) and the
+        subscriptions to the two commands and to the launcher's status."""
         qos = loop_qos(prm["truth_history_depth"], latched=True)
         sub_qos = loop_qos(latched=self.lockstep)
         # publishers: the 100 Hz speed for the IRB; every truth topic at the sample instants
@@ -256,6 +267,10 @@ class PlantNode(Node):
         self.create_subscription(DiagnosticArray, d.topic, self._on_diagnostics, 10)
         self.diag_key = None
         self.diag_bits_step = -1
+
+    def _init_timers(self, prm) -> None:
+        """The steady-clock diagnostics and notice polls; lockstep's start and watch, or the
+        free-running step timer."""
         # periodic diagnostics on the steady (wall) clock: reported even while /clock stands still
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(prm["diagnostics_period_s"], lambda: self._publish_diag(), clock=steady)
@@ -270,7 +285,6 @@ class PlantNode(Node):
             self.timer = self.create_timer(self.dt, self._tick)
             if self.defer_s > 0:             # ends a deferral whose answers never come
                 self.create_timer(0.02, self._catch_up, clock=steady)
-        self._publish_diag()
 
     # -- inputs ----------------------------------------------------------------------
     def _boundary(self, k):
