@@ -227,6 +227,78 @@ def _baseline(baseline, cfg: EngineConfig):
     return HealthyBaseline.load(path) if path else None
 
 
+def _noise_floor(ev, cfg: EngineConfig) -> tuple[float, float, dict]:
+    """The noise floor: what a perfect twin scores on this bag (input noise and the initial
+    state estimate included, :meth:`EnsembleEvaluator.measured_floor`), never below the
+    output-noise floor of :func:`.objective.noise_floor`; (used, output-noise J, the draws)."""
+    j_theory = noise_floor(cfg)
+    floor = ev.measured_floor()
+    j_noise = max(j_theory, floor["J"]) if math.isfinite(floor["J"]) else j_theory
+    return j_noise, j_theory, floor
+
+
+def _result(bag_name, closed_loop, ref, given, ev, base, j_noise, j_theory, floor, verdict, message, chosen, sel,
+            alts, same, err_var, fitter, n_widened) -> dict:
+    """The JSON-ready result of :func:`diagnose` (before the separating test and the signature)."""
+    res = {
+        "bag": bag_name, "closed_loop": bool(closed_loop),
+        "reference": str(ref.source) if ref is not None else None, "given_effects": [e.spec() for e in given],
+        "healthy_baseline": ev.envelope or None,
+        "baseline": {"J": round(base.j, 4), "signals_within": base.within, "signals_scored": base.scored,
+                     "BIC": round(bic(base, 0), 2)},
+        "noise_floor_J": round(j_noise, 4),
+        "noise_floor": {"used_J": round(j_noise, 4), "output_noise_J": round(j_theory, 4),
+                        "perfect_twin_J": floor["draws"]},
+        "verdict": verdict, "message": message,
+        "chosen": _row(chosen, base) if chosen else None,
+        "selection_path": [_row(m, base) for m in sel.path],
+        "alternatives": alts,
+        # the top group the run cannot tell apart (best first): the chosen set and, when the
+        # verdict is ambiguous, its alternatives
+        "isolation_class": ([r["effects"] for r in [_row(chosen, base), *alts]] if chosen is not None
+                            and verdict == "ambiguous" else [list(chosen.names)] if chosen is not None else []),
+        "aliases": [_row(m, base) for m in same],
+        # D^2 in units of noise and the twin's remaining model error together (verdict.model_error_variance)
+        "model_error": {"variance_factor": round(err_var, 4),
+                        "from": "max(1, J of the chosen set / noise floor)^2" if chosen is not None else None},
+        "ranking": [_row(m, base) | ({"prediction_difference_D2": _d2(chosen, m, err_var)} if chosen is not None else {})
+                    for m in sel.round1],
+        "initial_state": {k: (float(v) if isinstance(v, float) else v) for k, v in ev.info.items()},
+        "widened_refits": n_widened,
+        "evaluations": fitter.evaluations + 1, "twin_runs": ev.runs, "kernel_calls": ev.calls,
+    }
+    if chosen is not None:
+        specs = [*res["given_effects"], *(t["spec"] for t in res["chosen"]["terms"])]
+        res["suggestion"] = res["chosen"]["terms"][0]["spec"] if len(res["chosen"]["terms"]) == 1 else None
+        res["next_command"] = f"mgt-twin compare {bag_name} " + " ".join(f"--effect {s}" for s in specs)
+    else:
+        res["suggestion"], res["next_command"] = None, None
+    return res
+
+
+def _separate(res: dict, cfg: EngineConfig, given, chosen, alt_models, alts) -> None:
+    """An ambiguous verdict: the short scenario that would tell the candidates apart."""
+    from .separating import separating_test
+    sets = [chosen.effects()] + [m.effects() for m in alt_models]
+    labels = [" + ".join(t["spec"] for t in r["terms"]) for r in [res["chosen"], *alts]]
+    res["separating_test"] = separating_test(cfg, [given + s for s in sets], labels)
+    b = res["separating_test"]["best"]
+    if b:
+        res["message"] += (f"; separating test: {b['scenario']} ({b['signals_over_one_band']} signals differ "
+                           f"by more than one band, {b['signal']} by {b['difference_bands']} bands)")
+
+
+def _add_signature(res: dict, rec, cfg: EngineConfig, given, chosen, closed_loop: bool) -> None:
+    """An unexplained residual: the signature of what is left (and, outside the library,
+    its paragraph in the message)."""
+    from .signature import signature
+    base_res = compare(rec, cfg, given + (chosen.effects() if chosen else []), closed_loop=closed_loop,
+                       return_series=True)
+    res["signature"] = signature(base_res["_series"], base_res["signals"])
+    if res["verdict"] == "outside_library":
+        res["message"] += ". " + res["signature"]["paragraph"]
+
+
 def diagnose(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None,
                      effects: list[str] | None = None, *, closed_loop: bool = False,
                      progress: Progress | None = None, given=(), separate: bool = True,
@@ -268,12 +340,7 @@ def diagnose(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None,
     ev = EnsembleEvaluator(rec, cfg, given, closed_loop, reference=ref, baseline=bl)
     base = ev.evaluate([[]])[0]
     adv(1.0)
-    # the noise floor: what a perfect twin scores on this bag (input noise and the initial
-    # state estimate included, EnsembleEvaluator.measured_floor), never below the output-noise
-    # floor of objective.noise_floor
-    j_theory = noise_floor(cfg)
-    floor = ev.measured_floor()
-    j_noise = max(j_theory, floor["J"]) if math.isfinite(floor["J"]) else j_theory
+    j_noise, j_theory, floor = _noise_floor(ev, cfg)
     adv = prog.stage("fitting")
     done = [0]
 
@@ -299,55 +366,12 @@ def diagnose(bag: str | Path | BenchRecord, cfg: EngineConfig | None = None,
     if ev.envelope.get("outside_fraction", 0.0) > ENVELOPE_NOTE_FRACTION:
         message += (f" (outside the healthy envelope for {ev.envelope['outside_s']:.0f} s of the run: the "
                     "baseline's uncertainty widened the bands there)")
-    res = {
-        "bag": bag_name, "closed_loop": bool(closed_loop),
-        "reference": str(ref.source) if ref is not None else None, "given_effects": [e.spec() for e in given],
-        "healthy_baseline": ev.envelope or None,
-        "baseline": {"J": round(base.j, 4), "signals_within": base.within, "signals_scored": base.scored,
-                     "BIC": round(bic(base, 0), 2)},
-        "noise_floor_J": round(j_noise, 4),
-        "noise_floor": {"used_J": round(j_noise, 4), "output_noise_J": round(j_theory, 4),
-                        "perfect_twin_J": floor["draws"]},
-        "verdict": verdict, "message": message,
-        "chosen": _row(chosen, base) if chosen else None,
-        "selection_path": [_row(m, base) for m in sel.path],
-        "alternatives": alts,
-        # the top group the run cannot tell apart (best first): the chosen set and, when the
-        # verdict is ambiguous, its alternatives
-        "isolation_class": ([r["effects"] for r in [_row(chosen, base), *alts]] if chosen is not None
-                            and verdict == "ambiguous" else [list(chosen.names)] if chosen is not None else []),
-        "aliases": [_row(m, base) for m in same],
-        # D^2 in units of noise and the twin's remaining model error together (verdict.model_error_variance)
-        "model_error": {"variance_factor": round(err_var, 4),
-                        "from": "max(1, J of the chosen set / noise floor)^2" if chosen is not None else None},
-        "ranking": [_row(m, base) | ({"prediction_difference_D2": _d2(chosen, m, err_var)} if chosen is not None else {})
-                    for m in sel.round1],
-        "initial_state": {k: (float(v) if isinstance(v, float) else v) for k, v in ev.info.items()},
-        "widened_refits": n_widened,
-        "evaluations": fitter.evaluations + 1, "twin_runs": ev.runs, "kernel_calls": ev.calls,
-    }
-    if chosen is not None:
-        specs = [*res["given_effects"], *(t["spec"] for t in res["chosen"]["terms"])]
-        res["suggestion"] = res["chosen"]["terms"][0]["spec"] if len(res["chosen"]["terms"]) == 1 else None
-        res["next_command"] = f"mgt-twin compare {bag_name} " + " ".join(f"--effect {s}" for s in specs)
-    else:
-        res["suggestion"], res["next_command"] = None, None
+    res = _result(bag_name, closed_loop, ref, given, ev, base, j_noise, j_theory, floor, verdict, message, chosen,
+                  sel, alts, same, err_var, fitter, n_widened)
     if verdict == "ambiguous" and separate:
-        from .separating import separating_test
-        sets = [chosen.effects()] + [m.effects() for m in alt_models]
-        labels = [" + ".join(t["spec"] for t in r["terms"]) for r in [res["chosen"], *alts]]
         prog.stage("separating test")
-        res["separating_test"] = separating_test(cfg, [given + s for s in sets], labels)
-        b = res["separating_test"]["best"]
-        if b:
-            res["message"] += (f"; separating test: {b['scenario']} ({b['signals_over_one_band']} signals differ "
-                               f"by more than one band, {b['signal']} by {b['difference_bands']} bands)")
+        _separate(res, cfg, given, chosen, alt_models, alts)
     if verdict in ("outside_library", "partial"):
-        from .signature import signature
-        base_res = compare(rec, cfg, given + (chosen.effects() if chosen else []), closed_loop=closed_loop,
-                           return_series=True)
-        res["signature"] = signature(base_res["_series"], base_res["signals"])
-        if verdict == "outside_library":
-            res["message"] += ". " + res["signature"]["paragraph"]
+        _add_signature(res, rec, cfg, given, chosen, closed_loop)
     res["wall_time_s"] = round(time.perf_counter() - t0, 2)
     return res
