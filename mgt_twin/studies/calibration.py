@@ -487,47 +487,34 @@ def anchor(model: Model, theta: np.ndarray) -> tuple[np.ndarray, dict]:
 
 
 # --- the fit ----------------------------------------------------------------------------
-def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progress=None) -> dict:
-    """Fit the calibration set to the bags; returns the result dict (see :func:`write_config`)."""
-    t_start = time.perf_counter()
-    params = parameters(cfg)
-    recs = [b if isinstance(b, BenchRecord) else read_bag(b, cfg, allow_nan=True) for b in bags]
-    runs = [prepare(r, cfg) for r in recs]
-    # each run weighs as much as the others, whatever its length: residuals of a run of n
-    # scored samples are scaled by sqrt(mean n / n), so a 900 s run does not drown a 90 s
-    # hot start that alone shows the thermal transient (the sum of squares per run is what
-    # an equally long run would give)
+def _weigh_runs(runs) -> None:
+    """Each run weighs as much as the others, whatever its length: residuals of a run of n
+    scored samples are scaled by sqrt(mean n / n), so a 900 s run does not drown a 90 s hot
+    start that alone shows the thermal transient (the sum of squares per run is what an
+    equally long run would give)."""
     counts = np.array([max(int(r.ok.sum()), 1) for r in runs], float)
     for r, n_k in zip(runs, counts):
         r.weight = float(np.sqrt(counts.mean() / n_k))
-    model = Model(cfg, params, runs)
-    sigma = float(cfg["sensors.sigma_per_accuracy"])
-    theta0 = np.array([p.prior for p in params])
-    lo = np.array([p.lower for p in params])
-    hi = np.array([p.upper for p in params])
 
-    # 0. the start point: map scaling at the run's top speed
-    r_prior = model.residuals(theta0)
+
+def _free_set(model, params, runs, theta0, sigma):
+    """Steps 0 and 1: the start point (map scaling at the run's top speed) and what these
+    data can determine at all (the Jacobian there).  A parameter confounded rather than
+    unseen (module docstring) is free, fitted under its prior.  Returns (start point,
+    anchor factors, information at the start, confounded mask, free mask)."""
     theta_s, anchors = anchor(model, theta0)
-    # 1. what can these data determine at all?  (Jacobian at the start point)
     r0 = model.residuals(theta_s)
     j0 = model.jacobian(theta_s)
     info0 = information(model, j0, r0, sigma, misfit=False)
-    # confounded, not unseen (module docstring): seen alone, nothing missing -> fitted under its prior
     confounded = np.array([info0["rho"][k] >= RHO_FREE and info0["rho_alone"][k] < RHO_FREE
                            and _reason(p, runs) == CONFOUNDED for k, p in enumerate(params)])
     free = (info0["rho"] < RHO_FREE) | confounded
-    model.free = free
-    theta_s = np.where(free, theta_s, theta0)      # what the data cannot determine stays at its prior
-    if not free.any():
-        raise UserError(recs[0].source, "calibration",
-                        "a run that excites at least one calibration parameter (e.g. a hot start or speed steps); "
-                        "none is determined by these data: " + ", ".join(p.name for p in params),
-                        f"{recs[0].time[-1]:.0f} s")
-    if progress:
-        progress(0.1)
+    return theta_s, anchors, info0, confounded, free
 
-    # 2. weighted robust least squares over the free parameters, the rest at the prior
+
+def _fit(model, params, theta_s, free, lo, hi, max_nfev: int, progress):
+    """Step 2: weighted robust least squares over the free parameters, the rest at the
+    prior; returns (scipy's solution, the full parameter vector, the free indices)."""
     idx = np.flatnonzero(free)
 
     def full(z: np.ndarray) -> np.ndarray:
@@ -566,10 +553,13 @@ def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progre
                         loss=os.environ.get("MGT_CAL_LOSS", "soft_l1"), f_scale=F_SCALE, method="trf",
                         max_nfev=max_nfev, xtol=1e-4, ftol=FTOL,
                         verbose=2 if os.environ.get("MGT_TWIN_CAL_TRACE") else 0)
-    theta = full(sol.x)
+    return sol, full(sol.x), idx
 
-    # 3. identifiability at the solution: the last Jacobian of the fit (at the last accepted
-    # step; at the solution itself when the fit ended there), free parameters
+
+def _identifiability(model, params, theta, info0, idx, sigma):
+    """Step 3: identifiability at the solution, from the last Jacobian of the fit (at the
+    last accepted step; at the solution itself when the fit ended there), free parameters;
+    returns (the information of every parameter, the residuals at the solution)."""
     r1 = model.residuals(theta)
     j1 = model._jac[1]
     info_f = information(model, j1, r1, sigma, idx)
@@ -578,38 +568,73 @@ def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progre
     info1["rho"][idx] = info_f["rho"]
     info1["se"][idx] = info_f["se"]
     info1["corr"][np.ix_(idx, idx)] = info_f["corr"]
-    undetermined = [(params[k], _reason(params[k], runs)) for k in range(len(params)) if not free[k]]
-    weak = [params[k].name for k in idx if info1["rho"][k] >= RHO_FREE]
-    shared = []
+    return info1, r1
+
+
+def _shared(params, info1, confounded) -> list[dict]:
+    """Each confounded parameter and the one it is most correlated with at the solution."""
+    out = []
     for k in np.flatnonzero(confounded):
         row = np.abs(info1["corr"][k]).copy()
         row[k] = -1.0
         j = int(np.argmax(row))
-        shared.append({"name": params[k].name, "most_correlated_with": params[j].name,
-                       "correlation": round(float(info1["corr"][k, j]), 3)})
+        out.append({"name": params[k].name, "most_correlated_with": params[j].name,
+                    "correlation": round(float(info1["corr"][k, j]), 3)})
+    return out
+
+
+def _table(params, theta, cfg, cfg_fit, info1, free, confounded, at_bound) -> list[dict]:
+    """One row per calibration parameter: prior, value, config before and after, standard
+    error, posterior-to-prior SD and how the data saw it."""
+    return [{"name": p.name, "target": p.target, "kind": p.kind, "prior": p.prior,
+             "value": float(theta[k]), "config_before": float(cfg[p.target]),
+             "config_after": float(cfg_fit[p.target]),
+             "standard_error": float(info1["se"][k]) if free[k] else None,
+             "posterior_to_prior_sd": float(info1["rho"][k]),
+             "determined": bool(free[k] and not confounded[k]), "confounded": bool(confounded[k]),
+             "at_bound": p.name in at_bound, "note": p.note} for k, p in enumerate(params)]
+
+
+def calibrate(bags: list, cfg: EngineConfig, *, max_nfev: int = MAX_NFEV, progress=None) -> dict:
+    """Fit the calibration set to the bags; returns the result dict (see :func:`write_config`)."""
+    t_start = time.perf_counter()
+    params = parameters(cfg)
+    recs = [b if isinstance(b, BenchRecord) else read_bag(b, cfg, allow_nan=True) for b in bags]
+    runs = [prepare(r, cfg) for r in recs]
+    _weigh_runs(runs)
+    model = Model(cfg, params, runs)
+    sigma = float(cfg["sensors.sigma_per_accuracy"])
+    theta0 = np.array([p.prior for p in params])
+    lo = np.array([p.lower for p in params])
+    hi = np.array([p.upper for p in params])
+    r_prior = model.residuals(theta0)
+    theta_s, anchors, info0, confounded, free = _free_set(model, params, runs, theta0, sigma)
+    model.free = free
+    theta_s = np.where(free, theta_s, theta0)      # what the data cannot determine stays at its prior
+    if not free.any():
+        raise UserError(recs[0].source, "calibration",
+                        "a run that excites at least one calibration parameter (e.g. a hot start or speed steps); "
+                        "none is determined by these data: " + ", ".join(p.name for p in params),
+                        f"{recs[0].time[-1]:.0f} s")
+    if progress:
+        progress(0.1)
+    sol, theta, idx = _fit(model, params, theta_s, free, lo, hi, max_nfev, progress)
+    info1, r1 = _identifiability(model, params, theta, info0, idx, sigma)
+    undetermined = [(params[k], _reason(params[k], runs)) for k in range(len(params)) if not free[k]]
     at_bound = [params[k].name for k in idx
                 if min(theta[k] - lo[k], hi[k] - theta[k]) <= AT_BOUND * (hi[k] - lo[k])]
     cfg_fit = apply(cfg, params, theta)
     seconds = time.perf_counter() - t_start
-    table = []
-    for k, p in enumerate(params):
-        table.append({"name": p.name, "target": p.target, "kind": p.kind, "prior": p.prior,
-                      "value": float(theta[k]), "config_before": float(cfg[p.target]),
-                      "config_after": float(cfg_fit[p.target]),
-                      "standard_error": float(info1["se"][k]) if free[k] else None,
-                      "posterior_to_prior_sd": float(info1["rho"][k]),
-                      "determined": bool(free[k] and not confounded[k]), "confounded": bool(confounded[k]),
-                      "at_bound": p.name in at_bound, "note": p.note})
     if progress:
         progress(1.0)
     return {
         "bags": [r.source for r in recs],
-        "parameters": table,
+        "parameters": _table(params, theta, cfg, cfg_fit, info1, free, confounded, at_bound),
         "undetermined": [{"name": p.name, "target": p.target, "kept_at_prior": p.prior, "reason": why}
                          for p, why in undetermined],
         # seen by the run but not separable from others: fitted under the prior (module docstring)
-        "confounded": shared,
-        "weakly_determined": weak,
+        "confounded": _shared(params, info1, confounded),
+        "weakly_determined": [params[k].name for k in idx if info1["rho"][k] >= RHO_FREE],
         "at_bound": at_bound,
         "correlation": {"names": [p.name for p in params], "matrix": np.round(info1["corr"], 3).tolist()},
         "signals_missing": sorted({n for r in runs for n in r.missing}),
