@@ -322,16 +322,10 @@ def _resample(t: np.ndarray, x: np.ndarray, grid: np.ndarray, hold: bool) -> np.
     return out
 
 
-def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
-               cfg: EngineConfig | None = None, *, overwrite: bool = False) -> dict:
-    """Convert a CSV bench log into a bag at ``out_dir``; returns the import summary (JSON-ready)."""
-    cfg = cfg if cfg is not None else load_config()
-    con = load_contract()
-    csv_path = Path(csv_path)
-    cmap = ColumnMap(columns)
-    header, rows = _read_csv(csv_path, cmap)
-    t, start_ns = _times(csv_path, header, rows, cmap)
-    fs = cfg["sensors.sample_rate_hz"]
+def _timing(csv_path: Path, t: np.ndarray, cmap, fs: float):
+    """The log's time column against the twin's sample rate: a plausible rate and length,
+    whether the rows sit on the 0.1 s grid, one row per sample there.  Returns (period,
+    median row interval, on the grid, samples, each row's sample index)."""
     dt = 1.0 / fs
     med = float(np.median(np.diff(t))) if len(t) > 1 else dt
     tcol = f"column {cmap.time.get('column')!r}"
@@ -347,12 +341,18 @@ def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
     if n < MIN_SAMPLES:      # the bag would be refused by every command that reads it
         raise UserError(csv_path, f"column {cmap.time['column']!r}", f"a run of at least {MIN_SAMPLES} samples "
                         f"({MIN_SAMPLES * dt:g} s at {1.0 / dt:g} Hz) to set the twin's initial state", f"{n} sample(s)")
-    grid = np.arange(n) * dt
     idx = np.rint(t / dt).astype(np.int64)
     if on_grid and len(np.unique(idx)) != len(idx):
         i = int(np.argmax(np.diff(idx) == 0))
         raise UserError(csv_path, f"column {cmap.time['column']!r}", "one row per 0.1 s sample",
                         f"rows {i + 2} and {i + 3} fall on the same sample")
+    return dt, med, on_grid, n, idx
+
+
+def _gridder(t: np.ndarray, dt: float, n: int, idx: np.ndarray, on_grid: bool):
+    """``to_grid(x, hold)``: a column on the twin's sample grid -- placed where the rows sit
+    on it (``hold``: a missing sample holds the last value), else resampled."""
+    grid = np.arange(n) * dt
 
     def to_grid(x: np.ndarray, hold: bool) -> np.ndarray:
         if on_grid:
@@ -365,100 +365,132 @@ def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
                     g = g[good][pos]
             return g
         return _resample(t, x, grid, hold)
+    return to_grid
 
+
+def _signal(csv_path: Path, header, rows, cmap, con, name: str, e: dict, to_grid):
+    """One measured column in SI on the grid (implausible cells left out and counted; a
+    column mostly out of range, or never reaching what a run must, refused) and its summary."""
+    raw, unreadable = _column(csv_path, header, rows, e, f"signals.{name}", cmap)
+    scale, off = UNITS[e["kind"]][e["unit"]]
+    si = raw * scale + off
+    if e.get("gauge"):
+        g = e["gauge"]
+        gs, go = UNITS["pressure"][g["unit"]]
+        if "value" in g:
+            si = si + float(g["value"]) * gs + go
+        else:
+            gr, _ = _column(csv_path, header, rows, g, f"signals.{name}.gauge_reference", cmap)
+            si = si + gr * gs + go
+    lo, hi = _si_range(con.signals[name], name)
+    finite = np.isfinite(si)
+    empty = int((~finite).sum()) - unreadable
+    implausible = finite & ((si < lo) | (si > hi))
+    n_bad = int(implausible.sum()) + unreadable
+    if finite.sum() == 0 or n_bad > MOSTLY_BAD * len(si):
+        shown = raw[np.isfinite(raw)]
+        got = f"{np.min(shown):.4g}..{np.max(shown):.4g} {e['unit']}" if len(shown) else "no number"
+        raise UserError(csv_path, f"column {e['column']!r}", f"{name} values in "
+                        f"{_pretty_range(e['kind'], e['unit'], (lo, hi))} (plausible for the MICRO-10); "
+                        f"check the unit in {cmap.path.name} ({'signals.' + name}.unit: {e['unit']})", got)
+    if name in MAX_AT_LEAST and np.nanmax(si) < MAX_AT_LEAST[name]:
+        raise UserError(csv_path, f"column {e['column']!r}", f"{name} reaching at least "
+                        f"{(MAX_AT_LEAST[name] - off) / scale:.4g} {e['unit']} somewhere in the run; check the "
+                        f"unit in {cmap.path.name} "
+                        f"(signals.{name}.unit: {e['unit']})", f"max {np.nanmax(raw):.4g} {e['unit']}")
+    si[implausible] = np.nan
+    g = to_grid(si, hold=False)
+    return g, {"column": e["column"], "unit": e["unit"], "implausible": int(implausible.sum()),
+               "unreadable": unreadable, "empty": empty, "samples_left_out": int((~np.isfinite(g)).sum())}
+
+
+def _command_values(csv_path: Path, header, rows, cmap, name: str, e: dict, n_rows: int):
+    """A command's raw values: a constant of the map (``value``) or a column; (values, unreadable cells)."""
+    if "value" not in e:
+        x, unreadable = _column(csv_path, header, rows, e, f"commands.{name}", cmap)
+        if unreadable > MOSTLY_BAD * len(x):
+            raise UserError(csv_path, f"column {e['column']!r}", f"numbers for the {name} command", "mostly text")
+        return x, unreadable
+    v = e["value"]
+    if e["kind"] == "bool":
+        sv = str(v).strip().lower()
+        if sv not in TRUE | FALSE:
+            raise UserError(cmap.path, f"commands.{name}.value", "true or false", v)
+        return np.full(n_rows, 1.0 if sv in TRUE else 0.0), 0
+    try:
+        return np.full(n_rows, float(v)), 0
+    except (TypeError, ValueError):
+        raise UserError(cmap.path, f"commands.{name}.value", "a number", v) from None
+
+
+def _command(csv_path: Path, header, rows, cmap, con, name: str, e: dict, n_rows: int, to_grid):
+    """One command in SI on the grid, held between set points (a set point out of range is
+    a spoilt cell: held like an empty one, and counted), and its summary (None for a constant)."""
+    scale, off = UNITS[e["kind"]][e["unit"]]
+    x, unreadable = _command_values(csv_path, header, rows, cmap, name, e, n_rows)
+    si = x * scale + off
+    implausible = np.zeros(len(si), bool)
+    if e["kind"] != "bool":
+        lo, hi = _si_range(con.commands[name], name)
+        fin = si[np.isfinite(si)]
+        too_small = name in MAX_AT_LEAST and len(fin) and fin.max() < MAX_AT_LEAST[name]
+        if len(fin) and (((fin < lo) | (fin > hi)).mean() > MOSTLY_BAD or too_small):
+            lim = (MAX_AT_LEAST[name], hi) if too_small else (lo, hi)
+            raise UserError(csv_path if "column" in e else cmap.path, f"commands.{name}",
+                            f"values in {_pretty_range(e['kind'], e['unit'], lim)}; check the unit "
+                            f"({e['unit']})", f"{(fin.min() - off) / scale:.4g}..{(fin.max() - off) / scale:.4g} "
+                            f"{e['unit']}")
+        implausible = np.isfinite(si) & ((si < lo) | (si > hi))
+        si[implausible] = np.nan
+    summary = None
+    if "column" in e:
+        summary = {"column": e["column"], "unit": e["unit"], "implausible": int(implausible.sum()),
+                   "unreadable": unreadable,
+                   "empty": int((~np.isfinite(si)).sum()) - unreadable - int(implausible.sum()),
+                   "held": int((~np.isfinite(si)).sum())}
+    g = to_grid(si, hold=True)
+    if not np.isfinite(g).all():
+        first = g[np.isfinite(g)]
+        if not len(first):
+            raise UserError(csv_path, f"commands.{name}", "at least one readable value", "none")
+        g[~np.isfinite(g)] = first[0]          # before the first logged set point: hold it backwards
+    if name == "n_ref":
+        g = g / RPM_TO_RAD_S          # write_bag takes rpm
+    return g, summary
+
+
+COMMAND_KEYS = {"n_ref": "n_ref_rpm", "tot_ref": "tot_ref_k", "fuel_mode": "fuel_closed_loop",
+                "fuel_open_loop": "fuel_open_loop_kg_s"}     # column map name -> write_bag's command key
+
+
+def import_csv(csv_path: str | Path, columns: str | Path, out_dir: str | Path,
+               cfg: EngineConfig | None = None, *, overwrite: bool = False) -> dict:
+    """Convert a CSV bench log into a bag at ``out_dir``; returns the import summary (JSON-ready)."""
+    cfg = cfg if cfg is not None else load_config()
+    con = load_contract()
+    csv_path = Path(csv_path)
+    cmap = ColumnMap(columns)
+    header, rows = _read_csv(csv_path, cmap)
+    t, start_ns = _times(csv_path, header, rows, cmap)
+    dt, med, on_grid, n, idx = _timing(csv_path, t, cmap, cfg["sensors.sample_rate_hz"])
+    to_grid = _gridder(t, dt, n, idx, on_grid)
     measured: dict[str, np.ndarray] = {}
     summary_sig: dict[str, dict] = {}
     for name, e in cmap.signals.items():
-        raw, unreadable = _column(csv_path, header, rows, e, f"signals.{name}", cmap)
-        scale, off = UNITS[e["kind"]][e["unit"]]
-        si = raw * scale + off
-        if e.get("gauge"):
-            g = e["gauge"]
-            gs, go = UNITS["pressure"][g["unit"]]
-            if "value" in g:
-                si = si + float(g["value"]) * gs + go
-            else:
-                gr, _ = _column(csv_path, header, rows, g, f"signals.{name}.gauge_reference", cmap)
-                si = si + gr * gs + go
-        lo, hi = _si_range(con.signals[name], name)
-        finite = np.isfinite(si)
-        empty = int((~finite).sum()) - unreadable
-        implausible = finite & ((si < lo) | (si > hi))
-        n_bad = int(implausible.sum()) + unreadable
-        if finite.sum() == 0 or n_bad > MOSTLY_BAD * len(si):
-            shown = raw[np.isfinite(raw)]
-            got = f"{np.min(shown):.4g}..{np.max(shown):.4g} {e['unit']}" if len(shown) else "no number"
-            raise UserError(csv_path, f"column {e['column']!r}", f"{name} values in "
-                            f"{_pretty_range(e['kind'], e['unit'], (lo, hi))} (plausible for the MICRO-10); "
-                            f"check the unit in {cmap.path.name} ({'signals.' + name}.unit: {e['unit']})", got)
-        if name in MAX_AT_LEAST and np.nanmax(si) < MAX_AT_LEAST[name]:
-            raise UserError(csv_path, f"column {e['column']!r}", f"{name} reaching at least "
-                            f"{(MAX_AT_LEAST[name] - off) / scale:.4g} {e['unit']} somewhere in the run; check the "
-                            f"unit in {cmap.path.name} "
-                            f"(signals.{name}.unit: {e['unit']})", f"max {np.nanmax(raw):.4g} {e['unit']}")
-        si[implausible] = np.nan
-        g = to_grid(si, hold=False)
-        measured[name] = g
-        summary_sig[name] = {"column": e["column"], "unit": e["unit"], "implausible": int(implausible.sum()),
-                             "unreadable": unreadable, "empty": empty, "samples_left_out": int((~np.isfinite(g)).sum())}
+        measured[name], summary_sig[name] = _signal(csv_path, header, rows, cmap, con, name, e, to_grid)
     commands: dict[str, np.ndarray] = {}
     summary_cmd: dict[str, dict] = {}
-    key_out = {"n_ref": "n_ref_rpm", "tot_ref": "tot_ref_k", "fuel_mode": "fuel_closed_loop",
-               "fuel_open_loop": "fuel_open_loop_kg_s"}
     for name, e in cmap.commands.items():
-        scale, off = UNITS[e["kind"]][e["unit"]]
-        if "value" in e:
-            v = e["value"]
-            if e["kind"] == "bool":
-                sv = str(v).strip().lower()
-                if sv not in TRUE | FALSE:
-                    raise UserError(cmap.path, f"commands.{name}.value", "true or false", v)
-                x = np.full(len(t), 1.0 if sv in TRUE else 0.0)
-            else:
-                try:
-                    x = np.full(len(t), float(v))
-                except (TypeError, ValueError):
-                    raise UserError(cmap.path, f"commands.{name}.value", "a number", v) from None
-        else:
-            x, unreadable = _column(csv_path, header, rows, e, f"commands.{name}", cmap)
-            if unreadable > MOSTLY_BAD * len(x):
-                raise UserError(csv_path, f"column {e['column']!r}", f"numbers for the {name} command", "mostly text")
-        si = x * scale + off
-        implausible = np.zeros(len(si), bool)
-        if e["kind"] != "bool":
-            lo, hi = _si_range(con.commands[name], name)
-            fin = si[np.isfinite(si)]
-            too_small = name in MAX_AT_LEAST and len(fin) and fin.max() < MAX_AT_LEAST[name]
-            if len(fin) and (((fin < lo) | (fin > hi)).mean() > MOSTLY_BAD or too_small):
-                lim = (MAX_AT_LEAST[name], hi) if too_small else (lo, hi)
-                raise UserError(csv_path if "column" in e else cmap.path, f"commands.{name}",
-                                f"values in {_pretty_range(e['kind'], e['unit'], lim)}; check the unit "
-                                f"({e['unit']})", f"{(fin.min() - off) / scale:.4g}..{(fin.max() - off) / scale:.4g} "
-                                f"{e['unit']}")
-            # a set point outside the command's range is a spoilt cell: held like an empty one, and counted
-            implausible = np.isfinite(si) & ((si < lo) | (si > hi))
-            si[implausible] = np.nan
-        if "column" in e:
-            summary_cmd[name] = {"column": e["column"], "unit": e["unit"], "implausible": int(implausible.sum()),
-                                 "unreadable": unreadable,
-                                 "empty": int((~np.isfinite(si)).sum()) - unreadable - int(implausible.sum()),
-                                 "held": int((~np.isfinite(si)).sum())}
-        g = to_grid(si, hold=True)
-        if not np.isfinite(g).all():
-            first = g[np.isfinite(g)]
-            if not len(first):
-                raise UserError(csv_path, f"commands.{name}", "at least one readable value", "none")
-            g[~np.isfinite(g)] = first[0]          # before the first logged set point: hold it backwards
-        if name == "n_ref":
-            g = g / RPM_TO_RAD_S          # write_bag takes rpm
-        commands[key_out[name]] = g
+        commands[COMMAND_KEYS[name]], summary = _command(csv_path, header, rows, cmap, con, name, e, len(t), to_grid)
+        if summary is not None:
+            summary_cmd[name] = summary
     src = csv_path.read_bytes()
     meta = {"generator": "mgt_twin.io.csv_import.import_csv", "source_csv": csv_path.name,
             "source_sha256": hashlib.sha256(src).hexdigest(), "columns_map": cmap.path.name,
             "rows": len(rows), "resampled_from_hz": None if on_grid else round(1.0 / med, 4)}
     out = write_bag(out_dir, cfg, measured, commands, start_ns=start_ns, metadata=meta, omit_nan=True, overwrite=overwrite,
                     contract=con)
-    return {"bag": str(out), "rows": len(rows), "samples": n, "duration_s": round(float(grid[-1]), 3),
+    return {"bag": str(out), "rows": len(rows), "samples": n, "duration_s": round(float((n - 1) * dt), 3),
             "resampled_from_hz": meta["resampled_from_hz"], "signals": summary_sig, "commands": summary_cmd,
             "not_measured": list(cmap.not_measured),
             "samples_left_out": int(sum(v["samples_left_out"] for v in summary_sig.values()))}
