@@ -458,38 +458,21 @@ def _resample(stamps: np.ndarray, vals: np.ndarray, t0: int, sample_ns: int, n: 
     return arr, cnt
 
 
-def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
-             contract: Contract | None = None, progress=None) -> BenchRecord:
-    """Read a bench bag (directory or bare .mcap, or a sqlite3 rosbag2 directory) onto its sample grid.
-
-    The grid is ``sensors.sample_rate_hz`` (10 Hz).  Each topic is put on it as an
-    instrument averaging over its period would be: a signal's value at grid point k is the
-    mean of its samples stamped within half a period of k (a 50 Hz bag: 5 samples each; a
-    10 Hz bag with the config at 5 Hz: 2 each); a command's is its last value in the period
-    (a set point, held).  A topic slower than the grid (median period over 1.5 sample
-    periods) is refused: up-sampling would invent readings.  Identical duplicates (same
-    stamp, same value) are dropped; two different values at one stamp are refused (no
-    copy is more right than the other).  Every merged and dropped message is counted in
-    ``BenchRecord.resampling`` (per topic and in total), never lost silently.
-
-    Refused with a one-line :class:`BagError`: a path that is not a bag, a compressed file
-    (decompress it), a CRC mismatch or a damaged record, a missing topic or wrong type,
-    timestamps that go backwards (with the time since the bag's start), header stamps more
-    than ``MAX_STAMP_SKEW_S`` from the log time, a record shorter than ``MIN_SAMPLES`` or
-    longer than ``MAX_DURATION_S``, non-finite samples (unless ``allow_nan``), a sample
-    outside the contract's plausible range (``msg_defs/topics.yaml`` ``range``).
-    ``progress``: optional callable getting the fraction of messages decoded (0..1).
-    """
-    con = contract or load_contract()
-    ts = typestore()
-    path = Path(path)
-    wanted: dict[str, tuple[str, str, str, tuple | None]] = {}   # topic -> (key, type, field, range)
-    for name, sig in con.signals.items():
-        wanted[sig.topic] = (name, sig.msg_type, sig.field, sig.plausible)
+def _wanted(con: Contract) -> dict[str, tuple[str, str, str, tuple | None]]:
+    """Topic -> (signal name or ``cmd:<command>``, message type, field, plausible range)."""
+    wanted = {sig.topic: (name, sig.msg_type, sig.field, sig.plausible) for name, sig in con.signals.items()}
     for key in COMMANDS:
         top = con.commands[key]
         wanted[top.topic] = ("cmd:" + key, top.msg_type, top.field, top.plausible)
-    raw: dict[str, tuple[list[int], list[float], list[int]]] = {}   # topic -> (stamps, values, log times)
+    return wanted
+
+
+def _collect(path: Path, wanted: dict, progress):
+    """Every wanted message of every file of the bag, decoded: topic -> (stamps, values,
+    log times); the files' integrity; the first stamp.  Refused: a wrong type, an
+    undecodable record, stamps that go backwards."""
+    ts = typestore()
+    raw: dict[str, tuple[list[int], list[float], list[int]]] = {}
     last: dict[str, int] = {}
     first_ns: int | None = None
     integrity: dict = {}
@@ -527,6 +510,12 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
             lg.append(int(log_ns))
     if progress:
         progress(1.0)
+    return raw, integrity, first_ns
+
+
+def _present(path: Path, con: Contract, wanted: dict, raw: dict) -> tuple[set, list]:
+    """The signals and commands recorded, and those missing; refused without what the twin
+    needs to run (fuel flow, inlet T and p, a speed reference or a measured speed)."""
     present = {key for topic, (key, _m, _f, _r) in wanted.items() if topic in raw and raw[topic][0]}
     for topic, (key, mtype, _, _) in wanted.items():
         if key in REQUIRED_SIGNALS and key not in present:
@@ -535,60 +524,62 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
     if not present & set(SPEED_SOURCES):
         raise BagError(path, f"{con.commands['n_ref'].topic} or {con.signals['shaft_speed'].topic}",
                        "a speed reference or a measured shaft speed (the twin's IRB needs one)", "missing")
-    missing = [key for key in (k for k, _m, _f, _r in wanted.values()) if key not in present]
-    fs = cfg["sensors.sample_rate_hz"]
-    sample_ns = int(round(1e9 / fs))
-    arrays: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-    resampling: dict = {"method": RESAMPLING, "sample_rate_hz": fs, "topics": {}}
-    for topic, (st, vs, lg) in raw.items():
-        if not st:
-            continue
-        key, _mtype, _, rng = wanted[topic]
-        stamps = np.asarray(st, np.int64)
-        vals = np.asarray(vs, float)
-        # log times are MCAP's uint64 (up to 2**64 - 1 ns): compared as floats, exact to well under a microsecond
-        skew = float(np.median(stamps.astype(float) - np.asarray(lg, float))) / 1e9
-        if abs(skew) > MAX_STAMP_SKEW_S:
-            raise BagError(path, topic, f"header stamps within {MAX_STAMP_SKEW_S:g} s of the log time (the "
-                           "publisher's clock is unset or foreign, e.g. stamps counted from 0) -- fix the stamps",
-                           f"{skew:+.6g} s")
-        # identical duplicates are dropped (counted); conflicting ones refused
-        same = np.flatnonzero(np.diff(stamps) == 0)
-        dup_drop = np.zeros(len(stamps), bool)
-        for j in same:
-            a, b = vals[j], vals[j + 1]
-            if a == b or (math.isnan(a) and math.isnan(b)):
-                dup_drop[j] = True
-            else:
-                raise BagError(path, topic, "one value per time stamp; two messages share the stamp "
-                               f"t={(stamps[j] - first_ns) / 1e9:.3f} s with different values -- the recorder "
-                               "logged the topic twice or the stamps are wrong", f"{a:.6g} and {b:.6g}")
-        stamps, vals = stamps[~dup_drop], vals[~dup_drop]
-        bad = ~np.isfinite(vals)
-        if bad.any() and not allow_nan:
-            k = int(np.argmax(bad))
-            raise BagError(path, topic, "finite samples; mask them with allow_nan (CLI --allow-nan) or fix "
-                           f"the logger ({int(bad.sum())} non-finite, first at "
-                           f"t={(stamps[k] - first_ns) / 1e9:.1f} s)", "NaN")
-        if rng is not None:
-            out = np.isfinite(vals) & ((vals < rng[0]) | (vals > rng[1]))
-            if out.any():
-                k = int(np.argmax(out))
-                unit = con.signals[key].unit if key in con.signals else con.commands[key[4:]].unit
-                raise BagError(path, topic, f"plausible MICRO-10 readings in {rng[0]:.6g}..{rng[1]:.6g} {unit} "
-                               f"(msg_defs/topics.yaml range); {int(out.sum())} sample(s) outside, first at "
-                               f"t={(stamps[k] - first_ns) / 1e9:.1f} s -- a wrong unit or a bad sensor",
-                               float(f"{vals[k]:.6g}"))
-        if len(stamps) > 1:
-            period = float(np.median(np.diff(stamps)))
-            if period > SLOW_FACTOR * sample_ns:
-                raise BagError(path, topic, f"samples at least every {1e3 / fs:g} ms (sensors.sample_rate_hz: "
-                               f"{fs:g} in the engine config); up-sampling would invent readings -- set "
-                               f"sensors.sample_rate_hz to the bag's rate in a config copy (--config)",
-                               f"{1e9 / period:.4g} Hz")
-        arrays[topic] = (stamps, vals)
-        resampling["topics"][topic] = {"messages": len(st), "duplicates_dropped": int(dup_drop.sum()),
-                                       "stamp_minus_log_time_s": round(skew, 9)}
+    return present, [key for key in (k for k, _m, _f, _r in wanted.values()) if key not in present]
+
+
+def _checked(path: Path, con: Contract, topic: str, key: str, rng, st, vs, lg, first_ns: int, allow_nan: bool,
+             fs: float, sample_ns: int):
+    """One topic's samples checked: stamps near the log time, identical duplicates dropped
+    (conflicting ones refused), finite, plausible, at least as fast as the grid.
+    Returns (stamps, values, the topic's resampling entry)."""
+    stamps = np.asarray(st, np.int64)
+    vals = np.asarray(vs, float)
+    # log times are MCAP's uint64 (up to 2**64 - 1 ns): compared as floats, exact to well under a microsecond
+    skew = float(np.median(stamps.astype(float) - np.asarray(lg, float))) / 1e9
+    if abs(skew) > MAX_STAMP_SKEW_S:
+        raise BagError(path, topic, f"header stamps within {MAX_STAMP_SKEW_S:g} s of the log time (the "
+                       "publisher's clock is unset or foreign, e.g. stamps counted from 0) -- fix the stamps",
+                       f"{skew:+.6g} s")
+    same = np.flatnonzero(np.diff(stamps) == 0)
+    dup_drop = np.zeros(len(stamps), bool)
+    for j in same:
+        a, b = vals[j], vals[j + 1]
+        if a == b or (math.isnan(a) and math.isnan(b)):
+            dup_drop[j] = True
+        else:
+            raise BagError(path, topic, "one value per time stamp; two messages share the stamp "
+                           f"t={(stamps[j] - first_ns) / 1e9:.3f} s with different values -- the recorder "
+                           "logged the topic twice or the stamps are wrong", f"{a:.6g} and {b:.6g}")
+    stamps, vals = stamps[~dup_drop], vals[~dup_drop]
+    bad = ~np.isfinite(vals)
+    if bad.any() and not allow_nan:
+        k = int(np.argmax(bad))
+        raise BagError(path, topic, "finite samples; mask them with allow_nan (CLI --allow-nan) or fix "
+                       f"the logger ({int(bad.sum())} non-finite, first at "
+                       f"t={(stamps[k] - first_ns) / 1e9:.1f} s)", "NaN")
+    if rng is not None:
+        out = np.isfinite(vals) & ((vals < rng[0]) | (vals > rng[1]))
+        if out.any():
+            k = int(np.argmax(out))
+            unit = con.signals[key].unit if key in con.signals else con.commands[key[4:]].unit
+            raise BagError(path, topic, f"plausible MICRO-10 readings in {rng[0]:.6g}..{rng[1]:.6g} {unit} "
+                           f"(msg_defs/topics.yaml range); {int(out.sum())} sample(s) outside, first at "
+                           f"t={(stamps[k] - first_ns) / 1e9:.1f} s -- a wrong unit or a bad sensor",
+                           float(f"{vals[k]:.6g}"))
+    if len(stamps) > 1:
+        period = float(np.median(np.diff(stamps)))
+        if period > SLOW_FACTOR * sample_ns:
+            raise BagError(path, topic, f"samples at least every {1e3 / fs:g} ms (sensors.sample_rate_hz: "
+                           f"{fs:g} in the engine config); up-sampling would invent readings -- set "
+                           f"sensors.sample_rate_hz to the bag's rate in a config copy (--config)",
+                           f"{1e9 / period:.4g} Hz")
+    return stamps, vals, {"messages": len(st), "duplicates_dropped": int(dup_drop.sum()),
+                          "stamp_minus_log_time_s": round(skew, 9)}
+
+
+def _span(path: Path, arrays: dict, fs: float, sample_ns: int) -> tuple[int, int]:
+    """The first stamp of the record and its number of samples on the grid; refused when
+    the stamps span more than ``MAX_DURATION_S`` or give fewer than ``MIN_SAMPLES``."""
     t0 = min(v[0][0] for v in arrays.values())
     t1 = max(v[0][-1] for v in arrays.values())
     if (t1 - t0) / 1e9 > MAX_DURATION_S:
@@ -600,6 +591,70 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
     if n < MIN_SAMPLES:
         raise BagError(path, "(duration)", f"at least {MIN_SAMPLES} samples ({MIN_SAMPLES / fs:g} s at "
                        f"{fs:g} Hz) to set the twin's initial state and score it", f"{n} sample(s)")
+    return int(t0), n
+
+
+def _dropouts(topic: str, cnt: np.ndarray, time: np.ndarray, gap_samples: int) -> list[dict]:
+    """Runs of grid periods without any message of the topic longer than ``GAP_S``."""
+    miss = cnt == 0
+    if not miss.any():
+        return []
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], miss.astype(np.int8), [0]])))
+    return [{"topic": topic, "t_start": round(float(time[a]), 3), "t_end": round(float(time[b - 1]), 3),
+             "samples": int(b - a)} for a, b in zip(edges[::2], edges[1::2]) if b - a > gap_samples]
+
+
+def _held(path: Path, topic: str, arr: np.ndarray, n: int) -> np.ndarray:
+    """A command on the grid: set points held between messages (zero-order hold)."""
+    good = np.flatnonzero(np.isfinite(arr))
+    if not len(good):
+        raise BagError(path, topic, "at least one finite set point", "none")
+    pos = np.clip(np.searchsorted(good, np.arange(n), side="right") - 1, 0, None)
+    return arr[good][pos]
+
+
+COMMAND_KEYS = {"n_ref": "n_ref_rpm", "tot_ref": "tot_ref_k", "fuel_mode": "fuel_closed_loop",
+                "fuel_open_loop": "fuel_open_loop_kg_s"}     # contract command -> BenchRecord command key
+
+
+def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
+             contract: Contract | None = None, progress=None) -> BenchRecord:
+    """Read a bench bag (directory or bare .mcap, or a sqlite3 rosbag2 directory) onto its sample grid.
+
+    The grid is ``sensors.sample_rate_hz`` (10 Hz).  Each topic is put on it as an
+    instrument averaging over its period would be: a signal's value at grid point k is the
+    mean of its samples stamped within half a period of k (a 50 Hz bag: 5 samples each; a
+    10 Hz bag with the config at 5 Hz: 2 each); a command's is its last value in the period
+    (a set point, held).  A topic slower than the grid (median period over 1.5 sample
+    periods) is refused: up-sampling would invent readings.  Identical duplicates (same
+    stamp, same value) are dropped; two different values at one stamp are refused (no
+    copy is more right than the other).  Every merged and dropped message is counted in
+    ``BenchRecord.resampling`` (per topic and in total), never lost silently.
+
+    Refused with a one-line :class:`BagError`: a path that is not a bag, a compressed file
+    (decompress it), a CRC mismatch or a damaged record, a missing topic or wrong type,
+    timestamps that go backwards (with the time since the bag's start), header stamps more
+    than ``MAX_STAMP_SKEW_S`` from the log time, a record shorter than ``MIN_SAMPLES`` or
+    longer than ``MAX_DURATION_S``, non-finite samples (unless ``allow_nan``), a sample
+    outside the contract's plausible range (``msg_defs/topics.yaml`` ``range``).
+    ``progress``: optional callable getting the fraction of messages decoded (0..1).
+    """
+    con = contract or load_contract()
+    path = Path(path)
+    wanted = _wanted(con)
+    raw, integrity, first_ns = _collect(path, wanted, progress)
+    present, missing = _present(path, con, wanted, raw)
+    fs = cfg["sensors.sample_rate_hz"]
+    sample_ns = int(round(1e9 / fs))
+    arrays: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    resampling: dict = {"method": RESAMPLING, "sample_rate_hz": fs, "topics": {}}
+    for topic, (st, vs, lg) in raw.items():
+        if st:
+            key, _mtype, _, rng = wanted[topic]
+            stamps, vals, resampling["topics"][topic] = _checked(path, con, topic, key, rng, st, vs, lg, first_ns,
+                                                                 allow_nan, fs, sample_ns)
+            arrays[topic] = (stamps, vals)
+    t0, n = _span(path, arrays, fs, sample_ns)
     time = np.arange(n) * (sample_ns / 1e9)
     gap_samples = int(round(GAP_S * 1e9 / sample_ns))
     signals: dict[str, np.ndarray] = {}
@@ -614,32 +669,15 @@ def read_bag(path: str | Path, cfg: EngineConfig, *, allow_nan: bool = False,
             continue
         stamps, vals = arrays[topic]
         arr, cnt = _resample(stamps, vals, t0, sample_ns, n, hold=key.startswith("cmd:"))
-        info = resampling["topics"][topic]
-        info["samples_merged"] = int(np.maximum(cnt - 1, 0).sum())
-        ok = np.isfinite(arr)
-        # dropouts: runs of periods without any message longer than GAP_S
-        miss = cnt == 0
-        if miss.any():
-            edges = np.flatnonzero(np.diff(np.concatenate([[0], miss.astype(np.int8), [0]])))
-            for a, b in zip(edges[::2], edges[1::2]):
-                if b - a > gap_samples:
-                    gaps.append({"topic": topic, "t_start": round(float(time[a]), 3), "t_end": round(float(time[b - 1]), 3),
-                                 "samples": int(b - a)})
+        resampling["topics"][topic]["samples_merged"] = int(np.maximum(cnt - 1, 0).sum())
+        gaps += _dropouts(topic, cnt, time, gap_samples)
         if key.startswith("cmd:"):
-            # commands are set points: held between messages (zero-order hold)
-            good = np.flatnonzero(ok)
-            if not len(good):
-                raise BagError(path, topic, "at least one finite set point", "none")
-            pos = np.clip(np.searchsorted(good, np.arange(n), side="right") - 1, 0, None)
-            held = arr[good][pos]
             c = key[4:]
-            name = {"n_ref": "n_ref_rpm", "tot_ref": "tot_ref_k", "fuel_mode": "fuel_closed_loop",
-                    "fuel_open_loop": "fuel_open_loop_kg_s"}[c]
-            commands[name] = c_to_k(held) if c == "tot_ref" else held
+            held = _held(path, topic, arr, n)
+            commands[COMMAND_KEYS[c]] = c_to_k(held) if c == "tot_ref" else held
         else:
-            sig = con.signals[key]
-            signals[key] = sig.to_si(arr)
-            mask[key] = ok
+            signals[key] = con.signals[key].to_si(arr)
+            mask[key] = np.isfinite(arr)
     tops = resampling["topics"].values()
     resampling["samples_merged"] = int(sum(v["samples_merged"] for v in tops))
     resampling["duplicates_dropped"] = int(sum(v["duplicates_dropped"] for v in tops))
