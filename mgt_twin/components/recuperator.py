@@ -529,6 +529,13 @@ def step_lanes(nl, n_cells, c_cold, c_hot, b, t_w, mem, dtw, ct, ht, stride):
     taken from 0 and its hot share added, as in step (where the order of the two is free,
     see there).  No ``fastmath``: LLVM vectorises the lanes without reordering any
     operation.  ``test/test_lanes.py`` compares the two.
+
+    Why one function of this length: each of its loops runs over the lanes of one cell on
+    the same local buffers, and LLVM vectorises a loop where it stands; the per-cell
+    physics is already in its own functions (:func:`_own_linear`, :func:`_own_passes`, the
+    scalar cell functions).  Moving a lane loop into a callee would pass the lane arrays
+    through a call per cell (reference counting on each, :func:`mgt_twin.thermo.jit.core_jit`)
+    in the innermost loop of the ensemble.
     """
     s4 = 4 * stride
     air = (c_cold[0, 0], c_cold[0, 1], c_cold[0, 2], c_cold[0, 3], c_cold[0, 4], c_cold[0, 5],

@@ -538,6 +538,14 @@ def run(x, p, c_air, c_nu, r_air, r_nu, ctab, cax, ttab, tax, u, steps_per_sampl
     (``test/test_lanes.py``).  A block whose engines differ in recuperator form or
     cell count steps each engine by :func:`plant_step`.  During the run the cells' memory of
     a lane block lives in ``mem`` (lanes innermost) and is written back to ``x`` at the end.
+
+    Why one function of this length: it is the ``prange`` body and what the block's engines
+    share inside it -- the lane buffers, the cells' memory, the per-block step order.  Each
+    piece of work already is a function of its own (:func:`plant_step`, :func:`step_front`,
+    :func:`step_back`, the recuperator's lanes); what is left here is their orchestration
+    over one block, and a callee for it would take every one of those buffers across a call
+    boundary inside the parallel loop (two reference-count operations per array per call,
+    :func:`mgt_twin.thermo.jit.core_jit`) for no gain in clarity.
     """
     n = x.shape[0]
     n_samples = u.shape[0]

@@ -265,6 +265,50 @@ def _guess(cfg: EngineConfig, pl: Plant, speed: float, tot: float, t_in: float, 
     return z
 
 
+def _held_speed_params(pl: Plant) -> np.ndarray:
+    """The plant's parameter row for the steady solve: speed held, full thermal scale,
+    the wall free, the matching tolerance at most ``MATCH_TOL_STEADY``."""
+    pr = pl.p[0].copy()
+    pr[P.SPEED_HELD] = 1.0
+    pr[P.THERMAL_SCALE] = 1.0
+    pr[P.WALL_FROZEN] = 0.0
+    pr[P.MATCH_TOL] = min(pr[P.MATCH_TOL], MATCH_TOL_STEADY)
+    return pr
+
+
+def _start(cfg: EngineConfig, pl: Plant, speed: float, mode: int, tot_ref_k, t_in: float, n_w: int, guess):
+    """Newton's start: the unknowns ``z`` and the fixed state ``x0`` -- from a previous
+    point with the same cell count (``guess``), else from :func:`_guess`."""
+    x0 = np.zeros(pl.x.shape[1])
+    x0[X.OMEGA] = speed * RPM
+    x0[X.BETA_C] = 0.5
+    if guess is not None and int(guess.plant.p[0, P.N_CELLS]) == n_w:
+        gx = guess.plant.x[0]
+        z = np.empty(6 + n_w)
+        z[_Z_T2], z[_Z_T4], z[_Z_T3], z[_Z_T6], z[_Z_MA] = (gx[X.T_C_OUT], gx[X.T_CC_OUT], gx[X.T_REC_C_OUT],
+                                                          gx[X.T_REC_H_OUT], gx[X.M_AIR])
+        z[_Z_V5] = gx[X.M_F] if mode == MODE_TOT else gx[X.T_T_OUT]
+        z[_Z_W0:] = gx[X.T_W0:X.T_W0 + n_w]
+        x0[X.BETA_C] = gx[X.BETA_C]
+        return z, x0
+    tot0 = tot_ref_k if mode == MODE_TOT else cfg["fuel_controller.tot_ref_design_k"]
+    z = _guess(cfg, pl, speed, tot0, t_in, n_w)
+    z[_Z_V5] = (cfg["fuel_controller.fuel_nominal_kg_s"] * (speed / cfg["design.speed_rpm"]) ** 2
+                if mode == MODE_TOT else tot0)
+    return z, x0
+
+
+def _bounds(z: np.ndarray, mode: int, lo_f: float, hi_f: float) -> tuple[np.ndarray, np.ndarray]:
+    """Newton's box: temperatures within ``Z_T_MIN``..``Z_T_MAX``, air flow 0.1 g/s..100 kg/s,
+    the fuel flow (TOT mode) within half the lower to 1.5 x the upper fuel limit."""
+    z_lo = np.full(z.shape, Z_T_MIN)
+    z_hi = np.full(z.shape, Z_T_MAX)
+    z_lo[_Z_MA], z_hi[_Z_MA] = 1e-4, 100.0
+    if mode == MODE_TOT:
+        z_lo[_Z_V5], z_hi[_Z_V5] = 0.5 * lo_f, hi_f * 1.5
+    return z_lo, z_hi
+
+
 def steady_state(cfg: EngineConfig | None = None, *, speed_rpm: float | None = None,
                  tot_ref_k: float | None = None, m_f: float | None = None, t_in: float | None = None,
                  p_in: float | None = None, effects: Iterable = (), plant: Plant | None = None,
@@ -285,36 +329,13 @@ def steady_state(cfg: EngineConfig | None = None, *, speed_rpm: float | None = N
     _check_set_point(cfg, speed, tot_ref_k if m_f is None else None, m_f, t_in, p_in)
     p_amb = cfg["ambient.p_pa"]
     pl = plant if plant is not None else Plant(cfg, n=1, effects=effects)
-    pr = pl.p[0].copy()
-    pr[P.SPEED_HELD] = 1.0
-    pr[P.THERMAL_SCALE] = 1.0
-    pr[P.WALL_FROZEN] = 0.0
-    pr[P.MATCH_TOL] = min(pr[P.MATCH_TOL], MATCH_TOL_STEADY)
+    pr = _held_speed_params(pl)
     n_w = int(pr[P.N_CELLS])
     mode = MODE_FUEL if m_f is not None else MODE_TOT
     target = float(m_f) if m_f is not None else float(tot_ref_k)
     lo_f, hi_f = cfg["fuel_controller.mf_min_kg_s"], cfg["fuel_controller.mf_max_kg_s"]
-    x0 = np.zeros(pl.x.shape[1])
-    x0[X.OMEGA] = speed * RPM
-    x0[X.BETA_C] = 0.5
-    if guess is not None and int(guess.plant.p[0, P.N_CELLS]) == n_w:
-        gx = guess.plant.x[0]
-        z = np.empty(6 + n_w)
-        z[_Z_T2], z[_Z_T4], z[_Z_T3], z[_Z_T6], z[_Z_MA] = (gx[X.T_C_OUT], gx[X.T_CC_OUT], gx[X.T_REC_C_OUT],
-                                                          gx[X.T_REC_H_OUT], gx[X.M_AIR])
-        z[_Z_V5] = gx[X.M_F] if mode == MODE_TOT else gx[X.T_T_OUT]
-        z[_Z_W0:] = gx[X.T_W0:X.T_W0 + n_w]
-        x0[X.BETA_C] = gx[X.BETA_C]
-    else:
-        tot0 = tot_ref_k if mode == MODE_TOT else cfg["fuel_controller.tot_ref_design_k"]
-        z = _guess(cfg, pl, speed, tot0, t_in, n_w)
-        z[_Z_V5] = (cfg["fuel_controller.fuel_nominal_kg_s"] * (speed / cfg["design.speed_rpm"]) ** 2
-                    if mode == MODE_TOT else tot0)
-    z_lo = np.full(z.shape, Z_T_MIN)
-    z_hi = np.full(z.shape, Z_T_MAX)
-    z_lo[_Z_MA], z_hi[_Z_MA] = 1e-4, 100.0
-    if mode == MODE_TOT:
-        z_lo[_Z_V5], z_hi[_Z_V5] = 0.5 * lo_f, hi_f * 1.5
+    z, x0 = _start(cfg, pl, speed, mode, tot_ref_k, t_in, n_w, guess)
+    z_lo, z_hi = _bounds(z, mode, lo_f, hi_f)
     m = pl.maps
     jitcache.notice_if_cold("steady.newton")
     # Two effect memories are not Newton unknowns: the recuperator leak (set from the last
