@@ -48,9 +48,12 @@ install: $(VENV)/.installed
 # Editable install; dependencies were installed (and pinned) by the venv step.
 $(VENV)/.installed: $(VENV)/.stamp setup.py setup.cfg package.xml
 	$(PIP) install $(PIP_QUIET) --no-deps -e .
-	@echo "make install: warming the compiled-kernel cache (steady solver, batch kernel; first time only)"
-	$(VENV)/bin/mgt-twin steady --json > /dev/null
-	$(VENV)/bin/mgt-twin simulate --scenario speed_steps --out $(VENV)/.warm.csv > /dev/null
+	@echo "make install: warming the compiled-kernel cache (the steady solver and the batch kernel side by side; first time only)"
+	@# two processes on two cores: the hot start needs no steady point, so each compiles one
+	@# entry point (~150 s together here instead of ~280 s one after the other)
+	@set -e; $(VENV)/bin/mgt-twin steady --json > /dev/null & pid=$$!; \
+	$(VENV)/bin/mgt-twin simulate --scenario hot_start --out $(VENV)/.warm.csv > /dev/null || { wait $$pid; exit 1; }; \
+	wait $$pid
 	@rm -f $(VENV)/.warm.csv
 	@touch $@
 
