@@ -10,6 +10,7 @@ channels (``mgt_twin/model/layout.py``): it composes with others on the same cha
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
@@ -54,21 +55,41 @@ def load_plugins() -> list[str]:
     return sorted(set(REGISTRY) - before)
 
 
+@dataclass(frozen=True)
+class EffectParam:
+    """One parameter of an effect, everything said about it in one record (as a node's
+    :class:`mgt_twin.ros.params.Param`).
+
+    ``default`` the value when none is given; ``unit``; ``bounds`` (lo, hi) the values
+    accepted at all, inclusive; ``neutral`` the value that switches the effect off
+    (conductances 0, multipliers 1); ``search`` the physically plausible range (lo, hi),
+    inside ``bounds``, over which :mod:`mgt_twin.diagnosis` fits it to a bag (None: not
+    fitted); ``why`` the reason for that range; ``moderate`` a clearly visible strength
+    (the recording tests)."""
+
+    name: str
+    default: float
+    unit: str
+    bounds: tuple[float, float] | None = None
+    neutral: float | None = None
+    search: tuple[float, float] | None = None
+    why: str = ""
+    moderate: float | None = None
+
+
 class Effect:
     """One piece of extra physics.
 
-    Subclasses set ``name`` (registry key), ``defaults`` (parameter name -> default float),
-    optionally ``bounds`` (name -> (lo, hi), inclusive) and implement :meth:`apply`,
-    which writes the effect's ``P.FX_*`` columns for all engines (rows) of ``p``.
-
-    For :mod:`mgt_twin.diagnosis` (``mgt-twin diagnose``) an effect also states, per
-    parameter, its ``neutral`` value (the effect switched off: conductances 0,
-    multipliers 1) and a physically plausible ``search`` range (lo, hi) inside ``bounds``
-    over which the parameter is fitted to a bag; a parameter without a ``search`` range
-    is not fitted.
+    Subclasses set ``name`` (registry key) and ``parameters`` (one :class:`EffectParam`
+    each) and implement :meth:`apply`, which writes the effect's ``P.FX_*`` columns for
+    all engines (rows) of ``p``.  The per-field views the library reads -- ``defaults``,
+    ``bounds``, ``neutral``, ``search``, ``units``, ``why_range``, ``moderate``, each a
+    dict by parameter name in the order of ``parameters`` -- are made from the records
+    when the class is defined.
     """
 
     name: ClassVar[str] = ""
+    parameters: ClassVar[tuple[EffectParam, ...]] = ()
     defaults: ClassVar[dict[str, float]] = {}
     bounds: ClassVar[dict[str, tuple[float, float]]] = {}
     neutral: ClassVar[dict[str, float]] = {}
@@ -86,6 +107,19 @@ class Effect:
     # it stays registered for ``--effect``, ``--effects``, compare, calibration and the reports
     diagnosis_candidate: ClassVar[bool] = True
     why_not_candidate: ClassVar[str] = ""
+
+    def __init_subclass__(cls, **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        ps = cls.__dict__.get("parameters")
+        if not ps:
+            return
+        cls.defaults = {p.name: p.default for p in ps}
+        cls.bounds = {p.name: p.bounds for p in ps if p.bounds is not None}
+        cls.neutral = {p.name: p.neutral for p in ps if p.neutral is not None}
+        cls.search = {p.name: p.search for p in ps if p.search is not None}
+        cls.units = {p.name: p.unit for p in ps}
+        cls.why_range = {p.name: p.why for p in ps if p.why}
+        cls.moderate = {p.name: p.moderate for p in ps if p.moderate is not None}
 
     @classmethod
     def describe(cls) -> dict:

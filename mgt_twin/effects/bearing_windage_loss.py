@@ -12,22 +12,19 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.layout import P
-from .base import Effect, register
+from .base import Effect, EffectParam, register
 
 
 @register
 class BearingWindageLoss(Effect):
     name = "bearing_windage_loss"
-    defaults = {"scale": 1.5}
-    bounds = {"scale": (0.0, 10.0)}
-    neutral = {"scale": 1.0}
-    search = {"scale": (0.5, 3.0)}
-    why_range = {"scale": "the calibrated ~0.5 kW is a fit to Table 1; half of it is a bearing in perfect "
-                          "condition, three times (1.5 kW) a rubbing seal or failing foil"}
-    units = {"scale": "-"}
+    parameters = (
+        EffectParam("scale", 1.5, "-", bounds=(0.0, 10.0), neutral=1.0, search=(0.5, 3.0), moderate=1.8,
+                    why="the calibrated ~0.5 kW is a fit to Table 1; half of it is a bearing in perfect condition, three "
+                        "times (1.5 kW) a rubbing seal or failing foil"),
+    )
     acts_on = "P.FX_BEARING (P_b of Eq. 20)"
     physics = "bearing and windage loss above (or below) the calibrated one"
-    moderate = {"scale": 1.8}
     signature = {"electrical_power": -1}
 
     def apply(self, p: np.ndarray) -> None:

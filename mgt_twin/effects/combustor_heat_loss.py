@@ -13,22 +13,19 @@ import numpy as np
 
 from ..model.channels import SITE_COMBUSTOR
 from ..model.layout import TSEL
-from .base import Effect, register, use_heat_site
+from .base import Effect, EffectParam, register, use_heat_site
 
 
 @register
 class CombustorHeatLoss(Effect):
     name = "combustor_heat_loss"
-    defaults = {"conductance_w_k": 1.5}
-    bounds = {"conductance_w_k": (0.0, 100.0)}
-    neutral = {"conductance_w_k": 0.0}
-    search = {"conductance_w_k": (0.0, 5.0)}
-    why_range = {"conductance_w_k": "5 W/K at ~700 K above the cell is ~3.5 kW, ~9 % of the fuel power: the "
-                                    "most a lagged combustor casing of ~0.2 m2 can shed"}
-    units = {"conductance_w_k": "W/K"}
+    parameters = (
+        EffectParam("conductance_w_k", 1.5, "W/K", bounds=(0.0, 100.0), neutral=0.0, search=(0.0, 5.0), moderate=1.5,
+                    why="5 W/K at ~700 K above the cell is ~3.5 kW, ~9 % of the fuel power: the most a lagged combustor "
+                        "casing of ~0.2 m2 can shed"),
+    )
     acts_on = "heat site combustor (liner node, Eq. 19), to the test cell"
     physics = "combustor casing loses heat to the test cell, Q = G (T4 - T_amb)"
-    moderate = {"conductance_w_k": 1.5}
     signature = {"turbine_inlet_temperature": -1, "electrical_power": -1}
 
     def apply(self, p: np.ndarray) -> None:

@@ -12,24 +12,21 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.layout import P
-from .base import Effect, register
+from .base import Effect, EffectParam, register
 
 
 @register
 class CompressorDeterioration(Effect):
     name = "compressor_deterioration"
-    defaults = {"efficiency": 0.97, "flow": 0.98}
-    bounds = {"efficiency": (0.5, 1.1), "flow": (0.5, 1.5)}
-    neutral = {"efficiency": 1.0, "flow": 1.0}
-    search = {"efficiency": (0.85, 1.03), "flow": (0.9, 1.05)}
-    why_range = {"efficiency": "fouling costs up to ~10-15 %; a map more than ~3 % pessimistic would have "
-                               "been caught at calibration",
-                 "flow": "fouled compressors lose up to ~10 % of flow capacity; +5 % covers the scaling of "
-                         "the generic map"}
-    units = {"efficiency": "-", "flow": "-"}
+    parameters = (
+        EffectParam("efficiency", 0.97, "-", bounds=(0.5, 1.1), neutral=1.0, search=(0.85, 1.03), moderate=0.96,
+                    why="fouling costs up to ~10-15 %; a map more than ~3 % pessimistic would have been caught at "
+                        "calibration"),
+        EffectParam("flow", 0.98, "-", bounds=(0.5, 1.5), neutral=1.0, search=(0.9, 1.05), moderate=0.96,
+                    why="fouled compressors lose up to ~10 % of flow capacity; +5 % covers the scaling of the generic map"),
+    )
     acts_on = "P.FX_ETA_C (Eqs. 5-7), P.FX_FLOW_C (Eq. 4)"
     physics = "fouled compressor: lower isentropic efficiency and corrected flow"
-    moderate = {"efficiency": 0.96, "flow": 0.96}
     signature = {"compressor_outlet_pressure": -1, "air_mass_flow": -1, "electrical_power": -1}
 
     def apply(self, p: np.ndarray) -> None:

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.layout import P
-from .base import Effect, register
+from .base import Effect, EffectParam, register
 
 
 @register
@@ -29,18 +29,15 @@ class EfficiencyScale(Effect):
     """Multiply the compressor and/or turbine isentropic efficiency (fouling, tip clearance)."""
 
     name = "efficiency_scale"
-    defaults = {"compressor": 1.0, "turbine": 1.0}
-    bounds = {"compressor": (0.5, 1.1), "turbine": (0.5, 1.1)}
-    neutral = {"compressor": 1.0, "turbine": 1.0}             # multiplier 1 = the map's efficiency
-    search = {"compressor": (0.85, 1.03), "turbine": (0.85, 1.03)}
-    why_range = {
-        "compressor": "fouling, erosion and tip clearance cost a worn compressor up to ~10-15 % of its "
-                      "efficiency; a map more than ~3 % pessimistic would have been caught at calibration",
-        "turbine": "same for the turbine (tip clearance, deposits on the nozzle and blades)"}
-    units = {"compressor": "-", "turbine": "-"}
+    parameters = (
+        EffectParam("compressor", 1.0, "-", bounds=(0.5, 1.1), neutral=1.0, search=(0.85, 1.03), moderate=0.96,
+                    why="fouling, erosion and tip clearance cost a worn compressor up to ~10-15 % of its efficiency; a map "
+                        "more than ~3 % pessimistic would have been caught at calibration"),
+        EffectParam("turbine", 1.0, "-", bounds=(0.5, 1.1), neutral=1.0, search=(0.85, 1.03), moderate=0.97,
+                    why="same for the turbine (tip clearance, deposits on the nozzle and blades)"),
+    )
     acts_on = "P.FX_ETA_C, P.FX_ETA_T (Eqs. 5-7, 10)"
     physics = "isentropic efficiencies of compressor and turbine below their maps"
-    moderate = {"compressor": 0.96, "turbine": 0.97}
     signature = {"compressor_outlet_temperature": +1, "electrical_power": -1}
     diagnosis_candidate = False
     why_not_candidate = ("its compressor and turbine halves are the efficiency halves of compressor_deterioration "

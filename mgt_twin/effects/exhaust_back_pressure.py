@@ -12,22 +12,20 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.layout import P
-from .base import Effect, register
+from .base import Effect, EffectParam, register
 
 
 @register
 class ExhaustBackPressure(Effect):
     name = "exhaust_back_pressure"
-    defaults = {"dp_pa": 2000.0}
-    bounds = {"dp_pa": (0.0, 30000.0)}
-    neutral = {"dp_pa": 0.0}
-    search = {"dp_pa": (0.0, 5000.0)}
-    why_range = {"dp_pa": "a stack and silencer add ~0.5-1 kPa, a heat-recovery boiler 2-4 kPa; micro "
-                          "turbines are specified for at most ~5 kPa back-pressure"}
-    units = {"dp_pa": "Pa at design flow"}
+    parameters = (
+        EffectParam("dp_pa", 2000.0, "Pa at design flow",
+                    bounds=(0.0, 30000.0), neutral=0.0, search=(0.0, 5000.0), moderate=2500.0,
+                    why="a stack and silencer add ~0.5-1 kPa, a heat-recovery boiler 2-4 kPa; micro turbines are specified "
+                        "for at most ~5 kPa back-pressure"),
+    )
     acts_on = "P.FX_DP_EXHAUST (discharge pressure of the exhaust pipe, Eq. 21)"
     physics = "back-pressure behind the recuperator lowers the turbine expansion ratio"
-    moderate = {"dp_pa": 2500.0}
     signature = {"recuperator_hot_outlet_pressure": +1, "turbine_outlet_pressure": +1, "electrical_power": -1}
 
     def apply(self, p: np.ndarray) -> None:

@@ -13,22 +13,18 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.layout import P
-from .base import Effect, register
+from .base import Effect, EffectParam, register
 
 
 @register
 class GeneratorHeatToIntake(Effect):
     name = "generator_heat_to_intake"
-    defaults = {"fraction": 0.5}
-    bounds = {"fraction": (0.0, 1.0)}
-    neutral = {"fraction": 0.0}
-    search = {"fraction": (0.0, 1.0)}
-    why_range = {"fraction": "0 (ducted away) to 1 (all of generator and inverter loss into the intake): the "
-                             "physical limits"}
-    units = {"fraction": "-"}
+    parameters = (
+        EffectParam("fraction", 0.5, "-", bounds=(0.0, 1.0), neutral=0.0, search=(0.0, 1.0), moderate=0.8,
+                    why="0 (ducted away) to 1 (all of generator and inverter loss into the intake): the physical limits"),
+    )
     acts_on = "P.FX_GEN_TO_INLET (intake air before the compressor face, from P_pe of Eq. 20)"
     physics = "part of the generator + power-electronics loss warms the intake air"
-    moderate = {"fraction": 0.8}
     signature = {"compressor_outlet_pressure": -1, "compressor_outlet_temperature": +1}
 
     def apply(self, p: np.ndarray) -> None:

@@ -17,27 +17,25 @@ import numpy as np
 
 from ..model.channels import SITE_INLET, SITE_T_CASING
 from ..model.layout import TSEL
-from .base import Effect, register, use_heat_site
+from .base import Effect, EffectParam, register, use_heat_site
 
 
 @register
 class IntakeHeatSoak(Effect):
     name = "intake_heat_soak"
-    defaults = {"conductance_w_k": 2.5, "tau_s": 30.0}
-    bounds = {"conductance_w_k": (0.0, 100.0), "tau_s": (0.0, 3600.0)}
+    parameters = (
+        EffectParam("conductance_w_k", 2.5, "W/K", bounds=(0.0, 100.0), neutral=0.0, search=(0.0, 15.0), moderate=3.0,
+                    why="as turbine_compressor_heat: above 15 W/K the intake would take ~9 kW, more than the shared housing "
+                        "can conduct"),
+        EffectParam("tau_s", 30.0, "s", bounds=(0.0, 3600.0), neutral=30.0, search=(5.0, 120.0), moderate=40.0,
+                    why="a few kg of aluminium/steel between scroll and intake (m c ~ 2-5 kJ/K) over a conductance of "
+                        "~50-100 W/K: tens of seconds; beyond 2 min a run of minutes cannot tell the lag from a constant; "
+                        "below 5 s it is instantaneous conduction, which is turbine_compressor_heat (so the two candidates "
+                        "do not overlap)"),
+    )
     # with no conductance the lag is irrelevant: any tau is neutral; 30 s is a mid-range start
-    neutral = {"conductance_w_k": 0.0, "tau_s": 30.0}
-    search = {"conductance_w_k": (0.0, 15.0), "tau_s": (5.0, 120.0)}
-    why_range = {"conductance_w_k": "as turbine_compressor_heat: above 15 W/K the intake would take ~9 kW, "
-                                    "more than the shared housing can conduct",
-                 "tau_s": "a few kg of aluminium/steel between scroll and intake (m c ~ 2-5 kJ/K) over a "
-                          "conductance of ~50-100 W/K: tens of seconds; beyond 2 min a run of minutes cannot "
-                          "tell the lag from a constant; below 5 s it is instantaneous conduction, which is "
-                          "turbine_compressor_heat (so the two candidates do not overlap)"}
-    units = {"conductance_w_k": "W/K", "tau_s": "s"}
     acts_on = "heat site inlet (intake air before the compressor face), taken from the turbine casing"
     physics = "turbine heat reaches the intake through the housing with a lag (heat soak)"
-    moderate = {"conductance_w_k": 3.0, "tau_s": 40.0}
     shape_params = ("tau_s",)      # neutral value arbitrary (no effect without conductance)
     signature = {"compressor_outlet_pressure": -1, "compressor_outlet_temperature": +1, "air_mass_flow": -1}
 

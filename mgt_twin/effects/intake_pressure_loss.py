@@ -14,22 +14,20 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.layout import P
-from .base import Effect, register
+from .base import Effect, EffectParam, register
 
 
 @register
 class IntakePressureLoss(Effect):
     name = "intake_pressure_loss"
-    defaults = {"dp_pa": 1000.0}
-    bounds = {"dp_pa": (0.0, 20000.0)}
-    neutral = {"dp_pa": 0.0}
-    search = {"dp_pa": (0.0, 3000.0)}
-    why_range = {"dp_pa": "a clean panel filter and silencer lose ~0.3-1 kPa at design flow, a loaded one "
-                          "2-3 kPa (the change-out criterion); beyond 3 kPa the filter alarm trips"}
-    units = {"dp_pa": "Pa at design flow"}
+    parameters = (
+        EffectParam("dp_pa", 1000.0, "Pa at design flow",
+                    bounds=(0.0, 20000.0), neutral=0.0, search=(0.0, 3000.0), moderate=1000.0,
+                    why="a clean panel filter and silencer lose ~0.3-1 kPa at design flow, a loaded one 2-3 kPa (the "
+                        "change-out criterion); beyond 3 kPa the filter alarm trips"),
+    )
     acts_on = "P.FX_DP_INTAKE (compressor face pressure, before Eq. 4)"
     physics = "filter and silencer loss upstream of the compressor face, dp ~ m^2 T / p"
-    moderate = {"dp_pa": 1000.0}
     signature = {"compressor_outlet_pressure": -1, "recuperator_cold_outlet_pressure": -1, "electrical_power": -1}
 
     def apply(self, p: np.ndarray) -> None:

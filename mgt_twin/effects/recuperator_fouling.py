@@ -13,26 +13,22 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.layout import P
-from .base import Effect, register
+from .base import Effect, EffectParam, register
 
 
 @register
 class RecuperatorFouling(Effect):
     name = "recuperator_fouling"
-    defaults = {"ua_scale": 0.85, "rate_per_h": 0.0}
-    bounds = {"ua_scale": (0.1, 1.5), "rate_per_h": (-10.0, 10.0)}
-    neutral = {"ua_scale": 1.0, "rate_per_h": 0.0}
-    search = {"ua_scale": (0.6, 1.02), "rate_per_h": (-1.0, 0.0)}
-    why_range = {"ua_scale": "fouled recuperators lose 10-30 % of UA before cleaning (effectiveness 0.90 -> "
-                             "~0.86); below 0.6 the TIT limit would stop the engine; +2 % covers the "
-                             "calibration's UA uncertainty",
-                 "rate_per_h": "UA lost per hour of running, as a fraction: up to 1/h (10 % in a 6 min run) for "
-                               "accelerated sooting; real fouling over hundreds of hours is a constant within "
-                               "one run (rate 0)"}
-    units = {"ua_scale": "-", "rate_per_h": "1/h"}
+    parameters = (
+        EffectParam("ua_scale", 0.85, "-", bounds=(0.1, 1.5), neutral=1.0, search=(0.6, 1.02), moderate=0.8,
+                    why="fouled recuperators lose 10-30 % of UA before cleaning (effectiveness 0.90 -> ~0.86); below 0.6 "
+                        "the TIT limit would stop the engine; +2 % covers the calibration's UA uncertainty"),
+        EffectParam("rate_per_h", 0.0, "1/h", bounds=(-10.0, 10.0), neutral=0.0, search=(-1.0, 0.0), moderate=0.0,
+                    why="UA lost per hour of running, as a fraction: up to 1/h (10 % in a 6 min run) for accelerated "
+                        "sooting; real fouling over hundreds of hours is a constant within one run (rate 0)"),
+    )
     acts_on = "P.FX_UA (recuperator UA, Eqs. 12-16), ramped by P.FX_RAMP_RATE"
     physics = "deposits on the recuperator core lower UA and the effectiveness"
-    moderate = {"ua_scale": 0.8, "rate_per_h": 0.0}
     signature = {"recuperator_cold_outlet_temperature": -1, "recuperator_hot_outlet_temperature": +1}
 
     def apply(self, p: np.ndarray) -> None:

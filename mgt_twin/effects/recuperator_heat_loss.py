@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.layout import P
-from .base import Effect, register
+from .base import Effect, EffectParam, register
 
 
 @register
@@ -18,17 +18,13 @@ class RecuperatorHeatLoss(Effect):
     """Heat lost from the recuperator wall to the test cell, Q = G (T_wall - T_amb), W/K."""
 
     name = "recuperator_heat_loss"
-    defaults = {"conductance_w_k": 3.0}
-    bounds = {"conductance_w_k": (0.0, 1000.0)}
-    neutral = {"conductance_w_k": 0.0}                        # adiabatic shell, as in the paper
-    search = {"conductance_w_k": (0.0, 20.0)}
-    why_range = {"conductance_w_k": "an unlagged shell of ~1 m2 loses at most ~20 W/m2K (natural convection "
-                                    "+ radiation at ~500 K above the test cell), i.e. <= 20 W/K (~10 kW); "
-                                    "lagging cuts this tenfold"}
-    units = {"conductance_w_k": "W/K"}
+    parameters = (
+        EffectParam("conductance_w_k", 3.0, "W/K", bounds=(0.0, 1000.0), neutral=0.0, search=(0.0, 20.0), moderate=12.0,
+                    why="an unlagged shell of ~1 m2 loses at most ~20 W/m2K (natural convection + radiation at ~500 K above "
+                        "the test cell), i.e. <= 20 W/K (~10 kW); lagging cuts this tenfold"),
+    )
     acts_on = "P.FX_G_REC_LOSS (recuperator wall, Eq. 16)"
     physics = "recuperator shell loses heat to the test cell, Q = G (T_wall - T_amb)"
-    moderate = {"conductance_w_k": 12.0}
     signature = {"recuperator_cold_outlet_temperature": -1, "turbine_inlet_temperature": -1}
 
     def apply(self, p: np.ndarray) -> None:

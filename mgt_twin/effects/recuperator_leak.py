@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from ..model.layout import P
-from .base import Effect, register
+from .base import Effect, EffectParam, register
 
 DP_SPEC_PA = 1.0e5          # the pressure difference at which the leak is stated (unit definition)
 
@@ -24,16 +24,13 @@ DP_SPEC_PA = 1.0e5          # the pressure difference at which the leak is state
 @register
 class RecuperatorLeak(Effect):
     name = "recuperator_leak"
-    defaults = {"leak_g_s": 3.0}
-    bounds = {"leak_g_s": (0.0, 100.0)}
-    neutral = {"leak_g_s": 0.0}
-    search = {"leak_g_s": (0.0, 8.0)}
-    why_range = {"leak_g_s": "8 g/s at 100 kPa is ~6 % of the 160 g/s at the ~160 kPa design difference; "
-                             "beyond that the power loss is gross and the leak would be heard"}
-    units = {"leak_g_s": "g/s at 100 kPa"}
+    parameters = (
+        EffectParam("leak_g_s", 3.0, "g/s at 100 kPa", bounds=(0.0, 100.0), neutral=0.0, search=(0.0, 8.0), moderate=3.0,
+                    why="8 g/s at 100 kPa is ~6 % of the 160 g/s at the ~160 kPa design difference; beyond that the power "
+                        "loss is gross and the leak would be heard"),
+    )
     acts_on = "P.FX_LEAK (station 2 -> station 6; matching, recuperator, combustor, turbine flows)"
     physics = "compressed air leaks across the recuperator core into the exhaust, m = C sqrt(dp)"
-    moderate = {"leak_g_s": 3.0}
     signature = {"electrical_power": -1, "recuperator_hot_outlet_temperature": -1}
 
     def apply(self, p: np.ndarray) -> None:

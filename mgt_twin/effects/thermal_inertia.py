@@ -13,22 +13,19 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.layout import P
-from .base import Effect, register
+from .base import Effect, EffectParam, register
 
 
 @register
 class ThermalInertia(Effect):
     name = "thermal_inertia"
-    defaults = {"scale": 2.0}
-    bounds = {"scale": (0.05, 20.0)}
-    neutral = {"scale": 1.0}
-    search = {"scale": (0.5, 4.0)}
-    why_range = {"scale": "the assumed casing masses could be half (only the thin walls take part) to four "
-                          "times (housing, shaft and mounts follow the gas) of the estimate"}
-    units = {"scale": "-"}
+    parameters = (
+        EffectParam("scale", 2.0, "-", bounds=(0.05, 20.0), neutral=1.0, search=(0.5, 4.0), moderate=3.0,
+                    why="the assumed casing masses could be half (only the thin walls take part) to four times (housing, "
+                        "shaft and mounts follow the gas) of the estimate"),
+    )
     acts_on = "P.FX_CAP_C, P.FX_CAP_T (casing heat capacities of Eqs. 8 and 11)"
     physics = "casing heat capacities differ from the assumed ones: slower or faster thermal transients"
-    moderate = {"scale": 3.0}
     signature = {"compressor_outlet_temperature": -1, "recuperator_hot_outlet_temperature": -1}
 
     def apply(self, p: np.ndarray) -> None:

@@ -13,22 +13,19 @@ import numpy as np
 
 from ..model.channels import SITE_T_CASING
 from ..model.layout import TSEL
-from .base import Effect, register, use_heat_site
+from .base import Effect, EffectParam, register, use_heat_site
 
 
 @register
 class TurbineCasingHeatLoss(Effect):
     name = "turbine_casing_heat_loss"
-    defaults = {"conductance_w_k": 3.0}
-    bounds = {"conductance_w_k": (0.0, 200.0)}
-    neutral = {"conductance_w_k": 0.0}
-    search = {"conductance_w_k": (0.0, 10.0)}
-    why_range = {"conductance_w_k": "an unlagged volute of ~0.3 m2 at ~20 W/m2K (convection + radiation) is "
-                                    "~6 W/K; 10 W/K with a draught across the cell"}
-    units = {"conductance_w_k": "W/K"}
+    parameters = (
+        EffectParam("conductance_w_k", 3.0, "W/K", bounds=(0.0, 200.0), neutral=0.0, search=(0.0, 10.0), moderate=4.0,
+                    why="an unlagged volute of ~0.3 m2 at ~20 W/m2K (convection + radiation) is ~6 W/K; 10 W/K with a "
+                        "draught across the cell"),
+    )
     acts_on = "heat site t_casing (turbine casing node, Eq. 11), to the test cell"
     physics = "extra heat loss of the turbine casing to the test cell, Q = G (T5 - T_amb)"
-    moderate = {"conductance_w_k": 4.0}
     signature = {"turbine_outlet_temperature": -1, "recuperator_cold_outlet_temperature": -1}
 
     def apply(self, p: np.ndarray) -> None:

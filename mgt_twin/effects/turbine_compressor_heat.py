@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.layout import P
-from .base import Effect, register
+from .base import Effect, EffectParam, register
 
 
 @register
@@ -40,20 +40,15 @@ class TurbineToCompressorHeat(Effect):
     """Conduction from the turbine casing into the compressor inlet flow, W/K."""
 
     name = "turbine_compressor_heat"
-    defaults = {"conductance_w_k": 2.5}
-    bounds = {"conductance_w_k": (0.0, 100.0)}
-    neutral = {"conductance_w_k": 0.0}                        # adiabatic intake, as in the paper
-    # 15 W/K at the ~600 K casing-to-intake difference puts ~9 kW into the intake air, about
-    # the engine's electrical output -- more than conduction through the shared housing,
-    # bearing carrier and shaft can carry (the default 2.5 W/K gives ~1.5 kW)
-    search = {"conductance_w_k": (0.0, 15.0)}
-    why_range = {"conductance_w_k": "15 W/K at the ~600 K casing-to-intake difference puts ~9 kW into the "
-                                    "intake air, about the engine's electrical output -- more than conduction "
-                                    "through the shared housing, bearing carrier and shaft can carry"}
-    units = {"conductance_w_k": "W/K"}
+    parameters = (
+        EffectParam("conductance_w_k", 2.5, "W/K", bounds=(0.0, 100.0), neutral=0.0, search=(0.0, 15.0), moderate=2.5,
+                    why="15 W/K at the ~600 K casing-to-intake difference puts ~9 kW into the intake air, about the "
+                        "engine's electrical output -- more than conduction through the shared housing, bearing carrier "
+                        "and shaft can carry"),
+    )
+    # the default 2.5 W/K gives ~1.5 kW into the intake at full load (module docstring)
     acts_on = "P.FX_G_INLET (intake air before the compressor face; taken from the turbine casing, Eq. 11)"
     physics = "turbine-casing heat conducted into the compressor inlet flow (diabatic compression)"
-    moderate = {"conductance_w_k": 2.5}
     signature = {"compressor_outlet_pressure": -1, "compressor_outlet_temperature": +1, "air_mass_flow": -1}
 
     def apply(self, p: np.ndarray) -> None:

@@ -12,23 +12,20 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.layout import P
-from .base import Effect, register
+from .base import Effect, EffectParam, register
 
 
 @register
 class TurbineDeterioration(Effect):
     name = "turbine_deterioration"
-    defaults = {"efficiency": 0.97, "flow_capacity": 1.03}
-    bounds = {"efficiency": (0.5, 1.1), "flow_capacity": (0.5, 1.5)}
-    neutral = {"efficiency": 1.0, "flow_capacity": 1.0}
-    search = {"efficiency": (0.85, 1.03), "flow_capacity": (0.9, 1.1)}
-    why_range = {"efficiency": "tip clearance and erosion cost up to ~10-15 %; +3 % covers the mean-line map",
-                 "flow_capacity": "+-10 %: nozzle deposits or erosion, and the uncertainty of the mean-line "
-                                  "swallowing capacity"}
-    units = {"efficiency": "-", "flow_capacity": "-"}
+    parameters = (
+        EffectParam("efficiency", 0.97, "-", bounds=(0.5, 1.1), neutral=1.0, search=(0.85, 1.03), moderate=0.97,
+                    why="tip clearance and erosion cost up to ~10-15 %; +3 % covers the mean-line map"),
+        EffectParam("flow_capacity", 1.03, "-", bounds=(0.5, 1.5), neutral=1.0, search=(0.9, 1.1), moderate=1.04,
+                    why="+-10 %: nozzle deposits or erosion, and the uncertainty of the mean-line swallowing capacity"),
+    )
     acts_on = "P.FX_ETA_T (Eq. 10), P.FX_FLOW_T (Eq. 9)"
     physics = "worn turbine: lower isentropic efficiency, changed swallowing capacity"
-    moderate = {"efficiency": 0.97, "flow_capacity": 1.04}
     signature = {"compressor_outlet_pressure": -1, "electrical_power": -1}
 
     def apply(self, p: np.ndarray) -> None:
