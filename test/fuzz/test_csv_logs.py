@@ -326,20 +326,22 @@ def write_log(log: Log, rec, folder: Path) -> Written:
             for j, cell in enumerate(r):
                 if j != col["time"] or log.time_unit != "iso8601":
                     r[j] = cell.replace(".", ",")
+    if log.dup_header:
+        ch = log.dup_header
+        header = header + [header[col[ch]]]
+        for r in body:
+            r.append("0")
+    for r in log.long_rows:
+        if r < len(body):
+            body[r].append("1.0")
+    # cut last, from the finished row: a short row loses its last cells whatever they hold
+    # (the duplicate column's too), and a cell is read by its position
     for r in log.short_rows:
         if r < len(body):
             body[r] = body[r][:-2]
             for ch, j in col.items():
                 if j >= len(body[r]):
                     cats[ch][r] = "empty"
-    for r in log.long_rows:
-        if r < len(body):
-            body[r].append("1.0")
-    if log.dup_header:
-        ch = log.dup_header
-        header = header + [header[col[ch]]]
-        for r in body:
-            r.append("0")
     lines = []
     for row in [header, *body]:
         buf = io.StringIO()
@@ -446,12 +448,14 @@ def test_csv_logs(profile, source, cfg):  # noqa: F811 - source: the imported fi
 
     @given(log=logs())
     # found: a one-row log became a bag no command could read; a map with a bad tag, nested 3,000
-    # deep or in Latin-1 gave a traceback; a mapped column named twice was imported from one of them
+    # deep or in Latin-1 gave a traceback; a mapped column named twice was imported from one of them;
+    # (the oracle) a short row was cut before the duplicate column was added to it
     @example(log=Log(rows=1))
     @example(log=Log(map_fault="map with a bad tag"))
     @example(log=Log(map_fault="map nested 3000 deep"))
     @example(log=Log(map_fault="map in latin-1"))
     @example(log=Log(dup_header="compressor_inlet_temperature"))
+    @example(log=Log(short_rows=(0,), dup_header="fuel_mode", commands=(("fuel_mode", "value"),)))
     def prop(log):
         out = check_log(log, source, cfg)
         seen[out] = seen.get(out, 0) + 1
