@@ -67,6 +67,7 @@ setup(
         'cantera',          # the independent truth engine's gas tables (mgt_truth, bench-diagnosis)
         'psutil',           # node memory in the soak of the live graph (bench --soak)
         'dask[distributed]',  # cases on a Dask cluster (mgt_twin/jobs/scaleout.py)
+        'threadpoolctl',    # one BLAS thread per case (mgt_twin/jobs/scaleout.py)
     ],
     zip_safe=True,
     maintainer='mgt_twin developers',

@@ -26,6 +26,17 @@ def _double(x, k):
     return k * x
 
 
+def _blas_threads(_item):
+    from threadpoolctl import threadpool_info
+    return sorted({p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"})
+
+
+def test_every_case_runs_with_one_blas_thread():
+    """A BLAS reduction's result depends on its thread count: in this process as on a worker,
+    a case sees one thread, whatever the machine has."""
+    assert run(_blas_threads, [0]) == [[1]]
+
+
 def test_run_in_process_keeps_the_order_and_reports_each():
     seen = []
     assert run(_double, [1, 2, 3], args=(10,), on_result=lambda i, r: seen.append((i, r))) == [10, 20, 30]

@@ -12,6 +12,12 @@ What the callers rely on:
   function from the same spec, whatever the worker; the results are put back in case
   order (:func:`run`), and a case's numbers do not depend on which process computes it
   (numba's kernel is deterministic, and per-process caches only hold deterministic runs).
+  One thing would make them depend on it: a BLAS reduction's result depends on how many
+  threads split it (the healthy baseline's Gaussian-process fit moved J by up to 3 % of its
+  value between a process with two OpenBLAS threads and a Dask worker, which starts with
+  one).  So every case runs with the BLAS pools at one thread (:func:`_one`, threadpoolctl),
+  in this process and on every worker alike: the result no longer depends on the worker,
+  nor on the machine's core count.
 * **A lost worker loses nothing.**  When a worker process dies (killed, out of memory),
   the scheduler gives its cases to another worker -- the local cluster's nanny starts a
   new process -- up to ``ALLOWED_FAILURES`` deaths per case (dask's
@@ -40,7 +46,7 @@ def run(fn, items: list, *, args: tuple = (), workers: int | None = None, schedu
     if scheduler is None and (workers is None or workers <= 1):
         out = []
         for i, item in enumerate(items):
-            r = fn(item, *args)
+            r = _one(fn, item, *args)
             if on_result:
                 on_result(i, r)
             out.append(r)
@@ -59,7 +65,7 @@ def run(fn, items: list, *, args: tuple = (), workers: int | None = None, schedu
                                    dashboard_address=None, silence_logs=40)
         try:
             with Client(cluster if cluster is not None else scheduler) as client:
-                futures = [client.submit(fn, item, *args, pure=False, key=f"mgt_twin-{run_id}-{i}")
+                futures = [client.submit(_one, fn, item, *args, pure=False, key=f"mgt_twin-{run_id}-{i}")
                            for i, item in enumerate(items)]
                 index = {f.key: i for i, f in enumerate(futures)}
                 out: list = [None] * len(items)
@@ -73,3 +79,10 @@ def run(fn, items: list, *, args: tuple = (), workers: int | None = None, schedu
         finally:
             if cluster is not None:
                 cluster.close()
+
+
+def _one(fn, item, *args):
+    """``fn(item, *args)`` with the BLAS thread pools at one thread (see the module docstring)."""
+    from threadpoolctl import threadpool_limits
+    with threadpool_limits(limits=1, user_api="blas"):
+        return fn(item, *args)
