@@ -217,6 +217,8 @@ def _read_csv(path: Path, cmap: ColumnMap) -> tuple[list[str], list[list[str]]]:
     header = [h.strip() for h in rows[0]]
     mapped = [e["column"] for e in (*cmap.signals.values(), *cmap.commands.values()) if "column" in e]
     mapped += [e["gauge"]["column"] for e in cmap.signals.values() if "column" in (e.get("gauge") or {})]
+    if cmap.time.get("column"):
+        mapped.append(cmap.time["column"])
     twice = sorted({c for c in mapped if header.count(c) > 1})
     if twice:          # which of the two would be the reading? refused, not guessed
         raise UserError(path, f"column {twice[0]!r}", "each mapped column named once in the header",
@@ -429,7 +431,9 @@ def _command(csv_path: Path, header, rows, cmap, con, name: str, e: dict, n_rows
     scale, off = UNITS[e["kind"]][e["unit"]]
     x, unreadable = _command_values(csv_path, header, rows, cmap, name, e, n_rows)
     si = x * scale + off
-    implausible = np.zeros(len(si), bool)
+    # a switch reads true/false (or 1/0): any other number is a spoilt cell, held and counted
+    implausible = np.isfinite(si) & (si != 0.0) & (si != 1.0) if e["kind"] == "bool" else np.zeros(len(si), bool)
+    si[implausible] = np.nan
     if e["kind"] != "bool":
         lo, hi = _si_range(con.commands[name], name)
         fin = si[np.isfinite(si)]

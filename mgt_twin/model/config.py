@@ -257,7 +257,7 @@ def read_yaml(path: Path, cls: type = ConfigError) -> Any:
     except OSError as exc:
         raise cls(path, "(file)", "a readable file", type(exc).__name__) from None
     try:
-        return yaml.safe_load(data)
+        doc = yaml.safe_load(data)
     except yaml.reader.ReaderError as exc:
         c = exc.character
         raise cls(path, "(file)", "UTF-8 text (or UTF-16 with a byte-order mark) without control characters",
@@ -273,6 +273,27 @@ def read_yaml(path: Path, cls: type = ConfigError) -> Any:
     except (ValueError, TypeError, KeyError, AttributeError, OverflowError) as exc:
         raise cls(path, "(file)", "valid YAML: a value its explicit tag (!!float, !!int, !!bool, !!timestamp, ...) "
                   "can convert", type(exc).__name__) from None
+    bad = _lone_surrogate(doc)
+    if bad is not None:
+        raise cls(path, "(file)", "valid YAML: a \\u escape names a lone surrogate (U+D800..U+DFFF), which is no "
+                  "character (PyYAML's pure reader lets it through, libyaml and the YAML spec do not)", bad)
+    return doc
+
+
+def _lone_surrogate(doc: Any) -> str | None:
+    """The first string (key or value) of a loaded tree that holds a lone surrogate, escaped;
+    None if there is none.  Iterative, and each container once (an alias can make a tree
+    refer to itself)."""
+    stack, seen = [doc], set()
+    while stack:
+        node = stack.pop()
+        if isinstance(node, str):
+            if any("\ud800" <= ch <= "\udfff" for ch in node):
+                return node.encode("unicode_escape").decode("ascii")
+        elif isinstance(node, (dict, list, tuple, set)) and id(node) not in seen:
+            seen.add(id(node))
+            stack.extend([*node.keys(), *node.values()] if isinstance(node, dict) else node)
+    return None
 
 
 def real(v: Any) -> float | None:

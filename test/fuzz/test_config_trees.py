@@ -558,9 +558,11 @@ def test_scenario_trees(profile, tmp_path):
     seen = OUTCOMES.setdefault(f"scenario-{profile}", {})
 
     @given(name=st.sampled_from(sorted(BASE_SCENARIOS)), muts=mutations(SCENARIO_PATHS))
-    # found: a carriage return as a key; a doubled byte-order mark in a UTF-16 file
+    # found: a carriage return as a key; a doubled byte-order mark in a UTF-16 file; a \u escape
+    # of a lone surrogate, loaded by PyYAML's pure reader (libyaml refuses it)
     @example(name="diag_fuel_step", muts=[("file", "root", {"\r": None})])
     @example(name="diag_fuel_step", muts=[("file", "bom"), ("drop", ("description",)), ("file", "utf-16")])
+    @example(name="diag_fuel_step", muts=[("set", ("description",), Raw('"\\ud800"'))])
     def prop(name, muts):
         out = check_scenario(name, muts, tmp_path)
         seen[out] = seen.get(out, 0) + 1

@@ -449,13 +449,16 @@ def test_csv_logs(profile, source, cfg):  # noqa: F811 - source: the imported fi
     @given(log=logs())
     # found: a one-row log became a bag no command could read; a map with a bad tag, nested 3,000
     # deep or in Latin-1 gave a traceback; a mapped column named twice was imported from one of them;
-    # (the oracle) a short row was cut before the duplicate column was added to it
+    # (the oracle) a short row was cut before the duplicate column was added to it; a number other
+    # than 0/1 in a switch column was taken as the switch; the time column named twice was read
     @example(log=Log(rows=1))
     @example(log=Log(map_fault="map with a bad tag"))
     @example(log=Log(map_fault="map nested 3000 deep"))
     @example(log=Log(map_fault="map in latin-1"))
     @example(log=Log(dup_header="compressor_inlet_temperature"))
     @example(log=Log(short_rows=(0,), dup_header="fuel_mode", commands=(("fuel_mode", "value"),)))
+    @example(log=Log(spoils=((0, "fuel_mode", "implausible"),)))
+    @example(log=Log(dup_header="time"))
     def prop(log):
         out = check_log(log, source, cfg)
         seen[out] = seen.get(out, 0) + 1
