@@ -24,14 +24,21 @@ What the callers rely on:
   ``distributed.scheduler.allowed-failures``); only a case that kills every worker that
   takes it fails the run.  With a checkpoint (:mod:`mgt_twin.jobs.checkpoint`) the finished
   cases are stored as they arrive, so even a lost client loses none.
-* Workers are processes with one thread each: the kernel and the optimisers are
-  single-threaded Python and numba, so threads would share one interpreter lock.  Each
-  worker compiles nothing when the kernel cache is warm (``make install``); it loads it.
+* Workers are processes with one task thread each: the optimisers are Python, so threads
+  would share one interpreter lock.  On a local cluster the machine's cores are shared out:
+  each worker's numba kernel runs on cores / workers threads (:func:`_on_worker`; the
+  kernel's result does not depend on its thread count, ``test/test_lanes.py``), so the
+  serial parts of one case (truth runs, fits) overlap another's kernel work instead of N
+  kernels queuing for all cores -- 16 independent-truth cases took 119 s on two workers
+  against 153 s in one process here, the same JSON.  Each worker compiles nothing when the
+  kernel cache is warm (``make install``); it loads it.
 
 :func:`run` with ``workers`` of 1 (or None) and no ``scheduler`` computes in this process,
 without importing Dask at all.
 """
 from __future__ import annotations
+
+import os
 
 ALLOWED_FAILURES = 5             # worker deaths a case may see before the run gives it up
 
@@ -65,7 +72,10 @@ def run(fn, items: list, *, args: tuple = (), workers: int | None = None, schedu
                                    dashboard_address=None, silence_logs=40)
         try:
             with Client(cluster if cluster is not None else scheduler) as client:
-                futures = [client.submit(_one, fn, item, *args, pure=False, key=f"mgt_twin-{run_id}-{i}")
+                # a local cluster shares this machine's cores: each worker's numba kernel gets its share
+                threads = max(1, (os.cpu_count() or 1) // int(workers)) if cluster is not None else 0
+                futures = [client.submit(_on_worker, threads, fn, item, *args, pure=False,
+                                         key=f"mgt_twin-{run_id}-{i}")
                            for i, item in enumerate(items)]
                 index = {f.key: i for i, f in enumerate(futures)}
                 out: list = [None] * len(items)
@@ -86,3 +96,13 @@ def _one(fn, item, *args):
     from threadpoolctl import threadpool_limits
     with threadpool_limits(limits=1, user_api="blas"):
         return fn(item, *args)
+
+
+def _on_worker(threads: int, fn, item, *args):
+    """:func:`_one` on a worker; ``threads`` > 0: the numba kernel's threads for this task
+    (the cores of a local cluster shared among its workers: N workers each running the
+    ensemble on all cores would only queue behind each other)."""
+    if threads > 0:
+        import numba
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    return _one(fn, item, *args)
