@@ -84,6 +84,18 @@ def test_a_torn_or_foreign_file_is_refused_in_one_line(tmp_path, text):
     assert p.read_text() == text
 
 
+def test_a_folder_that_cannot_take_it_is_one_line_before_any_work(tmp_path):
+    from mgt_twin.errors import OutputError
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(OutputError) as e:                 # a path below a file
+        Checkpoint(blocker / "ck.json", KEY, resume=False)
+    assert_one_line(e, "--checkpoint")
+    with pytest.raises(OutputError) as e:                 # /proc cannot hold a temporary file
+        Checkpoint(Path("/proc/mgt_twin_ck.json"), KEY, resume=False)
+    assert_one_line(e, "--checkpoint")
+
+
 def test_default_path_is_per_run_in_the_cache(tmp_path, monkeypatch, cfg):
     monkeypatch.setenv("MGT_TWIN_CACHE_DIR", str(tmp_path))
     a, b = default_path("bench-diagnosis", KEY), default_path("bench-diagnosis", {**KEY, "seed": 4})

@@ -87,8 +87,12 @@ def _study(module: str, func: str, config: str | None, **kw) -> dict:
 
 def _soak(args) -> int:
     """``bench --soak STEPS``: :func:`mgt_twin.ros.soak.soak` and the machine's load."""
-    from ..ros.soak import soak
-    res = soak(args.soak, progress=lambda line: print(line, file=sys.stderr, flush=True))
+    from ..ros.soak import SoakFailed, soak
+    try:
+        res = soak(args.soak, progress=lambda line: print(line, file=sys.stderr, flush=True))
+    except SoakFailed as exc:
+        print(f"error: bench --soak: {exc}", file=sys.stderr)
+        return 1
     res["load_average_1min"] = round(os.getloadavg()[0], 2)
     print(json.dumps(res, indent=2) if args.json else res)
     return 0

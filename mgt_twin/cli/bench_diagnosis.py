@@ -63,5 +63,7 @@ def run(args) -> int:
         write_text(out, text, option="--out")
     if not is_stdout(out):
         print(text if args.json else json.dumps(res["metrics"], indent=2))
-    ck.finish()
+    left = ck.finish()
+    if left:
+        print(f"bench-diagnosis: {left}", file=sys.stderr)
     return 0

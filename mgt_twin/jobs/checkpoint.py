@@ -28,7 +28,7 @@ import json
 import os
 from pathlib import Path
 
-from ..atomic import write_text
+from ..atomic import check_writable, make_dirs, write_text
 from ..errors import UserError
 
 SCHEMA = "mgt_twin/checkpoint/1"
@@ -71,6 +71,10 @@ class Checkpoint:
     def __init__(self, path: str | Path, key: dict, *, resume: bool, option: str = "--checkpoint"):
         self.path, self.key, self.option = Path(path), plain(key), option
         self.units: dict[str, dict] = {}
+        # before any work: a folder that cannot take the file is one line now, not a
+        # traceback after the first finished case
+        make_dirs(self.path.parent, option)
+        check_writable(self.path, option, stdout=False)
         if self.path.exists() or self.path.is_symlink():
             if not resume:
                 n = len(self._read().get("units", {}))
@@ -121,13 +125,15 @@ class Checkpoint:
     def put(self, index: int, spec, result) -> None:
         """Store unit ``index`` and write the checkpoint (atomically)."""
         self.units[str(index)] = {"spec": plain(spec), "result": plain(result)}
-        self.path.parent.mkdir(parents=True, exist_ok=True)
         write_text(self.path, json.dumps({"schema": SCHEMA, "key": self.key, "units": self.units}),
                    option=self.option)
 
-    def finish(self) -> None:
-        """The run is complete: the checkpoint goes."""
+    def finish(self) -> str | None:
+        """The run is complete: the checkpoint goes.  Returns why it could not (None: gone)."""
         try:
             self.path.unlink()
         except FileNotFoundError:
             pass
+        except OSError as exc:
+            return f"{self.path}: the finished run's checkpoint could not be removed ({exc.strerror}); delete it"
+        return None

@@ -112,6 +112,10 @@ class _Probe:
         self.local.close()
 
 
+class SoakFailed(RuntimeError):
+    """The graph did not come up, a node exited or the run stalled: one line, with the log."""
+
+
 def _rss_mb(pids: dict[str, int]) -> dict[str, float | None]:
     import psutil
     out = {}
@@ -142,12 +146,18 @@ def soak(steps: int = 1_000_000, progress=None) -> dict:
         la.start()
         try:
             res = _watch(probe, la, steps, dt, sps, design_rpm, sl, progress)
+        except (RuntimeError, TimeoutError) as exc:
+            raise SoakFailed(f"{exc} (the nodes' output: {log.name})") from None
         finally:
             la.stop(signal.SIGINT)
             probe.close()
     res["startup_s"] = round(res.pop("_t_start") - t_launch, 2)
     log.close()
-    res["log"] = log.name
+    if res["soak_errors"]:
+        res["log"] = log.name             # the nodes' output, kept for the ERRORs
+    else:
+        os.unlink(log.name)
+        res["log"] = None
     return res
 
 
