@@ -15,7 +15,7 @@ import time
 
 import psutil
 import pytest
-from conftest import ROOT
+from conftest import ROOT, assert_cli_refused, run_cli
 
 from mgt_twin.jobs.scaleout import run
 
@@ -98,3 +98,13 @@ def test_a_killed_worker_loses_no_case(single, tmp_path):
     assert killed is not None, "no worker to kill before the run ended"
     assert p.returncode == 0, err[-3000:]
     assert _untimed(json.loads(out)) == _untimed(single)
+
+
+def test_an_unreachable_scheduler_is_one_line(tmp_path):
+    """Refused before any case: exit 2, the error one line naming the option and the address
+    (after the line that names the checkpoint), no traceback, no result."""
+    r = run_cli(*ARGS, "--scheduler", "tcp://127.0.0.1:9", "--checkpoint", str(tmp_path / "ck.json"), timeout=120)
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert lines and lines[0].startswith("bench-diagnosis: checkpoint"), r.stderr
+    assert_cli_refused(r.returncode, "\n".join(lines[1:]), r.stdout, "--scheduler", "tcp://127.0.0.1:9")
+    assert r.stdout == "" and not (tmp_path / "ck.json").exists()

@@ -71,7 +71,7 @@ def run(fn, items: list, *, args: tuple = (), workers: int | None = None, schedu
             cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
                                    dashboard_address=None, silence_logs=40)
         try:
-            with Client(cluster if cluster is not None else scheduler) as client:
+            with _client(Client, cluster if cluster is not None else scheduler) as client:
                 # a local cluster shares this machine's cores: each worker's numba kernel gets its share
                 threads = max(1, (os.cpu_count() or 1) // int(workers)) if cluster is not None else 0
                 futures = [client.submit(_on_worker, threads, fn, item, *args, pure=False,
@@ -89,6 +89,17 @@ def run(fn, items: list, *, args: tuple = (), workers: int | None = None, schedu
         finally:
             if cluster is not None:
                 cluster.close()
+
+
+def _client(client_cls, target):
+    """A client of the local cluster or of the scheduler at ``target``; an unreachable or
+    malformed address is one line naming ``--scheduler``."""
+    try:
+        return client_cls(target, timeout="10s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        from ..errors import UserError
+        raise UserError("--scheduler", "ADDRESS", "a reachable Dask scheduler (e.g. tcp://host:8786)",
+                        f"{target} ({type(exc).__name__})") from None
 
 
 def _one(fn, item, *args):
