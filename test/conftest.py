@@ -111,6 +111,16 @@ def run_cli(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
 NO_SKIPS = os.environ.get("MGT_TWIN_NO_SKIPS", "") not in ("", "0")
 
 
+def untimed(obj):
+    """A command's JSON with every timing (a key naming seconds) taken out: what two runs of
+    the same work must agree on (a resumed and an uninterrupted run, one process and a cluster)."""
+    if isinstance(obj, dict):
+        return {k: untimed(v) for k, v in obj.items() if "seconds" not in k}
+    if isinstance(obj, list):
+        return [untimed(v) for v in obj]
+    return obj
+
+
 def assert_one_line(message, *words: str) -> str:
     """``message`` (an exception, a pytest ``ExceptionInfo`` or text) is one non-empty line
     that holds every one of ``words``: the form of every refusal of bad input (the file, the

@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import ROOT, assert_cli_refused, assert_one_line, run_cli
+from conftest import ROOT, assert_cli_refused, assert_one_line, run_cli, untimed
 
 from mgt_twin.errors import UserError
 from mgt_twin.jobs.checkpoint import SCHEMA, Checkpoint, config_hash, default_path
@@ -96,24 +96,17 @@ def test_a_folder_that_cannot_take_it_is_one_line_before_any_work(tmp_path):
     assert_one_line(e, "--checkpoint")
 
 
-def test_default_path_is_per_run_in_the_cache(tmp_path, monkeypatch, cfg):
-    monkeypatch.setenv("MGT_TWIN_CACHE_DIR", str(tmp_path))
+def test_default_path_is_per_run_in_the_cache(cfg):
+    from mgt_twin.jobs.checkpoint import cache_base
+    from mgt_twin.model import jitcache
     a, b = default_path("bench-diagnosis", KEY), default_path("bench-diagnosis", {**KEY, "seed": 4})
-    assert a.parent == tmp_path / "checkpoints" and a != b
+    assert cache_base() == jitcache.configure().parent          # beside the kernel cache
+    assert a.parent == cache_base() / "checkpoints" and a != b
     assert config_hash(cfg) == config_hash(cfg.replace()) != config_hash(cfg.replace(**{"ambient.t_k": 290.0}))
 
 
 # -- the command ----------------------------------------------------------------------------
 ARGS = ("bench-diagnosis", "--truth", "twin-variant", "--cases", "3", "--seed", "5", "--json")
-
-
-def _untimed(obj):
-    """The JSON with every timing (a key naming seconds) taken out."""
-    if isinstance(obj, dict):
-        return {k: _untimed(v) for k, v in obj.items() if "seconds" not in k}
-    if isinstance(obj, list):
-        return [_untimed(v) for v in obj]
-    return obj
 
 
 def _start(*args: str) -> subprocess.Popen:
@@ -145,7 +138,7 @@ def test_bench_diagnosis_killed_and_resumed_prints_the_uninterrupted_json(tmp_pa
     assert again.returncode == 0 and whole.returncode == 0, (a_err[-2000:], w_err[-2000:])
     assert f"{done} finished cases resumed" in a_err
     assert a_err.count(" checkpoint  ") == done, a_err           # the resumed cases, named so
-    assert _untimed(json.loads(a_out)) == _untimed(json.loads(w_out))
+    assert untimed(json.loads(a_out)) == untimed(json.loads(w_out))
     assert not ck.exists()                                        # complete: the checkpoint went
 
 

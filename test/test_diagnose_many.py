@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 
-from conftest import ROOT, assert_cli_refused, run_cli
+from conftest import ROOT, assert_cli_refused, run_cli, untimed
 
 EFFECTS = ("--effects", "turbine_compressor_heat,combustor_inefficiency")
 BAGS = (str(ROOT / "bags" / "hot_start_heat"), str(ROOT / "bags" / "hot_start_clean"))
@@ -16,10 +16,6 @@ BAGS = (str(ROOT / "bags" / "hot_start_heat"), str(ROOT / "bags" / "hot_start_cl
 
 def _lines(stdout: str) -> list[dict]:
     return [json.loads(ln) for ln in stdout.splitlines() if ln.strip()]
-
-
-def _untimed(rows):
-    return [{k: v for k, v in r.items() if k != "seconds"} for r in rows]
 
 
 def test_one_line_per_bag_in_order_on_two_workers_as_in_one_process(tmp_path):
@@ -35,7 +31,7 @@ def test_one_line_per_bag_in_order_on_two_workers_as_in_one_process(tmp_path):
     assert heat["J_chosen"] < heat["J_baseline"] and heat["signals_scored"] == 13
     two = run_cli("diagnose-many", *BAGS, *EFFECTS, "--workers", "2", timeout=600)
     assert two.returncode == 0, two.stderr[-3000:]
-    assert _untimed(_lines(two.stdout)) == _untimed(rows)
+    assert untimed(_lines(two.stdout)) == untimed(rows)
 
 
 def test_an_unreadable_bag_gets_its_line_and_the_others_go_on(tmp_path):

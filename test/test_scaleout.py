@@ -15,7 +15,7 @@ import time
 
 import psutil
 import pytest
-from conftest import ROOT, assert_cli_refused, run_cli
+from conftest import ROOT, assert_cli_refused, run_cli, untimed
 
 from mgt_twin.jobs.scaleout import run
 
@@ -44,14 +44,6 @@ def test_run_in_process_keeps_the_order_and_reports_each():
     assert run(_double, [], args=(1,), workers=2) == []
 
 
-def _untimed(obj):
-    if isinstance(obj, dict):
-        return {k: _untimed(v) for k, v in obj.items() if "seconds" not in k}
-    if isinstance(obj, list):
-        return [_untimed(v) for v in obj]
-    return obj
-
-
 def _start(tmp_path, name, *extra):
     return subprocess.Popen([sys.executable, "-m", "mgt_twin.cli.main", *ARGS, "--checkpoint",
                              str(tmp_path / f"{name}.json"), *extra], cwd=ROOT, text=True,
@@ -71,7 +63,7 @@ def test_two_workers_give_the_single_process_json(single, tmp_path):
     p = _start(tmp_path, "two", "--workers", "2")
     out, err = p.communicate(timeout=900)
     assert p.returncode == 0, err[-3000:]
-    assert _untimed(json.loads(out)) == _untimed(single)
+    assert untimed(json.loads(out)) == untimed(single)
     assert [r["case"] for r in json.loads(out)["cases"]] == [0, 1, 2, 3]
 
 
@@ -97,7 +89,7 @@ def test_a_killed_worker_loses_no_case(single, tmp_path):
             p.communicate(timeout=30)
     assert killed is not None, "no worker to kill before the run ended"
     assert p.returncode == 0, err[-3000:]
-    assert _untimed(json.loads(out)) == _untimed(single)
+    assert untimed(json.loads(out)) == untimed(single)
 
 
 def test_an_unreachable_scheduler_is_one_line(tmp_path):

@@ -42,6 +42,7 @@ is *strong* when it exceeds 2 x the noise floor (0.4 band of noise per signal).
 """
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
@@ -232,16 +233,23 @@ def _run_cases(cases, compute, cfg, progress, checkpoint, workers=None, schedule
     return [rows[c["case"]] for c in cases]
 
 
-_TRUTHS: dict = {}          # per process: the healthy truth runs every case of a worker shares
+@functools.lru_cache(maxsize=1)
+def _truth_runs():
+    """Per process: the independent truth's healthy runs, shared by every case of a worker."""
+    from . import independent_truth as it
+    return it._Truths(it.DURATION_S)
+
+
+@functools.lru_cache(maxsize=1)
+def _variant_truth() -> EngineConfig:
+    """Per process: the twin-variant truth engine, read once."""
+    return truth_engine()
 
 
 def independent_case(case: dict, cfg: EngineConfig) -> dict:
     """One case of ``--truth independent``: recorded, trained, diagnosed and scored."""
     from . import independent_truth as it
-    if it.DURATION_S not in _TRUTHS:
-        _TRUTHS[it.DURATION_S] = it._Truths(it.DURATION_S)
-    truths = _TRUTHS[it.DURATION_S]
-    row, _ = it.run_case(case, truths, cfg)
+    row, _ = it.run_case(case, _truth_runs(), cfg)
     row["strong"] = bool(row["signature_J"] > 2.0 * noise_floor(cfg))
     return row
 
@@ -266,9 +274,7 @@ def twin_variant_case(case: dict, cfg: EngineConfig) -> dict:
     run, diagnosis and score."""
     from ..studies.calibration import calibrate
     from .pipeline import diagnose
-    if "twin-variant" not in _TRUTHS:
-        _TRUTHS["twin-variant"] = truth_engine()
-    truth = _TRUTHS["twin-variant"]
+    truth = _variant_truth()
     j_noise = noise_floor(cfg)
     t0 = time.perf_counter()
     ref, _ = record(truth, REF_SCENARIO, [], case["noise_seed"] + 1)

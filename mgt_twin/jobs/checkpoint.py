@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from pathlib import Path
 
 from ..atomic import check_writable, make_dirs, write_text
@@ -35,12 +34,11 @@ SCHEMA = "mgt_twin/checkpoint/1"
 
 
 def cache_base() -> Path:
-    """The user's cache folder for mgt_twin (``$MGT_TWIN_CACHE_DIR``, else
-    ``$XDG_CACHE_HOME/mgt_twin``, else ``~/.cache/mgt_twin``), as the kernel cache uses."""
-    base = os.environ.get("MGT_TWIN_CACHE_DIR")
-    if base:
-        return Path(base)
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "mgt_twin"
+    """The user's cache folder for mgt_twin: the one the kernel cache lives in
+    (:func:`mgt_twin.model.jitcache.configure`: ``$MGT_TWIN_CACHE_DIR``, else
+    ``$XDG_CACHE_HOME/mgt_twin``, a temporary folder where that cannot be written)."""
+    from ..model import jitcache
+    return jitcache.configure().parent
 
 
 def config_hash(cfg) -> str:
