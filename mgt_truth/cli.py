@@ -30,7 +30,7 @@ def _parser() -> argparse.ArgumentParser:
     ap = _Parser(prog="mgt_truth", description="independent truth engine of a 10 kWe recuperated micro gas turbine")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
     r = sub.add_parser("record", help="simulate a schedule and write a bag on the topic contract")
-    r.add_argument("--schedule", required=True, help="hot_start | speed_steps | load_holds")
+    r.add_argument("--schedule", required=True, help="hot_start | speed_steps | load_holds | part_load_map")
     r.add_argument("--engine", type=int, default=1, choices=(1, 2))
     r.add_argument("--fault", action="append", default=[], metavar="SPEC",
                    help="NAME[:key=value,...], e.g. recuperator_fouling:htc_scale=0.8,t_on_s=60 or "
@@ -43,7 +43,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", required=True, metavar="DIR", help="bag directory to write")
     r.add_argument("--overwrite", action="store_true", help="replace an existing bag at --out")
     m = sub.add_parser("simulate", help="simulate a schedule (no bag) and print its wall time and end state (JSON)")
-    m.add_argument("--schedule", required=True, help="hot_start | speed_steps | load_holds")
+    m.add_argument("--schedule", required=True, help="hot_start | speed_steps | load_holds | part_load_map")
     m.add_argument("--engine", type=int, default=1, choices=(1, 2))
     m.add_argument("--fault", action="append", default=[], metavar="SPEC")
     m.add_argument("--duration", type=float, default=None, metavar="S")

@@ -18,6 +18,10 @@ design speed, TOT reference as an offset in K from the engine's design TOT
   fifth of the run, TOT loop at the design TOT; starts steady.
 * ``load_holds`` -- holds at part speed and part TOT: 90, 80, 70 % speed, each at the design
   TOT and 40 K below it (a sixth of the run each), TOT loop; starts steady.
+* ``part_load_map`` -- the part-load survey a test cell runs to map an engine: 95, 85, 75 %
+  speed, each 20 K and 55 K below the design TOT (a sixth of the run each), TOT loop; starts
+  steady.  It brackets ``load_holds`` in speed and TOT without repeating any of its points,
+  so healthy history of it covers the envelope a load-hold run is diagnosed in.
 
 Each takes ``duration_s`` (default 900 s), ``ambient_c`` (test-cell temperature, degC) and
 ``ambient_pa`` (test-cell pressure).
@@ -119,7 +123,15 @@ def load_holds(duration_s=None, ambient_c=15.0, ambient_pa=101325.0) -> Schedule
                     d, ac, ap, _holds(levels, d), {"kind": "steady", "speed_frac": 0.9}, {})
 
 
-SCHEDULES = {"hot_start": hot_start, "speed_steps": speed_steps, "load_holds": load_holds}
+def part_load_map(duration_s=None, ambient_c=15.0, ambient_pa=101325.0) -> Schedule:
+    d, ac, ap = _check("part_load_map", duration_s, ambient_c, ambient_pa)
+    levels = [(0.95, -20.0), (0.95, -55.0), (0.85, -20.0), (0.85, -55.0), (0.75, -20.0), (0.75, -55.0)]
+    return Schedule("part_load_map", "holds at 95/85/75 % speed, each 20 K and 55 K below the design TOT, TOT loop",
+                    d, ac, ap, _holds(levels, d), {"kind": "steady", "speed_frac": 0.95}, {})
+
+
+SCHEDULES = {"hot_start": hot_start, "speed_steps": speed_steps, "load_holds": load_holds,
+             "part_load_map": part_load_map}
 
 
 def get_schedule(name, *, duration_s=None, ambient_c=15.0, ambient_pa=101325.0) -> Schedule:

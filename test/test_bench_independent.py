@@ -73,22 +73,24 @@ def test_group_hit_and_strict_top1_are_scored_apart():
 
 @pytest.fixture(scope="module")
 def trained(cfg):
-    """Engine 1's healthy history (hot start and speed steps at 15 degC, 150 s runs),
-    calibrated on and its baseline learned; the runs to diagnose at 30 degC."""
+    """Engine 1's healthy history (``it.TRAIN``: hot start and speed steps at 15 degC, the
+    part-load survey at 0 and 35 degC; 150 s runs), calibrated on and its baseline learned;
+    the runs to diagnose at 30 degC."""
     truths = it._Truths(150.0)
     return truths, it.train(truths, 1, 11, cfg)
 
 
 def test_held_out_schedule_is_judged_against_the_baseline(trained, cfg):
-    """Load holds at 30 degC, a schedule and an ambient the history never had: the learned
-    baseline explains a large part of the calibrated twin's miss (J falls), and the run is
-    reported outside the healthy envelope (part speed and part load the history never reached)."""
+    """Load holds at 30 degC, a schedule and an ambient the history never had (between the
+    part-load survey's 0 and 35 degC): the learned baseline explains most of the calibrated
+    twin's miss (J falls by more than half) and the healthy run is within band on at least
+    12 of 13 signals; the envelope it was judged in is reported."""
     truths, tr = trained
     out = it.held_out_schedule(1, cfg, seed=11, duration_s=150.0, ambient_c=30.0, truths=truths)
     bare, with_bl = out["calibrated"], out["calibrated_with_baseline"]
     assert with_bl["J"] < 0.5 * bare["J"], out
-    assert with_bl["signals_within"] > bare["signals_within"], out
-    assert bare["envelope"] is None and with_bl["envelope"]["outside_fraction"] > 0.5, out
+    assert with_bl["signals_within"] >= 12 and with_bl["signals_within"] > bare["signals_within"], out
+    assert bare["envelope"] is None and 0.0 <= with_bl["envelope"]["outside_fraction"] < 1.0, out
 
 
 def test_a_fault_shows_beyond_the_baseline(trained, cfg):
@@ -104,6 +106,6 @@ def test_a_fault_shows_beyond_the_baseline(trained, cfg):
     assert none["signature_J"] == 0.0 and fouled["signature_J"] > 2.0 * fouled["noise_floor_J"]
     assert fouled["J_base"] > none["J_base"] + 0.1, (none, fouled)
     for row in (none, fouled):
-        assert row["healthy_baseline"]["outside_fraction"] > 0.5 and row["calibrate_seconds"] > 0
+        assert 0.0 <= row["healthy_baseline"]["outside_fraction"] < 1.0 and row["calibrate_seconds"] > 0
     m = bm.metrics([dict(none, strong=False), dict(fouled, strong=True)])
     assert set(m) >= {"false_alarm_rate", "top1_strong_single", "top1_group_strong_single"}

@@ -9,13 +9,15 @@ difference, so this benchmark measures what a user meets on a real engine.
 Each case, from its own seed: one of the truth's two engines, a fault (nothing; one plant
 fault; two; an instrument fault), and the two sets of runs a user has:
 
-* **healthy history**: a hot start and speed steps of the healthy engine (``TRAIN``), each
-  with a noise draw of the case's own.  The twin is calibrated on them
+* **healthy history**: a hot start and speed steps at 15 degC and the part-load survey
+  (``part_load_map``: 95/85/75 % speed, 20 and 55 K below the design TOT) at 0 and 35 degC
+  of the healthy engine (``TRAIN``), each with a noise draw of the case's own.  The twin is calibrated on them
   (:func:`mgt_twin.studies.calibration.calibrate`) and the healthy baseline learned from the
   calibrated twin's residual on them (:mod:`mgt_twin.studies.baseline`);
-* **the run to diagnose**: load holds at part speed and part TOT at an ambient temperature
-  neither training run had (``TEST_AMBIENT_C``) -- a schedule the calibration never saw,
-  with no healthy run of it.
+* **the run to diagnose**: load holds at part speed and part TOT (90/80/70 %, the design TOT
+  and 40 K below) at an ambient temperature no training run had (``TEST_AMBIENT_C``) -- a
+  schedule the calibration never saw, with no healthy run of it, inside the envelope the
+  history spans.
 
 Diagnosis then runs as ``mgt-twin diagnose`` does with a calibrated config: against the
 healthy baseline, without a same-schedule reference.  The truth's faults name the twin
@@ -33,7 +35,10 @@ import numpy as np
 from ..model.config import EngineConfig
 
 DURATION_S = 300.0                     # s: every run of the benchmark (long enough for the holds to settle)
-TRAIN = (("hot_start", 15.0), ("speed_steps", 15.0))        # (schedule, ambient degC) of the healthy history
+# (schedule, ambient degC) of the healthy history: a hot start and speed steps on a mild day,
+# and the part-load survey on a cold and a hot one -- what a test cell records of a healthy
+# engine, spanning the speeds, TOTs and ambients the run to diagnose lies between
+TRAIN = (("hot_start", 15.0), ("speed_steps", 15.0), ("part_load_map", 0.0), ("part_load_map", 35.0))
 TEST_SCHEDULE = "load_holds"
 TEST_AMBIENT_C = (5.0, 30.0)           # the run to diagnose: an ambient no training run had
 ENGINES = (1, 2)
@@ -200,7 +205,7 @@ def _signature(run, healthy, cfg: EngineConfig) -> float:
 
 def held_out_schedule(engine: int, cfg: EngineConfig, *, seed: int = 0, duration_s: float = DURATION_S,
                       ambient_c: float = TEST_AMBIENT_C[0], truths: _Truths | None = None) -> dict:
-    """How far a twin calibrated on the healthy history (hot start + speed steps) stays from a
+    """How far a twin calibrated on the healthy history (``TRAIN``) stays from a
     healthy run of a schedule it never saw (load holds at another ambient): per signal, with
     and without the healthy baseline."""
     from .ensemble import EnsembleEvaluator

@@ -29,10 +29,17 @@ standardised features).  Why a GP rather than a regularised low-order regression
 predictive standard deviation grows where the healthy runs never took the engine, which is
 exactly what the diagnosis must know -- far from the healthy envelope the learned residual
 reverts to its mean and its uncertainty to the prior's, so the bands there widen instead of
-trusting an extrapolated polynomial (``outside the healthy envelope`` is reported where no healthy
-sample lies near the run's condition: ``ENVELOPE_SCALE``; there the SD is at least the RMS of
-the healthy runs' residual, since the fitted length scales make the GP over-confident far away).  A few hundred points per
-signal keep the exact GP cheap (``MAX_POINTS``).
+trusting an extrapolated polynomial.
+
+**Envelope.** The GP is trusted where it interpolates: inside the convex hull of the healthy
+runs' operating conditions (features in units of ``ENVELOPE_SCALE``; a feature the healthy
+runs do not vary is a slab ``ENVELOPE_SCALE`` wide around what they saw), or within
+``ENVELOPE_SCALE`` of a healthy sample.  Holds are clusters, so the hull is what makes a hold
+between two healthy holds (85 % and 75 % speed around a run at 80 %) interpolation rather
+than "far from every sample".  Beyond it ``outside the healthy envelope`` is reported and the
+SD is at least the RMS of the healthy runs' residual, since the fitted length scales make
+the GP over-confident far away.  A few hundred points per signal keep the exact GP cheap
+(``MAX_POINTS``).
 
 **Use.** :meth:`HealthyBaseline.predict` gives, for any run, each signal's expected healthy
 residual (SI, added to the twin before scoring, as a same-schedule reference run's residual
@@ -70,6 +77,8 @@ DECIMATE_S = 5.0        # s: one training point per signal every 5 s
 SKIP_START_S = 20.0     # s: the first seconds carry the initial-state estimate's own error
 MAX_POINTS = 400        # training points per signal (evenly thinned beyond): the exact GP stays < 1 s
 PREDICT_EVERY_S = 1.0   # s: predictions at this spacing, linear in between
+LENGTH_SCALE_MIN = 0.3  # standardised feature units: the baseline is a smooth map, not a fit to single holds
+WINSOR_QUANTILE = 0.9   # targets beyond this quantile of |residual| are clipped to it (:func:`_winsorise`)
 GP_MAXITER = 60         # L-BFGS-B iterations of the hyperparameter fit
 # what "near" means per feature (their units): a run closer than this to a healthy sample in
 # every feature together (normalised distance <= 1) is inside the healthy envelope
@@ -132,7 +141,7 @@ def residuals(rec: BenchRecord, y: np.ndarray, cfg: EngineConfig) -> dict[str, t
 
 def _kernel(n_features: int):
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
-    return (ConstantKernel(1.0, (1e-4, 1e3)) * RBF(np.ones(n_features), (0.05, 100.0))
+    return (ConstantKernel(1.0, (1e-4, 1e3)) * RBF(np.ones(n_features), (LENGTH_SCALE_MIN, 100.0))
             + WhiteKernel(0.05, (1e-6, 10.0)))
 
 
@@ -184,6 +193,7 @@ class HealthyBaseline:
     signals: dict[str, SignalBaseline]
     runs: list[dict]
     path: Path | None = None
+    _hull: object = field(default=None, repr=False, compare=False)
 
     # --- prediction --------------------------------------------------------------------
     def _model(self, name: str):
@@ -196,14 +206,39 @@ class HealthyBaseline:
         return (f - self.x_mean) / self.x_std
 
     def outside(self, xq: np.ndarray) -> np.ndarray:
-        """True where no healthy training point lies within ``ENVELOPE_SCALE`` (a normalised
-        distance of 1) of the standardised condition ``xq``: beyond the healthy envelope."""
+        """True where the standardised condition ``xq`` is beyond the healthy envelope: neither
+        inside the hull of the healthy conditions (:meth:`_in_hull`) nor within
+        ``ENVELOPE_SCALE`` (a normalised distance of 1) of a healthy training point."""
         scale = ENVELOPE_SCALE / self.x_std
-        out = np.empty(len(xq), bool)
+        far = np.empty(len(xq), bool)
         for a in range(0, len(xq), 2048):
             d2 = (((xq[a:a + 2048, None, :] - self.x[None, :, :]) / scale) ** 2).sum(axis=2)
-            out[a:a + 2048] = d2.min(axis=1) > 1.0
-        return out
+            far[a:a + 2048] = d2.min(axis=1) > 1.0
+        return far & ~self._in_hull(xq)
+
+    def _in_hull(self, xq: np.ndarray) -> np.ndarray:
+        """Inside the convex hull of the training conditions (scipy's Delaunay triangulation,
+        in units of ``ENVELOPE_SCALE``) over the features the healthy runs vary by more than
+        one such unit; within one unit of their range in each feature they do not vary."""
+        from scipy.spatial import Delaunay, QhullError
+        unit = ENVELOPE_SCALE / self.x_std
+        x, q = self.x / unit, xq / unit
+        lo, hi = x.min(axis=0), x.max(axis=0)
+        vary = hi - lo > 1.0
+        inside = np.all((q[:, ~vary] >= lo[~vary] - 1.0) & (q[:, ~vary] <= hi[~vary] + 1.0), axis=1)
+        if not vary.any():
+            return inside
+        xs = x[:, vary]
+        if vary.sum() == 1:
+            return inside & (q[:, vary][:, 0] >= xs.min()) & (q[:, vary][:, 0] <= xs.max())
+        if self._hull is None:
+            try:
+                self._hull = Delaunay(xs, qhull_options="QJ")
+            except QhullError:          # fewer distinct conditions than dimensions: no interior
+                self._hull = False
+        if self._hull is False:
+            return np.zeros(len(xq), bool)
+        return inside & (self._hull.find_simplex(q[:, vary]) >= 0)
 
     def predict(self, rec: BenchRecord, y: np.ndarray, cfg: EngineConfig) -> dict:
         """The healthy residual at the run's operating condition (``y``: the twin's output on
@@ -276,6 +311,15 @@ class HealthyBaseline:
         return b
 
 
+def _winsorise(y: np.ndarray) -> np.ndarray:
+    """The targets with their largest ``1 - WINSOR_QUANTILE`` clipped to that quantile of |y|:
+    the few samples no smooth map of the operating condition can explain (a reading taken
+    across a step, a power near zero whose band is near zero) would otherwise set the GP's
+    amplitude and shortest length scale for the whole envelope."""
+    cap = float(np.quantile(np.abs(y), WINSOR_QUANTILE)) if len(y) else 0.0
+    return np.clip(y, -cap, cap) if cap > 0.0 else y
+
+
 def _thin(idx: np.ndarray, n_max: int) -> np.ndarray:
     if len(idx) <= n_max:
         return idx
@@ -314,7 +358,7 @@ def learn(records: list[BenchRecord], outputs: list[np.ndarray], cfg: EngineConf
     xs = (x[pts] - x_mean) / x_std
     signals = {}
     for n in names:
-        yv = cols[n][pts]
+        yv = _winsorise(cols[n][pts])
         gp = _gp(hyper.signals[n].theta if hyper is not None and n in hyper.signals else None, xs, yv)
         signals[n] = SignalBaseline(yv, np.asarray(gp.kernel_.theta), float(np.sqrt(np.mean(yv ** 2))), gp)
     for r in runs:
