@@ -1,6 +1,7 @@
 # ROS 2 parameter file of the mgt_twin nodes (python -m mgt_twin.ros.nodes.<node> --ros-args
-# --params-file config/nodes.yaml; mgt_twin.ros.launcher passes it to all of them).  Every
-# parameter is declared with a description and range (`ros2 param describe /plant t_in_k`),
+# --params-file config/nodes.yaml; mgt_twin.ros.launcher passes it to all of them).  Sections
+# are /**/<node>: they apply in any namespace (/mgt by default, mgt-twin launch --namespace).  Every
+# parameter is declared with a description and range (`ros2 param describe /mgt/plant t_in_k`),
 # and the file is checked against them before rclpy reads it: a wrong type, an
 # out-of-range value or an unknown name in a node's section ends the node with one line
 # naming the parameter.  The values here are the code's defaults (a test checks that);
@@ -13,7 +14,7 @@
     lockstep: false            # true: plant waits for each step's commands (no sample lost)
     use_sim_time: false        # true: follow /clock (mgt-twin launch --clock-rate R starts a clock node)
 
-plant:
+/**/plant:
   ros__parameters:
     t_in_k: 288.15             # compressor inlet temperature, K (no scenario)
     p_in_pa: 101325.0          # compressor inlet pressure, Pa (no scenario)
@@ -39,14 +40,14 @@ plant:
     truth_history_depth: 10000 # samples each truth writer keeps for a subscriber that falls behind (recorders)
     late_tick_ms: 2.0          # free-running: a tick later than this after its slot counts as late
 
-irb:
+/**/irb:
   ros__parameters:
     n_ref_rpm: 0.0             # set point before any cmd/n_ref (0: initial speed)
     restart_bumpless: true     # started into a running graph: start from the measured electrical power
     restart_settle_s: 0.3      # lockstep restart: wall s for the replayed speed history, then the newest sample
     resume_gap_s: 0.25         # speed samples missing this long (the plant's governor held): re-engage bumpless
 
-fuel_controller:
+/**/fuel_controller:
   ros__parameters:
     fuel_closed_loop: true     # before any cmd/fuel_closed_loop (no scenario)
     tot_ref_k: 0.0             # before any cmd/tot_ref (0: config design TOT_ref)
@@ -55,13 +56,13 @@ fuel_controller:
     restart_settle_s: 0.3      # lockstep restart: wall s for the replayed sensor history, then the newest sample
     resume_gap_s: 0.4          # TOT samples missing this long (sensor loop down): re-engage bumpless
 
-sensors:
+/**/sensors:
   ros__parameters:
     noise_enabled: true        # Gaussian instrument noise (Table 2 accuracies)
     seed: 0                    # seed of the per-signal noise streams
     restart_settle_s: 0.3      # lockstep restart: wall s for the replayed truth history, then the newest sample
 
-clock:                         # only with --clock-rate (mgt_twin.ros.nodes.clock_node)
+/**/clock:                       # only with --clock-rate (mgt_twin.ros.nodes.clock_node)
   ros__parameters:
     rate: 5.0                  # simulated s per wall s (ceiling when paced)
     start_s: 0.0               # simulated time the clock starts at

@@ -1,10 +1,13 @@
 """Launch the mgt_twin closed loop: plant, IRB speed controller, fuel controller, sensor noise.
 
     ros2 launch mgt_twin mgt_twin.launch.py [params_file:=/path/to/nodes.yaml]
-        [use_sim_time:=true] [clock_rate:=10.0] [respawn:=true]
+        [namespace:=mgt] [use_sim_time:=true] [clock_rate:=10.0] [respawn:=true]
 
 The mirror of ``mgt-twin launch``: the four nodes under the names their sections in the
-parameter file use (``plant``, ``irb``, ``fuel_controller``, ``sensors``).  With
+parameter file use (``/**/plant``, ``/**/irb``, ``/**/fuel_controller``, ``/**/sensors``), in
+the namespace ``namespace`` (default ``mgt``: the topics ``/mgt/measured/...``; every topic
+of the nodes is relative, so a second twin in another namespace shares the domain without
+cross-talk, like ``mgt-twin launch --namespace``).  With
 ``clock_rate`` > 0 the clock node (section ``clock``) also runs and drives /clock at that
 many times real time, and the four nodes run on it (``use_sim_time`` true), like
 ``mgt-twin launch --clock-rate``.  Parameters default to the installed
@@ -49,6 +52,7 @@ def _node(executable, name, params_file, overrides, **kwargs):
         name=name,
         output='screen',
         emulate_tty=True,
+        namespace=LaunchConfiguration('namespace'),
         parameters=[params_file, overrides],
         respawn=PythonExpression(["'", LaunchConfiguration('respawn'), "'.lower() == 'true'"]),
         respawn_delay=RESPAWN_DELAY_S,   # a float in launch (no substitution)
@@ -70,6 +74,9 @@ def generate_launch_description():
         DeclareLaunchArgument(
             'params_file', default_value=default_params,
             description='ROS 2 parameter file for the mgt_twin nodes'),
+        DeclareLaunchArgument(
+            'namespace', default_value='mgt',
+            description='ROS namespace of the twin: its topics resolve under it (/mgt/measured/...)'),
         DeclareLaunchArgument(
             'use_sim_time', default_value='false',
             description='Use /clock (rosgraph_msgs/Clock) instead of wall time'),

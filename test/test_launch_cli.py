@@ -84,12 +84,12 @@ def test_bad_option_in_a_fresh_process(args, word):
 
 def test_bad_params_file_is_one_line_exit_2(tmp_path):
     bad = tmp_path / "nodes.yaml"
-    bad.write_text("sensors:\n  ros__parameters:\n    seed: -4\n")
+    bad.write_text("/**/sensors:\n  ros__parameters:\n    seed: -4\n")
     with DomainLease() as dom:
         p = _launch(["--params-file", str(bad)], dom)
         out = p.communicate(timeout=120)[0]
     lines = [ln for ln in out.splitlines() if ln.strip()]
-    assert p.returncode == 2 and len(lines) == 1 and "sensors.seed" in lines[0], out
+    assert p.returncode == 2 and len(lines) == 1 and "/**/sensors.seed" in lines[0], out
 
 
 def test_stop_while_starting_no_traceback_no_orphans():

@@ -291,34 +291,59 @@ def test_supervisor_speed_step(cfg, dom):
 
 
 def test_bad_parameter_file(tmp_path, dom):
+    """An out-of-range value, a section rcl would not apply to the node (``plant`` is
+    ``/plant``; the node is ``/mgt/plant``, or ``/bench2/plant`` in that namespace) and
+    malformed YAML: one line each, exit 2."""
     bad = tmp_path / "nodes.yaml"
-    bad.write_text("plant:\n  ros__parameters:\n    stale_timeout_s: -3.0\n")
     env = ros_env(dom)
-    r = subprocess.run([sys.executable, "-m", "mgt_twin.ros.nodes.plant_node", "--ros-args", "--params-file", str(bad)],
-                       cwd=ROOT, env=env, capture_output=True, text=True, timeout=60)
-    assert r.returncode == 2, r.stderr
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and "stale_timeout_s" in lines[0], r.stderr
+
+    def run(*extra):
+        r = subprocess.run([sys.executable, "-m", "mgt_twin.ros.nodes.plant_node", "--ros-args", "--params-file",
+                            str(bad), *extra], cwd=ROOT, env=env, capture_output=True, text=True, timeout=60)
+        lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+        assert r.returncode == 2 and len(lines) == 1, r.stderr
+        return lines[0]
+    bad.write_text("/**/plant:\n  ros__parameters:\n    stale_timeout_s: -3.0\n")
+    assert "stale_timeout_s" in run()
+    bad.write_text("plant:\n  ros__parameters:\n    stale_timeout_s: 0.3\n")
+    line = run()
+    assert "/mgt/plant" in line and "/**/plant" in line, line
+    assert "/bench2/plant" in run("-r", "__ns:=/bench2")
     bad.write_text("plant: [unclosed\n")
-    r = subprocess.run([sys.executable, "-m", "mgt_twin.ros.nodes.plant_node", "--ros-args", "--params-file", str(bad)],
-                       cwd=ROOT, env=env, capture_output=True, text=True, timeout=60)
-    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    run()
 
 
 def test_launch_param_option(capsys):
-    """``mgt-twin launch -p NODE:NAME:=VALUE`` reaches that node's command line, node-qualified;
-    a malformed item or an unknown node is one line and exit 2 before anything starts."""
+    """``mgt-twin launch -p NODE:NAME:=VALUE`` reaches that node, typed, in a second parameter
+    file whose ``/**/<node>`` section wins over the first's, in the launch's namespace; a
+    malformed item or an unknown node is one line and exit 2 before anything starts."""
+    import yaml
+
     from mgt_twin.cli.main import main
     from mgt_twin.ros.launcher import Launch, parse_params
     extra = parse_params(["plant:truth_history_depth:=40100", "fuel_controller:restart_settle_s:=0.5"])
     assert extra == {"plant_node": {"truth_history_depth": "40100"}, "fuel_node": {"restart_settle_s": "0.5"}}
-    la = Launch(extra=extra)
-    assert "plant:truth_history_depth:=40100" in la.command("plant_node")
-    assert "fuel_controller:restart_settle_s:=0.5" in la.command("fuel_node")
+    la = Launch(extra=extra, namespace="bench2")
+    try:
+        for node, section, value in (("plant_node", "/**/plant", {"truth_history_depth": 40100}),
+                                     ("fuel_node", "/**/fuel_controller", {"restart_settle_s": 0.5})):
+            cmd = la.command(node)
+            assert cmd[-2:] == ["-r", "__ns:=/bench2"], cmd
+            files = [cmd[i + 1] for i, a in enumerate(cmd) if a == "--params-file"]
+            assert len(files) == 2 and files[0] == str(la.params_file), cmd
+            assert yaml.safe_load(Path(files[1]).read_text()) == {section: {"ros__parameters": value}}
+        assert len([a for a in la.command("irb_node") if a == "--params-file"]) == 1    # nothing to override
+    finally:
+        la.stop()
+    assert not Path(files[1]).exists()
     for item, what in (("plantx:duration_s:=3", "plantx"), ("plant:duration_s", "NODE:NAME:=VALUE")):
         assert main(["launch", "-p", item]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and what in err[0] and "--param" in err[0], err
+    for ns in ("1bad", "/a//b", "/"):
+        assert main(["launch", "--namespace", ns]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "--namespace" in err[0], err
 
 
 def _free_run(dom: int, seconds: float, *extra: str) -> tuple[Recorder, dict]:
@@ -406,7 +431,7 @@ def test_docs_and_params_file_current():
     doc = yaml.safe_load(PARAMS_FILE.read_text())
     shared = doc["/**"]["ros__parameters"]
     for mod in (plant_node, irb_node, fuel_node, sensor_node, clock_node):
-        own = doc[mod.NODE_NAME]["ros__parameters"]
+        own = doc[f"/**/{mod.NODE_NAME}"]["ros__parameters"]
         for p in mod.PARAMS:
             v = own.get(p.name, shared.get(p.name))
             assert v is not None, f"config/nodes.yaml: {mod.NODE_NAME}.{p.name} missing"

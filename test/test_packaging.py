@@ -158,9 +158,11 @@ def test_launch_file_starts_the_nodes_by_their_parameter_sections(monkeypatch):
     scripts = set(re.findall(r"'([\w-]+) = mgt_twin", (REPO / "setup.py").read_text()))
     assert {n.kwargs["name"] for n in nodes} == {NODE_NAMES[n] for n in NODES} | {"clock"}
     for n in nodes:
-        assert n.kwargs["name"] in sections, n.kwargs
+        assert f"/**/{n.kwargs['name']}" in sections, n.kwargs       # applies in any namespace
         assert n.kwargs["executable"] in scripts, n.kwargs
         assert n.kwargs["package"] == PKG
+        assert n.kwargs["namespace"].evaluate({"namespace": "bench2"}) == "bench2", n.kwargs   # the launch argument
+    assert declared["namespace"] == "mgt"
 
     def started(**over):
         args = {**declared, **over}

@@ -110,6 +110,22 @@ class Contract:
     def truth_topic(self, name: str) -> str:
         return f"{self.namespace}/{self.internal['truth_prefix'].topic}/{name}"
 
+    def rel(self, topic: str) -> str:
+        """The name a node uses for ``topic`` (a full name of this contract): relative to the
+        contract's namespace, so it resolves in the node's own namespace (``/mgt`` by default,
+        ``__ns:=`` or ``--namespace`` elsewhere) and a remap of it applies; a global name
+        (``/diagnostics``, ``/clock``) as it is, as ROS tools expect."""
+        pre = self.namespace.rstrip("/") + "/"
+        return topic[len(pre):] if topic.startswith(pre) else topic
+
+    def in_namespace(self, topic: str, namespace: str | None) -> str:
+        """``topic`` (a full name of this contract) as the twin in ``namespace`` has it
+        (``None``: the contract's own namespace)."""
+        rel = self.rel(topic)
+        if namespace is None or rel.startswith("/"):
+            return topic if namespace is None else rel
+        return f"{namespace.rstrip('/')}/{rel}"
+
 
 def _range(p: Path, key: str, d: dict) -> tuple[float, float] | None:
     """The ``range: [lo, hi]`` of a contract entry (wire unit), checked."""

@@ -89,6 +89,26 @@ def _child_setup(parent_pid: int, pgid: int):
     return setup
 
 
+def _node_module(node: str):
+    import importlib
+    return importlib.import_module(f"mgt_twin.ros.nodes.{node}")
+
+
+def check_namespace(ns) -> str:
+    """A ROS namespace for the twin's nodes: absolute, name tokens of letters, digits and
+    ``_`` not starting with a digit (rcl's rules); a relative one is taken from the root."""
+    import re
+
+    from ..errors import UserError
+    text = str(ns).strip()
+    text = text if text.startswith("/") else "/" + text
+    tokens = text.strip("/").split("/")
+    if text == "/" or not all(re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", t) for t in tokens) or "//" in text:
+        raise UserError("command line", "--namespace", "a ROS namespace such as /mgt or /bench2/twin "
+                        "(tokens of letters, digits and _, not starting with a digit)", ns)
+    return text.rstrip("/")
+
+
 def node_label(node: str) -> str:
     """How a lost node is named: "plant lost", "sensors node lost"."""
     name = NODE_NAMES[node]
@@ -105,8 +125,10 @@ class Launch:
 
     def __init__(self, config=None, params_file=None, lockstep=False, domain_id=None, scenario=None,
                  noise=None, duration_s=None, wait_subscribers=None, initial_speed_frac=None, grace_s=10.0,
-                 extra=None, popen_kwargs=None, clock_rate=None):
+                 extra=None, popen_kwargs=None, clock_rate=None, namespace=None):
+        from ..model.contract import load_contract
         self.params_file = Path(params_file) if params_file else default_params_file()
+        self.namespace = check_namespace(namespace) if namespace is not None else load_contract().namespace
         over = {}
         if config:
             over["engine_config"] = str(Path(config).resolve())
@@ -144,13 +166,33 @@ class Launch:
         self.pgid = 0                  # the children's process group (0: none yet)
         self.notice: notice.Writer | None = None    # the lost-node notice pipe to the plant
         self.notice_state: tuple[int, tuple] = (0, ())   # the newest notice, for a restarted plant
+        self._tmp: Path | None = None  # the per-node override files (removed by stop())
 
     def command(self, node: str) -> list[str]:
+        """The node's command line: the parameter file, then a file of this launch's
+        overrides for that node, and the namespace as rcl's ``__ns`` remap.
+
+        The overrides are a second parameter file with a ``/**/<node>`` section rather than
+        ``-p node:name:=value``: a later file's section of the same name wins over the
+        first file's (rcl merges them in order), while a node-qualified ``-p`` cannot name a
+        node outside the root namespace and a plain ``-p`` loses against the file's node
+        section."""
         cmd = [sys.executable, "-m", f"mgt_twin.ros.nodes.{node}", "--ros-args", "--params-file", str(self.params_file)]
-        for k, v in self.overrides[node].items():
-            # node-qualified: a plain -p loses against the file's node section in rcl
-            cmd += ["-p", f"{NODE_NAMES[node]}:{k}:={v}"]
-        return cmd
+        if self.overrides[node]:
+            cmd += ["--params-file", str(self._override_file(node))]
+        return cmd + ["-r", f"__ns:={self.namespace}"]
+
+    def _override_file(self, node: str) -> Path:
+        import tempfile
+
+        import yaml
+        if self._tmp is None:
+            self._tmp = Path(tempfile.mkdtemp(prefix="mgt-twin-launch-"))
+        kinds = {p.name: p.kind for p in _node_module(node).PARAMS}
+        values = {k: v if kinds.get(k) is str else yaml.safe_load(v) for k, v in self.overrides[node].items()}
+        path = self._tmp / f"{NODE_NAMES[node]}.yaml"
+        path.write_text(yaml.safe_dump({f"/**/{NODE_NAMES[node]}": {"ros__parameters": values}}))
+        return path
 
     def start(self) -> "Launch":
         for node in self.nodes:
@@ -228,6 +270,10 @@ class Launch:
         if self.notice is not None:
             self.notice.close()
             self.notice = None
+        if self._tmp is not None:
+            import shutil
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            self._tmp = None
         codes = [p.returncode for p in self.procs.values()]
         # SIGINT / SIGTERM delivered by us count as a clean stop
         bad = [c for c in codes if c not in (0, -signal.SIGINT, -signal.SIGTERM)]
@@ -267,14 +313,18 @@ class Supervisor:
         self.local.node.create_subscription(DiagnosticArray, topic, self._on_diag, 10)
 
     def _on_diag(self, arr):
+        from .messages import twin_id
+        own = twin_id(self.la.namespace)
         for st in arr.status:
-            if st.name == "mgt_twin/plant" and self.duration and self.finished_at is None:
+            if st.name == "mgt_twin/plant" and st.hardware_id == own and self.duration and self.finished_at is None:
                 if any(kv.key == "finished" and kv.value == "true" for kv in st.values):
                     self.finished_at = time.monotonic()
 
     def publish(self):
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-        st = DiagnosticStatus(name=STATUS_NAME, hardware_id="MICRO-10")
+
+        from .messages import twin_id
+        st = DiagnosticStatus(name=STATUS_NAME, hardware_id=twin_id(self.la.namespace))
         lost = self._lost()
         st.level = DiagnosticStatus.ERROR if lost else DiagnosticStatus.OK
         parts = []
@@ -401,6 +451,7 @@ def check(a, extra: dict) -> None:
 
     from ..errors import UserError
     from ..model.config import load_config
+    from ..model.contract import load_contract
     from ..paths import default_config
     from .nodes import clock_node, fuel_node, irb_node, plant_node, sensor_node
     from .params import check_params_file
@@ -422,8 +473,9 @@ def check(a, extra: dict) -> None:
         spec = next(p for p in plant_node.PARAMS if p.name == "wait_subscribers")
         spec.check("command line", "--wait-subscribers: ", a.wait_subscribers)
     pfile = a.params_file or str(default_params_file())
+    ns = check_namespace(a.namespace) if a.namespace is not None else load_contract().namespace
     for mod in specs.values():
-        check_params_file(pfile, mod.NODE_NAME, mod.PARAMS)
+        check_params_file(pfile, mod.NODE_NAME, mod.PARAMS, ns)
     for node, kv in extra.items():
         by = {p.name: p for p in specs[node].PARAMS}
         for name, text in kv.items():
@@ -449,6 +501,9 @@ def main(argv=None) -> int:
     ap.add_argument("--params-file", help="ROS parameter file (default: config/nodes.yaml)")
     ap.add_argument("--lockstep", action="store_true", help="plant waits for each step's commands")
     ap.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID for all nodes")
+    ap.add_argument("--namespace", metavar="NS", help="the twin's ROS namespace (default /mgt): its topics are "
+                                                      "NS/measured/..., NS/cmd/...; two twins in two namespaces "
+                                                      "share a domain without cross-talk")
     ap.add_argument("--scenario", help="scenario name or YAML (initial state and profiles)")
     ap.add_argument("--no-noise", action="store_true", help="sensor noise off")
     ap.add_argument("--duration", type=float, help="simulated seconds the plant steps; then the launcher stops "
@@ -470,7 +525,8 @@ def main(argv=None) -> int:
     return launch(a.config, a.params_file, a.lockstep, a.domain_id, respawn=a.respawn,
                   respawn_delay_s=a.respawn_delay, linger_s=a.linger, scenario=a.scenario,
                   noise=False if a.no_noise else None, duration_s=a.duration, wait_subscribers=a.wait_subscribers,
-                  initial_speed_frac=a.initial_speed_frac, clock_rate=a.clock_rate, extra=extra)
+                  initial_speed_frac=a.initial_speed_frac, clock_rate=a.clock_rate, extra=extra,
+                  namespace=a.namespace)
 
 
 def parse_params(items) -> dict:

@@ -130,3 +130,10 @@ def step_of(stamp_ns: int | None, dt: float) -> int | None:
     if stamp_ns is None:
         return None
     return int(round(stamp_ns / (dt * 1e9)))
+
+
+def twin_id(namespace: str) -> str:
+    """The ``hardware_id`` of every status a twin puts on the global ``/diagnostics``: the
+    engine and the twin's namespace (``MICRO-10 /mgt``), so the statuses of two twins on one
+    domain stay apart and each node of a twin reads only its own twin's launcher status."""
+    return f"MICRO-10 {namespace}"

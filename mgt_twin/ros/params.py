@@ -89,12 +89,33 @@ def declare(node, specs: Sequence[Param]) -> dict:
     return out
 
 
-def check_params_file(path: str, node_name: str, specs: Sequence[Param]) -> None:
+def section_applies(key: str, fqn: str) -> bool:
+    """Whether the parameter-file section ``key`` applies to the node ``fqn`` (its fully
+    qualified name, ``/mgt/plant``), as rcl matches them: a leading ``/`` is implied, ``*``
+    stands for one name token and ``**`` for any number of them (``/**`` every node,
+    ``/**/plant`` a node called plant in any namespace).  A bare ``plant`` is ``/plant``:
+    the node in the root namespace only."""
+    pat = [t for t in ("/" + str(key).lstrip("/")).split("/")[1:]]
+    name = [t for t in fqn.split("/") if t]
+
+    def match(i: int, j: int) -> bool:
+        if i == len(pat):
+            return j == len(name)
+        if pat[i] == "**":
+            return any(match(i + 1, k) for k in range(j, len(name) + 1))
+        return j < len(name) and pat[i] in ("*", name[j]) and match(i + 1, j + 1)
+    return match(0, 0)
+
+
+def check_params_file(path: str, node_name: str, specs: Sequence[Param], namespace: str = "/") -> None:
     """Check a ROS parameter file (``node: ros__parameters: ...``) against ``specs``.
 
-    Sections ``/**`` (all nodes) and this node's own (``node`` or ``/ns/node``) are checked:
-    known parameters for type and range; in the node's own section an unknown name is an
-    error too (a typo would otherwise be silently ignored).
+    The sections that apply to the node ``<namespace>/<node_name>`` (:func:`section_applies`:
+    ``/**``, ``/**/<node_name>``, the full name) are checked: known parameters for type
+    and range; in a section for this node an unknown name is an error too (a typo would
+    otherwise be silently ignored).  A section named after the node that rcl would not apply
+    to it (``plant`` for ``/mgt/plant``: rcl reads it as ``/plant``) is an error naming the
+    forms that do, instead of parameters silently left at their defaults.
     """
     p = Path(path)
     if not p.is_file():
@@ -108,19 +129,33 @@ def check_params_file(path: str, node_name: str, specs: Sequence[Param]) -> None
         raise ConfigError(path, "(top level)", "a mapping of node names to {ros__parameters: ...}")
     by_name = {s.name: s for s in specs}
     by_name.setdefault("use_sim_time", Param("use_sim_time", False, "use /clock"))
+    fqn = f"{namespace.rstrip('/')}/{node_name}"
     for key, sec in doc.items():
         if not isinstance(sec, dict) or not isinstance(sec.get("ros__parameters"), dict):
             raise ConfigError(path, f"{key}.ros__parameters", "a mapping of parameter names to values")
-        own = str(key).strip("/").split("/")[-1] == node_name
-        if not own and key != "/**":
+        named = str(key).strip("/").split("/")[-1] == node_name
+        if not section_applies(str(key), fqn):
+            if named:
+                raise ConfigError(path, str(key), f"a section that applies to the node {fqn} "
+                                  f"(/**/{node_name} or {fqn})", key)
             continue
         for name, value in sec["ros__parameters"].items():
             spec = by_name.get(name)
             if spec is None:
-                if own:
+                if named:
                     raise ConfigError(path, f"{key}.{name}", "one of " + ", ".join(sorted(by_name)))
                 continue
             spec.check(path, f"{key}.", value)
+
+
+def node_namespace(argv: Sequence[str], default: str) -> str:
+    """The namespace a node started with ``argv`` runs in: the last ``-r/--remap __ns:=NS``
+    after ``--ros-args`` (``__ns`` is a remap rule of rcl), else ``default``."""
+    ns = default
+    for i, a in enumerate(argv[:-1]):
+        if a in ("-r", "--remap") and argv[i + 1].startswith("__ns:="):
+            ns = argv[i + 1][len("__ns:="):]
+    return ns if ns.startswith("/") else "/" + ns
 
 
 def params_files(argv: Sequence[str]) -> list[str]:

@@ -14,7 +14,7 @@ from typing import Sequence
 
 from ..errors import ConfigError, MgtTwinError
 from .domain import localhost_environ
-from .params import Param, check_params_file, params_files
+from .params import Param, check_params_file, node_namespace, params_files
 
 EXECUTOR_ENV = "MGT_TWIN_EXECUTOR"
 
@@ -94,8 +94,10 @@ def run_node(factory, node_name: str, specs: Sequence[Param], argv: Sequence[str
     # loop between callbacks and the node is destroyed cleanly
     old = {s: signal.signal(s, lambda signum, _f: stop.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
+        from ..model.contract import load_contract
+        ns = node_namespace(argv, load_contract().namespace)
         for f in params_files(argv):
-            check_params_file(f, node_name, specs)
+            check_params_file(f, node_name, specs, ns)
         try:
             rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
         except Exception as exc:  # noqa: BLE001 - rcl's parser errors are one RCLError

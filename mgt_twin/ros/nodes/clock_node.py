@@ -30,6 +30,7 @@ import time
 
 from rclpy.node import Node
 
+from ...model.contract import load_contract
 from ..params import Param, declare, engine_config
 from ..runtime import run_node
 
@@ -51,7 +52,7 @@ class ClockNode(Node):
         from rclpy.clock import Clock as RclClock
         from rclpy.clock import ClockType
         from rosgraph_msgs.msg import Clock
-        super().__init__(NODE_NAME, **kwargs)
+        super().__init__(NODE_NAME, **{"namespace": load_contract().namespace, **kwargs})
         self.prm = declare(self, PARAMS)
         if self.get_parameter("use_sim_time").value:
             from ...errors import ConfigError
@@ -70,7 +71,6 @@ class ClockNode(Node):
         self._publish()
         self.create_timer(min(self.period, 0.05), self._tick, clock=RclClock(clock_type=ClockType.STEADY_TIME))
         if self.prm["pace"]:
-            from ...model.contract import load_contract
             from ..messages import decode, loop_qos, msg_class, step_of
             c = load_contract()
             self.sps = int(round(1.0 / (cfg["sensors.sample_rate_hz"] * cfg["simulation.dt_s"])))
@@ -82,10 +82,10 @@ class ClockNode(Node):
             self.t_advance = None
             qos = loop_qos()
             sp = c.internal["shaft_speed_irb"]
-            self.create_subscription(msg_class(sp.msg_type), sp.topic, lambda m: self._on_step(m, sp.field), qos)
+            self.create_subscription(msg_class(sp.msg_type), c.rel(sp.topic), lambda m: self._on_step(m, sp.field), qos)
             for key, name in (("irb", "generator_power"), ("fuel", "fuel_command")):
                 t = c.internal[name]
-                self.create_subscription(msg_class(t.msg_type), t.topic,
+                self.create_subscription(msg_class(t.msg_type), c.rel(t.topic),
                                          lambda m, key=key: self._count(key), qos)
 
     # -- pacing --------------------------------------------------------------------------

@@ -77,7 +77,7 @@ PARAMS = SHARED + (
 
 class FuelNode(Node):
     def __init__(self, **kwargs):
-        super().__init__(NODE_NAME, **kwargs)
+        super().__init__(NODE_NAME, **{"namespace": load_contract().namespace, **kwargs})
         self.prm = declare(self, PARAMS)
         self.cfg = engine_config(self.prm["engine_config"])
         c = self.contract = load_contract()
@@ -106,23 +106,23 @@ class FuelNode(Node):
         self.tot = next(s for s in c.signals.values() if s.column == Y.T5)
         self.flow = next(s for s in c.signals.values() if s.column == Y.M_F)
         self.out = c.internal["fuel_command"]
-        self.pub = self.create_publisher(msg_class(self.out.msg_type), self.out.topic, qos)
+        self.pub = self.create_publisher(msg_class(self.out.msg_type), c.rel(self.out.topic), qos)
         self.enc = Encoder(self.out.msg_type, self.out.field, joint="fuel")
         # lockstep: the newest TOT sample queued -- the plant's sample steps wait for this
         # node's answers, so a queue in front of it would be a loop delay that never drains
         # (see the IRB node's Stalls); in normal operation one at most is queued
-        subscribe_newest(self, self.tot.msg_type, self.tot.topic, self._on_tot, sub_qos,
+        subscribe_newest(self, self.tot.msg_type, c.rel(self.tot.topic), self._on_tot, sub_qos,
                          newest_only=self.prm["lockstep"])
         # the flow reading only serves a bumpless restart: always volatile and the newest
         # queued, so it is a live reading, never a replayed or queued old one
-        subscribe_newest(self, self.flow.msg_type, self.flow.topic, self._on_flow, loop_qos())
+        subscribe_newest(self, self.flow.msg_type, c.rel(self.flow.topic), self._on_flow, loop_qos())
         for key, name, conv in (("tot_ref", "tot_ref", c_to_k),
                                 ("mode", "fuel_mode", lambda v: int(bool(v))),
                                 ("m_open", "fuel_open_loop", float)):
             t = c.commands[name]
             if key == "tot_ref" and t.unit != "degC":
                 conv = float
-            self.create_subscription(msg_class(t.msg_type), t.topic,
+            self.create_subscription(msg_class(t.msg_type), c.rel(t.topic),
                                      lambda m, key=key, t=t, conv=conv: self.cmd.__setitem__(
                                          key, conv(decode(m, t.field)[0])), 10)
 

@@ -90,7 +90,7 @@ PARAMS = SHARED + (
 
 class IRBNode(Node):
     def __init__(self, **kwargs):
-        super().__init__(NODE_NAME, **kwargs)
+        super().__init__(NODE_NAME, **{"namespace": load_contract().namespace, **kwargs})
         self.prm = declare(self, PARAMS)
         self.cfg = engine_config(self.prm["engine_config"])
         c = self.contract = load_contract()
@@ -112,18 +112,18 @@ class IRBNode(Node):
         pw = next(s for s in c.signals.values() if s.column == Y.P_EL)
         # the power reading: volatile and the newest queued, a live reading, never a replayed
         # or queued old one (see Stalls)
-        subscribe_newest(self, pw.msg_type, pw.topic, lambda m: self._on_power(pw.to_si(float(decode(m, pw.field)[0]))),
+        subscribe_newest(self, pw.msg_type, c.rel(pw.topic), lambda m: self._on_power(pw.to_si(float(decode(m, pw.field)[0]))),
                          loop_qos())
         qos, sub_qos = loop_qos(latched=True), loop_qos(latched=self.prm["lockstep"])
         sp = c.internal["shaft_speed_irb"]
         self.speed_field = sp.field
         self.out = c.internal["generator_power"]
-        self.pub = self.create_publisher(msg_class(self.out.msg_type), self.out.topic, qos)
+        self.pub = self.create_publisher(msg_class(self.out.msg_type), c.rel(self.out.topic), qos)
         self.enc = Encoder(self.out.msg_type, self.out.field, joint="generator")
         # lockstep: the newest speed sample queued (Stalls)
-        subscribe_newest(self, sp.msg_type, sp.topic, self._on_speed, sub_qos, newest_only=self.prm["lockstep"])
+        subscribe_newest(self, sp.msg_type, c.rel(sp.topic), self._on_speed, sub_qos, newest_only=self.prm["lockstep"])
         n = c.commands["n_ref"]
-        self.create_subscription(msg_class(n.msg_type), n.topic, lambda m: self._on_nref(decode(m, n.field)[0]), 10)
+        self.create_subscription(msg_class(n.msg_type), c.rel(n.topic), lambda m: self._on_nref(decode(m, n.field)[0]), 10)
 
     def _initial(self):
         """Controller state of the run's initial state (start, or a restarted plant)."""

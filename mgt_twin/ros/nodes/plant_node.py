@@ -112,7 +112,7 @@ from ...model.plant import Plant
 from ...model.start import initial_state
 from .. import notice
 from ..lockstep import LOST, PAIRED, CommandChannel
-from ..messages import Encoder, decode, loop_qos, msg_class, step_of
+from ..messages import Encoder, decode, loop_qos, msg_class, step_of, twin_id
 from ..params import SHARED, Param, declare, engine_config
 from ..runtime import run_node
 from ..safe_action import FuelLoss, OverspeedTrip, SpeedHold
@@ -177,7 +177,7 @@ class PlantNode(Node):
     """The plant on the graph (see the module docstring)."""
 
     def __init__(self, **kwargs):
-        super().__init__(NODE_NAME, **kwargs)
+        super().__init__(NODE_NAME, **{"namespace": load_contract().namespace, **kwargs})
         self.prm = prm = declare(self, PARAMS)
         self.cfg = engine_config(prm["engine_config"])
         self.contract = c = load_contract()
@@ -248,19 +248,19 @@ class PlantNode(Node):
         sub_qos = loop_qos(latched=self.lockstep)
         # publishers: the 100 Hz speed for the IRB; every truth topic at the sample instants
         sp = c.internal["shaft_speed_irb"]
-        self.speed_pub = self.create_publisher(msg_class(sp.msg_type), sp.topic, qos)
+        self.speed_pub = self.create_publisher(msg_class(sp.msg_type), c.rel(sp.topic), qos)
         self.speed_enc = Encoder(sp.msg_type, sp.field)
         self.truth = {}
         for name, sig in c.signals.items():
             topic = c.truth_topic(name)
-            self.truth[name] = (sig, self.create_publisher(msg_class(sig.msg_type), topic, qos),
+            self.truth[name] = (sig, self.create_publisher(msg_class(sig.msg_type), c.rel(topic), qos),
                                 Encoder(sig.msg_type, sig.field, variance=0.0))
         self.tot_name = next(n for n, s in c.signals.items() if s.column == Y.T5)
         self.tail = [(sig, pub, enc) for name, (sig, pub, enc) in self.truth.items() if name != self.tot_name]
         self.subs = {}
         for key in ("generator_power", "fuel_command"):
             t = c.internal[key]
-            self.subs[key] = self.create_subscription(msg_class(t.msg_type), t.topic,
+            self.subs[key] = self.create_subscription(msg_class(t.msg_type), c.rel(t.topic),
                                                       lambda m, key=key: self._on_cmd(key, m), sub_qos)
         d = c.internal["diagnostics"]
         self.diag_pub = self.create_publisher(DiagnosticArray, d.topic, 10)
@@ -327,8 +327,9 @@ class PlantNode(Node):
 
     def _on_diagnostics(self, arr):
         """The launcher's status on /diagnostics: see :meth:`_note_lost`."""
+        own = twin_id(self.get_namespace())
         for st in arr.status:
-            if st.name != LAUNCHER_STATUS:
+            if st.name != LAUNCHER_STATUS or st.hardware_id != own:      # another twin's launcher
                 continue
             vals = {kv.key: kv.value for kv in st.values}
             seq = vals.get("seq", "")
@@ -452,7 +453,7 @@ class PlantNode(Node):
         return (self.speed_pub.get_subscription_count() >= 1
                 and all(pub.get_subscription_count() >= need for _, pub, _ in self.truth.values())
                 and all(s.get_publisher_count() >= 1 for s in self.subs.values())
-                and self.count_subscribers(tot_meas) >= 1 and self.count_publishers(tot_meas) >= 1)
+                and self.count_subscribers(c.rel(tot_meas)) >= 1 and self.count_publishers(c.rel(tot_meas)) >= 1)
 
     def _settled_ready(self) -> bool:
         """Ready, and for 0.3 s: let discovery settle on the far side too."""
@@ -682,10 +683,12 @@ class PlantNode(Node):
                 age = self.fuel.age(self.k)
                 no_tot = self.cause["fuel_command"] == "sensors" or "sensors" in self.lost_nodes
                 what = "no measured TOT for the fuel controller" if no_tot else "fuel command lost"
-                stale.append(f"{what} ({topics['fuel_command'].topic} silent {age:.2f} s): {self.fuel.describe()}")
+                topic = self.resolve_topic_name(self.contract.rel(topics['fuel_command'].topic))
+                stale.append(f"{what} ({topic} silent {age:.2f} s): {self.fuel.describe()}")
             if self.speed_hold.active and not self.trip.active:
                 age = self.speed_hold.age(self.k)
-                stale.append(f"generator-power command lost ({topics['generator_power'].topic} silent {age:.2f} s): "
+                topic = self.resolve_topic_name(self.contract.rel(topics['generator_power'].topic))
+                stale.append(f"generator-power command lost ({topic} silent {age:.2f} s): "
                              f"{self.speed_hold.describe(self.p_el)}")
         level = DiagnosticStatus.OK
         if bits & WARN_BITS:
@@ -710,7 +713,7 @@ class PlantNode(Node):
         self.status_acc = 0
         level, stale = self._level(bits)
         self.diag_key = self._state_key(level)
-        st = DiagnosticStatus(name="mgt_twin/plant", hardware_id="MICRO-10")
+        st = DiagnosticStatus(name="mgt_twin/plant", hardware_id=twin_id(self.get_namespace()))
         st.level = level
         st.message = "; ".join(stale + describe_status(bits)) or ("finished" if self.finished else "OK")
         vals = {"step": str(self.k), "sim_time_s": f"{self.k * self.dt:.3f}", "status_bits": str(bits),

@@ -35,7 +35,7 @@ from rclpy.node import Node
 from ...model.contract import load_contract
 from ...model.layout import Y
 from ...validation.scoring import band_ratio, score_signal
-from ..messages import decode, loop_qos, msg_class, step_of
+from ..messages import decode, loop_qos, msg_class, step_of, twin_id
 from ..params import Param, declare, engine_config
 from ..runtime import run_node
 
@@ -132,7 +132,7 @@ class ResidualMonitorNode(Node):
     """Residual levels of every output signal on /diagnostics (see the module docstring)."""
 
     def __init__(self, **kwargs):
-        super().__init__(NODE_NAME, **kwargs)
+        super().__init__(NODE_NAME, **{"namespace": load_contract().namespace, **kwargs})
         self.prm = prm = declare(self, PARAMS)
         self.cfg = engine_config(prm["engine_config"])
         c = self.contract = load_contract()
@@ -151,8 +151,8 @@ class ResidualMonitorNode(Node):
         for name, ch in self.ch.items():
             sig = ch.sig
             cls = msg_class(sig.msg_type)
-            self.create_subscription(cls, sig.topic, lambda m, n=name: self._on(n, "twin", m), qos)
-            self.create_subscription(cls, bench_topic(c, name, prm["bench_prefix"]),
+            self.create_subscription(cls, c.rel(sig.topic), lambda m, n=name: self._on(n, "twin", m), qos)
+            self.create_subscription(cls, c.rel(bench_topic(c, name, prm["bench_prefix"])),
                                      lambda m, n=name: self._on(n, "bench", m), qos)
         self.diag_pub = self.create_publisher(DiagnosticArray, c.internal["diagnostics"].topic, 10)
 
@@ -173,7 +173,7 @@ class ResidualMonitorNode(Node):
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
         for name, ch in self.ch.items():
-            st = DiagnosticStatus(name=f"mgt_twin/residual/{name}", hardware_id="MICRO-10")
+            st = DiagnosticStatus(name=f"mgt_twin/residual/{name}", hardware_id=twin_id(self.get_namespace()))
             st.level = bytes([ch.level])
             t, tw, be, band = ch.last
             if ch.level == OK:
@@ -203,7 +203,7 @@ class ResidualMonitorNode(Node):
         j = sum(r[1] for r in res.values()) / len(res)
         jr = sum(r[2] for r in res.values()) / len(res)
         within = sum(bool(r[0]["within_uncertainty"]) for r in res.values())
-        st = DiagnosticStatus(name=SUMMARY, hardware_id="MICRO-10")
+        st = DiagnosticStatus(name=SUMMARY, hardware_id=twin_id(self.get_namespace()))
         st.level = bytes([OK if within == len(res) else WARN])
         t = max(ch.last[0] for ch in scored.values())
         st.message = (f"{within} of {len(res)} signals within their sensor band; J {j:.3g} so far, "

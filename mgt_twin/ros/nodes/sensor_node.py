@@ -45,7 +45,7 @@ IGNORED_SHARED = ("scenario", "initial_speed_frac")
 
 class SensorNode(Node):
     def __init__(self, **kwargs):
-        super().__init__(NODE_NAME, **kwargs)
+        super().__init__(NODE_NAME, **{"namespace": load_contract().namespace, **kwargs})
         self.prm = declare(self, PARAMS)
         self.cfg = engine_config(self.prm["engine_config"])
         c = self.contract = load_contract()
@@ -61,8 +61,8 @@ class SensorNode(Node):
         self.pubs = {}
         for name, sig in c.signals.items():
             cls = msg_class(sig.msg_type)
-            self.pubs[name] = (self.create_publisher(cls, sig.topic, qos), Encoder(sig.msg_type, sig.field))
-            self.create_subscription(cls, c.truth_topic(name), lambda m, name=name: self._on_truth(name, m), sub_qos)
+            self.pubs[name] = (self.create_publisher(cls, c.rel(sig.topic), qos), Encoder(sig.msg_type, sig.field))
+            self.create_subscription(cls, c.rel(c.truth_topic(name)), lambda m, name=name: self._on_truth(name, m), sub_qos)
 
     def _on_truth(self, name, msg):
         sig = self.contract.signals[name]
