@@ -70,7 +70,7 @@ def test_late_and_missing_readings_are_counted(cfg, hot):
     st.finish()
     s = st.samples()
     assert s["late"] == 1 and s["held"] == 1 and s["stepped"] == n, s
-    assert st.summary()["overall"]["samples"] == s
+    assert st.summary()["overall"]["stream"] == s
 
 
 def test_nothing_before_the_initial_state_has_its_readings(cfg, hot):

@@ -31,6 +31,8 @@ COMMANDS = {
     "bench-diagnosis": "bench_diagnosis",
     "import-csv": "import_csv",
     "replay": "replay",
+    "play": "play",
+    "shadow": "shadow",
     "launch": "launch",
     "effects": "effects",
     "calibrate": "calibrate",

@@ -54,6 +54,7 @@ REQUIRED_SIGNALS = ("fuel_mass_flow", "compressor_inlet_temperature", "compresso
 SPEED_SOURCES = ("cmd:n_ref", "shaft_speed")
 NREF_FROM_SPEED_S = 1.0     # an N_ref taken from the measured speed is its 1 s centred mean
 FRAME = "micro10"
+TWIN_PREFIX = "twin"        # a result bag's twin readings: <namespace>/twin/<signal> (write_bag's twin_si)
 
 
 def typestore():
@@ -127,7 +128,7 @@ def _message(ts, msg_type: str, value: float, ns: int, variance: float = 0.0, na
 def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.ndarray],
               commands: dict[str, np.ndarray], *, start_ns: int = START_NS, metadata: dict | None = None,
               contract: Contract | None = None, overwrite: bool = False, compress: bool = True,
-              omit_nan: bool = False) -> Path:
+              omit_nan: bool = False, twin_si: dict[str, np.ndarray] | None = None) -> Path:
     """Write a rosbag2 MCAP bag directory at ``path`` (atomically).
 
     ``measured_si[name]`` (n,) SI values of every measured contract signal;
@@ -137,7 +138,10 @@ def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.nda
     ``zstd_fast`` layout; read by rosbag2, Foxglove, PlotJuggler and the ``mcap``
     library alike) -- about a third of the uncompressed size.  ``omit_nan``: a NaN
     measured sample is not written at all (a logger dropout: the reader masks and counts
-    it) instead of being written as a NaN message.
+    it) instead of being written as a NaN message.  ``twin_si[name]``: a twin's reading of
+    the signal beside the bench's, on ``<namespace>/twin/<name>`` (:data:`TWIN_PREFIX`; same
+    type and unit; the reader leaves these topics alone, so the bag still compares as the
+    bench's).
     """
     from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
     con = contract or load_contract()
@@ -171,6 +175,11 @@ def write_bag(path: str | Path, cfg: EngineConfig, measured_si: dict[str, np.nda
                 var = (sigma_k * sig.accuracy(cfg, si)) ** 2
                 conn = writer.add_connection(sig.topic, sig.msg_type, typestore=ts)
                 streams.append((conn, sig.msg_type, sig.from_si(si), var))
+            for name, si in (twin_si or {}).items():
+                sig = con.signals[name]
+                si = np.asarray(si, float)
+                conn = writer.add_connection(f"{con.namespace}/{TWIN_PREFIX}/{name}", sig.msg_type, typestore=ts)
+                streams.append((conn, sig.msg_type, sig.from_si(si), np.zeros(n)))
             for key in COMMANDS:
                 if cmd_vals[key] is None:
                     continue
@@ -414,6 +423,15 @@ def _mcap_records(file: Path) -> tuple[list[tuple[str, str, int, bytes]], dict]:
                            "corrupt -- copy it again or re-record it")
         integ["summary_crc"] = True
     return out, integ
+
+
+def raw_messages(path: str | Path) -> list[tuple[str, str, int, bytes]]:
+    """(topic, type, log time ns, CDR bytes) of every message of a bag, in file order, every
+    CRC checked: what a player republishes unchanged."""
+    out: list[tuple[str, str, int, bytes]] = []
+    for src in _sources(Path(path)):
+        out += (_mcap_records(src.path) if src.kind == "mcap" else _sqlite_records(src.path))[0]
+    return out
 
 
 def _sqlite_records(path: Path) -> tuple[list[tuple[str, str, int, bytes]], dict]:

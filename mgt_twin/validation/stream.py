@@ -71,12 +71,13 @@ class StreamingTwin:
     range; ``finish()`` the rest at the end of the run; ``summary()`` compare's figures.
     """
 
-    def __init__(self, cfg: EngineConfig, *, closed_loop: bool = False, source: str = "live bench") -> None:
+    def __init__(self, cfg: EngineConfig, *, closed_loop: bool = False, source: str = "live bench",
+                 lookahead_s: float = LOOKAHEAD_S) -> None:
         self.cfg, self.closed_loop, self.source = cfg, closed_loop, source
         self.con = load_contract()
         fs = float(cfg["sensors.sample_rate_hz"])
         self.fs, self.ts_ns = fs, int(round(1e9 / fs))
-        self.lookahead = int(round(LOOKAHEAD_S * fs))
+        self.lookahead = int(round(lookahead_s * fs))
         self.context = int(round(CONTEXT_S * fs))
         self.start_n = int(round(START_S * fs))
         self.t0_ns: int | None = None
@@ -207,6 +208,8 @@ class StreamingTwin:
         if not self.ready() and not (final and self.n > 0):
             return self.done, self.done
         b = self.n if final else self.n - self.lookahead
+        if not final and self.lookahead == 0:
+            b = self._complete_until(b)
         a = self.done
         if b <= a:
             return a, a
@@ -225,6 +228,27 @@ class StreamingTwin:
         self.y.a[a:b] = r.y[0]
         self.done = b
         return a, b
+
+    def _complete_until(self, b: int) -> int:
+        """With no lookahead: the newest sample is final once its readings are all in (every
+        topic that had one in the sample before has one), so it is stepped as soon as the
+        bench has published it; the ones before it are final anyway."""
+        return b if self._complete(b - 1) else b - 1     # a period later it is final anyway
+
+    def _complete(self, k: int) -> bool:
+        if k <= 0:
+            return True
+        for name in self.con.signals:
+            c = self._cnt[name]
+            c.ensure(k + 1)
+            if not np.isnan(c.a[k - 1]) and np.isnan(c.a[k]):
+                return False
+        for key in COMMAND_KEYS:
+            g = self._cmd[key]
+            g.ensure(k + 1)
+            if not np.isnan(g.a[k - 1]) and np.isnan(g.a[k]):
+                return False
+        return True
 
     def finish(self) -> tuple[int, int]:
         """The run has ended: the last samples (windows shrinking at the end, as compare's)."""
@@ -262,7 +286,7 @@ class StreamingTwin:
                    if s.role == "output" or (self.closed_loop and n == "fuel_mass_flow" and u[:, U.FUEL_MODE].any())]
         y = self.y.a[:self.done]
         signals, _ = _score_outputs(outputs, rec, self.cfg, y, in_ok, {}, False, lambda f: None)
-        overall = {"bag": self.source, **summarise(signals, rec, in_ok), "samples": self.samples(),
+        overall = {"bag": self.source, **summarise(signals, rec, in_ok), "stream": self.samples(),
                    "initial_state": json_safe(self.info), "twin_status_bits": int(self.status),
                    "fuel": ("closed loop on cmd/tot_ref where cmd/fuel_closed_loop, measured elsewhere"
                             if self.closed_loop else "measured (open loop)")}

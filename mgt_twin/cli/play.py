@@ -1,0 +1,46 @@
+"""``mgt-twin play BAG``: publish a bench bag's readings live, at their recorded pace."""
+from __future__ import annotations
+
+import json
+import os
+
+from . import args as a
+
+HELP = "publish a bench bag's measured/* and cmd/* readings live under a namespace (a bench for shadow)"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("bag", help="bag directory or .mcap")
+    p.add_argument("--namespace", default="/mgt", metavar="NS", help="publish under NS (default /mgt): "
+                   "NS/measured/<signal>, NS/cmd/<command>")
+    p.add_argument("--rate", type=a.positive, default=1.0, help="times the recorded pace (default 1: real time)")
+    p.add_argument("--wait-subscribers", type=int, default=0, metavar="N",
+                   help="hold the first message until every topic has N subscribers (at most 30 s)")
+    p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: the environment's, or 0)")
+    p.add_argument("--json", action="store_true", help="print what was played as JSON")
+
+
+def run(args) -> int:
+    import signal
+
+    from ..errors import UserError
+    from ..ros.launcher import check_namespace
+    from ..ros.player import play
+    ns = check_namespace(args.namespace)
+    if args.wait_subscribers < 0:
+        raise UserError("command line", "--wait-subscribers", "a count >= 0", args.wait_subscribers)
+    dom = args.domain_id if args.domain_id is not None else int(os.environ.get("ROS_DOMAIN_ID", "0") or 0)
+    if not 0 <= dom <= 232:
+        raise UserError("command line", "--domain-id", "a ROS_DOMAIN_ID in [0, 232]", dom)
+    stop: list = []
+    old = {s: signal.signal(s, lambda n, _f: stop.append(n)) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        res = play(args.bag, namespace=ns, rate=args.rate, wait_subscribers=args.wait_subscribers, domain_id=dom,
+                   stop=stop)
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+    print(json.dumps(res, indent=2) if args.json else
+          f"played {res['messages']} messages of {res['bag']} on {res['topics']} topics under {ns} "
+          f"({res['bag_span_s']:g} s at {args.rate:g}x in {res['wall_s']:g} s)")
+    return 0

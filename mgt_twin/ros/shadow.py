@@ -1,0 +1,297 @@
+"""``mgt-twin shadow``: the twin beside a running bench, on the bench's live topics.
+
+The shadow subscribes to a bench's readings under its namespace (``--bench NS``: the
+contract's ``measured/*`` and ``cmd/*`` names, e.g. ``/bench/measured/turbine_outlet_temperature``)
+and runs two :class:`~mgt_twin.validation.stream.StreamingTwin` of the same config on them:
+
+* the **live** twin steps on every sample as it arrives (input windows cut at the newest
+  reading, as compare's are at a record's end), publishes its readings on
+  ``<twin ns>/measured/*`` (default ``<bench>/twin``) and, per sample, each signal's residual
+  status on the global ``/diagnostics`` (``mgt_twin/shadow/<signal>``, ``hardware_id`` the
+  twin's, :func:`~mgt_twin.ros.messages.twin_id`) with the summary ``mgt_twin/shadow``: J so
+  far and over the last ``RECENT_S`` (30 s; J = the mean over signals of mean |error| / band,
+  1 = the band's edge), the signals within band, the samples received, held and late;
+* the **exact** twin runs ``LOOKAHEAD_S`` (2.5 s) behind the bench, with compare's centred
+  input windows, so its figures are compare's on the same readings to round-off (the live
+  twin's differ by up to a few hundredths of a percentage point on a hot start, the price of
+  answering each sample at once).
+
+A signal whose exact-twin error over the last ``RECENT_S`` exceeds ``FLAG_RATIO`` (1.5) bands,
+from ``FLAG_SETTLE_S`` (60 s) of bench time on, is *flagged* once (``flags``: ``{t_s, name,
+kind, signal}``, ``t_s`` bench seconds from its first sample; ``kind`` ``residual``); ``name``
+is what names the cause (``null``: no health tracker names one yet).
+
+When the bench has been silent for ``idle_s`` the shadow finishes both twins, writes the
+result bag (the bench's readings as the twin used them, plus the exact twin's readings on
+``<namespace>/twin/*``; :func:`mgt_twin.io.bag.write_bag`) whose ``compare`` gives the same
+figures, and returns the summary.  A bench topic silent for ``SILENT_S`` (2 s) while others
+run is reported (WARN, naming it); its samples are held and counted, and the twin goes on
+bumpless when it returns.
+"""
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+
+from ..model.contract import load_contract
+from ..validation.scoring import REL_FLOOR
+from ..validation.stream import StreamingTwin
+
+RECENT_S = 30.0         # s of bench time: the window of "J over the last 30 s" and of a flag
+FLAG_RATIO = 1.5        # a flag: the exact twin's error over the last RECENT_S beyond 1.5 bands ...
+FLAG_SETTLE_S = 60.0    # ... from this bench time on (the initial state's own error settles over the first
+                        # minute: 1.3-1.5 bands of TOT on a clean hot start until then, 0.7 over the run)
+SILENT_S = 2.0          # s (wall): a bench topic silent this long while others run is reported
+FIRST_WAIT_S = 60.0     # s (wall): how long the shadow waits for the bench's first reading
+NODE_NAME = "shadow"
+QOS_DEPTH = 1000
+
+
+class _Residual:
+    """One signal's residual as compare judges it, over the run and the last ``RECENT_S``:
+    mean |error| over mean band, both relative to the reading (floored at ``REL_FLOOR`` of
+    the largest reading so far, as compare floors it), so 1 is the edge of the band."""
+
+    def __init__(self, n_recent: int) -> None:
+        self.recent: deque = deque(maxlen=n_recent)
+        self.err = self.band = 0.0               # sums over the run
+        self.r_err = self.r_band = 0.0           # sums over the window
+        self.n = 0
+        self.peak = 0.0
+        self.flagged_at: float | None = None
+
+    def add(self, diff: float, meas: float, band: float) -> None:
+        self.peak = max(self.peak, abs(meas))
+        den = max(abs(meas), REL_FLOOR * self.peak, 1e-12)
+        e, b = abs(diff) / den, band / den
+        if len(self.recent) == self.recent.maxlen:
+            oe, ob = self.recent[0]
+            self.r_err -= oe
+            self.r_band -= ob
+        self.recent.append((e, b))
+        self.r_err += e
+        self.r_band += b
+        self.err += e
+        self.band += b
+        self.n += 1
+
+    def j(self) -> float:
+        return self.err / self.band if self.band > 0 else 0.0
+
+    def j_recent(self) -> float:
+        return self.r_err / self.r_band if self.r_band > 0 else 0.0
+
+
+class Shadow:
+    """The shadow twin's ROS side (module docstring): subscriptions, publishers, the loop."""
+
+    def __init__(self, cfg, bench: str, twin_ns: str | None = None, *, closed_loop: bool = False,
+                 domain_id: int = 0, idle_s: float = 5.0) -> None:
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+        from .runtime import LocalNode
+        self.cfg, self.c = cfg, load_contract()
+        self.bench, self.twin_ns = bench.rstrip("/"), (twin_ns or f"{bench.rstrip('/')}/twin").rstrip("/")
+        self.idle_s = idle_s
+        self.exact = StreamingTwin(cfg, closed_loop=closed_loop, source=f"live bench {self.bench}")
+        self.live = StreamingTwin(cfg, closed_loop=closed_loop, source=f"live bench {self.bench}", lookahead_s=0.0)
+        self.local = LocalNode(NODE_NAME, domain_id)
+        node = self.local.node
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+        self.last_msg: float | None = None
+        self.topic_seen: dict[str, float] = {}
+        self.silent: set[str] = set()
+        self.subs = []
+        self._subscribe(node, qos)
+        self._publishers(node, qos)
+        fs = float(cfg["sensors.sample_rate_hz"])
+        outputs = [n for n, s in self.c.signals.items() if s.role == "output"]
+        self.res = {n: _Residual(int(round(RECENT_S * fs))) for n in outputs}          # live: the statuses
+        self.res_exact = {n: _Residual(int(round(RECENT_S * fs))) for n in outputs}    # exact: the flags
+        self.flags: list[dict] = []
+        self.latency_ms: list[float] = []
+        self._arrived: dict[int, float] = {}     # sample -> wall time its first reading arrived
+
+    # --- wiring ---------------------------------------------------------------------------
+    def _subscribe(self, node, qos) -> None:
+        from ..units import c_to_k
+        from .messages import decode, msg_class
+        for name, sig in self.c.signals.items():
+            topic = self.c.in_namespace(sig.topic, self.bench)
+
+            def on(m, name=name, sig=sig, topic=topic):
+                v, stamp = decode(m, sig.field)
+                self._note(topic, stamp)
+                for st in (self.exact, self.live):
+                    st.put(name, sig.to_si(float(v)), stamp)
+            self.subs.append(node.create_subscription(msg_class(sig.msg_type), topic, on, qos))
+        for key, top in self.c.commands.items():
+            topic = self.c.in_namespace(top.topic, self.bench)
+
+            def on_cmd(m, key=key, top=top, topic=topic):
+                v, stamp = decode(m, top.field)
+                v = c_to_k(float(v)) if key == "tot_ref" else float(v)
+                self._note(topic, stamp)
+                for st in (self.exact, self.live):
+                    st.put_command(key, v, stamp)
+            self.subs.append(node.create_subscription(msg_class(top.msg_type), topic, on_cmd, qos))
+
+    def _publishers(self, node, qos) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        from .messages import Encoder, msg_class
+        self.pubs = {}
+        for name, sig in self.c.signals.items():
+            self.pubs[name] = (node.create_publisher(msg_class(sig.msg_type), self.c.in_namespace(sig.topic, self.twin_ns),
+                                                     qos), Encoder(sig.msg_type, sig.field), sig)
+        self.diag = node.create_publisher(DiagnosticArray, self.c.internal["diagnostics"].topic, 50)
+
+    def _note(self, topic: str, stamp) -> None:
+        now = time.monotonic()
+        self.last_msg = now
+        self.topic_seen[topic] = now
+        st = self.live
+        k = st.newest if stamp is None else int(math.floor((int(stamp) - (st.t0_ns or int(stamp))) / st.ts_ns + 0.5))
+        self._arrived.setdefault(max(k, 0), now)
+
+    # --- the loop ---------------------------------------------------------------------------
+    def step(self) -> None:
+        """Step both twins over what became final; publish the live twin's samples, flag on
+        the exact twin's."""
+        a, b = self.live.advance()
+        if b > a:
+            self._publish_live(a, b)
+        a, b = self.exact.advance()
+        if b > a:
+            self._flag(a, b)
+
+    def _ratios(self, st: StreamingTwin, twin: dict, a: int, b: int, res: dict) -> None:
+        """|twin - bench| / band of every sample of [a, b) into the residual windows ``res``."""
+        rec = st.record(a, b)
+        for name, r in res.items():
+            meas = rec.signals[name]
+            band = self.c.signals[name].accuracy(self.cfg, np.where(np.isfinite(meas), meas, twin[name]))
+            sig = self.c.signals[name]
+            mw, tw, bw = sig.from_si(meas), sig.from_si(twin[name]), band
+            for i in range(b - a):
+                if np.isfinite(mw[i]):
+                    r.add(float(tw[i] - mw[i]), float(mw[i]), float(bw[i]))
+
+    def _flag(self, a: int, b: int) -> None:
+        """A signal whose exact-twin error over the last RECENT_S leaves its band: flagged once."""
+        st = self.exact
+        self._ratios(st, st.twin_readings(a, b), a, b, self.res_exact)
+        for name, r in self.res_exact.items():
+            t = (b - 1) / st.fs
+            if r.flagged_at is None and t >= FLAG_SETTLE_S and r.n >= r.recent.maxlen and r.j_recent() > FLAG_RATIO:
+                r.flagged_at = t
+                self.flags.append({"t_s": round(r.flagged_at, 2), "name": None, "kind": "residual", "signal": name})
+
+    def _publish_live(self, a: int, b: int) -> None:
+        st = self.live
+        twin = st.twin_readings(a, b)
+        for name, (pub, enc, sig) in self.pubs.items():
+            for i in range(b - a):
+                pub.publish(enc.fill(float(sig.from_si(twin[name][i])), st.t0_ns + (a + i) * st.ts_ns))
+        self._ratios(st, twin, a, b, self.res)
+        self._publish_status(b)
+
+    def _publish_status(self, b: int) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+        from .messages import twin_id
+        hw = twin_id(self.twin_ns)
+        arr = DiagnosticArray()
+        arr.header.stamp = self.local.node.get_clock().now().to_msg()
+        for name, r in self.res.items():
+            st = DiagnosticStatus(name=f"mgt_twin/shadow/{name}", hardware_id=hw)
+            out = r.j_recent() > 1.0
+            st.level = DiagnosticStatus.WARN if out else DiagnosticStatus.OK
+            st.message = (f"outside its band over the last {RECENT_S:g} s" if out else "within its band")
+            st.values = [KeyValue(key="j", value=f"{r.j():.4f}"), KeyValue(key="j_recent", value=f"{r.j_recent():.4f}")]
+            arr.status.append(st)
+        js = [r.j() for r in self.res.values() if r.n]
+        jr = [r.j_recent() for r in self.res.values() if r.n]
+        summ = DiagnosticStatus(name="mgt_twin/shadow", hardware_id=hw)
+        silent = sorted(self.silent)
+        summ.level = DiagnosticStatus.WARN if silent or self.flags else DiagnosticStatus.OK
+        summ.message = ("bench topic silent: " + ", ".join(silent) if silent else
+                        f"{len(self.flags)} signal(s) flagged" if self.flags else "following the bench")
+        s = self.live.samples()
+        vals = {"J": f"{np.mean(js) if js else 0.0:.4f}", "J_recent": f"{np.mean(jr) if jr else 0.0:.4f}",
+                "signals_within": str(sum(1 for r in self.res.values() if r.n and r.j() <= 1.0)),
+                "sample": str(b - 1), "bench": self.bench, **{f"samples_{k}": str(v) for k, v in s.items()}}
+        summ.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
+        arr.status.append(summ)
+        self.diag.publish(arr)
+        now = time.monotonic()
+        for k in [k for k in self._arrived if k < b]:
+            self.latency_ms.append(1e3 * (now - self._arrived.pop(k)))
+
+    def _check_silent(self) -> None:
+        now = time.monotonic()
+        if self.last_msg is None or now - self.last_msg > SILENT_S:
+            return                                  # the whole bench is quiet: the idle rule applies
+        self.silent = {t for t, seen in self.topic_seen.items() if now - seen > SILENT_S}
+
+    def run(self, stop=None, first_wait_s: float = FIRST_WAIT_S) -> None:
+        """Follow the bench until it has been silent for ``idle_s`` (or ``stop`` fills)."""
+        from ..errors import UserError
+        stop = stop if stop is not None else []
+        t_start = time.monotonic()
+        next_step = 0.0
+        while not stop:
+            self.local.ex.spin_once(timeout_sec=0.01)
+            now = time.monotonic()
+            if self.last_msg is None:
+                if now - t_start > first_wait_s:
+                    raise UserError("--bench", self.bench, f"a bench publishing on {self.bench}/measured/* "
+                                    f"(nothing in {first_wait_s:g} s)")
+                continue
+            if now >= next_step:
+                self.step()
+                self._check_silent()
+                next_step = now + 0.02
+            if now - self.last_msg > self.idle_s:
+                break
+
+    def finish(self, out: str | Path | None = None, overwrite: bool = False) -> dict:
+        """Finish both twins, write the result bag, the summary (``mgt-twin shadow --json``)."""
+        a, b = self.live.finish()
+        if b > a:
+            self._publish_live(a, b)
+        a, b = self.exact.finish()
+        if b > a:
+            self._flag(a, b)
+        res = self.exact.summary()
+        if out is not None:
+            self._write(out, overwrite)
+        lat = np.array(self.latency_ms) if self.latency_ms else np.zeros(1)
+        live = self.live.summary()
+        return {"signals": res["signals"], "samples": self.exact.samples(), "flags": self.flags,
+                "overall": {**res["overall"], "bench": self.bench, "twin_namespace": self.twin_ns,
+                            "result_bag": str(out) if out is not None else None,
+                            "live_mean_rel_error_pct": {n: e["mean_rel_error_pct"] for n, e in live["signals"].items()},
+                            "status_latency_ms": {"median": round(float(np.median(lat)), 2),
+                                                  "p99": round(float(np.percentile(lat, 99)), 2),
+                                                  "samples": len(self.latency_ms)}}}
+
+    def _write(self, out, overwrite: bool) -> None:
+        from ..io.bag import write_bag
+        st = self.exact
+        rec = st.record(0, st.done)
+        from ..model.sensors import SensorEmulator
+        lag = SensorEmulator(self.cfg, noise=False)
+        twin = {n: lag.lag_batch(n, st.y.a[:st.done, s.column]) for n, s in self.c.signals.items()} if st.done else {}
+        measured = {n: v for n, v in rec.signals.items() if rec.mask[n].any()}
+        write_bag(out, self.cfg, measured, rec.commands, start_ns=int(st.t0_ns or 0), overwrite=overwrite,
+                  omit_nan=True, twin_si=twin,
+                  metadata={"shadow": {"bench": self.bench, "samples": st.samples()}})
+
+    def close(self) -> None:
+        self.local.close()
