@@ -443,8 +443,10 @@ def test_bench_live_keys():
     """mgt_twin.ros.live_benchmark measures both live figures (short windows here; speed goals
     live in ``mgt-twin bench``, never in timed tests)."""
     from mgt_twin.ros.live_benchmark import bench_live
-    r = bench_live(live_seconds=3.0, lockstep_seconds=5.0)
+    r = bench_live(live_seconds=3.0, lockstep_seconds=5.0, shadow_seconds=15.0)
     print(f"\nbench_live (short windows): {r}")
     assert 0.0 <= r["live_late_tick_fraction"] <= 1.0 and r["live_ticks"] >= 250
     assert 0.5 < r["live_sim_per_wall"] < 1.5
     assert r["lockstep_speedup"] > 0 and abs(r["lockstep_sim_seconds"] - 5.0) < 0.05
+    assert r["shadow_status_samples"] >= 40 and 0.0 < r["shadow_status_latency_ms_median"] <= r[
+        "shadow_status_latency_ms_p99"]

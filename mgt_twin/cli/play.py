@@ -16,6 +16,7 @@ def add_arguments(p) -> None:
     p.add_argument("--rate", type=a.positive, default=1.0, help="times the recorded pace (default 1: real time)")
     p.add_argument("--wait-subscribers", type=int, default=0, metavar="N",
                    help="hold the first message until every topic has N subscribers (at most 30 s)")
+    p.add_argument("--duration", type=a.positive, default=None, metavar="S", help="play only the bag's first S seconds")
     p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: the environment's, or 0)")
     p.add_argument("--json", action="store_true", help="print what was played as JSON")
 
@@ -36,7 +37,7 @@ def run(args) -> int:
     old = {s: signal.signal(s, lambda n, _f: stop.append(n)) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         res = play(args.bag, namespace=ns, rate=args.rate, wait_subscribers=args.wait_subscribers, domain_id=dom,
-                   stop=stop)
+                   stop=stop, duration_s=args.duration)
     finally:
         for s, h in old.items():
             signal.signal(s, h)

@@ -16,6 +16,11 @@ discovery) twice and reads the plant's own counters from /diagnostics:
     simulated / wall seconds from the plant's first step to its last (process start-up
     and discovery excluded), as the plant reports it when ``duration_s`` is reached.
     Target >= 5, aim 10.
+``shadow_status_latency_ms_median`` / ``_p99``
+    ``mgt-twin shadow`` following ``mgt-twin play bags/hot_start_clean`` at real time (10 Hz,
+    the first ``shadow_seconds``) while the free-running graph runs on the same host: wall
+    time from a sample's first reading arriving at the shadow to its residual status being
+    published on /diagnostics.  Target < 100 ms.
 
 The machine is shared: run it on a quiet one, and read the figures as ratios.
 """
@@ -120,15 +125,47 @@ def lockstep_speedup(domain_id: int, seconds: float = 60.0) -> dict:
     return _run(domain_id, fn, lockstep=True, scenario="hot_start", noise=False, duration_s=seconds)
 
 
-def bench_live(live_seconds: float = 20.0, lockstep_seconds: float = 60.0) -> dict:
-    """Both live-graph figures (see the module docstring) and the executor used."""
+def bench_live(live_seconds: float = 20.0, lockstep_seconds: float = 60.0, shadow_seconds: float = 30.0) -> dict:
+    """The live-graph figures (see the module docstring) and the executor used."""
     from .domain import DomainLease
     from .runtime import EXECUTOR_ENV
     out = {"live_executor": os.environ.get(EXECUTOR_ENV, "events")}
     with DomainLease() as dom:
         out.update(live_late_ticks(dom, live_seconds))
         out.update(lockstep_speedup(dom, lockstep_seconds))
+    with DomainLease() as dom, DomainLease() as dom2:
+        la = _graph(dom)
+        la.start()
+        try:
+            out.update(shadow_latency(dom2, shadow_seconds))
+        finally:
+            la.stop(signal.SIGINT)
     return out
+
+
+def shadow_latency(domain_id: int, seconds: float = 30.0) -> dict:
+    """``mgt-twin shadow`` beside ``mgt-twin play`` at real time for ``seconds``: the status
+    latency the shadow measured (its ``overall.status_latency_ms``)."""
+    import json
+    import sys
+    import tempfile
+
+    from ..paths import share_dir
+    from .domain import ros_env
+    env = ros_env(domain_id)
+    with tempfile.TemporaryDirectory(prefix="mgt_twin_shadow_") as tmp:
+        cmd = [sys.executable, "-m", "mgt_twin.cli"]
+        sh = subprocess.Popen([*cmd, "shadow", "--bench", "/bench", "--out", f"{tmp}/res", "--idle", "2", "--json"],
+                              env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        pl = subprocess.run([*cmd, "play", str(share_dir() / "bags" / "hot_start_clean"), "--namespace", "/bench",
+                             "--duration", str(seconds), "--wait-subscribers", "1"], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=seconds + 120)
+        out, _ = sh.communicate(timeout=120)
+    if pl.returncode or sh.returncode:
+        raise RuntimeError(f"shadow latency: play exited {pl.returncode}, shadow {sh.returncode}")
+    lat = json.loads(out)["overall"]["status_latency_ms"]
+    return {"shadow_status_latency_ms_median": lat["median"], "shadow_status_latency_ms_p99": lat["p99"],
+            "shadow_status_samples": lat["samples"], "shadow_seconds": seconds}
 
 
 def main(argv=None) -> int:

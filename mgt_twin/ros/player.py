@@ -38,9 +38,10 @@ def bench_messages(bag: str | Path) -> list[tuple[str, str, int, bytes]]:
 
 
 def play(bag: str | Path, *, namespace: str = "/mgt", rate: float = 1.0, wait_subscribers: int = 0,
-         wait_s: float = 30.0, domain_id: int = 0, stop=None) -> dict:
+         wait_s: float = 30.0, domain_id: int = 0, stop=None, duration_s: float | None = None) -> dict:
     """Publish the bag (module docstring); returns what was played.  ``stop``: a list that,
-    once non-empty (a signal handler appends), ends the playback early."""
+    once non-empty (a signal handler appends), ends the playback early; ``duration_s``: only
+    the bag's first seconds."""
     from rclpy.duration import Duration
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -50,6 +51,8 @@ def play(bag: str | Path, *, namespace: str = "/mgt", rate: float = 1.0, wait_su
     from .runtime import LocalNode
     read_bag(bag, load_config())                    # every check of the reader, one line on a bad bag
     msgs = bench_messages(bag)
+    if duration_s is not None:
+        msgs = [m for m in msgs if (m[2] - msgs[0][2]) * 1e-9 <= duration_s + 1e-9]
     c = load_contract()
     qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)

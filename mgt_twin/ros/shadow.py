@@ -156,6 +156,8 @@ class Shadow:
         self.last_msg = now
         self.topic_seen[topic] = now
         st = self.live
+        if st.plant is None:            # before the initial state: samples wait for it by design
+            return
         k = st.newest if stamp is None else int(math.floor((int(stamp) - (st.t0_ns or int(stamp))) / st.ts_ns + 0.5))
         self._arrived.setdefault(max(k, 0), now)
 
