@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -164,3 +165,35 @@ def pytest_make_collect_report(collector):
         reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
         report.outcome = "failed"
         report.longrepr = f"skipped module is a failure under MGT_TWIN_NO_SKIPS=1 (CI): {reason}"
+
+
+def start_launcher(dom: int, *args: str) -> subprocess.Popen:
+    """The launcher in a process group of its own, dying with this test process
+    (PR_SET_PDEATHSIG: a killed test run leaves neither the launcher nor its nodes)."""
+    from mgt_twin.ros.domain import ros_env
+    from mgt_twin.ros.launcher import _child_setup
+    code = ("import sys; from mgt_twin.ros.launcher import main; sys.exit(main(sys.argv[1:]))")
+    return subprocess.Popen([sys.executable, "-c", code, "--domain-id", str(dom), *args], cwd=ROOT,
+                            env=ros_env(dom), preexec_fn=_child_setup(os.getpid(), 0), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def stop_launcher(proc: subprocess.Popen) -> str:
+    """Stop the launcher (SIGINT, then SIGKILL of its group); its output (idempotent)."""
+    if hasattr(proc, "_mgt_out"):
+        return proc._mgt_out
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            out, _ = proc.communicate(timeout=15)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            out, _ = proc.communicate()
+    else:
+        out, _ = proc.communicate()
+    try:                                        # anything left of the group
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    proc._mgt_out = out
+    return out

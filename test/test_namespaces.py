@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import start_launcher, stop_launcher
 
 from mgt_twin.model.contract import load_contract
 from mgt_twin.ros.params import node_namespace, section_applies
@@ -60,26 +61,6 @@ def _spin(cl, cond, timeout: float) -> bool:
     return cond()
 
 
-def _launcher(dom: int, *args: str) -> subprocess.Popen:
-    from mgt_twin.ros.launcher import _child_setup
-    code = "import sys; from mgt_twin.ros.launcher import main; sys.exit(main(sys.argv[1:]))"
-    return subprocess.Popen([sys.executable, "-c", code, "--domain-id", str(dom), *args], cwd=ROOT,
-                            env=ros_env(dom), preexec_fn=_child_setup(os.getpid(), 0), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
-
-
-def _stop(proc: subprocess.Popen) -> str:
-    import signal
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-    try:
-        out, _ = proc.communicate(timeout=20)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        out, _ = proc.communicate()
-    return out
-
-
 def test_two_twins_on_one_domain_do_not_cross_talk():
     """Two launches in /twin_a and /twin_b on one domain: a speed set point sent to twin_b
     moves twin_b only; every topic either publishes is under its namespace or global; each
@@ -100,11 +81,11 @@ def test_two_twins_on_one_domain_do_not_cross_talk():
         diag = []
         cl.node.create_subscription(DiagnosticArray, "/diagnostics", diag.append, 50)
         pub = cl.node.create_publisher(msg_class(nref.msg_type), c.in_namespace(nref.topic, "/twin_b"), 10)
-        procs = {k: _launcher(dom, "--namespace", f"twin_{k}", "--initial-speed-frac", "0.8") for k in speed}
+        procs = {k: start_launcher(dom, "--namespace", f"twin_{k}", "--initial-speed-frac", "0.8") for k in speed}
         try:
             assert _spin(cl, lambda: all(len(v) > 5 for v in speed.values()) and pub.get_subscription_count() >= 1
                          or any(p.poll() is not None for p in procs.values()), 90.0), \
-                {k: _stop(p) for k, p in procs.items()}
+                {k: stop_launcher(p) for k, p in procs.items()}
             assert all(p.poll() is None for p in procs.values())
             n0 = 80000.0
             assert abs(speed["a"][-1] - n0) < 0.01 * n0 and abs(speed["b"][-1] - n0) < 0.01 * n0
@@ -125,7 +106,7 @@ def test_two_twins_on_one_domain_do_not_cross_talk():
             launchers = {s.hardware_id for a in diag for s in a.status if s.name == "mgt_twin/launcher"}
             assert launchers == ids, launchers
         finally:
-            outs = {k: _stop(p) for k, p in procs.items()}
+            outs = {k: stop_launcher(p) for k, p in procs.items()}
             cl.close()
         assert all(p.returncode == 0 for p in procs.values()), outs
 
@@ -134,13 +115,15 @@ def test_ros2_run_namespace_and_a_single_topic_remap():
     """``ros2 run mgt_twin sensor_noise_node --ros-args -r __ns:=/solo -r
     measured/turbine_outlet_temperature:=/cell/tot``: the node's topics move to /solo and
     the one remapped topic to its new name."""
+    from mgt_twin.ros.launcher import _child_setup
     from mgt_twin.ros.runtime import LocalNode
     c = load_contract()
     with DomainLease() as dom:
         cl = LocalNode("observer", dom)
         p = subprocess.Popen([sys.executable, "-m", "mgt_twin.ros.nodes.sensor_node", "--ros-args",
                               "-r", "__ns:=/solo", "-r", "measured/turbine_outlet_temperature:=/cell/tot"],
-                             cwd=ROOT, env=ros_env(dom), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                             cwd=ROOT, env=ros_env(dom), preexec_fn=_child_setup(os.getpid(), 0),
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         try:
             def pubs():
                 try:

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import math
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -29,6 +28,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 rclpy = pytest.importorskip("rclpy")
+
+from conftest import start_launcher, stop_launcher  # noqa: E402
 
 from mgt_twin.model.contract import load_contract  # noqa: E402
 from mgt_twin.ros.domain import DomainLease, ros_env  # noqa: E402
@@ -158,37 +159,6 @@ def test_composed_lockstep_matches_batch(cfg, dom):
         rclpy.shutdown(context=ctx)
 
 
-def _start_launcher(dom: int, *args: str) -> subprocess.Popen:
-    """The launcher in a process group of its own, dying with this test process
-    (PR_SET_PDEATHSIG: a killed test run leaves neither the launcher nor its nodes)."""
-    from mgt_twin.ros.launcher import _child_setup
-    code = ("import sys; from mgt_twin.ros.launcher import main; sys.exit(main(sys.argv[1:]))")
-    return subprocess.Popen([sys.executable, "-c", code, "--domain-id", str(dom), *args], cwd=ROOT,
-                            env=ros_env(dom), preexec_fn=_child_setup(os.getpid(), 0), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
-
-
-def _stop(proc: subprocess.Popen) -> str:
-    """Stop the launcher (SIGINT, then SIGKILL of its group); its output (idempotent)."""
-    if hasattr(proc, "_mgt_out"):
-        return proc._mgt_out
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            out, _ = proc.communicate(timeout=15)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            out, _ = proc.communicate()
-    else:
-        out, _ = proc.communicate()
-    try:                                        # anything left of the group
-        os.killpg(proc.pid, signal.SIGKILL)
-    except ProcessLookupError:
-        pass
-    proc._mgt_out = out
-    return out
-
-
 def _Client(dom: int, name: str):
     """A plain rclpy process-local node for the supervisor side."""
     from mgt_twin.ros.runtime import LocalNode
@@ -227,7 +197,7 @@ def test_processes_lockstep_matches_batch(cfg, dom):
     cl = _Client(dom, "recorder")
     depth = int(round(seconds / 0.01)) + 100
     rec = Recorder(cl.node, depth=depth)
-    proc = _start_launcher(dom, "--lockstep", "--scenario", "hot_start", "--no-noise",
+    proc = start_launcher(dom, "--lockstep", "--scenario", "hot_start", "--no-noise",
                            "--duration", str(seconds), "--linger", "600", "--wait-subscribers", "2",
                            "--param", f"plant:truth_history_depth:={depth}")
     try:
@@ -238,7 +208,7 @@ def test_processes_lockstep_matches_batch(cfg, dom):
             got = min(len(d) for d in rec.truth.values())
             pytest.fail(f"after {wall:.0f} s: {got}/{len(yb)} truth samples, launcher "
                         f"{'exited ' + str(proc.returncode) if proc.poll() is not None else 'running'}; "
-                        f"{_plant_status(rec)}\n{_stop(proc)}")
+                        f"{_plant_status(rec)}\n{stop_launcher(proc)}")
         print(f"\nprocesses lockstep: {seconds:.0f} s simulated in {wall:.1f} s wall incl. start-up; "
               f"{_plant_status(rec)}")
         spin_until(cl.ex, lambda: False, 0.2)
@@ -247,7 +217,7 @@ def test_processes_lockstep_matches_batch(cfg, dom):
         assert rec.speed_steps == set(range(steps)), \
             f"{rec.c.internal['shaft_speed_irb'].topic}: {len(rec.speed_steps)} of {steps} 100 Hz steps received"
     finally:
-        out = _stop(proc)
+        out = stop_launcher(proc)
         cl.close()
     assert proc.returncode == 0, out
 
@@ -265,11 +235,11 @@ def test_supervisor_speed_step(cfg, dom):
     cl.node.create_subscription(DiagnosticArray, c.internal["diagnostics"].topic, diag.append, 10)
     nref = c.commands["n_ref"]
     pub = cl.node.create_publisher(msg_class(nref.msg_type), nref.topic, 10)
-    proc = _start_launcher(dom, "--initial-speed-frac", "0.8")
+    proc = start_launcher(dom, "--initial-speed-frac", "0.8")
     try:
         n0 = 80000.0
         assert spin_until(cl.ex, lambda: len(speed) > 5 and diag and pub.get_subscription_count() >= 1
-                          or proc.poll() is not None, 60.0), _stop(proc)
+                          or proc.poll() is not None, 60.0), stop_launcher(proc)
         assert proc.poll() is None
         w0 = speed[-1][1] * 60 / (2 * math.pi)
         assert abs(w0 - n0) < 0.01 * n0
@@ -285,7 +255,7 @@ def test_supervisor_speed_step(cfg, dom):
         st = [s for a in diag for s in a.status if s.name == "mgt_twin/plant"]
         assert st and {kv.key for kv in st[-1].values} >= {"step", "status_bits"}
     finally:
-        out = _stop(proc)
+        out = stop_launcher(proc)
         cl.close()
     assert proc.returncode == 0, out
 
@@ -352,7 +322,7 @@ def _free_run(dom: int, seconds: float, *extra: str) -> tuple[Recorder, dict]:
     cl = _Client(dom, "recorder")
     rec = Recorder(cl.node)
     n = int(round(seconds / 0.1)) + 1
-    proc = _start_launcher(dom, "--scenario", "hot_start", "--no-noise", "--duration", str(seconds),
+    proc = start_launcher(dom, "--scenario", "hot_start", "--no-noise", "--duration", str(seconds),
                            "--linger", "600", "--wait-subscribers", "2", *extra)      # stopped here, when complete
     try:
         def done():
@@ -362,11 +332,11 @@ def _free_run(dom: int, seconds: float, *extra: str) -> tuple[Recorder, dict]:
         ok = spin_until(cl.ex, done, 240.0)
         if not (ok and proc.poll() is None):
             pytest.fail(f"{extra}: {min(len(d) for d in rec.truth.values())}/{n} samples; {_plant_status(rec)}\n"
-                        f"{_stop(proc)}")
+                        f"{stop_launcher(proc)}")
         st = [s for a in rec.diag for s in a.status if s.name == "mgt_twin/plant"][-1]
         return rec, {kv.key: kv.value for kv in st.values}
     finally:
-        out = _stop(proc)
+        out = stop_launcher(proc)
         cl.close()
         assert proc.returncode == 0, out
 

@@ -162,13 +162,13 @@ class Shadow:
         self._arrived.setdefault(max(k, 0), now)
 
     # --- the loop ---------------------------------------------------------------------------
-    def step(self) -> None:
-        """Step both twins over what became final; publish the live twin's samples, flag on
-        the exact twin's."""
-        a, b = self.live.advance()
+    def step(self, final: bool = False) -> None:
+        """Step both twins over what became final (``final``: the run has ended, all of it);
+        publish the live twin's samples, flag on the exact twin's."""
+        a, b = self.live.advance(final)
         if b > a:
             self._publish_live(a, b)
-        a, b = self.exact.advance()
+        a, b = self.exact.advance(final)
         if b > a:
             self._flag(a, b)
 
@@ -264,12 +264,7 @@ class Shadow:
 
     def finish(self, out: str | Path | None = None, overwrite: bool = False) -> dict:
         """Finish both twins, write the result bag, the summary (``mgt-twin shadow --json``)."""
-        a, b = self.live.finish()
-        if b > a:
-            self._publish_live(a, b)
-        a, b = self.exact.finish()
-        if b > a:
-            self._flag(a, b)
+        self.step(final=True)
         res = self.exact.summary()
         if out is not None:
             self._write(out, overwrite)
