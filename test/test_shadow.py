@@ -42,13 +42,14 @@ def _end(p: subprocess.Popen, timeout: float) -> tuple[str, str]:
         pytest.fail(f"{p.args[3]} did not end in {timeout:g} s\n{err}")
 
 
-def _shadowed(tmp_path, bag: str, watch=None) -> tuple[dict, Path]:
+def _shadowed(tmp_path, bag: str, watch=None, play_args=()) -> tuple[dict, Path]:
     """Shadow ``bag`` played at RATE x; the shadow's JSON and its result bag.  ``watch``:
     called with the domain while both run (a probe of the live graph)."""
     out = tmp_path / "result"
     with DomainLease() as dom:
         sh = _cli(dom, "shadow", "--bench", "/bench", "--out", str(out), "--idle", "3", "--json")
-        pl = _cli(dom, "play", f"bags/{bag}", "--namespace", "/bench", "--rate", str(RATE), "--wait-subscribers", "1")
+        pl = _cli(dom, "play", f"bags/{bag}", "--namespace", "/bench", "--rate", str(RATE), "--wait-subscribers", "1",
+                  *play_args)
         try:
             if watch is not None:
                 watch(dom)
@@ -126,9 +127,33 @@ def test_an_effect_is_flagged_once_the_start_has_settled(tmp_path):
     assert "compressor_outlet_temperature" in {f["signal"] for f in res["flags"]}
 
 
+def test_a_silent_instrument_is_reported_and_the_twin_goes_on(tmp_path, clean, cfg):
+    """The fuel flowmeter (an input) silent over 100-104 s and the TOT thermocouple over
+    200-203 s of the clean hot start: both silences reported with their span, the 40 fuel
+    samples held (the last reading held while no later one is in), and the twin goes on
+    bumpless: every signal within 0.05 percentage points of the run without the silences,
+    and the result bag compares the same as the shadow to 0.01 pp."""
+    from mgt_twin.validation.compare import compare
+    res, out = _shadowed(tmp_path, "hot_start_clean",
+                         play_args=("--silence", "fuel_mass_flow:100:104", "--silence",
+                                    "turbine_outlet_temperature:200:203"))
+    spans = {s["topic"].rsplit("/", 1)[-1]: (s["t_start_s"], s["t_end_s"]) for s in res["silences"]}
+    assert set(spans) == {"fuel_mass_flow", "turbine_outlet_temperature"}, res["silences"]
+    assert abs(spans["fuel_mass_flow"][0] - 100.0) <= 0.2 and abs(spans["fuel_mass_flow"][1] - 104.0) <= 0.2
+    assert abs(spans["turbine_outlet_temperature"][0] - 200.0) <= 0.2
+    assert res["samples"]["held"] == 40 and res["samples"]["late"] == 0, res["samples"]
+    full, again = clean[0], compare(out, cfg)
+    for name, e in full["signals"].items():
+        assert abs(res["signals"][name]["mean_rel_error_pct"] - e["mean_rel_error_pct"]) < 0.05, name
+        # over an input gap longer than the exact twin's 2.5 s lookahead the twin held the last
+        # reading where compare of the result bag interpolates across the gap (0.0011 pp on TOT)
+        assert abs(again["signals"][name]["mean_rel_error_pct"] - res["signals"][name]["mean_rel_error_pct"]) < 0.01
+
+
 @pytest.mark.parametrize("args, words", [
     (["play", "bags/nope"], ["nope"]),
     (["play", "bags/hot_start_clean", "--namespace", "1bad"], ["--namespace"]),
+    (["play", "bags/hot_start_clean", "--silence", "fuel:3:1"], ["--silence"]),
     (["shadow", "--bench", "/bench", "--out", "OUT", "--wait", "1"], ["--bench", "/bench"]),
     (["shadow", "--bench", "/b", "--twin-namespace", "/b", "--out", "OUT"], ["--twin-namespace"]),
 ])

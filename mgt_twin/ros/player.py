@@ -38,10 +38,12 @@ def bench_messages(bag: str | Path) -> list[tuple[str, str, int, bytes]]:
 
 
 def play(bag: str | Path, *, namespace: str = "/mgt", rate: float = 1.0, wait_subscribers: int = 0,
-         wait_s: float = 30.0, domain_id: int = 0, stop=None, duration_s: float | None = None) -> dict:
+         wait_s: float = 30.0, domain_id: int = 0, stop=None, duration_s: float | None = None,
+         silence: tuple = ()) -> dict:
     """Publish the bag (module docstring); returns what was played.  ``stop``: a list that,
     once non-empty (a signal handler appends), ends the playback early; ``duration_s``: only
-    the bag's first seconds."""
+    the bag's first seconds; ``silence``: ``(signal, t0_s, t1_s)`` triples, a bench
+    instrument that stops publishing over [t0, t1) of bag time (a test of what follows it)."""
     from rclpy.duration import Duration
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -51,9 +53,12 @@ def play(bag: str | Path, *, namespace: str = "/mgt", rate: float = 1.0, wait_su
     from .runtime import LocalNode
     read_bag(bag, load_config())                    # every check of the reader, one line on a bad bag
     msgs = bench_messages(bag)
-    if duration_s is not None:
-        msgs = [m for m in msgs if (m[2] - msgs[0][2]) * 1e-9 <= duration_s + 1e-9]
     c = load_contract()
+    log0 = msgs[0][2]
+    if duration_s is not None:
+        msgs = [m for m in msgs if (m[2] - log0) * 1e-9 <= duration_s + 1e-9]
+    quiet = [(c.signals[n].topic, t0, t1) for n, t0, t1 in silence]
+    msgs = [m for m in msgs if not any(m[0] == tp and t0 <= (m[2] - log0) * 1e-9 < t1 for tp, t0, t1 in quiet)]
     qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
     local = LocalNode(NODE_NAME, domain_id)
@@ -68,7 +73,7 @@ def play(bag: str | Path, *, namespace: str = "/mgt", rate: float = 1.0, wait_su
             if all(p.get_subscription_count() >= wait_subscribers for p in pubs.values()):
                 break
             local.ex.spin_once(timeout_sec=0.05)
-        t0, log0 = time.monotonic(), msgs[0][2]
+        t0 = time.monotonic()
         sent = 0
         for topic, _, log_ns, data in msgs:
             if stop:

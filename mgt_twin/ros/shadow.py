@@ -24,9 +24,10 @@ is what names the cause (``null``: no health tracker names one yet).
 When the bench has been silent for ``idle_s`` the shadow finishes both twins, writes the
 result bag (the bench's readings as the twin used them, plus the exact twin's readings on
 ``<namespace>/twin/*``; :func:`mgt_twin.io.bag.write_bag`) whose ``compare`` gives the same
-figures, and returns the summary.  A bench topic silent for ``SILENT_S`` (2 s) while others
-run is reported (WARN, naming it); its samples are held and counted, and the twin goes on
-bumpless when it returns.
+figures, and returns the summary.  A bench topic ``SILENT_S`` (2 s of bench time) behind the
+others is reported (the summary status WARN, naming it; ``silences`` in the result); an
+input's samples meanwhile are held and counted, and the twin goes on from its own state,
+bumpless, when it returns.
 """
 from __future__ import annotations
 
@@ -45,7 +46,7 @@ RECENT_S = 30.0         # s of bench time: the window of "J over the last 30 s" 
 FLAG_RATIO = 1.5        # a flag: the exact twin's error over the last RECENT_S beyond 1.5 bands ...
 FLAG_SETTLE_S = 60.0    # ... from this bench time on (the initial state's own error settles over the first
                         # minute: 1.3-1.5 bands of TOT on a clean hot start until then, 0.7 over the run)
-SILENT_S = 2.0          # s (wall): a bench topic silent this long while others run is reported
+SILENT_S = 2.0          # s of bench time: a topic this far behind the bench's newest sample is silent
 FIRST_WAIT_S = 60.0     # s (wall): how long the shadow waits for the bench's first reading
 NODE_NAME = "shadow"
 QOS_DEPTH = 1000
@@ -104,8 +105,9 @@ class Shadow:
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
         self.last_msg: float | None = None
-        self.topic_seen: dict[str, float] = {}
+        self.topic_k: dict[str, int] = {}      # topic -> the bench's newest sample when it last spoke
         self.silent: set[str] = set()
+        self.silences: list[dict] = []        # {topic, t_start_s, t_end_s} (t_end_s None: still silent)
         self.subs = []
         self._subscribe(node, qos)
         self._publishers(node, qos)
@@ -154,8 +156,15 @@ class Shadow:
     def _note(self, topic: str, stamp) -> None:
         now = time.monotonic()
         self.last_msg = now
-        self.topic_seen[topic] = now
         st = self.live
+        k_now = st.newest if stamp is None else max(st.newest, int(math.floor(
+            (int(stamp) - (st.t0_ns or int(stamp))) / st.ts_ns + 0.5)))
+        self.topic_k[topic] = k_now
+        if topic in self.silent:               # back: the twin goes on from its own state (bumpless)
+            self.silent.discard(topic)
+            for sl in self.silences:
+                if sl["topic"] == topic and sl["t_end_s"] is None:
+                    sl["t_end_s"] = round(k_now / st.fs, 2)
         if st.plant is None:            # before the initial state: samples wait for it by design
             return
         k = st.newest if stamp is None else int(math.floor((int(stamp) - (st.t0_ns or int(stamp))) / st.ts_ns + 0.5))
@@ -236,10 +245,15 @@ class Shadow:
             self.latency_ms.append(1e3 * (now - self._arrived.pop(k)))
 
     def _check_silent(self) -> None:
-        now = time.monotonic()
-        if self.last_msg is None or now - self.last_msg > SILENT_S:
-            return                                  # the whole bench is quiet: the idle rule applies
-        self.silent = {t for t, seen in self.topic_seen.items() if now - seen > SILENT_S}
+        """A topic ``SILENT_S`` of bench time behind the bench's newest sample is silent
+        (reported in the summary status and in ``silences``); the whole bench quiet is the
+        idle rule's."""
+        st = self.live
+        lag = int(round(SILENT_S * st.fs))
+        for topic, k in self.topic_k.items():
+            if topic not in self.silent and st.newest - k >= lag:
+                self.silent.add(topic)
+                self.silences.append({"topic": topic, "t_start_s": round((k + 1) / st.fs, 2), "t_end_s": None})
 
     def run(self, stop=None, first_wait_s: float = FIRST_WAIT_S) -> None:
         """Follow the bench until it has been silent for ``idle_s`` (or ``stop`` fills)."""
@@ -271,6 +285,7 @@ class Shadow:
         lat = np.array(self.latency_ms) if self.latency_ms else np.zeros(1)
         live = self.live.summary()
         return {"signals": res["signals"], "samples": self.exact.samples(), "flags": self.flags,
+                "silences": self.silences,
                 "overall": {**res["overall"], "bench": self.bench, "twin_namespace": self.twin_ns,
                             "result_bag": str(out) if out is not None else None,
                             "live_mean_rel_error_pct": {n: e["mean_rel_error_pct"] for n, e in live["signals"].items()},

@@ -25,8 +25,11 @@ readings in one sample period are averaged (commands: the last one holds), as th
 reader does.
 
 **What is not silent.**  A reading for a sample already final is *late*: counted, not used
-(the twin has stepped past it).  A sample final with an input missing is *held* (the input
-filled as compare fills a masked sample, its outputs masked): counted.  Both are in
+(the twin has stepped past it).  A sample final with an input missing is *held*: counted, its
+outputs masked, the input filled as compare fills a masked sample from the readings in so
+far -- interpolated when a later reading is in (a gap within the lookahead), else the last
+one held; compare of the finished record interpolates across a longer gap, so there the two
+differ by what holding does (0.001 percentage points of TOT after a 4 s fuel gap of a hot start).  Both are in
 :meth:`StreamingTwin.samples`, with the samples received.
 """
 from __future__ import annotations
