@@ -439,10 +439,10 @@ BENCH_ROWS = (  # key, what, goal (text), test(value) -> met, format
 BENCH_HOWTO = ("Make it with `make docs-bench` (runs `mgt-twin bench --json` through "
                "`tools/doc_figures.py measure out/bench.json`, then writes this table), or from a result file "
                "made that way: `make docs-figures BENCH=out/bench.json`.")
-DIAG_HOWTO = ("Make it with `tools/doc_figures.py measure out/bd0.json -- bench-diagnosis --cases 40 --seed 0 --json "
-              "--workers 2` (the independent truth by default: about 10 s per case on 2 cores with two workers, the "
-              "same JSON as one process; seeds 1 and 2 likewise), then "
-              "`make docs-figures DIAGNOSIS=\"out/bd0.json out/bd1.json out/bd2.json\"`.")
+DIAG_HOWTO = ("Make it with `tools/doc_figures.py measure out/bd0.json -- bench-diagnosis --cases 80 --seed 0 --json "
+              "--workers 2` (the independent truth by default: about 11 s per case on 2 cores with two workers, the "
+              "same JSON as one process; seed 1 likewise), then "
+              "`make docs-figures DIAGNOSIS=\"out/bd0.json out/bd1.json\"`.")
 
 
 def _machine(env: dict) -> str:
