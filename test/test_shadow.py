@@ -104,6 +104,7 @@ def test_shadow_is_compare_and_misses_nothing(clean, cfg):
         assert abs(live[name] - e["mean_rel_error_pct"]) < 0.05, (name, live[name], e["mean_rel_error_pct"])
         assert res["signals"][name]["within_uncertainty"] == e["within_uncertainty"], name
     assert res["flags"] == [], res["flags"]                        # a clean run is flagged by nothing
+    assert res["tracker"]["named"] is None and res["tracker"]["estimates"][0]["explained"] < 0.5
     lat = res["overall"]["status_latency_ms"]
     assert 3500 < lat["samples"] < 4001 and lat["median"] >= 0.0      # the samples after the initial state
 
@@ -117,14 +118,22 @@ def test_statuses_and_twin_readings_are_live(clean):
     assert st.hardware_id == twin_id("/bench/twin") and {"J", "J_recent", "signals_within", "samples_late"} <= vals
 
 
-def test_an_effect_is_flagged_once_the_start_has_settled(tmp_path):
-    """hot_start_heat carries a heat-soak effect from its first sample: flagged, on the
-    signals it moves, at the first bench time a flag may be raised (FLAG_SETTLE_S)."""
+def test_an_effect_is_flagged_and_named_once_the_start_has_settled(tmp_path):
+    """hot_start_heat carries turbine_compressor_heat (2.5 W/K) from its first sample: the
+    residual flags come at the first bench time a flag may be raised (FLAG_SETTLE_S), on the
+    signals it moves, and the health tracker names that effect first, with a strength of the
+    right order (the bank starts every candidate from the healthy twin's initial state, so an
+    effect present from the first sample is estimated low: 2.16 W/K here)."""
     from mgt_twin.ros.shadow import FLAG_SETTLE_S
     res, _ = _shadowed(tmp_path, "hot_start_heat")
-    assert res["flags"], "no flag on a bag with an effect"
-    assert all(f["kind"] == "residual" and f["t_s"] >= FLAG_SETTLE_S for f in res["flags"]), res["flags"]
-    assert "compressor_outlet_temperature" in {f["signal"] for f in res["flags"]}
+    residual = [f for f in res["flags"] if f["kind"] == "residual"]
+    tracker = [f for f in res["flags"] if f["kind"] == "tracker"]
+    assert residual and all(f["t_s"] >= FLAG_SETTLE_S for f in res["flags"]), res["flags"]
+    assert "compressor_outlet_temperature" in {f["signal"] for f in residual}
+    assert [f["name"] for f in tracker] == ["turbine_compressor_heat"], res["flags"]
+    best = res["tracker"]["estimates"][0]
+    assert best["name"] == "turbine_compressor_heat" and best["explained"] > 0.95, res["tracker"]
+    assert 1.5 < best["value"] < 3.5, best
 
 
 def test_a_silent_instrument_is_reported_and_the_twin_goes_on(tmp_path, clean, cfg):

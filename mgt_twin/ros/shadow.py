@@ -43,6 +43,7 @@ from ..validation.scoring import REL_FLOOR
 from ..validation.stream import StreamingTwin
 
 RECENT_S = 30.0         # s of bench time: the window of "J over the last 30 s" and of a flag
+REFINE_EVERY_S = 20.0   # s of bench time between two secant steps of the tracker's best candidate
 FLAG_RATIO = 1.5        # a flag: the exact twin's error over the last RECENT_S beyond 1.5 bands ...
 FLAG_SETTLE_S = 60.0    # ... from this bench time on (the initial state's own error settles over the first
                         # minute: 1.3-1.5 bands of TOT on a clean hot start until then, 0.7 over the run)
@@ -98,7 +99,11 @@ class Shadow:
         self.cfg, self.c = cfg, load_contract()
         self.bench, self.twin_ns = bench.rstrip("/"), (twin_ns or f"{bench.rstrip('/')}/twin").rstrip("/")
         self.idle_s = idle_s
-        self.exact = StreamingTwin(cfg, closed_loop=closed_loop, source=f"live bench {self.bench}")
+        from ..diagnosis.tracker import HealthTracker, library
+        cands, bank = library(cfg)
+        self.exact = StreamingTwin(cfg, closed_loop=closed_loop, source=f"live bench {self.bench}", bank=bank)
+        self.tracker = HealthTracker(cfg, cands, settle_s=FLAG_SETTLE_S)
+        self._next_refine = FLAG_SETTLE_S
         self.live = StreamingTwin(cfg, closed_loop=closed_loop, source=f"live bench {self.bench}", lookahead_s=0.0)
         self.local = LocalNode(NODE_NAME, domain_id)
         node = self.local.node
@@ -194,14 +199,37 @@ class Shadow:
                     r.add(float(tw[i] - mw[i]), float(mw[i]), float(bw[i]))
 
     def _flag(self, a: int, b: int) -> None:
-        """A signal whose exact-twin error over the last RECENT_S leaves its band: flagged once."""
+        """The exact twin's samples [a, b): a signal whose error over the last RECENT_S leaves
+        its band is flagged once (named by the tracker's best explanation when it has one);
+        the tracker takes the samples and flags the effect it names."""
         st = self.exact
-        self._ratios(st, st.twin_readings(a, b), a, b, self.res_exact)
+        twin = st.twin_readings(a, b)
+        self._ratios(st, twin, a, b, self.res_exact)
+        rec = st.record(a, b)
+        named = self.tracker.update(np.arange(a, b) / st.fs, {n: rec.signals[n] for n in self.tracker.outputs},
+                                    twin, st.bank_readings())
+        t = (b - 1) / st.fs
+        if t >= self._next_refine:
+            self._refine()
+            self._next_refine = t + REFINE_EVERY_S
+        best = self.tracker.named["name"] if self.tracker.named else None
         for name, r in self.res_exact.items():
-            t = (b - 1) / st.fs
             if r.flagged_at is None and t >= FLAG_SETTLE_S and r.n >= r.recent.maxlen and r.j_recent() > FLAG_RATIO:
                 r.flagged_at = t
-                self.flags.append({"t_s": round(r.flagged_at, 2), "name": None, "kind": "residual", "signal": name})
+                self.flags.append({"t_s": round(r.flagged_at, 2), "name": best, "kind": "residual", "signal": name})
+        if named is not None:
+            self.flags.append({k: named[k] for k in ("t_s", "name", "kind", "signal")})
+
+    def _refine(self) -> None:
+        """A secant step of the tracker's best candidate over the history so far."""
+        from ..model.sensors import SensorEmulator
+        st = self.exact
+        if not st.done:
+            return
+        rec = st.record(0, st.done)
+        lag = SensorEmulator(self.cfg, noise=False)
+        twin = {n: lag.lag_batch(n, st.y.a[:st.done, self.c.signals[n].column]) for n in self.tracker.outputs}
+        self.tracker.refine(st, {n: rec.signals[n] for n in self.tracker.outputs}, twin)
 
     def _publish_live(self, a: int, b: int) -> None:
         st = self.live
@@ -239,6 +267,14 @@ class Shadow:
                 "sample": str(b - 1), "bench": self.bench, **{f"samples_{k}": str(v) for k, v in s.items()}}
         summ.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
         arr.status.append(summ)
+        trk = DiagnosticStatus(name="mgt_twin/shadow/tracker", hardware_id=hw)
+        named = self.tracker.named
+        trk.level = DiagnosticStatus.WARN if named else DiagnosticStatus.OK
+        trk.message = (f"{named['name']} since t = {named['t_s']:g} s" if named else "no effect named")
+        trk.values = [KeyValue(key=str(i + 1), value=f"{e['name']} {e['parameter']}={e['value']:.4g} "
+                               f"+- {e['sd']:.2g} (explains {100 * e['explained']:.0f} %)")
+                      for i, e in enumerate(self.tracker.estimates()[:3])]
+        arr.status.append(trk)
         self.diag.publish(arr)
         now = time.monotonic()
         for k in [k for k in self._arrived if k < b]:
@@ -284,8 +320,10 @@ class Shadow:
             self._write(out, overwrite)
         lat = np.array(self.latency_ms) if self.latency_ms else np.zeros(1)
         live = self.live.summary()
+        est = self.tracker.estimates()
         return {"signals": res["signals"], "samples": self.exact.samples(), "flags": self.flags,
                 "silences": self.silences,
+                "tracker": {"named": _plain(self.tracker.named), "estimates": [_plain(e) for e in est[:5]]},
                 "overall": {**res["overall"], "bench": self.bench, "twin_namespace": self.twin_ns,
                             "result_bag": str(out) if out is not None else None,
                             "live_mean_rel_error_pct": {n: e["mean_rel_error_pct"] for n, e in live["signals"].items()},
@@ -307,3 +345,10 @@ class Shadow:
 
     def close(self) -> None:
         self.local.close()
+
+
+def _plain(d: dict | None) -> dict | None:
+    """JSON-ready (numpy scalars to floats)."""
+    if d is None:
+        return None
+    return {k: v.item() if isinstance(v, np.generic) else v for k, v in d.items()}

@@ -75,7 +75,7 @@ class StreamingTwin:
     """
 
     def __init__(self, cfg: EngineConfig, *, closed_loop: bool = False, source: str = "live bench",
-                 lookahead_s: float = LOOKAHEAD_S) -> None:
+                 lookahead_s: float = LOOKAHEAD_S, bank=()) -> None:
         self.cfg, self.closed_loop, self.source = cfg, closed_loop, source
         self.con = load_contract()
         fs = float(cfg["sensors.sample_rate_hz"])
@@ -100,6 +100,11 @@ class StreamingTwin:
         self.status = 0
         self._lag = SensorEmulator(cfg, noise=False)
         self._lag_state: dict[str, np.ndarray] = {}
+        # a bank of models: one more engine per effect, stepped beside the twin from its
+        # initial state (a health tracker's sensitivities); only the newest range is kept
+        self.bank = list(bank)
+        self.bank_y: np.ndarray | None = None          # (len(bank), b - a, NY) of the last advance
+        self._bank_lag: dict[str, np.ndarray] = {}
 
     # --- readings -------------------------------------------------------------------------
     def _index(self, topic: str, stamp_ns: int | None) -> int | None:
@@ -220,6 +225,8 @@ class StreamingTwin:
             head = self.record(0, min(self.n, max(b, self.start_n + self.lookahead)))
             u0, _ = twin_inputs(head, self.cfg, closed_loop=self.closed_loop)
             self.plant, self.info = initial_plant(head, self.cfg, u0)
+            if self.bank:
+                self.plant = self._with_bank(self.plant)
         lo = max(0, a - self.context)
         rec = self.record(lo, self.n)
         u, ok = twin_inputs(rec, self.cfg, closed_loop=self.closed_loop)
@@ -229,6 +236,7 @@ class StreamingTwin:
         self.status |= int(r.status[0])
         self.y.ensure(b)
         self.y.a[a:b] = r.y[0]
+        self.bank_y = r.y[1:] if self.bank else None
         self.done = b
         return a, b
 
@@ -252,6 +260,62 @@ class StreamingTwin:
             if not np.isnan(g.a[k - 1]) and np.isnan(g.a[k]):
                 return False
         return True
+
+    def _with_bank(self, one):
+        """The twin ``one`` (row 0, unchanged) and one engine per bank effect beside it, each
+        from the same initial state with its effect applied to its parameter row."""
+        from ..model.plant import Plant
+        pl = Plant(self.cfg, n=1 + len(self.bank))
+        pl.x[:] = one.x[0]
+        pl.p[:] = one.p[0]
+        self._x0, self._p0 = one.x[0].copy(), one.p[0].copy()
+        for i, e in enumerate(self.bank):
+            e.apply(pl.p[i + 1:i + 2])
+        return pl
+
+    def bank_readings(self) -> dict[str, np.ndarray]:
+        """The bank's outputs over the last advance, as the instruments read them (lag, no
+        noise), SI: ``name`` -> (len(bank), samples); call after every advance."""
+        from scipy.signal import lfilter
+        out = {}
+        if self.bank_y is None or not self.bank_y.shape[1]:
+            return out
+        for name, sig in self.con.signals.items():
+            x = self.bank_y[:, :, sig.column]
+            al = self._lag.channels[name].alpha
+            if al >= 1.0:
+                out[name] = x.copy()
+                continue
+            zi = self._bank_lag.get(name, (1.0 - al) * x[:, :1])
+            out[name], self._bank_lag[name] = lfilter([al], [1.0, -(1.0 - al)], x, axis=1, zi=zi)
+        return out
+
+    def rebank(self, i: int, effect) -> dict[str, np.ndarray]:
+        """Put bank row ``i`` at ``effect`` as if it had run so from the start: the row is run
+        again over every sample stepped so far (one engine, from the twin's initial state, on
+        the same inputs) and goes on from there.  Its readings over [0, done) (SI, lag
+        applied, per signal)."""
+        from scipy.signal import lfilter
+
+        from ..model.plant import Plant
+        self.bank[i] = effect
+        one = Plant(self.cfg, n=1)
+        one.x[0], one.p[0] = self._x0, self._p0
+        effect.apply(one.p[0:1])
+        u, _ = twin_inputs(self.record(0, self.n), self.cfg, closed_loop=self.closed_loop)
+        y = one.simulate(u[:self.done]).y[0]
+        self.plant.x[1 + i], self.plant.p[1 + i] = one.x[0], one.p[0]
+        out = {}
+        for name, sig in self.con.signals.items():
+            x = y[:, sig.column]
+            al = self._lag.channels[name].alpha
+            if al >= 1.0:
+                out[name] = x.copy()
+                continue
+            out[name], zf = lfilter([al], [1.0, -(1.0 - al)], x, zi=[(1.0 - al) * x[0]])
+            if name in self._bank_lag:
+                self._bank_lag[name][i] = zf
+        return out
 
     def finish(self) -> tuple[int, int]:
         """The run has ended: the last samples (windows shrinking at the end, as compare's)."""
