@@ -248,14 +248,16 @@ def test_fuel_controller_killed_and_restarted(graph, cfg):
         f"TOT loop not back: TOT {[round(v, 2) for _, v in w.tot[-3:]]} (ref {tot_ref_c:.2f}), {w.status()}"
     d = w.last()
     applied = float(d[3]["fuel_flow_kg_s"])
-    # the status reports the command applied when it was sent; the newest command may be a
-    # later one (lockstep runs faster than wall time, the PI output is rising: 6 % apart
-    # under load), so it is compared with the commands received up to then
-    sent = [v for t, v in w.cmds if t <= d[0]][-20:]
-    cmd = min(sent, key=lambda v: abs(applied - v))
+    # the status reports a command the plant applied: one the controller sent.  This reader
+    # takes the commands on their own topic, which under load can arrive seconds after the
+    # status that reports one of them (a transient-local reader matching the restarted
+    # publisher takes its history first: seen 4.4e-4 kg/s received against 1.1e-3 applied),
+    # so it waits for that command (the status prints 7 digits) before comparing
+    came = w.spin_until(lambda: any(abs(v - applied) <= 1e-6 * applied for _, v in w.cmds), 15.0)
+    sent = [v for _, v in w.cmds]
     print(f"TOT loop closed again: fuel {applied:.3e} kg/s at sim {float(d[3]['sim_time_s']):.2f} s, "
           f"TOT {w.tot[-1][1]:.2f} degC (ref {tot_ref_c:.2f})")
-    assert abs(applied - cmd) <= 0.05 * cmd, (applied, sent[-5:])
+    assert came, f"the plant applied {applied:.6e} kg/s, a command the controller never sent: {sent[-5:]}"
     # normal operation: OK from the recovery on.  On a heavily loaded machine a starved
     # process can miss fuel_timeout_s worth of samples once; such an alarm must clear
     # again by itself (and is printed), a persistent one fails
