@@ -63,8 +63,8 @@ def _spin(cl, cond, timeout: float) -> bool:
 
 def test_two_twins_on_one_domain_do_not_cross_talk():
     """Two launches in /twin_a and /twin_b on one domain: a speed set point sent to twin_b
-    moves twin_b only; every topic either publishes is under its namespace or global; each
-    plant's status carries its twin; nothing is left on the default /mgt names."""
+    moves twin_b only; every topic their nodes publish or take is under their namespace or
+    global; each plant's and launcher's status carries its twin."""
     from diagnostic_msgs.msg import DiagnosticArray
     from std_msgs.msg import Float64
 
@@ -95,12 +95,19 @@ def test_two_twins_on_one_domain_do_not_cross_talk():
             late_b, late_a = speed["b"][-20:], speed["a"][mark["a"]:]
             assert all(abs(n - 1.1 * n0) < 0.01 * n0 for n in late_b), late_b[:5]
             assert all(abs(n - n0) < 0.001 * n0 for n in late_a), (min(late_a), max(late_a))
-            topics = {name for name, _ in cl.node.get_topic_names_and_types()}
-            ours = {t for t in topics if t.startswith(("/twin_a/", "/twin_b/"))}
-            assert not {t for t in topics if t.startswith("/mgt/")}, topics
+            # every topic each twin's nodes publish or take is under its namespace or global
+            # (asked per node: a graph of another test on this host must not decide this test)
             for k in ("a", "b"):
-                assert c.in_namespace(c.signals["turbine_outlet_temperature"].topic, f"/twin_{k}") in ours
-                assert c.in_namespace(c.truth_topic("shaft_speed"), f"/twin_{k}") in ours
+                ns = f"/twin_{k}"
+                names = set()
+                for node in ("plant", "irb", "fuel_controller", "sensors"):
+                    for query in (cl.node.get_publisher_names_and_types_by_node,
+                                  cl.node.get_subscriber_names_and_types_by_node):
+                        names |= {t for t, _ in query(node, ns)}
+                assert names and all(t.startswith(ns + "/") or t in ("/diagnostics", "/parameter_events", "/rosout")
+                                     for t in names), sorted(names)
+                assert c.in_namespace(c.signals["turbine_outlet_temperature"].topic, ns) in names
+                assert c.in_namespace(c.truth_topic("shaft_speed"), ns) in names
             ids = {s.hardware_id for a in diag for s in a.status if s.name == "mgt_twin/plant"}
             assert ids == {twin_id("/twin_a"), twin_id("/twin_b")}, ids
             launchers = {s.hardware_id for a in diag for s in a.status if s.name == "mgt_twin/launcher"}

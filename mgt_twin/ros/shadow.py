@@ -14,12 +14,15 @@ and runs two :class:`~mgt_twin.validation.stream.StreamingTwin` of the same conf
 * the **exact** twin runs ``LOOKAHEAD_S`` (2.5 s) behind the bench, with compare's centred
   input windows, so its figures are compare's on the same readings to round-off (the live
   twin's differ by up to a few hundredths of a percentage point on a hot start, the price of
-  answering each sample at once).
+  answering each sample at once); beside it runs the health tracker's bank of models
+  (:mod:`mgt_twin.diagnosis.tracker`: one engine per library effect), whose estimates are on
+  ``/diagnostics`` (``mgt_twin/shadow/tracker``) and in the result's ``tracker``.
 
 A signal whose exact-twin error over the last ``RECENT_S`` exceeds ``FLAG_RATIO`` (1.5) bands,
 from ``FLAG_SETTLE_S`` (60 s) of bench time on, is *flagged* once (``flags``: ``{t_s, name,
 kind, signal}``, ``t_s`` bench seconds from its first sample; ``kind`` ``residual``); ``name``
-is what names the cause (``null``: no health tracker names one yet).
+is the effect the tracker has named by then (``null`` before).  The tracker's own verdict
+is a flag of ``kind`` ``tracker``.
 
 When the bench has been silent for ``idle_s`` the shadow finishes both twins, writes the
 result bag (the bench's readings as the twin used them, plus the exact twin's readings on
@@ -95,11 +98,11 @@ class Shadow:
                  domain_id: int = 0, idle_s: float = 5.0) -> None:
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+        from ..diagnosis.tracker import HealthTracker, library
         from .runtime import LocalNode
         self.cfg, self.c = cfg, load_contract()
         self.bench, self.twin_ns = bench.rstrip("/"), (twin_ns or f"{bench.rstrip('/')}/twin").rstrip("/")
         self.idle_s = idle_s
-        from ..diagnosis.tracker import HealthTracker, library
         cands, bank = library(cfg)
         self.exact = StreamingTwin(cfg, closed_loop=closed_loop, source=f"live bench {self.bench}", bank=bank)
         self.tracker = HealthTracker(cfg, cands, settle_s=FLAG_SETTLE_S)
