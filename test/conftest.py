@@ -197,3 +197,14 @@ def stop_launcher(proc: subprocess.Popen) -> str:
         pass
     proc._mgt_out = out
     return out
+
+
+def spin_until(executor, cond, timeout: float) -> bool:
+    """Spin ``executor`` until ``cond()`` holds or ``timeout`` wall seconds pass; ``cond()``."""
+    import time
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if cond():
+            return True
+        executor.spin_once(timeout_sec=0.05)
+    return cond()

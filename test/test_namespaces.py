@@ -9,11 +9,10 @@ import math
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
-from conftest import start_launcher, stop_launcher
+from conftest import spin_until, start_launcher, stop_launcher
 
 from mgt_twin.model.contract import load_contract
 from mgt_twin.ros.params import node_namespace, section_applies
@@ -52,15 +51,6 @@ def test_namespace_from_the_ros_arguments():
     assert node_namespace(["x", "--ros-args", "--remap", "__ns:=bench3"], "/mgt") == "/bench3"
 
 
-def _spin(cl, cond, timeout: float) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        cl.ex.spin_once(timeout_sec=0.05)
-    return cond()
-
-
 def test_two_twins_on_one_domain_do_not_cross_talk():
     """Two launches in /twin_a and /twin_b on one domain: a speed set point sent to twin_b
     moves twin_b only; every topic their nodes publish or take is under their namespace or
@@ -83,7 +73,7 @@ def test_two_twins_on_one_domain_do_not_cross_talk():
         pub = cl.node.create_publisher(msg_class(nref.msg_type), c.in_namespace(nref.topic, "/twin_b"), 10)
         procs = {k: start_launcher(dom, "--namespace", f"twin_{k}", "--initial-speed-frac", "0.8") for k in speed}
         try:
-            assert _spin(cl, lambda: all(len(v) > 5 for v in speed.values()) and pub.get_subscription_count() >= 1
+            assert spin_until(cl.ex, lambda: all(len(v) > 5 for v in speed.values()) and pub.get_subscription_count() >= 1
                          or any(p.poll() is not None for p in procs.values()), 90.0), \
                 {k: stop_launcher(p) for k, p in procs.items()}
             assert all(p.poll() is None for p in procs.values())
@@ -91,7 +81,7 @@ def test_two_twins_on_one_domain_do_not_cross_talk():
             assert abs(speed["a"][-1] - n0) < 0.01 * n0 and abs(speed["b"][-1] - n0) < 0.01 * n0
             pub.publish(Float64(data=1.1 * n0))
             mark = {k: len(v) for k, v in speed.items()}
-            assert _spin(cl, lambda: len(speed["b"]) > mark["b"] + 80 and len(speed["a"]) > mark["a"] + 80, 90.0)
+            assert spin_until(cl.ex, lambda: len(speed["b"]) > mark["b"] + 80 and len(speed["a"]) > mark["a"] + 80, 90.0)
             late_b, late_a = speed["b"][-20:], speed["a"][mark["a"]:]
             assert all(abs(n - 1.1 * n0) < 0.01 * n0 for n in late_b), late_b[:5]
             assert all(abs(n - n0) < 0.001 * n0 for n in late_a), (min(late_a), max(late_a))
@@ -138,7 +128,7 @@ def test_ros2_run_namespace_and_a_single_topic_remap():
                 except Exception:  # noqa: BLE001 - the node is not discovered yet
                     return set()
             want = {"/cell/tot", c.in_namespace(c.signals["shaft_speed"].topic, "/solo")}
-            assert _spin(cl, lambda: want <= pubs() or p.poll() is not None, 60.0), (pubs(), p.poll())
+            assert spin_until(cl.ex, lambda: want <= pubs() or p.poll() is not None, 60.0), (pubs(), p.poll())
             got = pubs()
             assert "/solo/measured/turbine_outlet_temperature" not in got and not any(t.startswith("/mgt/") for t in got)
         finally:

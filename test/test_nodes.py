@@ -29,7 +29,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 rclpy = pytest.importorskip("rclpy")
 
-from conftest import start_launcher, stop_launcher  # noqa: E402
+from conftest import spin_until, start_launcher, stop_launcher  # noqa: E402
 
 from mgt_twin.model.contract import load_contract  # noqa: E402
 from mgt_twin.ros.domain import DomainLease, ros_env  # noqa: E402
@@ -102,15 +102,6 @@ def compare(rec: Recorder, yb: np.ndarray) -> None:
         ref = yb[:, sig.column]
         err = np.max(np.abs(live - ref) / np.maximum(np.abs(ref), 1e-12))
         assert err < 1e-3, f"{name}: max relative deviation {err:.2e}"
-
-
-def spin_until(executor, cond, timeout: float) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        executor.spin_once(timeout_sec=0.05)
-    return cond()
 
 
 def test_composed_lockstep_matches_batch(cfg, dom):

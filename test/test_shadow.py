@@ -123,7 +123,7 @@ def test_an_effect_is_flagged_and_named_once_the_start_has_settled(tmp_path):
     residual flags come at the first bench time a flag may be raised (FLAG_SETTLE_S), on the
     signals it moves, and the health tracker names that effect first, with a strength of the
     right order (the bank starts every candidate from the healthy twin's initial state, so an
-    effect present from the first sample is estimated low: 2.16 W/K here)."""
+    effect present from the first sample is estimated low)."""
     from mgt_twin.ros.shadow import FLAG_SETTLE_S
     res, _ = _shadowed(tmp_path, "hot_start_heat")
     residual = [f for f in res["flags"] if f["kind"] == "residual"]

@@ -33,8 +33,9 @@ model's own response carries.
 **Verdict.**  From ``settle_s`` on, the candidate that explains most of the residual is named
 when it explains at least ``EXPLAINED_MIN`` of it, its strength is ``K_SIGMA`` standard
 deviations from neutral and at least what is worth naming (a tenth of the effect's moderate
-strength, 0.5 % or 2 K of an instrument: a twin's own start-up error on a clean hot start fits
-0.06 W/K of a 2.5 W/K heat path at many sigma); the time it was first named is kept.
+strength, 0.5 % or 2 K of an instrument: the twin's own start-up error on a clean hot start
+fits a few percent of a heat path's moderate strength at many sigma, a strength no one
+would act on); the time it was first named is kept.
 
 References
 ----------

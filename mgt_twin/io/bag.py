@@ -622,13 +622,21 @@ def _dropouts(topic: str, cnt: np.ndarray, time: np.ndarray, gap_samples: int) -
              "samples": int(b - a)} for a, b in zip(edges[::2], edges[1::2]) if b - a > gap_samples]
 
 
-def _held(path: Path, topic: str, arr: np.ndarray, n: int) -> np.ndarray:
-    """A command on the grid: set points held between messages (zero-order hold)."""
+def hold(arr: np.ndarray) -> np.ndarray:
+    """Set points held between readings (zero-order hold; before the first: the first; NaN
+    throughout when there is none)."""
     good = np.flatnonzero(np.isfinite(arr))
     if not len(good):
-        raise BagError(path, topic, "at least one finite set point", "none")
-    pos = np.clip(np.searchsorted(good, np.arange(n), side="right") - 1, 0, None)
+        return np.full(len(arr), np.nan)
+    pos = np.clip(np.searchsorted(good, np.arange(len(arr)), side="right") - 1, 0, None)
     return arr[good][pos]
+
+
+def _held(path: Path, topic: str, arr: np.ndarray, n: int) -> np.ndarray:
+    """A command on the grid: set points held between messages (zero-order hold)."""
+    if not np.isfinite(arr[:n]).any():
+        raise BagError(path, topic, "at least one finite set point", "none")
+    return hold(arr[:n])
 
 
 COMMAND_KEYS = {"n_ref": "n_ref_rpm", "tot_ref": "tot_ref_k", "fuel_mode": "fuel_closed_loop",

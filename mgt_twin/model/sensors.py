@@ -70,6 +70,18 @@ class SensorEmulator:
         out, _ = lfilter([a], [1.0, -(1.0 - a)], true_si, zi=[(1.0 - a) * x0])
         return out
 
+    def lag_chunk(self, name: str, true_si: np.ndarray, state: np.ndarray | None = None):
+        """Thermocouple lag over the next chunk of a record, along its last axis (one row per
+        engine when 2-D): (lagged values, the state to pass with the next chunk).  ``state``
+        None: the record starts here, settled at its first value, as :meth:`lag_batch`; the
+        chunks of a record lagged in turn give :meth:`lag_batch`'s result."""
+        x = np.asarray(true_si, dtype=float)
+        a = self.channels[name].alpha
+        if a >= 1.0:
+            return x.copy(), state
+        zi = (1.0 - a) * x[..., :1] if state is None else state
+        return lfilter([a], [1.0, -(1.0 - a)], x, axis=-1, zi=zi)
+
     def measure_batch(self, y: np.ndarray, eps: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
         """Measured values (SI) of every signal from plant outputs ``y`` (n_samples, NY).
 

@@ -34,7 +34,6 @@ bumpless, when it returns.
 """
 from __future__ import annotations
 
-import math
 import time
 from collections import deque
 from pathlib import Path
@@ -165,8 +164,7 @@ class Shadow:
         now = time.monotonic()
         self.last_msg = now
         st = self.live
-        k_now = st.newest if stamp is None else max(st.newest, int(math.floor(
-            (int(stamp) - (st.t0_ns or int(stamp))) / st.ts_ns + 0.5)))
+        k_now = st.newest if stamp is None else max(st.newest, st.sample_of(stamp))
         self.topic_k[topic] = k_now
         if topic in self.silent:               # back: the twin goes on from its own state (bumpless)
             self.silent.discard(topic)
@@ -175,7 +173,7 @@ class Shadow:
                     sl["t_end_s"] = round(k_now / st.fs, 2)
         if st.plant is None:            # before the initial state: samples wait for it by design
             return
-        k = st.newest if stamp is None else int(math.floor((int(stamp) - (st.t0_ns or int(stamp))) / st.ts_ns + 0.5))
+        k = st.newest if stamp is None else st.sample_of(stamp)
         self._arrived.setdefault(max(k, 0), now)
 
     # --- the loop ---------------------------------------------------------------------------

@@ -29,7 +29,7 @@ reader does.
 outputs masked, the input filled as compare fills a masked sample from the readings in so
 far -- interpolated when a later reading is in (a gap within the lookahead), else the last
 one held; compare of the finished record interpolates across a longer gap, so there the two
-differ by what holding does (0.001 percentage points of TOT after a 4 s fuel gap of a hot start).  Both are in
+differ by what holding does (``test/test_shadow.py`` bounds it over a 4 s fuel gap).  Both are in
 :meth:`StreamingTwin.samples`, with the samples received.
 """
 from __future__ import annotations
@@ -38,7 +38,7 @@ import math
 
 import numpy as np
 
-from ..io.bag import COMMAND_KEYS, REQUIRED_SIGNALS, BenchRecord
+from ..io.bag import COMMAND_KEYS, REQUIRED_SIGNALS, BenchRecord, hold
 from ..io.drive import STEADY_CHECK_S, initial_plant, twin_inputs
 from ..model.config import EngineConfig
 from ..model.contract import load_contract
@@ -111,7 +111,7 @@ class StreamingTwin:
         if stamp_ns is not None:
             if self.t0_ns is None:
                 self.t0_ns = int(stamp_ns)
-            k = int(math.floor((int(stamp_ns) - self.t0_ns) / self.ts_ns + 0.5))
+            k = self.sample_of(stamp_ns)
             self.newest = max(self.newest, k)
             return k
         if self.t0_ns is None:
@@ -119,6 +119,11 @@ class StreamingTwin:
         k = max(self.newest, self._last_unstamped.get(topic, -1) + 1, 0)
         self._last_unstamped[topic] = k
         return k
+
+    def sample_of(self, stamp_ns: int) -> int:
+        """The grid sample of a header stamp (the first stamp seen is sample 0)."""
+        t0 = self.t0_ns if self.t0_ns is not None else int(stamp_ns)
+        return int(math.floor((int(stamp_ns) - t0) / self.ts_ns + 0.5))
 
     def _accept(self, k: int | None) -> bool:
         if k is None:
@@ -192,7 +197,7 @@ class StreamingTwin:
         for key, rec_key in COMMAND_KEYS.items():
             g = self._cmd[key]
             g.ensure(hi)
-            commands[rec_key] = _hold(g.a[:hi])[lo:]
+            commands[rec_key] = hold(g.a[:hi])[lo:]
         _command_defaults(commands, signals, mask, self.cfg, hi - lo)
         t = (lo + np.arange(hi - lo)) / self.fs
         return BenchRecord(self.source, t, signals, mask, commands,
@@ -276,18 +281,12 @@ class StreamingTwin:
     def bank_readings(self) -> dict[str, np.ndarray]:
         """The bank's outputs over the last advance, as the instruments read them (lag, no
         noise), SI: ``name`` -> (len(bank), samples); call after every advance."""
-        from scipy.signal import lfilter
         out = {}
         if self.bank_y is None or not self.bank_y.shape[1]:
             return out
         for name, sig in self.con.signals.items():
-            x = self.bank_y[:, :, sig.column]
-            al = self._lag.channels[name].alpha
-            if al >= 1.0:
-                out[name] = x.copy()
-                continue
-            zi = self._bank_lag.get(name, (1.0 - al) * x[:, :1])
-            out[name], self._bank_lag[name] = lfilter([al], [1.0, -(1.0 - al)], x, axis=1, zi=zi)
+            out[name], self._bank_lag[name] = self._lag.lag_chunk(name, self.bank_y[:, :, sig.column],
+                                                                  self._bank_lag.get(name))
         return out
 
     def rebank(self, i: int, effect) -> dict[str, np.ndarray]:
@@ -295,8 +294,6 @@ class StreamingTwin:
         again over every sample stepped so far (one engine, from the twin's initial state, on
         the same inputs) and goes on from there.  Its readings over [0, done) (SI, lag
         applied, per signal)."""
-        from scipy.signal import lfilter
-
         from ..model.plant import Plant
         self.bank[i] = effect
         one = Plant(self.cfg, n=1)
@@ -307,13 +304,8 @@ class StreamingTwin:
         self.plant.x[1 + i], self.plant.p[1 + i] = one.x[0], one.p[0]
         out = {}
         for name, sig in self.con.signals.items():
-            x = y[:, sig.column]
-            al = self._lag.channels[name].alpha
-            if al >= 1.0:
-                out[name] = x.copy()
-                continue
-            out[name], zf = lfilter([al], [1.0, -(1.0 - al)], x, zi=[(1.0 - al) * x[0]])
-            if name in self._bank_lag:
+            out[name], zf = self._lag.lag_chunk(name, y[:, sig.column])
+            if zf is not None and self._bank_lag.get(name) is not None:
                 self._bank_lag[name][i] = zf
         return out
 
@@ -327,14 +319,10 @@ class StreamingTwin:
         out = {}
         for name, sig in self.con.signals.items():
             x = self.y.a[a:b, sig.column]
-            ch = self._lag.channels[name]
-            if ch.alpha >= 1.0 or b <= a:
+            if b <= a:
                 out[name] = x.copy()
                 continue
-            from scipy.signal import lfilter
-            al = ch.alpha
-            zi = self._lag_state.get(name, np.array([(1.0 - al) * x[0]]))
-            out[name], self._lag_state[name] = lfilter([al], [1.0, -(1.0 - al)], x, zi=zi)
+            out[name], self._lag_state[name] = self._lag.lag_chunk(name, x, self._lag_state.get(name))
         return out
 
     # --- results ------------------------------------------------------------------------------
@@ -358,15 +346,6 @@ class StreamingTwin:
                    "fuel": ("closed loop on cmd/tot_ref where cmd/fuel_closed_loop, measured elsewhere"
                             if self.closed_loop else "measured (open loop)")}
         return {"signals": signals, "overall": overall}
-
-
-def _hold(a: np.ndarray) -> np.ndarray:
-    """Set points held between readings (before the first: the first)."""
-    good = np.flatnonzero(np.isfinite(a))
-    if not len(good):
-        return np.full(len(a), np.nan)
-    pos = np.clip(np.searchsorted(good, np.arange(len(a)), side="right") - 1, 0, None)
-    return a[good][pos]
 
 
 def _command_defaults(commands: dict, signals: dict, mask: dict, cfg: EngineConfig, n: int) -> None:
