@@ -190,7 +190,13 @@ def test_processes_lockstep_matches_batch(cfg, dom):
     rec = Recorder(cl.node, depth=depth)
     proc = start_launcher(dom, "--lockstep", "--scenario", "hot_start", "--no-noise",
                            "--duration", str(seconds), "--linger", "600", "--wait-subscribers", "2",
-                           "--param", f"plant:truth_history_depth:={depth}")
+                           "--param", f"plant:truth_history_depth:={depth}",
+                           # the batch equality needs every step's own answers: a node starved for
+                           # the 2 s lockstep timeouts on a loaded host (a step of 2.05 s seen in CI)
+                           # would let the plant step on without one -- the safe action the fault
+                           # tests check, not this test's subject
+                           "--param", "plant:lockstep_fuel_timeout_s:=60.0",
+                           "--param", "plant:lockstep_irb_timeout_s:=60.0")
     try:
         t0 = time.monotonic()
         ok = spin_until(cl.ex, lambda: rec.complete(len(yb)) or proc.poll() is not None, 600.0)
